@@ -1,0 +1,59 @@
+"""``skillweave validate``: find each file's kind by its top-level key and run its validator."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from skillweave.userfiles import Problem, UserFileError, load
+
+KINDS = ("behavior", "robot", "task", "scenario", "map")
+
+
+def file_kind(data) -> str | None:
+    """The kind of a user file: the first of KINDS that is a top-level key."""
+    if isinstance(data, dict):
+        for kind in KINDS:
+            if kind in data:
+                return kind
+    return None
+
+
+def validate_paths(paths: Sequence[str], behavior_dirs: Sequence[str] = ()) -> list[Problem]:
+    """All problems of all files, in file order; an empty list means every file is valid."""
+    problems: list[Problem] = []
+    for path in paths:
+        try:
+            doc = load(path)
+        except UserFileError as e:
+            problems.extend(e.problems)
+            continue
+        kind = file_kind(doc.data)
+        if kind is None:
+            problems.append(Problem(path, 1, 1, "(document)",
+                                    "unknown file kind: expected one of the top-level keys "
+                                    + ", ".join(KINDS)))
+            continue
+        problems.extend(_validator(kind)(doc, behavior_dirs))
+    return problems
+
+
+def _validator(kind: str):
+    if kind == "behavior":
+        from skillweave.behaviors.loader import validate_document
+
+        return lambda doc, dirs: validate_document(doc, search_dirs=dirs)
+    if kind == "robot":
+        from skillweave.policy.robotfile import validate_document
+
+        return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
+    if kind == "task":
+        from skillweave.coordinator.taskspec import validate_document
+
+        return lambda doc, dirs: validate_document(doc)
+    if kind == "scenario":
+        from skillweave.scenario import validate_document
+
+        return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
+    from skillweave.robots.world import validate_map_document
+
+    return lambda doc, dirs: validate_map_document(doc)
