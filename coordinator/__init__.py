@@ -1,0 +1,1 @@
+"""Task layer: specification, automata, task model, auctions, transport, agents (``skillweave.coordinator``)."""

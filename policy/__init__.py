@@ -1,0 +1,1 @@
+"""Policy layer: skill MDPs, planning, evaluation, policy cache, executor (``skillweave.policy``)."""

@@ -1,0 +1,1 @@
+"""Components: the simulated factory and the robots' capabilities (``skillweave.robots``)."""

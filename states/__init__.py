@@ -1,0 +1,1 @@
+"""Skill layer, part 1: states with outcomes (``skillweave.states``)."""
