@@ -6,7 +6,7 @@ from typing import Sequence
 
 from skillweave.userfiles import Problem, UserFileError, load
 
-KINDS = ("behavior", "robot", "task", "scenario", "map")
+KINDS = ("scenario", "behavior", "robot", "task", "map")  # scenario first: it also has a task key
 
 
 def file_kind(data) -> str | None:

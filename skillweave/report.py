@@ -1,0 +1,247 @@
+"""The run report: the paper's Table 1, counts of bids, policies and recoveries, the trace verdict.
+
+Everything here is computed from the mission log alone, so ``skillweave report LOG``
+rebuilds the same report from a saved log as the run wrote at its end.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import Counter, defaultdict
+from dataclasses import dataclass, field
+from typing import Iterable
+
+from skillweave.durable import atomic_write
+from skillweave.events import Event, read_jsonl
+
+# Which event kinds belong to which rung of the recovery ladder (DESIGN.md section 3).
+RUNGS = {
+    "state.retry": 1,
+    "state.recovery": 2,
+    "executor.retry": 3,
+    "executor.alternative": 3,
+    "executor.replan": 3,
+    "option.failed": 4,
+}
+RUNG_NAMES = {1: "state retry", 2: "behaviour recovery branch",
+              3: "policy executor (retry, alternative, re-plan)", 4: "team re-auction"}
+
+STATUS_TEXT = {"r": "product ready", "b": "station busy", "u": "unknown"}
+NEED_TEXT = {"s1": "need s1", "s2": "need s2", "n": "no demand", "u": "unknown"}
+
+
+def clock_text(t: float) -> str:
+    """Mission time as m:ss, like the paper's Table 1."""
+    t = max(0.0, t)
+    return f"{int(t // 60)}:{int(t % 60):02d}"
+
+
+@dataclass
+class Cell:
+    """One event of one iteration: who checked, what was found, who delivered."""
+
+    checker: str = ""
+    checked_at: float = 0.0
+    found: str = ""
+    deliverer: str = ""
+    delivered_at: float | None = None
+
+
+@dataclass
+class Summary:
+    """What the report says, computed from the events."""
+
+    iteration_ends: list[float] = field(default_factory=list)
+    columns: list[str] = field(default_factory=list)
+    rows: list[dict[str, Cell]] = field(default_factory=list)
+    bids: Counter = field(default_factory=Counter)
+    awards: Counter = field(default_factory=Counter)
+    rungs: Counter = field(default_factory=Counter)
+    policies: dict = field(default_factory=dict)
+    verdict: dict = field(default_factory=dict)
+    duration: float = 0.0
+    robots: list[str] = field(default_factory=list)
+
+
+def _column(variable: str) -> str | None:
+    if variable.startswith("status_"):
+        return "Product at " + variable[len("status_"):]
+    if variable == "need" or variable.startswith("need_"):
+        return "Supplies"
+    return None
+
+
+def _delivery(prop: str) -> str | None:
+    """The Table-1 column a delivery proposition belongs to (delivered_F_A1, delivered_A1_s2)."""
+    if not prop.startswith("delivered_"):
+        return None
+    parts = prop.split("_")
+    if len(parts) != 3:
+        return None
+    _, place, what = parts
+    if what.startswith("A"):
+        return "Product at " + what
+    return "Supplies"
+
+
+def summarize(events: Iterable[Event]) -> Summary:
+    """Table 1 and the counts from a stream of mission events."""
+    s = Summary()
+    observations: list[tuple[float, str, str, str]] = []  # time, column, robot, found
+    deliveries: list[tuple[float, str, str]] = []  # time, column, robot
+    seen_iterations: set[int] = set()
+    last_labels: dict[str, frozenset] = {}
+    robots: set[str] = set()
+    for e in events:
+        s.duration = max(s.duration, e.time)
+        if e.source and not e.source.startswith("("):
+            robots.add(e.source)
+        kind = e.kind
+        if kind == "auction.bid":
+            s.bids[e.source] += 1
+        elif kind == "auction.award":
+            s.awards[e.data.get("winner", e.source)] += 1
+        elif kind in RUNGS:
+            s.rungs[RUNGS[kind]] += 1
+        elif kind == "iteration.completed":
+            n = int(e.data.get("iteration", len(seen_iterations) + 1))
+            if n not in seen_iterations:
+                seen_iterations.add(n)
+                s.iteration_ends.append(e.time)
+        elif kind == "knowledge.observed":
+            column = _column(str(e.data.get("variable", "")))
+            if column:
+                value = str(e.data.get("value"))
+                text = (NEED_TEXT if column == "Supplies" else STATUS_TEXT).get(value, value)
+                if value != "u":
+                    observations.append((e.time, column, e.source, text))
+        elif kind == "labels.changed":
+            labels = frozenset(e.data.get("labels", ()))
+            new = labels - last_labels.get(e.source, frozenset())
+            last_labels[e.source] = labels
+            for prop in sorted(new):
+                column = _delivery(prop)
+                if column:
+                    deliveries.append((e.time, column, e.source))
+        elif kind == "run.policies":
+            s.policies[e.source] = dict(e.data)
+        elif kind == "run.verdict":
+            s.verdict = dict(e.data)
+    s.iteration_ends.sort()
+    s.robots = sorted(robots)
+    s.columns = sorted({c for _, c, _, _ in observations} | {c for _, c, _ in deliveries},
+                       key=lambda c: (c == "Supplies", c))
+    s.rows = _rows(s.iteration_ends, observations, deliveries)
+    return s
+
+
+def _rows(ends, observations, deliveries) -> list[dict[str, Cell]]:
+    """One row per iteration: the last check of each column before the iteration ended,
+    and the delivery that answered a check (which may come in a later iteration)."""
+    bounds = list(ends) + ([float("inf")] if not ends or observations and observations[-1][0] > ends[-1] else [])
+    rows: list[dict[str, Cell]] = [dict() for _ in bounds]
+
+    def row_of(t: float) -> int:
+        for i, end in enumerate(bounds):
+            if t <= end:
+                return i
+        return len(bounds) - 1
+
+    pending: dict[str, list[Cell]] = defaultdict(list)
+    events = sorted([(t, 0, c, r, f) for t, c, r, f in observations]
+                    + [(t, 1, c, r, "") for t, c, r in deliveries])
+    for t, is_delivery, column, robot, found in events:
+        if is_delivery:
+            if pending[column]:
+                cell = pending[column].pop(0)
+                cell.deliverer, cell.delivered_at = robot, t
+            continue
+        cell = Cell(checker=robot, checked_at=t, found=found)
+        rows[row_of(t)][column] = cell
+        if found in ("product ready", "need s1", "need s2"):
+            pending[column].append(cell)
+    return [row for row in rows if row]
+
+
+def table1(s: Summary) -> str:
+    """Markdown in the layout of the paper's Table 1."""
+    if not s.rows:
+        return "_No observations were made._\n"
+    lines = ["| iteration | " + " | ".join(s.columns) + " |",
+             "|---|" + "---|" * len(s.columns)]
+    for i, row in enumerate(s.rows, 1):
+        cells = []
+        for column in s.columns:
+            cell = row.get(column)
+            if cell is None:
+                cells.append("–")
+                continue
+            needs = cell.found in ("product ready", "need s1", "need s2")
+            d = (f"D: {cell.deliverer} ({clock_text(cell.delivered_at)})" if cell.deliverer
+                 else ("D: pending" if needs else "D: -"))
+            cells.append(f"{cell.found}<br>C: {cell.checker} ({clock_text(cell.checked_at)})<br>{d}")
+        end = f" ({clock_text(s.iteration_ends[i - 1])})" if i <= len(s.iteration_ends) else " (open)"
+        lines.append(f"| {i}{end} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def render(s: Summary, title: str = "Mission report", timeline: str | None = None) -> str:
+    """The whole report.md."""
+    out = [f"# {title}", ""]
+    out.append(f"Simulated time: {clock_text(s.duration)} ({s.duration:.0f} s). "
+               f"Iterations completed: **{len(s.iteration_ends)}**"
+               + (" at " + ", ".join(clock_text(t) for t in s.iteration_ends) if s.iteration_ends else "") + ".")
+    out.append("")
+    v = s.verdict
+    if v:
+        holds = "holds" if v.get("holds") else "is VIOLATED"
+        out.append(f"**Task check on the recorded trace:** the LTL task {holds}: "
+                   f"{v.get('letters', 0)} letters read, no safety part violated"
+                   if v.get("holds") else
+                   f"**Task check on the recorded trace:** the LTL task {holds} "
+                   f"at {clock_text(v.get('violated_at', 0))}")
+        out[-1] += (f"; {v.get('accepting_visits', 0)} accepting visits (completed iterations) on the trace.")
+        out.append("")
+    if timeline:
+        out += [f"![timeline]({timeline})", ""]
+    out += ["## Table 1: observed events and assignments per iteration", "",
+            "C: the robot that checked, D: the robot that delivered; times are completions (m:ss).", "",
+            table1(s)]
+    out += ["## Auctions", "", "| robot | bids sent | options awarded |", "|---|---|---|"]
+    for robot in sorted(set(s.bids) | set(s.awards)):
+        out.append(f"| {robot} | {s.bids[robot]} | {s.awards[robot]} |")
+    out.append("")
+    out += ["## Policies", "", "| robot | planned | cached | cache bytes | hits | misses |",
+            "|---|---|---|---|---|---|"]
+    for robot, p in sorted(s.policies.items()):
+        out.append(f"| {robot} | {p.get('planned', 0)} | {p.get('cached', 0)} | {p.get('bytes', 0)} "
+                   f"| {p.get('hits', 0)} | {p.get('misses', 0)} |")
+    out.append("")
+    out += ["## Recovery", "", "| rung | what | events |", "|---|---|---|"]
+    for rung in (1, 2, 3, 4):
+        out.append(f"| {rung} | {RUNG_NAMES[rung]} | {s.rungs[rung]} |")
+    out.append("")
+    return "\n".join(out)
+
+
+def write_report(events: list[Event], folder: str, title: str = "Mission report") -> list[str]:
+    """report.md and timeline.png in ``folder``; returns their paths."""
+    from skillweave.timeline import plot_timeline
+
+    os.makedirs(folder, exist_ok=True)
+    s = summarize(events)
+    png = os.path.join(folder, "timeline.png")
+    plot_timeline(events, s.iteration_ends, png)
+    md = os.path.join(folder, "report.md")
+    atomic_write(md, render(s, title, timeline="timeline.png"))
+    return [md, png]
+
+
+def report_from_log(log: str, out: str | None = None) -> list[str]:
+    """``skillweave report LOG``: rebuild report.md and timeline.png from a saved mission log."""
+    if not os.path.exists(log):
+        from skillweave.userfiles import Problem, UserFileError
+
+        raise UserFileError([Problem(log, 1, 1, "(document)", "no such mission log")])
+    events = list(read_jsonl(log))
+    return write_report(events, out or os.path.dirname(os.path.abspath(log)))
