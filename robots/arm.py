@@ -1,0 +1,477 @@
+"""Static manipulators at a work cell: an arm that moves between named
+configurations along ruckig trajectories in the world's pybullet client, checks
+its collisions as it goes, and a two-finger gripper that picks the cell's part.
+
+Durations come from the trajectories (``Arm.move_time``), failures from the
+simulation (a collision stops the motion, a grasp closes on nothing) or from the
+world's fault injector (``grasp_failed``)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+import pinocchio as pin
+import pybullet as p
+import pybullet_data
+
+from skillweave.robots.kinematics import Kinematics, pose
+from skillweave.robots.trajectory import JointLimits, Motion, plan
+
+URDF_DIR = Path(__file__).resolve().parent / "urdf"
+PART_SIZE = (0.04, 0.04, 0.05)  # the part the cell assembles (x, y, z), metres
+TABLE_HEIGHT = 0.75
+
+
+@dataclass(frozen=True)
+class ArmKind:
+    """What differs between arm models: their URDF, chain, limits and cell layout."""
+
+    urdf: Path
+    tip: str
+    joints: tuple[str, ...]
+    fingers: tuple[str, ...]
+    finger_open: float  # finger joint value, metres from the centre line
+    tool_links: tuple[str, ...]  # gripper links: may touch the part, not checked among themselves
+    acceleration: tuple[float, ...]
+    jerk: tuple[float, ...]
+    home: tuple[float, ...]
+    tray: tuple[float, float]  # part position on the table, arm base frame
+    fixture: tuple[float, float]
+
+
+ARM_KINDS = MappingProxyType({
+    # HEBI A-2085-06-like arm; accelerations and jerks are modest values for
+    # X-series actuators under load.
+    "hebi_station": ArmKind(
+        urdf=URDF_DIR / "hebi_a2085.urdf",
+        tip="tool_tip",
+        joints=("J1_base", "J2_shoulder", "J3_elbow", "J4_wrist1", "J5_wrist2", "J6_wrist3"),
+        fingers=("finger_left_joint", "finger_right_joint"),
+        finger_open=0.035,
+        tool_links=("gripper_link", "finger_left", "finger_right", "tool_tip"),
+        acceleration=(4.0, 2.5, 4.0, 8.0, 8.0, 8.0),
+        jerk=(40.0, 25.0, 40.0, 80.0, 80.0, 80.0),
+        home=(0.0, -0.4, 1.9, 1.6, 0.0, 0.0),
+        tray=(0.45, 0.25),
+        fixture=(0.45, -0.25),
+    ),
+    # Franka Panda from pybullet_data; acceleration and jerk limits are Franka's
+    # published per-joint maxima.
+    "panda_station": ArmKind(
+        urdf=Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf",
+        tip="panda_grasptarget",
+        joints=tuple(f"panda_joint{i}" for i in range(1, 8)),
+        fingers=("panda_finger_joint1", "panda_finger_joint2"),
+        finger_open=0.04,
+        tool_links=("panda_hand", "panda_leftfinger", "panda_rightfinger", "panda_grasptarget"),
+        acceleration=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
+        jerk=(7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
+        home=(0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785),
+        tray=(0.5, 0.25),
+        fixture=(0.5, -0.25),
+    ),
+})
+
+
+def _rot_z(yaw: float) -> np.ndarray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class Workcell:
+    """The arm's table with a tray that feeds parts and a fixture that takes them.
+
+    A part released within ``tolerance`` of the fixture completes one assembly;
+    the feeder then lays the next part in the tray. A part released elsewhere
+    stays where it fell, and the tray stays empty."""
+
+    def __init__(self, client: int, base: pin.SE3, tray, fixture, tolerance: float = 0.02):
+        self.client = client
+        self.base = base
+        self.tolerance = tolerance
+        self.completed = 0
+        half = np.array(PART_SIZE) / 2
+        self._part_z = 0.01 + half[2]  # resting on a 1 cm plate
+        self.tray = self._in_world(tray, self._part_z)
+        self.fixture = self._in_world(fixture, self._part_z)
+        self.part_yaw = {"tray": self._yaw_towards(tray), "fixture": self._yaw_towards(fixture)}
+        self.table = self._box((1.0, 1.0, TABLE_HEIGHT), self._in_world((0.3, 0.0), -TABLE_HEIGHT / 2))
+        self._box((0.2, 0.15, 0.01), self._in_world(tray, 0.005), self.part_yaw["tray"])
+        self._box((0.12, 0.12, 0.01), self._in_world(fixture, 0.005), self.part_yaw["fixture"])
+        self.part = self._box(PART_SIZE, self.tray, self.part_yaw["tray"], rgba=(0.9, 0.6, 0.1, 1))
+        self.graspable = frozenset({self.part})
+
+    def _yaw_towards(self, xy) -> float:
+        return math.atan2(xy[1], xy[0]) + self._base_yaw()
+
+    def _base_yaw(self) -> float:
+        r = self.base.rotation
+        return math.atan2(r[1, 0], r[0, 0])
+
+    def _in_world(self, xy, z) -> np.ndarray:
+        return self.base.act(np.array([xy[0], xy[1], z], dtype=float))
+
+    def _box(self, size, position, yaw=0.0, rgba=(0.5, 0.5, 0.55, 1)) -> int:
+        half = [s / 2 for s in size]
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.client)
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=self.client)
+        return p.createMultiBody(
+            0.0, shape, visual, basePosition=list(position),
+            baseOrientation=p.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=self.client,
+        )
+
+    def part_in_tray(self) -> bool:
+        return self._near(self.tray)
+
+    def _near(self, where) -> bool:
+        position, _ = p.getBasePositionAndOrientation(self.part, physicsClientId=self.client)
+        return float(np.linalg.norm(np.array(position) - where)) <= self.tolerance
+
+    def drop(self, body: int) -> bool:
+        """Settle a released part; True when it completed an assembly."""
+        position, orientation = p.getBasePositionAndOrientation(body, physicsClientId=self.client)
+        if self._near(self.fixture):
+            self.completed += 1
+            self._place(body, self.tray, self.part_yaw["tray"])
+            return True
+        resting = (position[0], position[1], self.base.translation[2] + PART_SIZE[2] / 2)
+        yaw = p.getEulerFromQuaternion(orientation)[2]
+        self._place(body, resting, yaw)
+        return False
+
+    def _place(self, body, position, yaw):
+        p.resetBasePositionAndOrientation(
+            body, list(position), p.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=self.client
+        )
+
+
+class Arm:
+    """An arm that moves between named configurations in simulated time.
+
+    ``status`` is ``idle`` before the first command, ``moving`` during one,
+    then ``done`` or ``failed`` (``error`` says why: a collision names the links)."""
+
+    DURATIONS = ("move_time",)
+
+    def __init__(self, robot: str, client: int, kind: ArmKind, base: pin.SE3, limits: JointLimits,
+                 configurations: dict, check_rate: float = 20.0, graspable=frozenset()):
+        self.robot = robot
+        self.client = client
+        self.kind = kind
+        self.base = base
+        self.limits = limits
+        self.kinematics = Kinematics.from_urdf(kind.urdf, kind.tip, kind.joints)
+        self.check_period = 1.0 / check_rate
+        self.graspable = frozenset(graspable)
+        self.held: int | None = None  # body carried by the gripper: never a collision
+        quat = pin.Quaternion(base.rotation)
+        self.body = p.loadURDF(
+            str(kind.urdf), base.translation.tolist(), [quat.x, quat.y, quat.z, quat.w],
+            useFixedBase=True, flags=p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT,
+            physicsClientId=client,
+        )
+        names = {}
+        for j in range(p.getNumJoints(self.body, physicsClientId=client)):
+            info = p.getJointInfo(self.body, j, physicsClientId=client)
+            names[info[1].decode()] = j
+            names["link:" + info[12].decode()] = j
+        self._joint_index = [names[n] for n in kind.joints]
+        self.finger_index = [names[n] for n in kind.fingers]
+        self.tip_index = names["link:" + kind.tip]
+        self._tool = frozenset(names["link:" + n] for n in kind.tool_links)
+        self._link_name = {i: n[5:] for n, i in names.items() if n.startswith("link:")}
+        self._link_name[-1] = "base"
+        self.q = np.array(kind.home, dtype=float)
+        self._set_joints(self.q)
+        self.set_fingers(kind.finger_open)
+        self._allowed = frozenset(self._contact_pairs())  # touching at home: by design
+        self.configurations = MappingProxyType(self._resolve(configurations))
+        for name, q in self.configurations.items():
+            self._set_joints(q)
+            hits = self._collisions()
+            if hits:
+                raise ValueError(f"configuration {name!r} is in collision: {hits[0]}")
+        self._set_joints(self.q)
+        self.status = "idle"
+        self.error: str | None = None
+        self.at: str | None = "home"
+        self.target: str | None = None
+        self._motion: Motion | None = None
+        self._t = 0.0
+        self._since_check = 0.0
+        self._last_free = self.q.copy()
+        self._durations: dict[tuple[str, str], float] = {}
+
+    # configurations ---------------------------------------------------------------
+    def _resolve(self, configurations: dict) -> dict[str, np.ndarray]:
+        """Joint values of each configuration; poses are solved by IK seeded at home."""
+        home = np.array(self.kind.home, dtype=float)
+        out = {"home": home}
+        for name, spec in configurations.items():
+            if "joints" in spec:
+                q = np.array(spec["joints"], dtype=float)
+                if q.shape != (self.kinematics.dof,) or not self.kinematics.within_limits(q):
+                    raise ValueError(f"configuration {name!r}: joints outside the arm's limits")
+            else:
+                target = pose(spec["position"], spec.get("rpy", (math.pi, 0.0, 0.0)))
+                solution = self.kinematics.solve(target, home)
+                if not solution.ok:
+                    raise ValueError(
+                        f"configuration {name!r}: pose not reachable "
+                        f"(closest {solution.position_error:.3f} m, {solution.rotation_error:.3f} rad off)"
+                    )
+                q = solution.q
+            out[name] = q
+        return out
+
+    def move_time(self, a: str, b: str) -> float:
+        """Seconds of the time-optimal jerk-limited motion from configuration a to b."""
+        key = (a, b)
+        if key not in self._durations:
+            self._durations[key] = plan(self.configurations[a], self.configurations[b], self.limits).duration
+        return self._durations[key]
+
+    # commands ---------------------------------------------------------------------
+    def move_to(self, name: str) -> None:
+        """Start moving to a configuration; a motion in progress is replaced."""
+        if name not in self.configurations:
+            raise KeyError(f"{self.robot}: no configuration {name!r} (has {', '.join(self.configurations)})")
+        self._motion = plan(self.q, self.configurations[name], self.limits)
+        self.target, self.at, self.error = name, None, None
+        self._t = self._since_check = 0.0
+        self._last_free = self.q.copy()
+        self.status = "moving"
+
+    def stop(self) -> None:
+        """Halt where the arm is (used when a behaviour is preempted)."""
+        if self.status == "moving":
+            self._motion = None
+            self.status, self.error = "failed", "stopped"
+
+    def step(self, dt: float) -> None:
+        """Advance the motion by dt seconds of simulated time."""
+        if self.status != "moving":
+            return
+        self._t += dt
+        self._since_check += dt
+        self.q = self._motion.position(self._t)
+        self._set_joints(self.q)
+        finished = self._t >= self._motion.duration
+        if self._since_check >= self.check_period or finished:
+            self._since_check = 0.0
+            hits = self._collisions()
+            if hits:
+                self.q = self._last_free
+                self._set_joints(self.q)
+                self._motion = None
+                self.status, self.error = "failed", "collision: " + hits[0]
+                return
+            self._last_free = self.q.copy()
+        if finished:
+            self._motion = None
+            self.status, self.at = "done", self.target
+
+    # simulation -------------------------------------------------------------------
+    def _set_joints(self, q) -> None:
+        for index, value in zip(self._joint_index, q):
+            p.resetJointState(self.body, index, float(value), physicsClientId=self.client)
+
+    def set_fingers(self, opening: float) -> None:
+        for index in self.finger_index:
+            p.resetJointState(self.body, index, float(opening), physicsClientId=self.client)
+
+    def tip_pose(self) -> pin.SE3:
+        """The tool frame in world coordinates, as pybullet has it."""
+        state = p.getLinkState(self.body, self.tip_index, computeForwardKinematics=True,
+                               physicsClientId=self.client)
+        x, y, z, w = state[5]
+        return pin.SE3(pin.Quaternion(w, x, y, z).matrix(), np.array(state[4]))
+
+    def _contact_pairs(self) -> list[tuple[int, int, int]]:
+        """(other body, own link, other link) of every penetrating contact."""
+        p.performCollisionDetection(physicsClientId=self.client)
+        pairs = []
+        for c in p.getContactPoints(bodyA=self.body, physicsClientId=self.client):
+            if c[8] < -1e-3:
+                pairs.append((c[2], c[3], c[4]))
+        return pairs
+
+    def _collisions(self) -> list[str]:
+        hits = []
+        for other, link, other_link in self._contact_pairs():
+            if (other, link, other_link) in self._allowed or other == self.held:
+                continue
+            if other == self.body:
+                if link in self._tool and other_link in self._tool:
+                    continue
+                where = f"{self._link_name[link]} with own {self._link_name[other_link]}"
+            else:
+                if link in self._tool and other in self.graspable:
+                    continue
+                where = f"{self._link_name[link]} with body {other}"
+            hits.append(where)
+        return hits
+
+
+class Gripper:
+    """A parallel gripper on an arm's tool: ``grasp()`` closes on the part between
+    the fingers, ``release()`` opens and lets the work cell settle the part.
+
+    ``status``: ``idle``, ``closing``/``opening``, then ``done`` or ``failed``."""
+
+    DURATIONS = ("actuation_time",)
+
+    def __init__(self, robot: str, arm: Arm, cell: Workcell, faults=None, time: float = 0.8,
+                 reach: float = 0.015):
+        self.robot = robot
+        self.arm = arm
+        self.cell = cell
+        self.faults = faults
+        self.time = time
+        self.reach = reach  # how far the part's centre may be from the tool point
+        self.status = "idle"
+        self.error: str | None = None
+        self.held: int | None = None
+        self._grip: pin.SE3 | None = None  # part placement in the tool frame
+        self._left = 0.0
+
+    @property
+    def holding(self) -> bool:
+        return self.held is not None
+
+    def actuation_time(self) -> float:
+        """Seconds to close or open the fingers."""
+        return self.time
+
+    def grasp(self) -> None:
+        if self.holding:
+            self.status, self.error = "failed", "already holding a part"
+            return
+        self.status, self.error, self._left = "closing", None, self.time
+
+    def release(self) -> None:
+        if not self.holding:
+            self.status, self.error = "failed", "nothing to release"
+            return
+        self.status, self.error, self._left = "opening", None, self.time
+
+    def step(self, dt: float) -> None:
+        if self.holding:
+            self._carry()
+        if self.status not in ("closing", "opening"):
+            return
+        self._left -= dt
+        fraction = max(self._left, 0.0) / self.time
+        closing = self.status == "closing"
+        self.arm.set_fingers(self.arm.kind.finger_open * (fraction if closing else 1.0 - fraction))
+        if self._left > 0:
+            return
+        if closing:
+            self._close()
+        else:
+            body, self.held, self._grip = self.held, None, None
+            self.arm.held = None
+            self.cell.drop(body)
+            self.status = "done"
+
+    def _close(self) -> None:
+        tip = self.arm.tip_pose()
+        part = None
+        for body in sorted(self.cell.graspable):
+            position, _ = p.getBasePositionAndOrientation(body, physicsClientId=self.arm.client)
+            if np.linalg.norm(np.array(position) - tip.translation) <= self.reach:
+                part = body
+        if part is None:
+            self.status, self.error = "failed", "closed on nothing"
+        elif self.faults is not None and self.faults.should_fail(self.robot, "grasp_failed"):
+            self.status, self.error = "failed", "part slipped (grasp_failed)"
+        else:
+            position, orientation = p.getBasePositionAndOrientation(part, physicsClientId=self.arm.client)
+            x, y, z, w = orientation
+            placement = pin.SE3(pin.Quaternion(w, x, y, z).matrix(), np.array(position))
+            self._grip = tip.actInv(placement)
+            self.held = self.arm.held = part
+            self.arm.set_fingers(PART_SIZE[1] / 2)
+            self.status = "done"
+            return
+        self.arm.set_fingers(self.arm.kind.finger_open)  # a failed grasp reopens
+
+    def _carry(self) -> None:
+        placement = self.arm.tip_pose() * self._grip
+        quat = pin.Quaternion(placement.rotation)
+        p.resetBasePositionAndOrientation(
+            self.held, placement.translation.tolist(), [quat.x, quat.y, quat.z, quat.w],
+            physicsClientId=self.arm.client,
+        )
+
+
+ARM_SCHEMA = MappingProxyType({
+    "station": (str, None),       # region the cell stands in (its base pose), if the world has it
+    "base": (list, None),         # [x, y, yaw] of the arm base on the floor, overrides station
+    "speed": (float, 0.5),        # fraction of the rated joint velocity/acceleration/jerk
+    "check_rate": (float, 20.0),  # collision checks per simulated second of motion
+    "grasp_time": (float, 0.8),   # seconds to close or open the gripper
+    "tray": (list, None),         # [x, y] of the part on the table, arm base frame
+    "fixture": (list, None),      # [x, y] where the part is assembled, arm base frame
+    "configurations": (dict, {}), # extra/overriding: name -> {joints: [...]} or {position, rpy}
+})
+
+
+def arm_classes(kind: str) -> dict[str, type]:
+    """Component classes by role, for validating a robot file without a world."""
+    if kind not in ARM_KINDS:
+        raise KeyError(kind)
+    return {"arm": Arm, "gripper": Gripper}
+
+
+def arm_schema(kind: str) -> dict:
+    if kind not in ARM_KINDS:
+        raise KeyError(kind)
+    return dict(ARM_SCHEMA)
+
+
+def default_configurations(kind: ArmKind, tray, fixture) -> dict:
+    """home as joints; pick and place as tool poses above the tray and the fixture,
+    pointing down, the fingers turned to the part's faces."""
+    home_tool = Kinematics.from_urdf(kind.urdf, kind.tip, kind.joints).fk(kind.home).rotation
+    home_yaw = math.atan2(home_tool[1, 0], home_tool[0, 0])
+    grip_z = 0.01 + PART_SIZE[2] / 2
+    out = {}
+    for name, (x, y) in (("pick", tray), ("place", fixture)):
+        out[name] = {"position": [x, y, grip_z], "rpy": [math.pi, 0.0, home_yaw + math.atan2(y, x)]}
+    return out
+
+
+def _base_pose(world, config) -> pin.SE3:
+    if config.get("base") is not None:
+        x, y, yaw = (float(v) for v in config["base"])
+    else:
+        x, y, yaw = world.station_pose(config["station"])
+    return pin.SE3(_rot_z(yaw), np.array([x, y, TABLE_HEIGHT]))
+
+
+def build_arm_components(kind: str, name: str, world, config: dict) -> dict:
+    """The ``arm`` and ``gripper`` of a station robot, with its work cell placed
+    in the world's physics and both registered to be stepped by the world."""
+    spec = ARM_KINDS[kind]
+    settings = {key: config.get(key, default) for key, (_, default) in ARM_SCHEMA.items()}
+    tray = tuple(settings["tray"] or spec.tray)
+    fixture = tuple(settings["fixture"] or spec.fixture)
+    base = _base_pose(world, settings)
+    cell = Workcell(world.physics, base, tray, fixture)
+    configurations = default_configurations(spec, tray, fixture)
+    configurations.update(settings["configurations"])
+    limits = JointLimits(
+        tuple(Kinematics.from_urdf(spec.urdf, spec.tip, spec.joints).velocity_limit),
+        spec.acceleration, spec.jerk,
+    ).scaled(settings["speed"])
+    arm = Arm(name, world.physics, spec, base, limits, configurations,
+              check_rate=settings["check_rate"], graspable=cell.graspable)
+    gripper = Gripper(name, arm, cell, world.faults, time=settings["grasp_time"])
+    world.add_body(arm)
+    world.add_body(gripper)
+    return {"arm": arm, "gripper": gripper}
