@@ -61,12 +61,6 @@ class Motion:
     def position(self, t: float) -> np.ndarray:
         return self.at(t)[0]
 
-    def sample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Times 0, dt, 2 dt, ... up to and including the end, and the positions there."""
-        times = np.arange(0.0, self.duration, dt)
-        times = np.append(times, self.duration)
-        return times, np.array([self.position(t) for t in times])
-
 
 def plan(start, goal, limits: JointLimits) -> Motion:
     """The time-optimal jerk-limited motion from ``start`` to ``goal`` at rest."""
@@ -74,7 +68,7 @@ def plan(start, goal, limits: JointLimits) -> Motion:
     goal = np.asarray(goal, dtype=float)
     if start.shape != (limits.dof,) or goal.shape != (limits.dof,):
         raise ValueError(f"start and goal need {limits.dof} joint values")
-    if np.allclose(start, goal, atol=1e-12):
+    if np.array_equal(start, goal):
         return Motion(start, goal, None)
     inp = ruckig.InputParameter(limits.dof)
     inp.current_position = start.tolist()
