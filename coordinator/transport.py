@@ -1,0 +1,331 @@
+"""Messages between robots: a raw datagram bus and, on top of it, each robot's endpoint.
+
+The *bus* only carries JSON text from one robot to another (or to all) and may lose,
+delay, duplicate or reorder it: `LocalBus` is the perfect in-process bus, `LossyBus`
+the unreliable one the tests use, and a network bus (Zenoh) needs only ``join``,
+``send`` and ``receive``. The *endpoint* makes the bus usable by the task layer:
+
+- ``publish(topic, body)``: reliable broadcast in one total order. Every endpoint of
+  the team (the sender included) hands the message to its subscribers in the order
+  of (logical time, sender), whatever the bus did. This is Lamport's total order:
+  a message is delivered once every peer is known to have moved past its logical
+  time; peers say so in heartbeats, which also acknowledge what they received.
+  Unacknowledged messages are re-sent; duplicates are dropped by id.
+- ``request(to, topic, body, on_reply)`` / ``serve(topic, handler)``: request and
+  reply with timeouts and retries; a server answers a repeated request with its
+  cached reply, so handlers run once per request.
+
+Nothing blocks: ``poll()`` handles what arrived, ``flush()`` sends heartbeats and
+re-sends; the agent calls both every tick, and both are cheap when nothing happens.
+"""
+
+from __future__ import annotations
+
+import heapq
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+
+from skillweave.clock import Clock
+
+
+@dataclass(frozen=True)
+class Message:
+    """One datagram. ``kind``: ``data`` (ordered broadcast), ``beat``, ``request``, ``reply``."""
+
+    kind: str
+    sender: str
+    id: str
+    time: int
+    topic: str = ""
+    body: Any = None
+    seq: int = 0                      # position in the sender's ordered stream (data)
+    to: str = ""                      # "" = every peer
+    acks: dict = field(default_factory=dict)   # beat: sender -> last contiguous seq received
+    sync: bool = False                # beat: please answer with a beat
+    reply_to: str = ""                # reply: id of the request
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+
+    @staticmethod
+    def from_json(text: str) -> "Message":
+        return Message(**json.loads(text))
+
+
+class Bus(Protocol):
+    """What an endpoint needs of a network: named members and datagrams of text."""
+
+    def join(self, name: str) -> None: ...
+
+    def send(self, sender: str, to: str, text: str) -> None: ...   # to "" = all others
+
+    def receive(self, name: str) -> list[str]: ...
+
+
+class LocalBus:
+    """A perfect in-process bus: every datagram arrives, in order, at the next ``receive``."""
+
+    def __init__(self):
+        self._inbox: dict[str, list[str]] = {}
+        self.sent = 0
+
+    @property
+    def members(self) -> list[str]:
+        return sorted(self._inbox)
+
+    def join(self, name: str) -> None:
+        if name in self._inbox:
+            raise ValueError(f"a robot named {name!r} already joined the bus")
+        self._inbox[name] = []
+
+    def send(self, sender: str, to: str, text: str) -> None:
+        for name in ([to] if to else self._inbox):
+            if name != sender and name in self._inbox:
+                self.sent += 1
+                self._deliver(name, text)
+
+    def _deliver(self, name: str, text: str) -> None:
+        self._inbox[name].append(text)
+
+    def receive(self, name: str) -> list[str]:
+        inbox = self._inbox[name]
+        if not inbox:
+            return inbox
+        self._inbox[name] = []
+        return inbox
+
+
+class LossyBus(LocalBus):
+    """An unreliable in-process bus on a clock: loses, duplicates, delays and so reorders."""
+
+    def __init__(self, clock: Clock, loss: float = 0.2, duplicate: float = 0.1,
+                 delay: tuple[float, float] = (0.0, 0.5), seed: int = 0):
+        super().__init__()
+        self.clock = clock
+        self.loss, self.duplicate, self.delay = loss, duplicate, delay
+        self.rng = np.random.default_rng(seed)
+        self._flight: list[tuple[float, int, str, str]] = []
+        self._n = 0
+        self.lost = 0
+
+    def _deliver(self, name: str, text: str) -> None:
+        copies = 2 if self.rng.random() < self.duplicate else 1
+        for _ in range(copies):
+            if self.rng.random() < self.loss:
+                self.lost += 1
+                continue
+            self._n += 1
+            at = self.clock.now() + self.rng.uniform(*self.delay)
+            heapq.heappush(self._flight, (at, self._n, name, text))
+
+    def receive(self, name: str) -> list[str]:
+        now = self.clock.now()
+        while self._flight and self._flight[0][0] <= now:
+            _, _, to, text = heapq.heappop(self._flight)
+            self._inbox[to].append(text)
+        return super().receive(name)
+
+
+Handler = Callable[[Message], None]
+
+
+@dataclass
+class _Pending:
+    message: Message
+    on_reply: Callable[[Any], None]
+    deadline: float
+    tries: int
+
+
+class Endpoint:
+    """One robot's connection to its team: ordered broadcast, request/reply, idempotent handlers."""
+
+    def __init__(self, name: str, team: Sequence[str], bus: Bus, clock: Clock,
+                 retry: float = 0.5, retries: int = 5):
+        if name not in team:
+            raise ValueError(f"{name!r} is not a member of the team {list(team)}")
+        self.name, self.bus, self.clock = name, bus, clock
+        self.peers = sorted(p for p in team if p != name)
+        self.retry, self.retries = retry, retries
+        self.time = 0                                  # Lamport clock
+        self._n = 0                                    # ids
+        self._seq = 0                                  # own ordered stream
+        self._subscribers: dict[str, list[Handler]] = {}
+        self._servers: dict[str, Callable[[Any, str], Any]] = {}
+        # ordered broadcast
+        self._got: dict[str, dict[int, Message]] = {p: {} for p in team}
+        self._contig: dict[str, int] = {p: 0 for p in team}
+        self._claims: dict[str, list[tuple[int, int]]] = {p: [] for p in self.peers}  # (seq, time)
+        self._horizon: dict[str, int] = {p: -1 for p in self.peers}
+        self._ready: list[tuple[int, str, int]] = []   # heap of (time, sender, seq) contiguous
+        self._unacked: dict[int, tuple[Message, set[str], float]] = {}
+        self._beat_due = False
+        self._sync_due = False
+        self._stuck_since: float | None = None
+        # request / reply
+        self._pending: dict[str, _Pending] = {}
+        self._replies: dict[str, Message] = {}
+        bus.join(name)
+
+    # ---- public API -------------------------------------------------------------
+
+    def subscribe(self, topic: str, handler: Handler) -> Callable[[], None]:
+        """Call ``handler(message)`` for every ordered message on ``topic``, in team order."""
+        self._subscribers.setdefault(topic, []).append(handler)
+        return lambda: self._subscribers[topic].remove(handler)
+
+    def publish(self, topic: str, body: Any) -> Message:
+        """Broadcast ``body`` reliably; it reaches every subscriber of the team (ours too)."""
+        self._seq += 1
+        m = self._make("data", topic=topic, body=body, seq=self._seq)
+        self._accept(m)
+        if self.peers:
+            self._unacked[m.seq] = (m, set(self.peers), self.clock.now())
+            self._send(m)
+        self._deliver_ready()
+        return m
+
+    def serve(self, topic: str, handler: Callable[[Any, str], Any]) -> None:
+        """Answer requests on ``topic`` with ``handler(body, sender)``."""
+        self._servers[topic] = handler
+
+    def request(self, to: str, topic: str, body: Any, on_reply: Callable[[Any], None],
+                timeout: float | None = None) -> str:
+        """Ask ``to``; ``on_reply(body)`` once the reply came, ``on_reply(None)`` after the retries."""
+        m = self._make("request", topic=topic, body=body, to=to)
+        self._pending[m.id] = _Pending(m, on_reply, self.clock.now() + (timeout or self.retry), 0)
+        self._send(m)
+        return m.id
+
+    def poll(self) -> None:
+        """Handle every datagram that arrived; deliver ordered messages that became stable."""
+        texts = self.bus.receive(self.name)
+        if not texts:
+            return
+        for text in texts:
+            self._receive(Message.from_json(text))
+        self._deliver_ready()
+
+    def flush(self) -> None:
+        """Send the heartbeat if one is due; re-send what was not acknowledged or answered."""
+        now = self.clock.now()
+        if self._got_undelivered():
+            if self._stuck_since is None:
+                self._stuck_since = now
+            elif now - self._stuck_since >= self.retry:
+                self._sync_due, self._stuck_since = True, now
+        else:
+            self._stuck_since = None
+        if self._beat_due or self._sync_due:
+            acks = {p: self._contig[p] for p in self.peers}
+            self._send(self._make("beat", body=self._seq, acks=acks, sync=self._sync_due))
+            self._beat_due = self._sync_due = False
+        for seq, (m, waiting, sent_at) in list(self._unacked.items()):
+            if now - sent_at >= self.retry:
+                for peer in sorted(waiting):
+                    self.bus.send(self.name, peer, m.to_json())
+                self._unacked[seq] = (m, waiting, now)
+        for pid, p in list(self._pending.items()):
+            if now >= p.deadline:
+                if p.tries >= self.retries:
+                    del self._pending[pid]
+                    p.on_reply(None)
+                else:
+                    p.tries += 1
+                    p.deadline = now + self.retry * (p.tries + 1)
+                    self._send(p.message)
+
+    @property
+    def idle(self) -> bool:
+        """Nothing in flight: every own message acknowledged, nothing waiting for order."""
+        return not (self._unacked or self._pending or self._got_undelivered()
+                    or self._beat_due)
+
+    # ---- internals --------------------------------------------------------------
+
+    def _make(self, kind: str, **fields) -> Message:
+        self.time += 1
+        self._n += 1
+        return Message(kind, self.name, f"{self.name}:{self._n}", self.time, **fields)
+
+    def _send(self, m: Message) -> None:
+        self.bus.send(self.name, m.to, m.to_json())
+
+    def _receive(self, m: Message) -> None:
+        if m.sender == self.name or (m.kind in ("data", "beat") and m.sender not in self._got):
+            return
+        self.time = max(self.time, m.time)
+        if m.kind == "data":
+            self._beat_due = True                      # acknowledge, even a duplicate
+            if m.seq > self._contig[m.sender] and m.seq not in self._got[m.sender]:
+                self._accept(m)
+            self._claim(m.sender, m.seq, m.time)
+        elif m.kind == "beat":
+            self._claim(m.sender, self._acked_own(m), m.time)
+            if m.sync:
+                self._beat_due = True
+        elif m.kind == "request":
+            reply = self._replies.get(m.id)
+            if reply is None:
+                handler = self._servers.get(m.topic)
+                body = handler(m.body, m.sender) if handler else None
+                reply = self._make("reply", topic=m.topic, body=body, to=m.sender, reply_to=m.id)
+                self._replies[m.id] = reply
+            self._send(reply)
+        elif m.kind == "reply":
+            p = self._pending.pop(m.reply_to, None)
+            if p is not None:
+                p.on_reply(m.body)
+
+    def _acked_own(self, beat: Message) -> int:
+        """Process a heartbeat's acknowledgements; return the sender's own stream length."""
+        upto = beat.acks.get(self.name, 0)
+        for seq in [s for s in self._unacked if s <= upto]:
+            m, waiting, sent_at = self._unacked[seq]
+            waiting.discard(beat.sender)
+            if not waiting:
+                del self._unacked[seq]
+        return beat.body if isinstance(beat.body, int) else 0
+
+    def _accept(self, m: Message) -> None:
+        got = self._got[m.sender]
+        got[m.seq] = m
+        while self._contig[m.sender] + 1 in got:
+            self._contig[m.sender] += 1
+            s = self._contig[m.sender]
+            heapq.heappush(self._ready, (got[s].time, m.sender, s))
+
+    def _claim(self, peer: str, seq: int, time: int) -> None:
+        """``peer`` had sent ``seq`` ordered messages when its clock read ``time``."""
+        claims = self._claims[peer]
+        claims.append((seq, time))
+        contig = self._contig[peer]
+        keep = []
+        for s, t in claims:
+            if s <= contig:
+                self._horizon[peer] = max(self._horizon[peer], t)
+            else:
+                keep.append((s, t))
+        self._claims[peer] = keep
+
+    def _stable(self, time: int, sender: str) -> bool:
+        for peer in self.peers:
+            if peer != sender and (self._horizon[peer], peer) <= (time, sender):
+                return False
+        return True
+
+    def _deliver_ready(self) -> None:
+        while self._ready:
+            time, sender, seq = self._ready[0]
+            if not self._stable(time, sender):
+                return
+            heapq.heappop(self._ready)
+            m = self._got[sender].pop(seq)
+            for handler in list(self._subscribers.get(m.topic, ())):
+                handler(m)
+
+    def _got_undelivered(self) -> bool:
+        return any(self._got.values())
