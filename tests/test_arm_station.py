@@ -1,0 +1,184 @@
+"""Arm, gripper and work cell executing in pybullet: motions take ruckig's time,
+collisions stop a motion, grasps depend on the part being there and on faults."""
+
+import numpy as np
+import pybullet as p
+import pytest
+
+from skillweave.robots.arm import ARM_KINDS, arm_classes, arm_schema, build_arm_components
+
+
+class Faults:
+    def __init__(self, fail=0):
+        self.fail = fail  # how many grasps fail from now on
+        self.asked = []
+
+    def should_fail(self, robot, kind):
+        self.asked.append((robot, kind))
+        self.fail -= 1
+        return self.fail >= 0
+
+
+class World:
+    """The part of robots.world.World an arm relies on."""
+
+    def __init__(self, fail=0):
+        self.physics = p.connect(p.DIRECT)
+        self.faults = Faults(fail)
+        self.bodies = []
+
+    def add_body(self, body):
+        self.bodies.append(body)
+
+    def step(self, dt):
+        for body in self.bodies:
+            body.step(dt)
+
+
+def run(world, component, dt=0.01, limit=60.0):
+    elapsed = 0.0
+    while component.status in ("moving", "closing", "opening") and elapsed < limit:
+        world.step(dt)
+        elapsed += dt
+    return elapsed
+
+
+@pytest.fixture(params=sorted(ARM_KINDS))
+def station(request):
+    world = World()
+    parts = build_arm_components(request.param, "arm1", world, {"base": [2.0, 1.0, 0.5]})
+    yield world, parts["arm"], parts["gripper"]
+    p.disconnect(world.physics)
+
+
+def joints(arm):
+    """The arm's joint values as pybullet has them, looked up by joint name."""
+    index = {p.getJointInfo(arm.body, j, physicsClientId=arm.client)[1].decode(): j
+             for j in range(p.getNumJoints(arm.body, physicsClientId=arm.client))}
+    return np.array([p.getJointState(arm.body, index[n], physicsClientId=arm.client)[0]
+                     for n in arm.kind.joints])
+
+
+def box(world, size, position):
+    half = [s / 2 for s in size]
+    shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=world.physics)
+    return p.createMultiBody(0.0, shape, basePosition=list(position), physicsClientId=world.physics)
+
+
+def test_motion_takes_the_planned_time_and_ends_on_the_configuration(station):
+    world, arm, _ = station
+    assert arm.status == "idle" and arm.at == "home"
+    expected = arm.move_time("home", "pick")
+    arm.move_to("pick")
+    assert arm.status == "moving"
+    elapsed = run(world, arm)
+    assert arm.status == "done" and arm.at == "pick" and arm.error is None
+    assert expected - 1e-9 <= elapsed < expected + 0.01 + 1e-9
+    np.testing.assert_allclose(joints(arm), arm.configurations["pick"], atol=1e-9)
+    # the tool is where the pick pose says, in world coordinates
+    target = arm.base * arm.kinematics.fk(arm.configurations["pick"])
+    np.testing.assert_allclose(arm.tip_pose().translation, target.translation, atol=1e-6)
+
+
+def test_pick_and_place_completes_an_assembly(station):
+    world, arm, gripper = station
+    cell = gripper.cell
+    assert cell.part_in_tray()
+    for command in ("pick", "grasp", "place", "release", "home"):
+        component = gripper if command in ("grasp", "release") else arm
+        getattr(component, command)() if component is gripper else arm.move_to(command)
+        run(world, component)
+        assert component.status == "done", (command, component.error)
+        if command == "place":  # the part travelled with the tool
+            position, _ = p.getBasePositionAndOrientation(cell.part, physicsClientId=world.physics)
+            np.testing.assert_allclose(position, arm.tip_pose().translation, atol=1e-3)
+    assert cell.completed == 1 and not gripper.holding and cell.part_in_tray()
+
+
+def test_grasp_needs_a_part_between_the_fingers(station):
+    world, arm, gripper = station
+    gripper.grasp()
+    run(world, gripper)
+    assert gripper.status == "failed" and not gripper.holding and "nothing" in gripper.error
+    gripper.release()
+    assert gripper.status == "failed" and "nothing" in gripper.error
+
+
+def test_a_part_dropped_off_the_fixture_leaves_the_tray_empty(station):
+    world, arm, gripper = station
+    arm.move_to("pick"), run(world, arm)
+    gripper.grasp(), run(world, gripper)
+    arm.move_to("home"), run(world, arm)
+    gripper.release(), run(world, gripper)
+    assert gripper.status == "done" and gripper.cell.completed == 0
+    assert not gripper.cell.part_in_tray()
+    arm.move_to("pick"), run(world, arm)
+    gripper.grasp(), run(world, gripper)
+    assert gripper.status == "failed"
+
+
+def test_injected_grasp_fault_fails_the_grasp_and_a_retry_succeeds():
+    world = World(fail=1)
+    arm, gripper = build_arm_components("hebi_station", "h1", world, {"base": [0, 0, 0]}).values()
+    arm.move_to("pick"), run(world, arm)
+    gripper.grasp(), run(world, gripper)
+    assert gripper.status == "failed" and "grasp_failed" in gripper.error
+    assert world.faults.asked == [("h1", "grasp_failed")]
+    gripper.grasp(), run(world, gripper)
+    assert gripper.status == "done" and gripper.holding
+    p.disconnect(world.physics)
+
+
+def test_an_obstacle_in_the_path_stops_the_motion_with_a_collision(station):
+    world, arm, _ = station
+    middle = (arm.configurations["home"] + arm.configurations["pick"]) / 2
+    tip = arm.base * arm.kinematics.fk(middle)
+    box(world, (0.12, 0.12, 0.12), tip.translation)
+    arm.move_to("pick")
+    elapsed = run(world, arm)
+    assert arm.status == "failed" and arm.error.startswith("collision")
+    assert elapsed < arm.move_time("home", "pick")
+    # it stopped at the last configuration found free and can go back home
+    np.testing.assert_allclose(joints(arm), arm.q, atol=1e-12)
+    arm.move_to("home")
+    run(world, arm)
+    assert arm.status == "done"
+
+
+def test_self_colliding_or_unreachable_configurations_are_refused():
+    world = World()
+    folded = {"joints": [0.0, 1.0, 2.6, 2.0, 0.0, 2.0]}
+    with pytest.raises(ValueError, match="in collision: .* with own "):
+        build_arm_components("hebi_station", "h", world, {"base": [0, 0, 0], "configurations": {"fold": folded}})
+    with pytest.raises(ValueError, match="not reachable"):
+        build_arm_components("hebi_station", "h", world,
+                             {"base": [0, 0, 0], "configurations": {"far": {"position": [2.0, 0, 0]}}})
+    with pytest.raises(ValueError, match="outside the arm's limits"):
+        build_arm_components("hebi_station", "h", world,
+                             {"base": [0, 0, 0], "configurations": {"bad": {"joints": [9, 0, 0, 0, 0, 0]}}})
+    p.disconnect(world.physics)
+
+
+def test_unknown_configuration_is_a_key_error(station):
+    _, arm, _ = station
+    with pytest.raises(KeyError, match="no configuration 'nowhere'"):
+        arm.move_to("nowhere")
+
+
+def test_two_arms_in_two_worlds_do_not_interfere():
+    a, b = World(), World()
+    arm_a = build_arm_components("hebi_station", "x", a, {"base": [0, 0, 0]})["arm"]
+    arm_b = build_arm_components("hebi_station", "x", b, {"base": [0, 0, 0]})["arm"]
+    arm_a.move_to("pick")
+    run(a, arm_a)
+    assert arm_a.at == "pick" and arm_b.at == "home" and arm_b.status == "idle"
+    np.testing.assert_allclose(joints(arm_b), ARM_KINDS["hebi_station"].home, atol=1e-12)
+    p.disconnect(a.physics), p.disconnect(b.physics)
+
+
+def test_schema_and_classes():
+    assert set(arm_classes("panda_station")) == {"arm", "gripper"}
+    assert arm_classes("hebi_station")["arm"].DURATIONS == ("move_time",)
+    assert arm_schema("hebi_station")["speed"] == (float, 0.5)
+    with pytest.raises(KeyError):
+        arm_schema("tiago_base")
