@@ -122,3 +122,21 @@ class OperatorInput(State):
 
     def on_exit(self, userdata) -> None:
         self.context.run.drop_input(self.path)
+
+
+@register("utility.increment")
+class Increment(State):
+    """Adds ``by`` to the number in userdata ``key`` (a counter for loops and retries)."""
+
+    outcomes = ("done",)
+
+    def __init__(self, key: str, by: int = 1):
+        if not key.isidentifier():
+            raise ParameterError("key", f"must be a userdata key name, not {key!r}")
+        self.key = key
+        self.by = by
+        self.input_keys = self.output_keys = (key,)
+
+    def execute(self, userdata) -> str | None:
+        userdata[self.key] = userdata[self.key] + self.by
+        return "done"
