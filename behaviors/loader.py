@@ -118,6 +118,7 @@ class _Validator:
         self.library = library
         self.p = Problems(doc)
         self.params: dict[str, Any] = {}
+        self.guessed = False  # a required behaviour parameter's stand-in value was used
 
     def error(self, path, message, key=False):
         self.p.error(path, message, key=key)
@@ -309,7 +310,7 @@ class _Validator:
     def retry_and_recovery(self, spec: dict, spath: tuple, outcomes, siblings) -> tuple[frozenset, str | None]:
         retry_on: frozenset = frozenset()
         if "retry" in spec:
-            retry = spec["retry"]
+            retry = _retry_spec(spec["retry"])
             if not isinstance(retry, dict):
                 self.error(spath + ("retry",), "expected {times: N, on: [outcomes]}")
             else:
@@ -471,15 +472,19 @@ class _Validator:
         values = self.check_arguments(spec, spath, cls.parameters(), f"state type {t!r}")
         instance = None
         if values is not None:
+            # With a required behaviour parameter's stand-in value, a complaint of the
+            # constructor is not the user's mistake; the class's declarations are used then.
             try:
                 instance = cls(**values)
             except ParameterError as e:
-                self.error(spath + ("parameters", e.parameter), e.message)
+                if not self.guessed:
+                    self.error(spath + ("parameters", e.parameter), e.message)
             except (ValueError, TypeError) as e:
-                self.error(spath + ("parameters",), f"{t}: {e}")
+                if not self.guessed:
+                    self.error(spath + ("parameters",), f"{t}: {e}")
         source = instance if instance is not None else cls
         self.use_keys(spec, spath, scope, tuple(source.input_keys), tuple(source.output_keys))
-        if instance is None and values is not None:
+        if instance is None and values is not None and not self.guessed:
             return None
         return tuple(source.outcomes)
 
@@ -512,6 +517,7 @@ class _Validator:
             return None
         values: dict[str, Any] = {}
         concrete = True
+        self.guessed = False
         for pname, value in given.items():
             if pname not in declared:
                 self.error(ppath + (pname,), f"unknown parameter {pname!r} of {what}"
@@ -551,7 +557,9 @@ class _Validator:
                 self.error(vpath, f"behaviour parameter {ref!r} is {describe_type(ptype)}, "
                            f"but this parameter needs {describe_type(annotation)}")
                 return _UNKNOWN
-            return sample if default is not REQUIRED else _UNKNOWN
+            if default is REQUIRED:
+                self.guessed = True
+            return sample
         if isinstance(value, list):
             items = [self.resolve(v, vpath + (i,), Any) for i, v in enumerate(value)]
             return _UNKNOWN if any(v is _UNKNOWN for v in items) else items
@@ -591,6 +599,13 @@ class _Validator:
                                    + " -> ".join([name, *cycle]))
                 find(spec.get("states"), spath)
         find(b.get("states"), root)
+
+
+def _retry_spec(retry):
+    """``retry`` with its key ``on`` restored (YAML 1.1 reads a bare ``on`` as true)."""
+    if isinstance(retry, dict) and True in retry:
+        retry = {("on" if k is True else k): v for k, v in retry.items()}
+    return retry
 
 
 class _Unknown:
@@ -637,7 +652,7 @@ def _substitute(value, values: Mapping[str, Any]):
 def _fill(container, states: dict, values, library) -> None:
     for sname, spec in states.items():
         state = _state(spec, values, library)
-        retry = spec.get("retry")
+        retry = _retry_spec(spec.get("retry"))
         kw = dict(remap=spec.get("remap"), autonomy=spec.get("autonomy"),
                   retry=(retry["times"], retry["on"]) if retry else None)
         if isinstance(container, Concurrency):
