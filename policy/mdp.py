@@ -1,0 +1,472 @@
+"""Skill MDPs: a robot's factored model, compiled to an explicit sparse MDP.
+
+A robot engineer writes state variables with finite domains, labels (propositions as
+expressions over the variables) and actions grouped by skill (precondition, effects per
+behaviour outcome, duration). ``SkillMDP.compile`` enumerates the states reachable
+from the initial assignment -- closed under any change of the shared knowledge
+variables, which the team may overwrite at any time -- and builds one sparse matrix with
+a row per enabled (state, action) pair, which is what the planner iterates on.
+
+Expressions are evaluated once per assignment of the few variables they mention (a
+lookup table), never once per state, so compiling 10^5 states stays vectorized.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any, Mapping
+
+import numpy as np
+import scipy.sparse as sp
+
+MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step costs time
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A finite state variable. ``shared`` ones are team knowledge; ``transient`` ones
+    return to ``initial`` with every successful action that does not set them."""
+
+    name: str
+    domain: tuple[str, ...]
+    initial: str
+    shared: bool = False
+    reset: str | None = None  # "iteration": the team resets it when a task iteration completes
+    transient: bool = False
+
+
+@dataclass(frozen=True)
+class Effect:
+    """One outcome of an action: with ``probability`` the behaviour ends with ``outcome``
+    and the variables in ``assign`` take their values (empty: the state is unchanged)."""
+
+    probability: float
+    outcome: str
+    assign: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class Duration:
+    """A fixed duration, or ``role.method(**args)`` of a component, where each argument
+    is a variable name (its value in the state) or a literal."""
+
+    value: float | None = None
+    function: str | None = None  # "base.travel_time"
+    args: tuple[tuple[str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class Action:
+    """An MDP action: a skill's behaviour run with fixed parameters."""
+
+    name: str
+    skill: str
+    behavior: str
+    params: tuple[tuple[str, Any], ...]
+    precondition: str | None
+    effects: tuple[Effect, ...]
+    duration: Duration
+
+    @property
+    def parameters(self) -> dict[str, Any]:
+        return dict(self.params)
+
+    def effect(self, outcome: str) -> Effect | None:
+        """The effect that a behaviour outcome stands for; ``None``: a failure."""
+        for e in self.effects:
+            if e.outcome == outcome and e.assign:
+                return e
+        return None
+
+
+def compile_expression(text: str):
+    """The engine's safe expression language (``states.expressions``), compiled."""
+    from skillweave.states.expressions import compile_expression as compile_
+
+    return compile_(text)
+
+
+@dataclass(frozen=True)
+class SkillMDP:
+    """The factored model of one robot, as written in its robot file."""
+
+    variables: tuple[Variable, ...]
+    labels: tuple[tuple[str, str], ...]  # (proposition, expression)
+    actions: tuple[Action, ...]
+
+    def compile(self, resources: Mapping[str, Any] | None = None,
+                initial: Mapping[str, str] | None = None) -> "CompiledMDP":
+        """Enumerate the reachable states and build the sparse transition rows.
+
+        ``resources`` are the robot's components, used by duration functions;
+        ``initial`` overrides variables' initial values (e.g. a robot's start region).
+        """
+        return _Compiler(self, resources or {}, dict(initial or {})).run()
+
+
+class CompiledMDP:
+    """An explicit MDP over the reachable states of a ``SkillMDP``.
+
+    Transitions are held as *choices*: one row per enabled (state, action), sorted by
+    state, in the sparse matrix ``choice_matrix`` (rows: choices, columns: successor
+    states); ``choice_ptr[s]:choice_ptr[s+1]`` are the rows of state s.
+    """
+
+    def __init__(self, model: SkillMDP, variables, codes, strides, choice_ptr, choice_action,
+                 choice_duration, choice_matrix, label_names, label_matrix, initial_state):
+        self.model = model
+        self.variables: dict[str, Variable] = {v.name: v for v in variables}
+        self._order = tuple(v.name for v in variables)
+        self._codes = codes
+        self._strides = strides
+        self.choice_ptr = choice_ptr
+        self.choice_action = choice_action
+        self.choice_duration = choice_duration
+        self.choice_matrix = choice_matrix
+        self.propositions: tuple[str, ...] = label_names
+        self.label_matrix = label_matrix  # n_states x n_propositions, bool
+        self.initial = initial_state
+        self.actions: tuple[Action, ...] = model.actions
+        self._action_index = {a.name: i for i, a in enumerate(self.actions)}
+        self._prop_index = {p: j for j, p in enumerate(label_names)}
+        self._masks: dict = {}
+        self.shared_variables: tuple[str, ...] = tuple(v.name for v in variables if v.shared)
+
+    # -- states -----------------------------------------------------------------
+
+    @property
+    def n_states(self) -> int:
+        return int(self._codes.size)
+
+    @property
+    def n_choices(self) -> int:
+        return int(self.choice_action.size)
+
+    def state(self, i: int) -> dict[str, str]:
+        """The assignment of state ``i``."""
+        code = int(self._codes[i])
+        out = {}
+        for name, stride in zip(self._order, self._strides):
+            dom = self.variables[name].domain
+            out[name] = dom[(code // int(stride)) % len(dom)]
+        return out
+
+    @cached_property
+    def states(self) -> list[dict[str, str]]:
+        return [self.state(i) for i in range(self.n_states)]
+
+    def index(self, assignment: Mapping[str, str]) -> int:
+        """The state of a complete assignment; ``KeyError`` if it is not reachable."""
+        code = 0
+        for name, stride in zip(self._order, self._strides):
+            if name not in assignment:
+                raise KeyError(f"assignment lacks variable {name!r}")
+            dom = self.variables[name].domain
+            try:
+                code += dom.index(assignment[name]) * int(stride)
+            except ValueError:
+                raise KeyError(f"{assignment[name]!r} is not in the domain of {name!r}") from None
+        pos = int(np.searchsorted(self._codes, code))
+        if pos >= self._codes.size or self._codes[pos] != code:
+            raise KeyError(f"state {dict(assignment)} is not reachable in this MDP")
+        return pos
+
+    def with_values(self, i: int, values: Mapping[str, str]) -> int:
+        """State ``i`` with some variables overwritten (e.g. shared knowledge)."""
+        assignment = self.state(i)
+        for name, value in values.items():
+            if name not in self.variables:
+                raise KeyError(f"unknown variable {name!r}")
+            assignment[name] = value
+        return self.index(assignment)
+
+    def iteration_reset(self) -> dict[str, str]:
+        """The shared values the team restores when a task iteration completes."""
+        return {v.name: v.initial for v in self.variables.values() if v.reset == "iteration"}
+
+    # -- labels -----------------------------------------------------------------
+
+    def labels(self, i: int) -> frozenset[str]:
+        return frozenset(p for p, on in zip(self.propositions, self.label_matrix[i]) if on)
+
+    def mask(self, condition) -> np.ndarray:
+        """States whose labels satisfy a Condition (a tuple of DNFs that must all hold)."""
+        key = condition
+        if key not in self._masks:
+            m = np.ones(self.n_states, dtype=bool)
+            for dnf in condition:
+                m &= self._dnf_mask(dnf)
+            m.flags.writeable = False
+            self._masks[key] = m
+        return self._masks[key]
+
+    def _dnf_mask(self, dnf) -> np.ndarray:
+        out = np.zeros(self.n_states, dtype=bool)
+        for cube in dnf:
+            m = np.ones(self.n_states, dtype=bool)
+            for prop, polarity in cube:
+                j = self._prop_index.get(prop)
+                column = self.label_matrix[:, j] if j is not None else np.zeros(self.n_states, bool)
+                m &= column if polarity else ~column
+            out |= m
+        return out
+
+    # -- actions ----------------------------------------------------------------
+
+    def action_index(self, name: str) -> int:
+        return self._action_index[name]
+
+    def enabled(self, i: int) -> list[int]:
+        """The actions enabled in state ``i``."""
+        return [int(a) for a in self.choice_action[self.choice_ptr[i]:self.choice_ptr[i + 1]]]
+
+    def choice(self, i: int, action: int) -> int:
+        """The row of (state, action); ``KeyError`` if the action is not enabled."""
+        lo, hi = int(self.choice_ptr[i]), int(self.choice_ptr[i + 1])
+        pos = lo + int(np.searchsorted(self.choice_action[lo:hi], action))
+        if pos >= hi or self.choice_action[pos] != action:
+            raise KeyError(f"action {self.actions[action].name!r} is not enabled in state {i}")
+        return pos
+
+    def duration(self, i: int, action: int) -> float:
+        return float(self.choice_duration[self.choice(i, action)])
+
+    def successor(self, i: int, action: int, outcome: str) -> int | None:
+        """The state after ``action`` ended with ``outcome``; ``None`` for a failure."""
+        effect = self.actions[action].effect(outcome)
+        if effect is None:
+            return None
+        return self.index(_apply(self.variables.values(), self.state(i), effect))
+
+    @cached_property
+    def P(self) -> tuple[sp.csr_matrix, ...]:
+        """Per action, the n x n transition matrix (rows of states where it is disabled are 0)."""
+        states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
+        out = []
+        for a in range(len(self.actions)):
+            rows = np.flatnonzero(self.choice_action == a)
+            sub = self.choice_matrix[rows].tocoo()
+            out.append(sp.csr_matrix((sub.data, (states[rows][sub.row], sub.col)),
+                                     shape=(self.n_states, self.n_states)))
+        return tuple(out)
+
+    @cached_property
+    def durations(self) -> tuple[np.ndarray, ...]:
+        """Per action, the duration in each state (0 where it is disabled)."""
+        states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
+        out = []
+        for a in range(len(self.actions)):
+            rows = np.flatnonzero(self.choice_action == a)
+            d = np.zeros(self.n_states)
+            d[states[rows]] = self.choice_duration[rows]
+            out.append(d)
+        return tuple(out)
+
+    @cached_property
+    def graph(self) -> sp.csr_matrix:
+        """State adjacency (s -> s' if some enabled action may lead there), as 0/1 int8."""
+        states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
+        coo = self.choice_matrix.tocoo()
+        g = sp.csr_matrix((np.ones(coo.nnz, dtype=np.int8), (states[coo.row], coo.col)),
+                          shape=(self.n_states, self.n_states))
+        g.data[:] = 1
+        return g
+
+    @cached_property
+    def digest(self) -> str:
+        """Content hash of everything planning depends on."""
+        h = hashlib.sha256()
+        for v in self.variables.values():
+            h.update(repr((v.name, v.domain, v.initial, v.shared, v.transient)).encode())
+        for a in self.actions:
+            h.update(repr((a.name, a.skill, a.behavior, a.params)).encode())
+        h.update(repr(self.propositions).encode())
+        for arr in (self._codes, self.choice_ptr, self.choice_action, self.choice_duration,
+                    self.choice_matrix.indptr, self.choice_matrix.indices, self.choice_matrix.data,
+                    np.packbits(self.label_matrix), np.array([self.initial])):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        return h.hexdigest()
+
+    def __repr__(self) -> str:
+        return (f"CompiledMDP({self.n_states} states, {len(self.actions)} actions, "
+                f"{self.n_choices} choices, {len(self.propositions)} propositions)")
+
+
+def _apply(variables, assignment: dict, effect: Effect) -> dict:
+    out = dict(assignment)
+    for v in variables:
+        if v.transient:
+            out[v.name] = v.initial
+    out.update(effect.assign)
+    return out
+
+
+class _Compiler:
+    """Vectorized reachability and row construction over mixed-radix state codes."""
+
+    def __init__(self, model: SkillMDP, resources, initial):
+        self.model = model
+        self.resources = resources
+        self.vars = list(model.variables)
+        self.pos = {v.name: i for i, v in enumerate(self.vars)}
+        self.sizes = np.array([len(v.domain) for v in self.vars], dtype=np.int64)
+        if math.prod(int(s) for s in self.sizes) >= 2 ** 62:
+            raise ValueError("the product of the variables' domains is too large to encode")
+        # the first variable varies slowest, so sorted codes are sorted assignments
+        self.strides = np.ones(len(self.vars), dtype=np.int64)
+        for i in range(len(self.vars) - 2, -1, -1):
+            self.strides[i] = self.strides[i + 1] * self.sizes[i + 1]
+        for name, value in initial.items():
+            if name not in self.pos:
+                raise KeyError(f"initial value for unknown variable {name!r}")
+            if value not in self.vars[self.pos[name]].domain:
+                raise KeyError(f"{value!r} is not in the domain of {name!r}")
+        self.init_idx = np.array([v.domain.index(initial.get(v.name, v.initial)) for v in self.vars],
+                                 dtype=np.int64)
+        self.tables: dict[str, tuple[list[int], np.ndarray]] = {}
+
+    # -- tables of expressions and durations over the variables they mention ----
+
+    def _table(self, names: list[int], fn) -> np.ndarray:
+        shape = [int(self.sizes[i]) for i in names]
+        values = [fn({self.vars[i].name: self.vars[i].domain[k] for i, k in zip(names, combo)})
+                  for combo in itertools.product(*(range(s) for s in shape))]
+        return np.array(values).reshape(shape) if names else np.array(values[0])
+
+    def expression_table(self, text: str) -> tuple[list[int], np.ndarray]:
+        if text not in self.tables:
+            expr = compile_expression(text)
+            names = sorted(self.pos[n] for n in expr.names)
+            self.tables[text] = (names, self._table(names, lambda vals: bool(expr.evaluate(vals))))
+        return self.tables[text]
+
+    def duration_table(self, d: Duration) -> tuple[list[int], np.ndarray]:
+        if d.function is None:
+            return [], np.array(max(float(d.value), MIN_DURATION))
+        role, method = d.function.split(".", 1)
+        if role not in self.resources:
+            raise KeyError(f"duration {d.function}: the robot has no component {role!r}")
+        fn = getattr(self.resources[role], method)
+        names = sorted({self.pos[v] for _, v in d.args if v in self.pos})
+
+        def call(vals):
+            kwargs = {k: vals.get(v, v) if v in self.pos else v for k, v in d.args}
+            t = float(fn(**kwargs))
+            return t if math.isfinite(t) else math.inf
+
+        table = self._table(names, call)
+        return names, np.where(np.isfinite(table), np.maximum(table, MIN_DURATION), np.inf)
+
+    @staticmethod
+    def lookup(table: tuple[list[int], np.ndarray], idx: np.ndarray) -> np.ndarray:
+        names, values = table
+        if not names:
+            return np.full(idx.shape[0], values[()])
+        return values[tuple(idx[:, i] for i in names)]
+
+    # -- reachability -----------------------------------------------------------
+
+    def decode(self, codes: np.ndarray) -> np.ndarray:
+        return (codes[:, None] // self.strides[None, :]) % self.sizes[None, :]
+
+    def enabled_durations(self, action: Action, idx: np.ndarray) -> np.ndarray:
+        """Duration of ``action`` per row of ``idx``; inf where it is not enabled."""
+        d = self.lookup(self.duration_table(action.duration), idx).astype(float)
+        if action.precondition is not None:
+            d = np.where(self.lookup(self.expression_table(action.precondition), idx), d, np.inf)
+        return d
+
+    def effect_delta(self, effect: Effect, idx: np.ndarray) -> np.ndarray:
+        """Code change that ``effect`` causes per row of ``idx``."""
+        if not effect.assign:
+            return np.zeros(idx.shape[0], dtype=np.int64)
+        target = idx.copy()
+        for i, v in enumerate(self.vars):
+            if v.transient:
+                target[:, i] = self.init_idx_of(i)
+        for name, value in effect.assign:
+            i = self.pos[name]
+            target[:, i] = self.vars[i].domain.index(value)
+        return (target - idx) @ self.strides
+
+    def init_idx_of(self, i: int) -> int:
+        return self.vars[i].domain.index(self.vars[i].initial)
+
+    def successors(self, codes: np.ndarray) -> np.ndarray:
+        idx = self.decode(codes)
+        out = []
+        for action in self.model.actions:
+            on = np.isfinite(self.enabled_durations(action, idx))
+            if on.any():
+                for effect in action.effects:
+                    out.append(codes[on] + self.effect_delta(effect, idx[on]))
+        return np.unique(np.concatenate(out)) if out else np.empty(0, dtype=np.int64)
+
+    def reachable(self) -> np.ndarray:
+        shared = [i for i, v in enumerate(self.vars) if v.shared]
+        shared_mask = np.zeros(len(self.vars), dtype=bool)
+        shared_mask[shared] = True
+        combos = np.zeros(1, dtype=np.int64)
+        for i in shared:
+            combos = (combos[:, None] + np.arange(self.sizes[i])[None, :] * self.strides[i]).ravel()
+        start = int(self.init_idx @ self.strides)
+        visited = np.array([start], dtype=np.int64)
+        frontier = visited
+        while True:
+            while frontier.size:
+                nxt = self.successors(frontier)
+                frontier = np.setdiff1d(nxt, visited, assume_unique=True)
+                visited = np.union1d(visited, frontier)
+            # the team may overwrite shared knowledge in any state
+            private = np.unique(visited - (self.decode(visited)[:, shared_mask] @ self.strides[shared_mask]))
+            closed = np.unique((private[:, None] + combos[None, :]).ravel())
+            frontier = np.setdiff1d(closed, visited, assume_unique=True)
+            if not frontier.size:
+                return visited
+            visited = np.union1d(visited, frontier)
+
+    # -- rows -------------------------------------------------------------------
+
+    def run(self) -> CompiledMDP:
+        codes = self.reachable()
+        n = codes.size
+        idx = self.decode(codes)
+        rows_state, rows_action, rows_duration = [], [], []
+        ent_row, ent_col, ent_p = [], [], []
+        m = 0
+        for a, action in enumerate(self.model.actions):
+            d = self.enabled_durations(action, idx)
+            on = np.flatnonzero(np.isfinite(d))
+            if not on.size:
+                continue
+            rows = m + np.arange(on.size)
+            m += on.size
+            rows_state.append(on)
+            rows_action.append(np.full(on.size, a, dtype=np.int32))
+            rows_duration.append(d[on])
+            for effect in action.effects:
+                succ = np.searchsorted(codes, codes[on] + self.effect_delta(effect, idx[on]))
+                ent_row.append(rows)
+                ent_col.append(succ)
+                ent_p.append(np.full(on.size, effect.probability))
+        cat = (lambda parts, dt: np.concatenate(parts).astype(dt) if parts else np.empty(0, dt))
+        rs, ra, rd = cat(rows_state, np.int64), cat(rows_action, np.int32), cat(rows_duration, float)
+        matrix = sp.csr_matrix((cat(ent_p, float), (cat(ent_row, np.int64), cat(ent_col, np.int64))),
+                               shape=(m, n))
+        order = np.lexsort((ra, rs))  # by state, then action
+        matrix = matrix[order]
+        matrix.sum_duplicates()
+        ptr = np.zeros(n + 1, dtype=np.int64)
+        np.add.at(ptr, rs + 1, 1)
+        ptr = np.cumsum(ptr)
+        names = tuple(p for p, _ in self.model.labels)
+        labels = np.zeros((n, len(names)), dtype=bool)
+        for j, (_, text) in enumerate(self.model.labels):
+            labels[:, j] = self.lookup(self.expression_table(text), idx)
+        initial = int(np.searchsorted(codes, int(self.init_idx @ self.strides)))
+        return CompiledMDP(self.model, self.vars, codes, self.strides, ptr, ra[order], rd[order],
+                           matrix, names, labels, initial)
