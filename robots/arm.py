@@ -24,6 +24,8 @@ from skillweave.robots.trajectory import JointLimits, Motion, plan
 URDF_DIR = Path(__file__).resolve().parent / "urdf"
 PART_SIZE = (0.04, 0.04, 0.05)  # the part the cell assembles (x, y, z), metres
 TABLE_HEIGHT = 0.75
+TABLE = ((-0.15, 0.75), (-0.4, 0.4))  # x and y extent around the arm base, metres
+CELL_SETBACK = 0.9  # arm base distance from the worker, metres
 
 
 @dataclass(frozen=True)
@@ -89,8 +91,11 @@ class Workcell:
     the feeder then lays the next part in the tray. A part released elsewhere
     stays where it fell, and the tray stays empty."""
 
-    def __init__(self, client: int, base: pin.SE3, tray, fixture, tolerance: float = 0.02):
+    def __init__(self, client: int, base: pin.SE3, tray, fixture, tolerance: float = 0.02,
+                 emit=None, robot: str = ""):
         self.client = client
+        self.emit = emit
+        self.robot = robot
         self.base = base
         self.tolerance = tolerance
         self.completed = 0
@@ -99,7 +104,10 @@ class Workcell:
         self.tray = self._in_world(tray, self._part_z)
         self.fixture = self._in_world(fixture, self._part_z)
         self.part_yaw = {"tray": self._yaw_towards(tray), "fixture": self._yaw_towards(fixture)}
-        self.table = self._box((1.0, 1.0, TABLE_HEIGHT), self._in_world((0.3, 0.0), -TABLE_HEIGHT / 2))
+        (x0, x1), (y0, y1) = TABLE
+        self.table = self._box((x1 - x0, y1 - y0, TABLE_HEIGHT),
+                               self._in_world(((x0 + x1) / 2, (y0 + y1) / 2), -TABLE_HEIGHT / 2),
+                               self._base_yaw())
         self._box((0.2, 0.15, 0.01), self._in_world(tray, 0.005), self.part_yaw["tray"])
         self._box((0.12, 0.12, 0.01), self._in_world(fixture, 0.005), self.part_yaw["fixture"])
         self.part = self._box(PART_SIZE, self.tray, self.part_yaw["tray"], rgba=(0.9, 0.6, 0.1, 1))
@@ -137,6 +145,8 @@ class Workcell:
         if self._near(self.fixture):
             self.completed += 1
             self._place(body, self.tray, self.part_yaw["tray"])
+            if self.emit is not None:
+                self.emit("part_assembled", robot=self.robot, completed=self.completed)
             return True
         resting = (position[0], position[1], self.base.translation[2] + PART_SIZE[2] / 2)
         yaw = p.getEulerFromQuaternion(orientation)[2]
@@ -446,11 +456,29 @@ def default_configurations(kind: ArmKind, tray, fixture) -> dict:
     return out
 
 
+def station_pose(world, station: str) -> tuple[float, float, float]:
+    """Where a station's arm base stands on the floor: between the region's worker
+    and the region's centre (where mobile robots stop), facing the worker, so the
+    table keeps out of the robots' way and of the product scan area."""
+    if station not in world.regions:
+        raise ValueError(f"no region {station!r} in the map for the arm's work cell")
+    region = world.regions[station]
+    if region.worker is None:
+        return (*region.center, 0.0)
+    worker = np.array(region.worker, dtype=float)
+    away = np.array(region.center, dtype=float) - worker
+    away /= np.linalg.norm(away)
+    x, y = worker + CELL_SETBACK * away
+    return (float(x), float(y), math.atan2(-away[1], -away[0]))
+
+
 def _base_pose(world, config) -> pin.SE3:
     if config.get("base") is not None:
         x, y, yaw = (float(v) for v in config["base"])
+    elif config.get("station") is not None:
+        x, y, yaw = station_pose(world, config["station"])
     else:
-        x, y, yaw = world.station_pose(config["station"])
+        raise ValueError("an arm needs 'station' (a region of the map) or 'base' ([x, y, yaw])")
     return pin.SE3(_rot_z(yaw), np.array([x, y, TABLE_HEIGHT]))
 
 
@@ -462,7 +490,7 @@ def build_arm_components(kind: str, name: str, world, config: dict) -> dict:
     tray = tuple(settings["tray"] or spec.tray)
     fixture = tuple(settings["fixture"] or spec.fixture)
     base = _base_pose(world, settings)
-    cell = Workcell(world.physics, base, tray, fixture)
+    cell = Workcell(world.physics, base, tray, fixture, emit=world.emit, robot=name)
     configurations = default_configurations(spec, tray, fixture)
     configurations.update(settings["configurations"])
     limits = JointLimits(

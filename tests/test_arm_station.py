@@ -5,34 +5,14 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from skillweave.robots.arm import ARM_KINDS, arm_classes, arm_schema, build_arm_components
+from skillweave.events import EventBus
+
+from skillweave.robots.arm import ARM_KINDS, arm_classes, arm_schema, build_arm_components, station_pose
+from skillweave.robots.world import World
 
 
-class Faults:
-    def __init__(self, fail=0):
-        self.fail = fail  # how many grasps fail from now on
-        self.asked = []
-
-    def should_fail(self, robot, kind):
-        self.asked.append((robot, kind))
-        self.fail -= 1
-        return self.fail >= 0
-
-
-class World:
-    """The part of robots.world.World an arm relies on."""
-
-    def __init__(self, fail=0):
-        self.physics = p.connect(p.DIRECT)
-        self.faults = Faults(fail)
-        self.bodies = []
-
-    def add_body(self, body):
-        self.bodies.append(body)
-
-    def step(self, dt):
-        for body in self.bodies:
-            body.step(dt)
+def new_world():
+    return World(seed=7)
 
 
 def run(world, component, dt=0.01, limit=60.0):
@@ -45,10 +25,10 @@ def run(world, component, dt=0.01, limit=60.0):
 
 @pytest.fixture(params=sorted(ARM_KINDS))
 def station(request):
-    world = World()
-    parts = build_arm_components(request.param, "arm1", world, {"base": [2.0, 1.0, 0.5]})
-    yield world, parts["arm"], parts["gripper"]
-    p.disconnect(world.physics)
+    w = new_world()
+    parts = build_arm_components(request.param, "arm1", w, {"station": "A1"})
+    yield w, parts["arm"], parts["gripper"]
+    w.close()
 
 
 def joints(arm):
@@ -118,15 +98,16 @@ def test_a_part_dropped_off_the_fixture_leaves_the_tray_empty(station):
 
 
 def test_injected_grasp_fault_fails_the_grasp_and_a_retry_succeeds():
-    world = World(fail=1)
-    arm, gripper = build_arm_components("hebi_station", "h1", world, {"base": [0, 0, 0]}).values()
-    arm.move_to("pick"), run(world, arm)
-    gripper.grasp(), run(world, gripper)
-    assert gripper.status == "failed" and "grasp_failed" in gripper.error
-    assert world.faults.asked == [("h1", "grasp_failed")]
-    gripper.grasp(), run(world, gripper)
+    w = new_world()
+    arm, gripper = build_arm_components("hebi_station", "h1", w, {"base": [5, 5, 1.0]}).values()
+    arm.move_to("pick"), run(w, arm)
+    w.faults.force("h1", "grasp_failed")
+    gripper.grasp(), run(w, gripper)
+    assert gripper.status == "failed" and "grasp_failed" in gripper.error and not gripper.holding
+    assert w.faults.count == 1
+    gripper.grasp(), run(w, gripper)
     assert gripper.status == "done" and gripper.holding
-    p.disconnect(world.physics)
+    w.close()
 
 
 def test_an_obstacle_in_the_path_stops_the_motion_with_a_collision(station):
@@ -146,17 +127,19 @@ def test_an_obstacle_in_the_path_stops_the_motion_with_a_collision(station):
 
 
 def test_self_colliding_or_unreachable_configurations_are_refused():
-    world = World()
+    w = new_world()
     folded = {"joints": [0.0, 1.0, 2.6, 2.0, 0.0, 2.0]}
     with pytest.raises(ValueError, match="in collision: .* with own "):
-        build_arm_components("hebi_station", "h", world, {"base": [0, 0, 0], "configurations": {"fold": folded}})
+        build_arm_components("hebi_station", "h", w, {"base": [0, 0, 0], "configurations": {"fold": folded}})
     with pytest.raises(ValueError, match="not reachable"):
-        build_arm_components("hebi_station", "h", world,
+        build_arm_components("hebi_station", "h", w,
                              {"base": [0, 0, 0], "configurations": {"far": {"position": [2.0, 0, 0]}}})
     with pytest.raises(ValueError, match="outside the arm's limits"):
-        build_arm_components("hebi_station", "h", world,
+        build_arm_components("hebi_station", "h", w,
                              {"base": [0, 0, 0], "configurations": {"bad": {"joints": [9, 0, 0, 0, 0, 0]}}})
-    p.disconnect(world.physics)
+    with pytest.raises(ValueError, match="no region 'Z9'"):
+        build_arm_components("hebi_station", "h", w, {"station": "Z9"})
+    w.close()
 
 
 def test_unknown_configuration_is_a_key_error(station):
@@ -166,14 +149,14 @@ def test_unknown_configuration_is_a_key_error(station):
 
 
 def test_two_arms_in_two_worlds_do_not_interfere():
-    a, b = World(), World()
+    a, b = new_world(), new_world()
     arm_a = build_arm_components("hebi_station", "x", a, {"base": [0, 0, 0]})["arm"]
     arm_b = build_arm_components("hebi_station", "x", b, {"base": [0, 0, 0]})["arm"]
     arm_a.move_to("pick")
     run(a, arm_a)
     assert arm_a.at == "pick" and arm_b.at == "home" and arm_b.status == "idle"
     np.testing.assert_allclose(joints(arm_b), ARM_KINDS["hebi_station"].home, atol=1e-12)
-    p.disconnect(a.physics), p.disconnect(b.physics)
+    a.close(), b.close()
 
 
 def test_schema_and_classes():
@@ -182,3 +165,29 @@ def test_schema_and_classes():
     assert arm_schema("hebi_station")["speed"] == (float, 0.5)
     with pytest.raises(KeyError):
         arm_schema("tiago_base")
+
+
+def test_cell_stands_between_the_worker_and_the_robots_stop():
+    w = new_world()
+    region = w.regions["A1"]
+    x, y, yaw = station_pose(w, "A1")
+    assert region.worker[1] < y < region.scan[0][1] - region.scan[1][1] / 2
+    arm = build_arm_components("hebi_station", "h", w, {"station": "A1"})["arm"]
+    # the part lies on the table, on the worker's side of the arm
+    tip = arm.base * arm.kinematics.fk(arm.configurations["pick"])
+    assert tip.translation[1] < y and abs(tip.translation[2] - 0.75 - 0.035) < 1e-3
+    w.close()
+
+
+def test_an_assembly_is_reported_to_the_world():
+    events = EventBus()
+    seen = []
+    events.subscribe(seen.append)
+    w = World(seed=1, events=events)
+    arm, gripper = build_arm_components("panda_station", "p1", w, {"station": "A2"}).values()
+    for command in ("pick", "grasp", "place", "release"):
+        component = gripper if command in ("grasp", "release") else arm
+        getattr(component, command)() if component is gripper else arm.move_to(command)
+        run(w, component)
+    assert [e.data for e in seen if e.kind == "world.part_assembled"] == [{"robot": "p1", "completed": 1}]
+    w.close()
