@@ -1,1 +1,108 @@
-"""Components: the simulated factory and the robots' capabilities (``skillweave.robots``)."""
+"""Components: the simulated factory and the robots' capabilities (``skillweave.robots``).
+
+A robot kind is a set of components by role. ``build_components`` makes them in a
+world; ``component_classes`` and ``component_schema`` describe them without one, so a
+robot file can be checked before anything is simulated.
+"""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+
+SCHEMAS = MappingProxyType({
+    "tiago_base": MappingProxyType({
+        "start": (str, "home"),               # region the base starts in
+        "max_speed": (float, 0.8),            # m/s
+        "max_acceleration": (float, 0.5),     # m/s^2
+        "radius": (float, 0.3),               # footprint radius, m (the map is inflated by it)
+        "scan_rays": (int, 48),               # rays per sweep of the laser scanner
+        "scan_dropout": (float, 0.05),        # probability that a ray returns nothing
+        "scan_noise": (float, 0.02),          # range noise, m
+    }),
+    "assembly_station": MappingProxyType({
+        "station": (str, "A1"),               # the region of the station (its worker, indicators)
+        "camera_noise": (float, 0.03),        # keypoint noise, m
+        "camera_dropout": (float, 0.05),      # probability that a frame misses the worker
+    }),
+})
+ARM_KINDS = ("hebi_station", "panda_station")
+KINDS = ("tiago_base", "assembly_station") + ARM_KINDS
+
+
+class Station:
+    """An assembly station as an agent: always at its region, with the worker who works there."""
+
+    DURATIONS = ()
+
+    def __init__(self, world, name: str, region: str):
+        if region not in world.regions:
+            raise ValueError(f"unknown station region '{region}'")
+        self.world, self.name, self.region = world, name, region
+        self.worker = world.workers[region]
+        self.carrying = None
+
+
+def _check(kind: str) -> None:
+    if kind not in KINDS:
+        raise KeyError(f"unknown robot kind '{kind}' (known: {', '.join(KINDS)})")
+
+
+def component_classes(kind: str) -> dict[str, type]:
+    """The component class of each role of a robot kind."""
+    from skillweave.robots.base import MobileBase
+    from skillweave.robots.perception import GestureCamera, RegionScanner
+
+    _check(kind)
+    if kind == "tiago_base":
+        return {"base": MobileBase, "scanner": RegionScanner}
+    classes = {"station": Station, "camera": GestureCamera}
+    if kind in ARM_KINDS:
+        from skillweave.robots.arm import arm_classes
+
+        classes |= arm_classes(kind)
+    return classes
+
+
+def component_schema(kind: str) -> dict[str, tuple[type, object]]:
+    """The configuration keys of a robot kind: ``{key: (type, default)}``."""
+    _check(kind)
+    if kind == "tiago_base":
+        return dict(SCHEMAS["tiago_base"])
+    schema = {}
+    if kind in ARM_KINDS:
+        from skillweave.robots.arm import arm_schema
+
+        schema |= arm_schema(kind)
+    return schema | dict(SCHEMAS["assembly_station"])
+
+
+def build_components(kind: str, name: str, world, config: dict | None = None) -> dict:
+    """The components of robot ``name`` in ``world``, by role; unknown config keys are errors."""
+    schema = component_schema(kind)
+    config = dict(config or {})
+    unknown = sorted(set(config) - set(schema))
+    if unknown:
+        raise ValueError(f"unknown component settings for {kind}: {', '.join(unknown)}")
+    settings = {key: config.get(key, default) for key, (_, default) in schema.items()}
+    if kind == "tiago_base":
+        from skillweave.robots.base import MobileBase
+        from skillweave.robots.perception import RegionScanner
+
+        base = MobileBase(world, name, settings["start"], settings["max_speed"],
+                          settings["max_acceleration"], settings["radius"])
+        scanner = RegionScanner(world, base, settings["scan_rays"], settings["scan_dropout"],
+                                settings["scan_noise"])
+        return {"base": base, "scanner": scanner}
+    from skillweave.robots.perception import GestureCamera
+
+    station = settings["station"]
+    components = {
+        "station": Station(world, name, station),
+        "camera": GestureCamera(world, station, settings["camera_noise"], settings["camera_dropout"], robot=name),
+    }
+    if kind in ARM_KINDS:
+        from skillweave.robots.arm import build_arm_components
+
+        arm_settings = {key: value for key, value in settings.items() if key not in SCHEMAS["assembly_station"]}
+        components |= build_arm_components(kind, name, world, arm_settings | {"station": station})
+    return components

@@ -1,0 +1,385 @@
+"""The simulated factory: map, regions, stochastic processes, physics objects, faults.
+
+One ``World`` per run, shared by every robot in it. Everything random draws from a
+named generator derived from the world's seed, so a process's draws never depend on
+another's; every world has its own pybullet client (DIRECT), so two worlds in one
+process do not see each other's objects.
+
+Processes: each product station makes a product after a random interval (a box
+appears in its scan area, where a robot's scanner sees it); a worker takes it off the
+station when loading it onto a robot, and the next one is started. Each assembly
+station with a supply need process asks for a supply after a random interval and
+points at its indicator until the supply is delivered. A blocked path (a fault) is a
+disc on a robot's route that clears after a random duration.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import weakref
+import zlib
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from skillweave.events import Event
+from skillweave.robots.faults import KINDS as FAULT_KINDS, FaultInjector
+from skillweave.robots.gridmap import load_map, validate_map_document  # noqa: F401  (the map validator)
+from skillweave.robots.navigation import Navigation
+from skillweave.robots.worker import Worker
+
+MAPS_DIR = os.path.join(os.path.dirname(__file__), "maps")
+DEFAULT_MAP = "lab"
+PRODUCT_SIZE = (0.5, 0.4, 0.6)
+
+DEFAULTS = {
+    "product_interval": (90.0, 240.0),
+    "need_interval": (60.0, 240.0),
+    "handover_delay": (3.0, 8.0),
+    "blockage_duration": (5.0, 40.0),
+}
+
+
+def resolve_map(name: str, base_dir: str | None = None) -> str:
+    """A shipped map's file (``lab``) or a path, relative to ``base_dir`` (a scenario's folder)."""
+    if os.sep not in name and "/" not in name and not name.endswith((".yaml", ".yml")):
+        return os.path.join(MAPS_DIR, name + ".yaml")
+    return name if os.path.isabs(name) or base_dir is None else os.path.join(base_dir, name)
+
+
+@dataclass(eq=False)
+class Blockage:
+    """Something standing on a robot's path (a pallet, a person) until ``until``."""
+
+    x: float
+    y: float
+    radius: float
+    until: float
+    robot: str = ""
+
+
+class ProductStation:
+    """A station that finishes a product after a random interval; ``ready`` until it is taken."""
+
+    def __init__(self, world: "World", region, interval, ready: bool):
+        self.world, self.region, self.interval = world, region, tuple(interval)
+        self.rng = world.rng("products/" + region.name)
+        self.ready = False
+        self.body = -1
+        self.made = 0
+        self.next_at = math.inf
+        if ready:
+            self._finish()
+        else:
+            self._schedule()
+
+    def _schedule(self) -> None:
+        self.next_at = self.world.time + self.rng.uniform(*self.interval)
+
+    def _finish(self) -> None:
+        (cx, cy), (w, h) = self.region.scan
+        dx = max(0.0, (w - PRODUCT_SIZE[0]) / 2)
+        dy = max(0.0, (h - PRODUCT_SIZE[1]) / 2)
+        x, y = cx + self.rng.uniform(-dx, dx), cy + self.rng.uniform(-dy, dy)
+        self.body = pb.createMultiBody(0, self.world.product_shape, basePosition=(x, y, PRODUCT_SIZE[2] / 2),
+                                       physicsClientId=self.world.physics)
+        self.ready = True
+        self.made += 1
+        self.next_at = math.inf
+        self.world.emit("product_ready", station=self.region.name)
+
+    def step(self) -> None:
+        if not self.ready and self.world.time >= self.next_at:
+            self._finish()
+
+    def take(self, robot: str):
+        if not self.ready:
+            return None
+        pb.removeBody(self.body, physicsClientId=self.world.physics)
+        self.ready, self.body = False, -1
+        self._schedule()
+        self.world.emit("product_taken", station=self.region.name, robot=robot)
+        return ("product", self.region.name)
+
+
+class SupplyNeed:
+    """The worker of an assembly station needs a supply now and then, and says so by pointing."""
+
+    def __init__(self, world: "World", worker: Worker, interval, supplies, initial: str | None):
+        self.world, self.worker, self.interval, self.supplies = world, worker, tuple(interval), tuple(supplies)
+        self.rng = world.rng("needs/" + worker.region.name)
+        self.need: str | None = None
+        self.next_at = math.inf
+        if initial:
+            self._ask(initial)
+        else:
+            self._schedule()
+
+    def _schedule(self) -> None:
+        self.next_at = self.world.time + self.rng.uniform(*self.interval)
+
+    def _ask(self, supply: str) -> None:
+        self.need, self.next_at = supply, math.inf
+        self.worker.point_at(supply)
+        self.world.emit("need", station=self.worker.region.name, supply=supply)
+
+    def step(self) -> None:
+        if self.need is None and self.world.time >= self.next_at:
+            self._ask(self.supplies[int(self.rng.integers(len(self.supplies)))])
+
+    def deliver(self, supply: str) -> bool:
+        if self.need != supply:
+            return False
+        self.need = None
+        self.worker.point_at(None)
+        self._schedule()
+        self.world.emit("need_met", station=self.worker.region.name, supply=supply)
+        return True
+
+
+class World:
+    """The shared factory of one run. ``step(dt)`` advances it by dt simulated seconds."""
+
+    def __init__(self, map_path: str | None = None, seed: int = 0, config: dict | None = None,
+                 events=None, start: float = 0.0):
+        config = dict(config or {})
+        self.config = config
+        self.seed = int(seed)
+        self.events = events
+        self.time = float(start)
+        self.map = load_map(map_path or resolve_map(config.get("map", DEFAULT_MAP)))
+        self.grid = self.map.grid
+        self.regions = self.map.regions
+        self.physics = pb.connect(pb.DIRECT)
+        weakref.finalize(self, _disconnect, self.physics)
+        self.product_shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[s / 2 for s in PRODUCT_SIZE],
+                                                     physicsClientId=self.physics)
+        faults = dict(config.get("faults", {}))
+        per_robot = faults.pop("robots", {})
+        self.faults = FaultInjector(faults, per_robot, seed=self.seed, emit=self.emit)
+        self.blockage_duration = tuple(config.get("blockage", {}).get("duration", DEFAULTS["blockage_duration"]))
+        self.blockage_radius = float(config.get("blockage", {}).get("radius", 0.4))
+        self.blockages: list[Blockage] = []
+        handover = config.get("handover", {})
+        self.workers = {name: Worker(self, region, self.rng("workers/" + name),
+                                     handover.get("delay", DEFAULTS["handover_delay"]),
+                                     handover.get("absent", 0.0))
+                        for name, region in self.regions.items()}
+        self._indicators = {}
+        for region in self.regions.values():
+            shape = None
+            for supply, pos in region.indicators:
+                shape = shape or pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.08] * 3,
+                                                         physicsClientId=self.physics)
+                self._indicators[(region.name, supply)] = pb.createMultiBody(
+                    0, shape, basePosition=pos, physicsClientId=self.physics)
+        self.supplies = dict(config.get("supplies", {k.lower(): k for k in self.regions if k in ("S1", "S2")}))
+        products = config.get("products")
+        if products is None:
+            products = {name: {} for name, r in self.regions.items() if r.scan is not None}
+        self.stations = {name: ProductStation(self, self.regions[name],
+                                              spec.get("interval", DEFAULTS["product_interval"]),
+                                              bool(spec.get("ready", False)))
+                         for name, spec in products.items()}
+        self.needs = {name: SupplyNeed(self, self.workers[name], spec.get("interval", DEFAULTS["need_interval"]),
+                                       spec.get("supplies", sorted(self.supplies)), spec.get("initial"))
+                      for name, spec in config.get("needs", {}).items()}
+        self._bodies: list = []
+        self._navigation: dict[float, Navigation] = {}
+
+    # --- what components use -----------------------------------------------------------
+
+    def rng(self, name: str) -> np.random.Generator:
+        """A generator of its own for one process or component, fixed by the seed and the name."""
+        return np.random.default_rng([self.seed, zlib.crc32(name.encode())])
+
+    def navigation(self, radius: float) -> Navigation:
+        """The planner for bases of this footprint radius (built once, shared)."""
+        key = round(float(radius), 3)
+        if key not in self._navigation:
+            self._navigation[key] = Navigation(self.map, key)
+        return self._navigation[key]
+
+    def add_body(self, component) -> None:
+        """Register a component whose ``step(dt)`` the world calls every step."""
+        self._bodies.append(component)
+
+    def indicator(self, station: str, supply: str) -> int:
+        return self._indicators[(station, supply)]
+
+    def emit(self, kind: str, **data) -> None:
+        if self.events is not None:
+            self.events.emit(Event(self.time, "world." + kind, "world", "", data))
+
+    def block(self, x: float, y: float, robot: str = "") -> Blockage:
+        """Put something on the floor at (x, y) for a random while."""
+        until = self.time + self.rng("blockages").uniform(*self.blockage_duration)
+        b = Blockage(x, y, self.blockage_radius, until, robot)
+        self.blockages.append(b)
+        self.emit("blocked", robot=robot, x=round(x, 2), y=round(y, 2), until=round(until, 2))
+        return b
+
+    # --- handovers (called by the workers) -------------------------------------------
+
+    def can_supply(self, region: str) -> bool:
+        return region in self.stations or region in self.supplies.values()
+
+    def take(self, region: str, robot: str):
+        """What a worker at ``region`` hands to a robot: a finished product or a supply."""
+        if region in self.stations:
+            return self.stations[region].take(robot)
+        for supply, pickup in self.supplies.items():
+            if pickup == region:
+                self.emit("supply_taken", supply=supply, region=region, robot=robot)
+                return ("supply", supply)
+        return None
+
+    def deliver(self, region: str, cargo, robot: str) -> None:
+        """A worker took ``cargo`` off a robot at ``region``."""
+        self.emit("delivered", region=region, cargo=list(cargo) if cargo else None, robot=robot)
+        if cargo and cargo[0] == "supply" and region in self.needs:
+            self.needs[region].deliver(cargo[1])
+
+    # --- time ---------------------------------------------------------------------------
+
+    def step(self, dt: float) -> None:
+        """Advance every process and every registered component by dt seconds."""
+        self.time += dt
+        for station in self.stations.values():
+            station.step()
+        for need in self.needs.values():
+            need.step()
+        for worker in self.workers.values():
+            worker.step()
+        if self.blockages:
+            self.blockages = [b for b in self.blockages if b.until > self.time]
+        for body in self._bodies:
+            body.step(dt)
+
+    def close(self) -> None:
+        """Release the physics client now rather than when the world is collected."""
+        _disconnect(self.physics)
+
+
+def _disconnect(client: int) -> None:
+    if pb.isConnected(physicsClientId=client):
+        pb.disconnect(physicsClientId=client)
+
+
+# --- the `world:` section of a scenario ---------------------------------------------------
+
+WORLD_KEYS = ("map", "products", "needs", "supplies", "handover", "blockage", "faults")
+
+
+def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
+    """Every problem of a scenario's ``world:`` section; ``path`` is where it sits in ``doc``."""
+    from skillweave.userfiles import Problems, UserFileError, load
+
+    problems = Problems(doc)
+    path = tuple(path)
+    if config is None:
+        config = {}
+    if not isinstance(config, dict):
+        problems.error(path, "expected a mapping with keys " + ", ".join(WORLD_KEYS))
+        return problems.items
+    for key in config:
+        if key not in WORLD_KEYS:
+            problems.error(path + (key,), "unknown key (expected " + ", ".join(WORLD_KEYS) + ")", key=True)
+    regions = None
+    name = config.get("map", DEFAULT_MAP)
+    if not isinstance(name, str) or not name:
+        problems.error(path + ("map",), "expected the name of a shipped map (lab) or a map file path")
+    else:
+        file = resolve_map(name, os.path.dirname(os.path.abspath(doc.file)) if doc else None)
+        try:
+            map_doc = load(file)
+            map_problems = validate_map_document(map_doc)
+        except UserFileError as e:
+            map_problems = e.problems
+        if map_problems:
+            problems.error(path + ("map",), f"map {file} is invalid: {map_problems[0]}")
+        else:
+            regions = map_doc.data["regions"]
+
+    def interval(p, value):
+        if not (isinstance(value, list) and len(value) == 2 and all(_number(v) for v in value)
+                and 0 <= value[0] <= value[1]):
+            problems.error(p, "expected [min, max] seconds with 0 <= min <= max")
+
+    def region(p, value, what="region"):
+        if not isinstance(value, str):
+            problems.error(p, f"expected a {what} name")
+        elif regions is not None and value not in regions:
+            problems.error(p, f"unknown {what} '{value}' (the map has {', '.join(map(str, regions))})")
+
+    def mapping(p, value, keys=None):
+        """The value if it is a mapping (with only ``keys``, unless None); else an error and {}."""
+        if not isinstance(value, dict):
+            problems.error(p, "expected a mapping" + (" with keys " + ", ".join(keys) if keys else ""))
+            return {}
+        for k in value:
+            if keys is not None and k not in keys:
+                problems.error(p + (k,), "unknown key (expected " + ", ".join(keys) + ")", key=True)
+        return value
+
+    supplies = config.get("supplies", {"s1": "S1", "s2": "S2"})
+    for supply, pickup in mapping(path + ("supplies",), supplies).items():
+        region(path + ("supplies", supply), pickup)
+    for station, spec in mapping(path + ("products",), config.get("products", {})).items():
+        p = path + ("products", station)
+        region(p, station, "station")
+        spec = mapping(p, spec if spec is not None else {}, ("interval", "ready"))
+        if "interval" in spec:
+            interval(p + ("interval",), spec["interval"])
+        if "ready" in spec and not isinstance(spec["ready"], bool):
+            problems.error(p + ("ready",), "expected true or false")
+        if regions is not None and station in regions and "scan" not in (regions[station] or {}):
+            problems.error(p, f"station '{station}' has no scan area in the map")
+    for station, spec in mapping(path + ("needs",), config.get("needs", {})).items():
+        p = path + ("needs", station)
+        region(p, station, "station")
+        spec = mapping(p, spec if spec is not None else {}, ("interval", "supplies", "initial"))
+        if "interval" in spec:
+            interval(p + ("interval",), spec["interval"])
+        known = set(supplies) if isinstance(supplies, dict) else set()
+        asked = spec.get("supplies", sorted(known))
+        if not (isinstance(asked, list) and asked and all(isinstance(s, str) for s in asked)):
+            problems.error(p + ("supplies",), "expected a non-empty list of supply names")
+        else:
+            for i, s in enumerate(asked):
+                if s not in known:
+                    problems.error(p + ("supplies", i), f"unknown supply '{s}' (known: {', '.join(sorted(known))})")
+        if "initial" in spec and spec["initial"] not in (asked if isinstance(asked, list) else []):
+            problems.error(p + ("initial",), "expected one of the station's supplies")
+        if regions is not None and station in regions:
+            indicated = set((regions[station] or {}).get("indicators", {}))
+            if not (isinstance(regions[station], dict) and "worker" in regions[station]):
+                problems.error(p, f"station '{station}' has no worker position in the map")
+            for s in asked if isinstance(asked, list) else []:
+                if isinstance(s, str) and s not in indicated:
+                    problems.error(p + ("supplies",), f"station '{station}' has no indicator for '{s}' in the map")
+    handover = mapping(path + ("handover",), config.get("handover", {}), ("delay", "absent"))
+    if "delay" in handover:
+        interval(path + ("handover", "delay"), handover["delay"])
+    if "absent" in handover and not (_number(handover["absent"]) and 0 <= handover["absent"] <= 1):
+        problems.error(path + ("handover", "absent"), "expected a probability between 0 and 1")
+    blockage = mapping(path + ("blockage",), config.get("blockage", {}), ("duration", "radius"))
+    if "duration" in blockage:
+        interval(path + ("blockage", "duration"), blockage["duration"])
+    if "radius" in blockage and not (_number(blockage["radius"]) and blockage["radius"] > 0):
+        problems.error(path + ("blockage", "radius"), "expected a positive number of metres")
+    faults = mapping(path + ("faults",), config.get("faults", {}), FAULT_KINDS + ("robots",))
+    for kind in FAULT_KINDS:
+        if kind in faults and not (_number(faults[kind]) and 0 <= faults[kind] <= 1):
+            problems.error(path + ("faults", kind), "expected a probability between 0 and 1")
+    for robot, rates in mapping(path + ("faults", "robots"), faults.get("robots", {})).items():
+        for kind, rate in mapping(path + ("faults", "robots", robot), rates, FAULT_KINDS).items():
+            if kind in FAULT_KINDS and not (_number(rate) and 0 <= rate <= 1):
+                problems.error(path + ("faults", "robots", robot, kind), "expected a probability between 0 and 1")
+    return problems.items
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
