@@ -1,0 +1,347 @@
+"""Each robot's task layer, and the team that wires the robots together for the shell.
+
+An `Agent` is a replicated state machine over its team's ordered messages: every
+agent applies the same *reports* (a robot's own labels after a skill outcome, the
+shared variables it observed, the end of its option) and the same *bids* in the same
+total order (the transport's), so all agents hold the same progress, the same team
+knowledge, the same learned values and award the same auctions, without a leader.
+
+- A report that changes progress, or ends an option, starts a new auction (a new
+  *epoch*); every agent bids in the rounds in which it holds no option yet.
+- When the auction is complete, each agent starts its award in its policy executor;
+  it keeps its running option when the award is the same option, and stops it when
+  the new allocation took it away. Robots never wait for each other to finish.
+- An option that fails (the top rung of the recovery ladder) is reported; its robot
+  penalizes that option in its later bids, so another robot may take over.
+- When a task iteration completes, every agent resets the shared variables that
+  reset per iteration to their initial values.
+
+Before any of it, the team checks that the task is feasible (`feasibility.check`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+from skillweave.clock import Clock
+from skillweave.coordinator import feasibility
+from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode
+from skillweave.coordinator.automata import Monitor
+from skillweave.coordinator.knowledge import Profile, derived, merge
+from skillweave.coordinator.task_model import Candidate, TaskModel, ValueTable
+from skillweave.coordinator.transport import Bus, Endpoint, Message
+from skillweave.events import Event, EventBus
+from skillweave.policy.executor import PolicyExecutor
+
+TOPIC = "team"
+PROFILE = "profile"
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Task-layer settings (a scenario's ``settings.coordination`` section)."""
+
+    typical_duration: float = 30.0    # s per component move, for the initial values
+    learning_rate: float = 0.3        # of the temporal-difference update
+    failure_penalty: float = 120.0    # s added to an option's value per failure
+    retry: float = 0.5                # s before a message is re-sent
+    retries: int = 8                  # of a request before giving up
+    executor_retries: int = 2         # retries of a failed action in the executor
+
+    @staticmethod
+    def of(value: "Settings | Mapping | None") -> "Settings":
+        if isinstance(value, Settings):
+            return value
+        return Settings(**dict(value or {}))
+
+
+class Agent:
+    """One robot's task layer. Call `tick` every simulation step."""
+
+    def __init__(self, name: str, robot_model, resources: Mapping[str, Any], task,
+                 transport: Bus, clock: Clock, events: EventBus, library, cache=None,
+                 settings: "Settings | Mapping | None" = None, initial: Mapping | None = None,
+                 rng=None):
+        self.name, self.clock, self.events, self.bus = name, clock, events, transport
+        self.settings = s = Settings.of(settings)
+        self.mdp = robot_model.mdp.compile(resources, initial)
+        self.automaton = task.automaton()
+        self.monitor = Monitor(self.automaton)
+        self.values = ValueTable(self.automaton, s.typical_duration, s.learning_rate)
+        self.model = TaskModel(name, self.automaton, self.mdp, self.values, cache,
+                               penalty=s.failure_penalty)
+        self.executor = PolicyExecutor(self.mdp, library, resources, clock, events, name,
+                                       retries=s.executor_retries, rng=rng, cache=cache)
+        self.executor.on_state(self._on_state)
+        self.profile = self.model.profile
+        self.endpoint: Endpoint | None = None
+        self.team: tuple[str, ...] = ()
+        self.profiles: dict[str, Profile] = {name: self.profile}
+        self.vocabularies: dict[str, frozenset] = {}
+        self.knowledge: dict[str, str] = dict(self.profile.initial)
+        self.labels: dict[str, frozenset] = {}
+        self.epoch = 0
+        self.auction: Auction | None = None
+        self.running: Candidate | None = None
+        self._offered: dict[int, Candidate | None] = {}
+        self._started_at = 0.0
+        self._started_progress = None
+        self._started_iteration = 0
+        self._backlog: list[Message] = []
+        self._report: dict | None = None
+        self._shared = {v: self.mdp.state(self.executor.state)[v] for v in self.profile.table}
+        self._own_labels = self.mdp.labels(self.executor.state)
+        self._private_sent: list[str] = []
+        self._stopping = False
+
+    # -- wiring ---------------------------------------------------------------
+
+    @property
+    def vocabulary(self) -> frozenset:
+        """The propositions this robot can make true in some state of its model."""
+        return frozenset(p for p, on in zip(self.mdp.propositions, self.mdp.label_matrix.any(axis=0))
+                         if on)
+
+    def join(self, team: Sequence[str]) -> None:
+        """Connect to the team's bus; called by `Team`."""
+        self.team = tuple(sorted(team))
+        self.endpoint = Endpoint(self.name, self.team, self.bus, self.clock,
+                                 retry=self.settings.retry, retries=self.settings.retries)
+        self.endpoint.subscribe(TOPIC, self._deliver)
+        self.endpoint.serve(PROFILE, lambda body, sender: {
+            "profile": self.profile.to_body(), "vocabulary": sorted(self.vocabulary)})
+
+    def start(self) -> None:
+        """Ask every peer for its knowledge profile and report the initial labels."""
+        for peer in self.endpoint.peers:
+            self._ask_profile(peer)
+        self._private_sent = sorted(self.model.private(self.executor.state))
+        self._report = {"labels": self._private_sent, "observed": {}}
+        self._flush_report()
+
+    def _ask_profile(self, peer: str) -> None:
+        def got(body, peer=peer):
+            if body is None:  # no answer after the retries: keep asking
+                self._ask_profile(peer)
+                return
+            self.profiles[peer] = Profile.from_body(body["profile"])
+            self.vocabularies[peer] = frozenset(body["vocabulary"])
+            if self.ready:
+                self.model.team = merge(self.profiles[r] for r in self.team)
+                for v, x in self.model.team.initial.items():
+                    self.knowledge.setdefault(v, x)
+                self._drain()
+        self.endpoint.request(peer, PROFILE, {}, got)
+
+    @property
+    def ready(self) -> bool:
+        return len(self.profiles) == len(self.team)
+
+    # -- the tick -------------------------------------------------------------
+
+    def tick(self) -> None:
+        """Handle messages, tick the executor, send what is due. Cheap when idle."""
+        ep = self.endpoint
+        ep.poll()
+        self.executor.tick()
+        if self._report is not None:
+            self._flush_report()
+        ep.flush()
+
+    @property
+    def progress(self):
+        return self.monitor.state
+
+    # -- own execution --------------------------------------------------------
+
+    def _on_state(self, state: int) -> None:
+        labels = self.mdp.labels(state)
+        assignment = self.mdp.state(state)
+        observed = {v: assignment[v] for v in self._shared if assignment[v] != self._shared[v]}
+        for v, x in observed.items():
+            self._shared[v] = x
+            self._emit("knowledge.observed", variable=v, value=x)
+        if labels != self._own_labels:
+            self._own_labels = labels
+            self._emit("labels.changed", labels=sorted(labels))
+        private = sorted(self.model.private(state))
+        if observed or private != self._private_sent:
+            report = self._report or {"observed": {}}
+            report["labels"] = self._private_sent = private
+            report["observed"] = {**report["observed"], **observed}
+            self._report = report
+
+    def _on_done(self, result) -> None:
+        cand, self.running = self.running, None
+        if cand is None:
+            return
+        duration = self.clock.now() - self._started_at
+        self._emit("option.finished", option=cand.name, status=result.status, duration=duration)
+        if result.status == "stopped" and self._stopping:
+            return
+        if result.status in ("failed", "violated"):
+            self._emit("option.failed", option=cand.name, reason=result.reason or result.status)
+            self.model.penalize(cand, self._started_progress)
+        report = self._report or {"observed": {}}
+        report["ended"] = {"option": cand.name, "status": result.status, "duration": duration,
+                           "from": encode(self._started_progress),
+                           "iteration": self._started_iteration}
+        self._report = report
+
+    def _flush_report(self) -> None:
+        report, self._report = self._report, None
+        self.endpoint.publish(TOPIC, {"type": "report", **report})
+
+    # -- the replicated state machine ----------------------------------------
+
+    def _deliver(self, m: Message) -> None:
+        self._backlog.append(m)
+        if self.ready:
+            self._drain()
+
+    def _drain(self) -> None:
+        while self._backlog:
+            m = self._backlog.pop(0)
+            if m.body["type"] == "report":
+                self._apply_report(m.sender, m.body)
+            elif m.body["type"] == "bid":
+                self._apply_bid(m.body)
+
+    def _apply_report(self, robot: str, body: dict) -> None:
+        first = robot not in self.labels
+        if "labels" in body:
+            self.labels[robot] = frozenset(body["labels"])
+        observed = body.get("observed", {})
+        self.knowledge.update(observed)
+        self._observe(observed)
+        moved = False
+        if len(self.labels) == len(self.team) and ("labels" in body or observed):
+            moved = self._step()
+        if "ended" in body:
+            e = body["ended"]
+            completed = self.monitor.iterations > e["iteration"]
+            self.values.update(decode(e["from"]), e["duration"], self.monitor.state, completed)
+        started = first and len(self.labels) == len(self.team)
+        if started or (len(self.labels) == len(self.team) and (moved or "ended" in body)):
+            self._new_auction()
+
+    def _step(self) -> bool:
+        """Feed the team's letter to the monitor; True if progress changed."""
+        letter = frozenset().union(*self.labels.values()) | derived(self.model.team, self.knowledge)
+        before, iterations = self.monitor.state, self.monitor.iterations
+        after = self.monitor.step(letter)
+        if after != before:
+            self.model.forgive(before, after)
+            self._emit("progress.changed", **{"from": self.automaton.state_name(before),
+                                              "to": self.automaton.state_name(after),
+                                              "letter": sorted(letter),
+                                              "iteration": self.monitor.iterations})
+        if self.monitor.iterations > iterations:
+            self._emit("iteration.completed", iteration=self.monitor.iterations)
+            reset = {v: self.model.team.initial[v] for v in self.model.team.reset}
+            self.knowledge.update(reset)
+            self._observe(reset)
+        return after != before
+
+    def _observe(self, values: Mapping[str, str]) -> None:
+        mine = {v: x for v, x in values.items() if v in self._shared}
+        if not mine:
+            return
+        self._shared.update(mine)
+        current = self.mdp.state(self.executor.state)
+        if any(current[v] != x for v, x in mine.items()):
+            self.executor.observe(mine)
+
+    def _new_auction(self) -> None:
+        self.epoch += 1
+        self._offered = {}
+        context = Context(self.monitor.state, dict(self.labels), dict(self.knowledge))
+        self.auction = Auction(self.epoch, self.team, context)
+        self._bid()
+
+    def _bid(self) -> None:
+        a = self.auction
+        if self.name not in a.bidders:
+            return
+        ctx = a.context
+        start = self.executor.state
+        mine = {v: x for v, x in ctx.knowledge.items() if v in self._shared}
+        if any(self.mdp.state(start)[v] != x for v, x in mine.items()):
+            start = self.mdp.with_values(start, mine)
+        bid, cand = self.model.bid(ctx, a.round, start)
+        self._offered[a.round] = cand
+        if cand is not None:
+            self._emit("auction.bid", round=a.round, option=bid.option, transition=bid.transition,
+                       expected_duration=bid.expected_duration, value=bid.value)
+        self.endpoint.publish(TOPIC, {"type": "bid", "epoch": a.epoch, **bid.to_body()})
+
+    def _apply_bid(self, body: dict) -> None:
+        a = self.auction
+        if a is None or body["epoch"] != a.epoch:
+            return
+        winner = a.offer(Bid.from_body(body))
+        if winner is not None:
+            self._emit("auction.award", round=winner.round, winner=winner.robot,
+                       option=winner.option, transition=winner.transition, value=winner.value)
+        if a.done:
+            self._take(a)
+        elif winner is not None:
+            self._bid()
+
+    def _take(self, a: Auction) -> None:
+        """Follow the allocation: keep, replace or stop the running option."""
+        award = a.awards.get(self.name)
+        cand = self._offered.get(award.round) if award else None
+        run = self.running
+        if run is not None and cand is not None and run.option.goal == cand.option.goal \
+                and run.option.constraint == cand.option.constraint:
+            return
+        if run is not None:
+            self._stopping = True
+            self.executor.stop()
+            if self.running is run:      # the executor did not report the stop
+                self._on_done(_Stopped())
+            self._stopping = False
+        if cand is None:
+            return
+        self.running = cand
+        self._started_at = self.clock.now()
+        self._started_progress = self.monitor.state
+        self._started_iteration = self.monitor.iterations
+        self._emit("option.started", option=cand.name, transition=cand.transition)
+        self.executor.start(cand.option, self._on_done)
+
+    def _emit(self, kind: str, **data) -> None:
+        self.events.emit(Event(self.clock.now(), kind, self.name, "", data))
+
+
+@dataclass(frozen=True)
+class _Stopped:
+    status: str = "stopped"
+    reason: str = "taken away by a new allocation"
+    state: int = -1
+
+
+class Team:
+    """The agents of one run on one bus: checks feasibility, starts and ticks them."""
+
+    def __init__(self, agents: Sequence[Agent], transport: Bus):
+        names = [a.name for a in agents]
+        if len(set(names)) != len(names):
+            raise ValueError(f"robot names must be unique: {names}")
+        self.agents = list(agents)
+        self.transport = transport
+        for a in self.agents:
+            a.join(names)
+
+    def start(self) -> None:
+        """Raise `feasibility.TaskInfeasible` before anything runs; else start every agent."""
+        producible = frozenset().union(*(a.vocabulary for a in self.agents))
+        feasibility.check(self.agents[0].automaton, producible)
+        for a in self.agents:
+            a.start()
+
+    def tick(self) -> None:
+        for a in self.agents:
+            a.tick()

@@ -1,0 +1,95 @@
+"""Which of a robot's propositions are team knowledge, and what each value makes true.
+
+A proposition such as ``A1_ready`` is a function of a shared variable (``status_A1``):
+once any robot observed the station, it holds for the whole team, whoever carries
+the variable in its model. Every agent therefore splits its labels into *private*
+ones (its own state: ``at_A1``, carrying) that it reports itself, and *knowledge*
+ones that every agent derives from the shared variables it holds in common with the
+team. A robot's `Profile` says, per shared variable and value, which propositions
+hold; the agents exchange profiles when the team starts, so that every agent
+derives the same letter from the same knowledge.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Profile:
+    """``table[var][value]``: the propositions true when ``var`` has ``value``."""
+
+    table: Mapping[str, Mapping[str, frozenset]]
+    initial: Mapping[str, str]      # initial value of each shared variable
+    reset: frozenset                # variables restored when a task iteration completes
+
+    @property
+    def propositions(self) -> frozenset:
+        return frozenset(p for values in self.table.values() for ps in values.values() for p in ps)
+
+    def to_body(self) -> dict:
+        return {"table": {v: {x: sorted(ps) for x, ps in vals.items()} for v, vals in self.table.items()},
+                "initial": dict(self.initial), "reset": sorted(self.reset)}
+
+    @staticmethod
+    def from_body(body: Mapping) -> "Profile":
+        return Profile({v: {x: frozenset(ps) for x, ps in vals.items()} for v, vals in body["table"].items()},
+                       dict(body["initial"]), frozenset(body["reset"]))
+
+
+def profile(mdp) -> Profile:
+    """The knowledge profile of a compiled skill MDP.
+
+    A proposition belongs to variable v when its truth is a function of v alone and
+    not constant; found from the label matrix grouped by v's value.
+    """
+    labels = np.asarray(mdp.label_matrix, dtype=bool)
+    states = mdp.states
+    table: dict[str, dict[str, frozenset]] = {}
+    for var in mdp.shared_variables:
+        domain = mdp.variables[var].domain
+        codes = np.fromiter((domain.index(s[var]) for s in states), dtype=np.int64, count=len(states))
+        function = np.ones(labels.shape[1], dtype=bool)
+        truth = {}
+        for k, value in enumerate(domain):
+            rows = labels[codes == k]
+            if not rows.shape[0]:
+                continue
+            every, some = rows.all(axis=0), rows.any(axis=0)
+            function &= every == some
+            truth[value] = every
+        if not truth:
+            continue
+        stacked = np.array(list(truth.values()))
+        varies = stacked.any(axis=0) & ~stacked.all(axis=0)
+        mine = function & varies
+        table[var] = {value: frozenset(p for p, on in zip(mdp.propositions, t & mine) if on)
+                      for value, t in truth.items()}
+    initial = {v: mdp.variables[v].initial for v in mdp.shared_variables}
+    return Profile(table, initial, frozenset(mdp.iteration_reset()))
+
+
+def merge(profiles) -> Profile:
+    """One team profile from the robots' profiles (the first one naming a variable wins)."""
+    table: dict = {}
+    initial: dict = {}
+    reset: set = set()
+    for p in profiles:
+        for var, values in p.table.items():
+            table.setdefault(var, values)
+            initial.setdefault(var, p.initial[var])
+        reset |= p.reset
+    return Profile(table, initial, frozenset(reset))
+
+
+def derived(profile: Profile, knowledge: Mapping[str, str], only=None) -> frozenset:
+    """The propositions that the knowledge makes true (of the variables in ``only``)."""
+    out: set = set()
+    for var, value in knowledge.items():
+        if only is not None and var not in only:
+            continue
+        out |= profile.table.get(var, {}).get(value, frozenset())
+    return frozenset(out)

@@ -1,0 +1,252 @@
+"""One robot's share of the task model (paper section 6.1): its options and their values.
+
+The task model is a Semi-MDP over the task automaton's progress states. For progress
+q = (q_1..q_k) and each move (i, g, q_i') of one component, this robot's option is the
+policy of its own skill MDP that reaches a state satisfying g while every component
+keeps its self-loop guard (planned by the policy layer). Guards are first evaluated
+partially against the rest of the team: a proposition true for another robot (or
+through team knowledge this robot does not model) is true, one this robot cannot
+make true is false, the rest is left to the planner. A component none of whose
+propositions this robot has is skipped outright, so no robot plans the whole team's
+model. The option's absorbing outcomes, mapped through the automaton, give its
+distribution over next progress states; its bid value is its expected duration plus
+the expected `ValueTable` value of those states.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from skillweave.coordinator import guards as G
+from skillweave.coordinator.auction import Bid, Context, no_bid
+from skillweave.coordinator.knowledge import Profile, derived, profile
+from skillweave.policy.planner import Option, plan
+
+MEMO_LIMIT = 20_000  # planned options kept per robot before the memo is cleared
+VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many extra moves
+
+
+class ValueTable:
+    """V(q): the expected time to finish the current task iteration from progress q.
+
+    Starts from the automaton's count of component moves to acceptance times a
+    typical option duration; learned online by temporal differences from observed
+    option durations (every agent applies the same updates in the same order).
+    """
+
+    def __init__(self, automaton, typical: float = 30.0, rate: float = 0.3):
+        self.automaton, self.typical, self.rate = automaton, float(typical), float(rate)
+        self.learned: dict = {}
+        self._moves: dict = {}
+
+    def prior(self, q) -> float:
+        total = 0.0
+        for i, s in enumerate(q):
+            m = self._moves.get((i, s))
+            if m is None:
+                m = self._moves[(i, s)] = float(self.automaton.components[i].moves_to_accept(s))
+            total += m
+        return total * self.typical
+
+    def __call__(self, q) -> float:
+        v = self.learned.get(q)
+        return self.prior(q) if v is None else v
+
+    def update(self, q, duration: float, q_next, completed: bool) -> float:
+        """TD(0) towards ``duration + V(q_next)`` (just ``duration`` if an iteration ended)."""
+        target = float(duration) + (0.0 if completed else self(q_next))
+        v = self(q)
+        self.learned[q] = v + self.rate * (target - v)
+        return self.learned[q]
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A planned option of this robot for one component move, valued."""
+
+    option: Option
+    component: int
+    target: Any            # the component's state after the move
+    name: str              # readable: "reach <goal guard>"
+    transition: str        # readable: "<pattern>: <from> -> <to>"
+    value: float
+    outcomes: tuple        # (probability, progress) pairs
+    end: int               # the most likely absorbing MDP state
+    next_progress: Any
+
+
+def partial(dnf: tuple, others: frozenset, mine: frozenset) -> tuple:
+    """``dnf`` with others' true propositions set true and foreign ones set false."""
+    out = []
+    for cube in dnf:
+        kept = []
+        for p, v in cube:
+            if p in others:
+                if not v:
+                    break
+            elif p in mine:
+                kept.append((p, v))
+            elif v:
+                break
+        else:
+            if not kept:
+                return G.TRUE_DNF
+            out.append(tuple(kept))
+    return G.simplify(out) if len(out) > 1 else tuple(out)
+
+
+class TaskModel:
+    """The options of one robot, for any progress state and team context."""
+
+    def __init__(self, robot: str, automaton, mdp, values: ValueTable, cache=None,
+                 team: Profile | None = None, penalty: float = 120.0):
+        self.robot, self.automaton, self.mdp, self.values = robot, automaton, mdp, values
+        self.cache = cache
+        self.profile = profile(mdp)
+        self.team = team or self.profile
+        self.penalty = float(penalty)
+        self.penalties: dict[tuple, float] = {}       # (component, from, to) -> seconds
+        self.vocabulary = frozenset(mdp.propositions)
+        self.knowledge_props = self.profile.propositions
+        self.relevant = tuple(i for i, c in enumerate(automaton.components)
+                              if c.props & self.vocabulary)
+        self._relevant_props = frozenset().union(
+            *(automaton.components[i].props for i in self.relevant))
+        self._loops: dict = {}
+        self._partials: dict = {}
+        self._memo: dict = {}
+
+    # -- labels ---------------------------------------------------------------
+
+    def private(self, state: int) -> frozenset:
+        """This robot's own labels in an MDP state, without the knowledge ones."""
+        return self.mdp.labels(state) - self.knowledge_props
+
+    def others_true(self, context: Context) -> frozenset:
+        """What the rest of the team makes true, as far as this robot's components care."""
+        out = set()
+        for robot, labels in context.labels.items():
+            if robot != self.robot:
+                out |= labels
+        foreign = {v: x for v, x in context.knowledge.items() if v not in self.profile.table}
+        out |= derived(self.team, foreign)
+        return frozenset(out) & self._relevant_props
+
+    # -- options --------------------------------------------------------------
+
+    def candidates(self, context: Context, start: int) -> list[Candidate]:
+        """Every option of this robot from MDP state ``start`` in ``context``, best first."""
+        q = context.progress
+        others = self.others_true(context)
+        loops = {j: self._partial_loop(j, q[j], others) for j in self.relevant}
+        now = context.base if context.base is not None else q
+        if now != q:  # a later round: keep what the present progress forbids too
+            kept = [self._partial_loop(j, now[j], others) for j in self.relevant if now[j] != q[j]]
+        else:
+            kept = []
+        if any(d == G.FALSE_DNF for d in list(loops.values()) + kept):
+            return []
+        constraint = tuple(dict.fromkeys(d for d in list(loops.values()) + kept if d != G.TRUE_DNF))
+        out = []
+        for i in self.relevant:
+            comp = self.automaton.components[i]
+            s = q[i]
+            for g, t in comp.edges(s):
+                if t == s:
+                    continue
+                goal_i = self._partial(g, others)
+                if goal_i == G.FALSE_DNF or goal_i == G.TRUE_DNF:
+                    continue
+                goal = (goal_i,) + tuple(d for j, d in loops.items() if j != i and d != G.TRUE_DNF)
+                option = self._plan(start, goal, constraint)
+                if option is None or option.expected_duration <= 0.0:
+                    continue
+                out.append(self._value(option, context, others, i, s, t, goal_i))
+        out.sort(key=lambda c: (c.value, c.name))
+        return out
+
+    def bid(self, context: Context, round: int, start: int) -> tuple[Bid, Candidate | None]:
+        """This robot's bid in one round: its best candidate, or no bid."""
+        best = next(iter(self.candidates(context, start)), None)
+        if best is None:
+            return no_bid(self.robot, round), None
+        end_state = self.mdp.state(best.end)
+        knowledge = {v: end_state[v] for v in self.profile.table
+                     if end_state[v] != context.knowledge.get(v)}
+        return Bid(self.robot, round, best.value, best.name, best.transition,
+                   best.option.expected_duration, best.outcomes, best.next_progress,
+                   tuple(sorted(self.private(best.end))), knowledge), best
+
+    def penalize(self, candidate: Candidate, q) -> None:
+        """Make this option less attractive after it failed (cleared once it succeeds)."""
+        key = (candidate.component, q[candidate.component], candidate.target)
+        self.penalties[key] = self.penalties.get(key, 0.0) + self.penalty
+
+    def forgive(self, q_before, q_after) -> None:
+        """A component moved: the failures on its old moves no longer count."""
+        for i, (a, b) in enumerate(zip(q_before, q_after)):
+            if a != b:
+                for key in [k for k in self.penalties if k[0] == i and k[1] == a]:
+                    del self.penalties[key]
+
+    # -- internals ------------------------------------------------------------
+
+    def _partial(self, dnf, others) -> tuple:
+        key = (dnf, others & G.props(dnf)) if len(self._partials) < MEMO_LIMIT else None
+        got = self._partials.get(key) if key else None
+        if got is None:
+            got = partial(dnf, others, self.vocabulary)
+            if key:
+                self._partials[key] = got
+        return got
+
+    def _partial_loop(self, j: int, s, others) -> tuple:
+        loop = self._loops.get((j, s))
+        if loop is None:
+            edges = self.automaton.components[j].edges(s)
+            loop = self._loops[(j, s)] = next((g for g, t in edges if t == s), G.FALSE_DNF)
+        return self._partial(loop, others)
+
+    def _plan(self, start: int, goal: tuple, constraint: tuple) -> Option | None:
+        key = (start, goal, constraint)
+        if key in self._memo:
+            return self._memo[key]
+        if len(self._memo) >= MEMO_LIMIT:
+            self._memo.clear()
+        option = self._memo[key] = plan(self.mdp, start, goal, constraint, self.cache)
+        return option
+
+    def _value(self, option: Option, context: Context, others, i, s, t, goal_i) -> Candidate:
+        q = context.progress
+        comps = self.automaton.components
+        by_progress: dict = {}
+        best_p, end = -1.0, option.start
+        for p, state in option.outcomes:
+            letter = self.mdp.labels(state) | others
+            nq = list(q)
+            for j in self.relevant:
+                nxt = comps[j].successors(q[j], letter)
+                nq[j] = nxt[0] if nxt else None
+            key = tuple(nq)
+            by_progress[key] = by_progress.get(key, 0.0) + p
+            if p > best_p + 1e-12:
+                best_p, end = p, state
+        total = sum(by_progress.values()) or 1.0
+        outcomes = tuple(sorted(((p / total, nq) for nq, p in by_progress.items()),
+                                key=lambda x: -x[0]))
+        expected = sum(p * (self.values(nq) if None not in nq else self._violation(q))
+                       for p, nq in outcomes)
+        value = option.expected_duration + expected + self.penalties.get((i, s, t), 0.0)
+        letter = self.mdp.labels(end) | others
+        nq = list(q)
+        for j in self.relevant:
+            nxt = comps[j].successors(q[j], letter)
+            nq[j] = nxt[0] if nxt else q[j]
+        transition = f"{self.automaton.labels[i]}: {comps[i].state_name(s)} -> {comps[i].state_name(t)}"
+        return Candidate(option, i, t, "reach " + G.show(goal_i), transition, value, outcomes,
+                         end, tuple(nq))
+
+    def _violation(self, q) -> float:
+        """The value of an outcome that breaks the task: far worse than any progress."""
+        return self.values(q) + VIOLATION_MOVES * self.values.typical
