@@ -327,7 +327,7 @@ class _Compiler:
                 raise KeyError(f"{value!r} is not in the domain of {name!r}")
         self.init_idx = np.array([v.domain.index(initial.get(v.name, v.initial)) for v in self.vars],
                                  dtype=np.int64)
-        self.tables: dict[str, tuple[list[int], np.ndarray]] = {}
+        self.tables: dict = {}  # expression text or Duration -> (variables, table)
 
     # -- tables of expressions and durations over the variables they mention ----
 
@@ -345,6 +345,11 @@ class _Compiler:
         return self.tables[text]
 
     def duration_table(self, d: Duration) -> tuple[list[int], np.ndarray]:
+        if d not in self.tables:
+            self.tables[d] = self._duration_table(d)
+        return self.tables[d]
+
+    def _duration_table(self, d: Duration) -> tuple[list[int], np.ndarray]:
         if d.function is None:
             return [], np.array(max(float(d.value), MIN_DURATION))
         role, method = d.function.split(".", 1)

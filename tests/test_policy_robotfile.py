@@ -1,0 +1,204 @@
+"""Robot files: families expand, models compile, and every mistake is one located line."""
+
+import math
+import textwrap
+
+import pytest
+
+from skillweave.policy.robotfile import load_robot, validate_document
+from skillweave.userfiles import UserFileError, loads
+
+BEHAVIORS = {
+    "t_go": """
+        behavior:
+          name: t_go
+          parameters:
+            region: {type: str}
+          outcomes: [arrived, failed]
+          initial: wait
+          states:
+            wait: {type: utility.wait, parameters: {duration: 1.0}, transitions: {done: arrived}}
+    """,
+    "t_check": """
+        behavior:
+          name: t_check
+          parameters:
+            station: {type: str}
+          outcomes: [ready, busy, failed]
+          initial: wait
+          states:
+            wait: {type: utility.wait, parameters: {duration: 1.0}, transitions: {done: ready}}
+    """,
+}
+
+ROBOT = """
+robot:
+  kind: tiago_base
+  variables:
+    loc: {domain: [home, A1, A2], initial: home}
+    status_{s}: {for: {s: [A1, A2]}, domain: [u, b, r], initial: u, shared: true, reset: iteration}
+  labels:
+    at_{r}: {for: {r: loc}, when: "loc == '{r}'"}
+    "{s}_ready": {for: {s: [A1, A2]}, when: "status_{s} == 'r'"}
+  skills:
+    navigate:
+      behavior: t_go
+      actions:
+        goto_{target}:
+          for: {target: loc}
+          params: {region: "{target}"}
+          precondition: "loc != '{target}'"
+          duration: 12
+          effects:
+            - {p: 0.9, outcome: arrived, set: {loc: "{target}"}}
+            - {p: 0.1, outcome: failed}
+    check:
+      behavior: t_check
+      actions:
+        check_{s}:
+          for: {s: [A1, A2]}
+          params: {station: "{s}"}
+          precondition: "loc == '{s}' and status_{s} == 'u'"
+          duration: 5
+          effects:
+            - {p: 0.3, outcome: ready, set: {"status_{s}": r}}
+            - {p: 0.7, outcome: busy, set: {"status_{s}": b}}
+"""
+
+
+@pytest.fixture
+def dirs(tmp_path):
+    folder = tmp_path / "behaviors"
+    folder.mkdir()
+    for name, text in BEHAVIORS.items():
+        (folder / f"{name}.yaml").write_text(textwrap.dedent(text))
+    return [str(folder)]
+
+
+def problems(text, dirs):
+    return [str(p) for p in validate_document(loads(text, "robot.yaml"), behavior_dirs=dirs)]
+
+
+def test_valid_file_expands_families_and_compiles(tmp_path, dirs):
+    path = tmp_path / "robot.yaml"
+    path.write_text(ROBOT)
+    robot = load_robot(path, behavior_dirs=dirs)
+    assert robot.kind == "tiago_base"
+    assert [s.name for s in robot.skills] == ["navigate", "check"]
+    assert robot.skills[0].actions == ("goto_home", "goto_A1", "goto_A2")
+    mdp = robot.mdp.compile()
+    assert mdp.n_states == 3 * 3 * 3
+    assert mdp.shared_variables == ("status_A1", "status_A2")
+    assert mdp.iteration_reset() == {"status_A1": "u", "status_A2": "u"}
+    s = mdp.index({"loc": "A1", "status_A1": "r", "status_A2": "u"})
+    assert mdp.labels(s) == {"at_A1", "A1_ready"}
+    check = mdp.action_index("check_A1")
+    assert check not in mdp.enabled(s)  # status already known
+    u = mdp.with_values(s, {"status_A1": "u"})
+    assert check in mdp.enabled(u)
+    assert mdp.successor(u, check, "busy") == mdp.with_values(u, {"status_A1": "b"})
+    assert mdp.successor(u, check, "failed") is None
+    assert mdp.duration(u, check) == 5
+    assert mdp.actions[check].parameters == {"station": "A1"}
+
+
+def test_robot_files_of_the_package_are_valid():
+    from pathlib import Path
+
+    import skillweave.robots as robots_pkg
+
+    folder = Path(robots_pkg.__file__).parent
+    for path in sorted(folder.glob("*.yaml")):
+        found = [str(p) for p in validate_document(loads(path.read_text(), str(path)))
+                 if "robots.component_classes is missing" not in p.message
+                 and "unknown behaviour" not in p.message]
+        assert found == [], found
+
+
+def test_all_mistakes_reported_with_lines(dirs):
+    text = ROBOT.replace("initial: home", "initial: office") \
+        .replace("when: \"status_{s} == 'r'\"", "when: \"state_{s} == 'r'\"") \
+        .replace("- {p: 0.1, outcome: failed}", "- {p: 0.2, outcome: failed}") \
+        .replace('set: {"status_{s}": b}', 'set: {"status_{s}": x}') \
+        .replace("behavior: t_check", "behavior: t_inspect") \
+        .replace("duration: 12", "duration: -3")
+    found = problems(text, dirs)
+    assert found == [
+        "robot.yaml:5:44: robot.variables.loc.initial: initial value 'office' is not in the domain "
+        "['home', 'A1', 'A2']",
+        "robot.yaml:9:45: robot.labels.{s}_ready.when: label A1_ready: unknown variable 'state_A1'",
+        "robot.yaml:9:45: robot.labels.{s}_ready.when: label A2_ready: unknown variable 'state_A2'",
+        "robot.yaml:18:21: robot.skills.navigate.actions.goto_{target}.duration: "
+        "a duration must be a positive number of seconds",
+        "robot.yaml:20:13: robot.skills.navigate.actions.goto_{target}.effects: "
+        "effect probabilities sum to 1.1, not 1",
+        "robot.yaml:23:17: robot.skills.check.behavior: unknown behaviour 't_inspect'",
+        "robot.yaml:32:44: robot.skills.check.actions.check_{s}.effects[1].set: "
+        "status_A1: 'x' is not in the domain ['u', 'b', 'r']",
+        "robot.yaml:32:44: robot.skills.check.actions.check_{s}.effects[1].set: "
+        "status_A2: 'x' is not in the domain ['u', 'b', 'r']",
+    ]
+
+
+@pytest.mark.parametrize("old,new,message", [
+    ("params: {station: \"{s}\"}", "params: {station: \"{s}\", speed: 3}",
+     "behaviour 't_check' has no parameter 'speed'"),
+    ("params: {station: \"{s}\"}", "params: {}", "behaviour 't_check' needs parameter 'station'"),
+    ("params: {region: \"{target}\"}", "params: {region: 4}", "expected str"),
+    ("outcome: busy", "outcome: occupied", "the behaviour has no outcome 'occupied'"),
+    ("precondition: \"loc != '{target}'\"", "precondition: \"loc != '{dest}'\"",
+     "unknown family parameter {dest}"),
+    ("precondition: \"loc != '{target}'\"", "precondition: \"loc != 'A7'\"",
+     "precondition: 'A7' is not a value of loc"),
+    ("precondition: \"loc != '{target}'\"", "precondition: \"loc !=\"",
+     "precondition: expected a value"),
+    ("check_{s}:", "goto_{s}:", "duplicate action 'goto_A1'"),
+    ("for: {target: loc}", "for: {target: place}", "unknown variable 'place'"),
+    ("{p: 0.1, outcome: failed}", "{p: 0.1, outcome: failed, set: {loc: home}}",
+     "a failed outcome leaves the state unchanged"),
+    ("reset: iteration", "reset: always", "expected 'iteration'"),
+    ("duration: 5", "duration: {of: base.travel_time, args: {origin: loc}}", "arguments do not fit"),
+    ("duration: 5", "duration: {of: arm.move_time, args: {a: loc}}", "robot kind 'tiago_base' has no component 'arm'"),
+    ("  kind: tiago_base\n", "", "kind: expected the robot kind"),
+    ("  labels:", "  colour: red\n  labels:", "unknown key 'colour'"),
+])
+def test_each_mistake_is_named(dirs, old, new, message):
+    text = ROBOT.replace(old, new, 1)
+    assert text != ROBOT
+    found = problems(text, dirs)
+    assert found, "expected a problem"
+    assert any(message in line for line in found), found
+    for line in found:
+        file, lineno, col, rest = line.split(":", 3)
+        assert file == "robot.yaml" and int(lineno) >= 1 and int(col) >= 1 and rest.strip()
+
+
+def test_load_robot_raises_all_problems_at_once(tmp_path, dirs):
+    path = tmp_path / "bad.yaml"
+    path.write_text(ROBOT.replace("initial: home", "initial: office").replace("duration: 5", "duration: 0"))
+    with pytest.raises(UserFileError) as e:
+        load_robot(path, behavior_dirs=dirs)
+    assert len(e.value.problems) == 2
+    assert str(e.value).count(str(path)) == 2
+
+
+def test_component_durations_are_called_once_per_combination(tmp_path, dirs):
+    text = ROBOT.replace("duration: 12", "duration: {of: base.travel_time, args: {origin: loc, goal: \"{target}\"}}")
+    doc = loads(text, "robot.yaml")
+    from skillweave.policy.robotfile import _read
+
+    model, _ = _read(doc, dirs)  # the role check needs robots.component_classes; the model is built anyway
+    if model is None:
+        pytest.skip("component classes of the robots package are not available")
+    calls = []
+
+    class Base:
+        def travel_time(self, origin, goal):
+            calls.append((origin, goal))
+            return math.inf if goal == "A2" and origin == "home" else 10.0 + len(origin)
+
+    mdp = model.mdp.compile({"base": Base()})
+    assert len(calls) == len(set(calls)) <= 9
+    home = mdp.index({"loc": "home", "status_A1": "u", "status_A2": "u"})
+    assert mdp.action_index("goto_A2") not in mdp.enabled(home)  # unreachable: disabled
+    assert mdp.duration(home, mdp.action_index("goto_A1")) == 14.0
