@@ -127,6 +127,10 @@ class State:
     def children(self) -> Iterator["State"]:
         return iter(())
 
+    def active_children(self) -> tuple:
+        """``(state, userdata view)`` of the children running now (containers)."""
+        return ()
+
     def bind(self, run, path: str, userdata) -> None:
         """Attach the state to a run; containers also bind their children."""
         self.path = path
