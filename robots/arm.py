@@ -167,14 +167,16 @@ class Arm:
 
     DURATIONS = ("move_time",)
 
-    def __init__(self, robot: str, client: int, kind: ArmKind, base: pin.SE3, limits: JointLimits,
-                 configurations: dict, check_rate: float = 20.0, graspable=frozenset()):
+    def __init__(self, robot: str, client: int, kind: ArmKind, base: pin.SE3, configurations: dict,
+                 speed: float = 0.5, check_rate: float = 20.0, graspable=frozenset(),
+                 kinematics: Kinematics | None = None):
         self.robot = robot
         self.client = client
         self.kind = kind
         self.base = base
-        self.limits = limits
-        self.kinematics = Kinematics.from_urdf(kind.urdf, kind.tip, kind.joints)
+        self.kinematics = kinematics or Kinematics.from_urdf(kind.urdf, kind.tip, kind.joints)
+        self.limits = JointLimits(tuple(self.kinematics.velocity_limit), kind.acceleration,
+                                  kind.jerk).scaled(speed)
         self.check_period = 1.0 / check_rate
         self.graspable = frozenset(graspable)
         self.held: int | None = None  # body carried by the gripper: never a collision
@@ -444,16 +446,66 @@ def arm_schema(kind: str) -> dict:
     return dict(ARM_SCHEMA)
 
 
-def default_configurations(kind: ArmKind, tray, fixture) -> dict:
-    """home as joints; pick and place as tool poses above the tray and the fixture,
-    pointing down, the fingers turned to the part's faces."""
-    home_tool = Kinematics.from_urdf(kind.urdf, kind.tip, kind.joints).fk(kind.home).rotation
+def default_configurations(kind: ArmKind, kinematics: Kinematics, tray, fixture) -> dict:
+    """pick and place as tool poses at the part on the tray and on the fixture,
+    pointing down, the fingers turned to the part's faces (home is the kind's joints)."""
+    home_tool = kinematics.fk(kind.home).rotation
     home_yaw = math.atan2(home_tool[1, 0], home_tool[0, 0])
     grip_z = 0.01 + PART_SIZE[2] / 2
     out = {}
     for name, (x, y) in (("pick", tray), ("place", fixture)):
         out[name] = {"position": [x, y, grip_z], "rpy": [math.pi, 0.0, home_yaw + math.atan2(y, x)]}
     return out
+
+
+def _numbers(value, n: int) -> bool:
+    return (isinstance(value, (list, tuple)) and len(value) == n
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value))
+
+
+def check_arm_settings(kind: str, config: dict) -> list[tuple[tuple, str]]:
+    """Every mistake in an arm's settings as (key path, message), without a world:
+    shapes and ranges of the values, and whether each configuration lies within the
+    joint limits or, given as a pose, is reachable (IK). Collisions need the world
+    and are checked when the arm is built."""
+    spec = ARM_KINDS[kind]
+    kinematics = Kinematics.from_urdf(spec.urdf, spec.tip, spec.joints)
+    problems = []
+    for key in ("speed", "check_rate", "grasp_time"):
+        value = config.get(key, ARM_SCHEMA[key][1])
+        if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
+            problems.append(((key,), "expected a positive number"))
+    speed = config.get("speed")
+    if isinstance(speed, (int, float)) and speed > 1:
+        problems.append((("speed",), "is a fraction of the rated limits, at most 1"))
+    if config.get("base") is not None and not _numbers(config["base"], 3):
+        problems.append((("base",), "expected [x, y, yaw]"))
+    for key in ("tray", "fixture"):
+        if config.get(key) is not None and not _numbers(config[key], 2):
+            problems.append(((key,), "expected [x, y] in the arm's base frame"))
+    configurations = config.get("configurations") or {}
+    if not isinstance(configurations, dict):
+        return problems + [(("configurations",), "expected a mapping of names to {joints} or {position, rpy}")]
+    for name, body in configurations.items():
+        path = ("configurations", name)
+        if not isinstance(body, dict) or not (set(body) == {"joints"} or set(body) in ({"position"}, {"position", "rpy"})):
+            problems.append((path, "expected {joints: [...]} or {position: [x, y, z], rpy: [r, p, y]}"))
+        elif "joints" in body:
+            if not _numbers(body["joints"], kinematics.dof):
+                problems.append((path + ("joints",), f"expected {kinematics.dof} joint values (radians)"))
+            elif not kinematics.within_limits(body["joints"]):
+                problems.append((path + ("joints",), "outside the arm's joint limits"))
+        elif not _numbers(body["position"], 3):
+            problems.append((path + ("position",), "expected [x, y, z] in metres, arm base frame"))
+        elif "rpy" in body and not _numbers(body["rpy"], 3):
+            problems.append((path + ("rpy",), "expected [roll, pitch, yaw] in radians"))
+        else:
+            target = pose(body["position"], body.get("rpy", (math.pi, 0.0, 0.0)))
+            solution = kinematics.solve(target, spec.home)
+            if not solution.ok:
+                problems.append((path, f"pose not reachable (closest {solution.position_error:.3f} m, "
+                                       f"{solution.rotation_error:.3f} rad off)"))
+    return problems
 
 
 def station_pose(world, station: str) -> tuple[float, float, float]:
@@ -484,21 +536,22 @@ def _base_pose(world, config) -> pin.SE3:
 
 def build_arm_components(kind: str, name: str, world, config: dict) -> dict:
     """The ``arm`` and ``gripper`` of a station robot, with its work cell placed
-    in the world's physics and both registered to be stepped by the world."""
+    in the world's physics and both registered to be stepped by the world.
+    Settings that ``check_arm_settings`` rejects raise one ValueError naming them all."""
     spec = ARM_KINDS[kind]
+    problems = check_arm_settings(kind, config)
+    if problems:
+        raise ValueError("; ".join(f"{'.'.join(map(str, path))}: {message}" for path, message in problems))
     settings = {key: config.get(key, default) for key, (_, default) in ARM_SCHEMA.items()}
     tray = tuple(settings["tray"] or spec.tray)
     fixture = tuple(settings["fixture"] or spec.fixture)
     base = _base_pose(world, settings)
     cell = Workcell(world.physics, base, tray, fixture, emit=world.emit, robot=name)
-    configurations = default_configurations(spec, tray, fixture)
+    kinematics = Kinematics.from_urdf(spec.urdf, spec.tip, spec.joints)
+    configurations = default_configurations(spec, kinematics, tray, fixture)
     configurations.update(settings["configurations"])
-    limits = JointLimits(
-        tuple(Kinematics.from_urdf(spec.urdf, spec.tip, spec.joints).velocity_limit),
-        spec.acceleration, spec.jerk,
-    ).scaled(settings["speed"])
-    arm = Arm(name, world.physics, spec, base, limits, configurations,
-              check_rate=settings["check_rate"], graspable=cell.graspable)
+    arm = Arm(name, world.physics, spec, base, configurations, speed=settings["speed"],
+              check_rate=settings["check_rate"], graspable=cell.graspable, kinematics=kinematics)
     gripper = Gripper(name, arm, cell, world.faults, time=settings["grasp_time"])
     world.add_body(arm)
     world.add_body(gripper)

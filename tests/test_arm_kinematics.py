@@ -49,7 +49,7 @@ def test_forward_kinematics_agrees_with_pybullet(arm):
 
 def test_ik_reaches_every_configuration_of_interest(arm):
     kind, kin = arm
-    for name, spec in default_configurations(kind, kind.tray, kind.fixture).items():
+    for name, spec in default_configurations(kind, kin, kind.tray, kind.fixture).items():
         target = pose(spec["position"], spec["rpy"])
         solution = kin.solve(target, kind.home)
         assert solution.ok, name

@@ -7,7 +7,8 @@ import pytest
 
 from skillweave.events import EventBus
 
-from skillweave.robots.arm import ARM_KINDS, arm_classes, arm_schema, build_arm_components, station_pose
+from skillweave.robots.arm import (ARM_KINDS, arm_classes, arm_schema, build_arm_components,
+                                   check_arm_settings, station_pose)
 from skillweave.robots.world import World
 
 
@@ -134,7 +135,7 @@ def test_self_colliding_or_unreachable_configurations_are_refused():
     with pytest.raises(ValueError, match="not reachable"):
         build_arm_components("hebi_station", "h", w,
                              {"base": [0, 0, 0], "configurations": {"far": {"position": [2.0, 0, 0]}}})
-    with pytest.raises(ValueError, match="outside the arm's limits"):
+    with pytest.raises(ValueError, match="configurations.bad.joints: outside the arm's joint limits"):
         build_arm_components("hebi_station", "h", w,
                              {"base": [0, 0, 0], "configurations": {"bad": {"joints": [9, 0, 0, 0, 0, 0]}}})
     with pytest.raises(ValueError, match="no region 'Z9'"):
@@ -191,3 +192,19 @@ def test_an_assembly_is_reported_to_the_world():
         run(w, component)
     assert [e.data for e in seen if e.kind == "world.part_assembled"] == [{"robot": "p1", "completed": 1}]
     w.close()
+
+
+def test_settings_are_checked_all_at_once_without_a_world():
+    problems = check_arm_settings("hebi_station", {
+        "speed": 1.5, "grasp_time": 0, "tray": [1, "x"], "base": [0, 0],
+        "configurations": {
+            "short": {"joints": [0, 0]},
+            "far": {"position": [3.0, 0.0, 0.2]},
+            "odd": {"joints": [0] * 6, "position": [0, 0, 0]},
+            "ok": {"position": [0.4, 0.0, 0.3], "rpy": [3.14159, 0, 3.14159]},
+        },
+    })
+    paths = [".".join(map(str, path)) for path, _ in problems]
+    assert paths == ["grasp_time", "speed", "base", "tray", "configurations.short.joints",
+                     "configurations.far", "configurations.odd"]
+    assert check_arm_settings("panda_station", {"station": "A1"}) == []
