@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import breadth_first_order
+from scipy.sparse.csgraph import breadth_first_order, shortest_path
 from scipy.sparse.linalg import splu
 
 from skillweave.policy.evaluation import evaluate
@@ -103,8 +103,8 @@ def _plan(mdp: CompiledMDP, start: int, goal, constraint, blocked) -> Option | N
     # choices of transient local states, minus blocked ones
     lo, hi = mdp.choice_ptr[local], mdp.choice_ptr[local + 1]
     counts = np.where(trans_l, hi - lo, 0)
-    rows = np.concatenate([np.arange(a, b) for a, b, c in zip(lo, hi, counts) if c]) \
-        if counts.any() else np.empty(0, dtype=np.int64)
+    first = np.cumsum(counts) - counts
+    rows = np.arange(int(counts.sum())) + np.repeat(lo - first, counts)
     row_state = np.repeat(np.arange(k), counts)
     row_action = mdp.choice_action[rows].astype(np.int64)
     if blocked:
@@ -189,22 +189,22 @@ def _can_reach(M: sp.csr_matrix, row_state: np.ndarray, target: np.ndarray, k: i
 
 
 def _proper_policy(M: sp.csr_matrix, row_state: np.ndarray, absorbing: np.ndarray, k: int) -> np.ndarray:
-    """Per local state a row that ends the option with probability 1 (built in layers
-    backwards from the absorbing states: each row chosen can step to an earlier layer)."""
+    """Per local state a row that ends the option with probability 1: with d(s) the
+    fewest steps from s to an absorbing state, each state takes a row that can step to
+    a state with smaller d (-1 where there is none)."""
+    coo = M.tocoo()
+    src = np.concatenate([coo.col, np.full(int(absorbing.sum()), k)])
+    dst = np.concatenate([row_state[coo.row], np.flatnonzero(absorbing)])
+    g = sp.csr_matrix((np.ones(src.size), (src, dst)), shape=(k + 1, k + 1))
+    d = shortest_path(g, method="D", unweighted=True, indices=k)[:k]
+    succ = d[M.indices]
+    nonempty = np.diff(M.indptr) > 0
+    closest = np.full(M.shape[0], np.inf)
+    closest[nonempty] = np.minimum.reduceat(succ, M.indptr[:-1][nonempty]) if succ.size else []
+    ok = np.flatnonzero(closest < d[row_state])
     choice = np.full(k, -1, dtype=np.int64)
-    done = absorbing.copy()
-    Mt = M.tocsc()
-    frontier = np.flatnonzero(absorbing)
-    while frontier.size:
-        # rows with an edge into the frontier, of states not yet assigned
-        hit = np.unique(Mt[:, frontier].tocoo().row)
-        hit = hit[~done[row_state[hit]]]
-        if not hit.size:
-            break
-        states, first = np.unique(row_state[hit], return_index=True)
-        choice[states] = hit[first]
-        done[states] = True
-        frontier = states
+    choice[row_state[ok][::-1]] = ok[::-1]  # the first such row of each state
+    choice[absorbing] = -1
     return choice
 
 
