@@ -264,12 +264,7 @@ class Agent:
         a = self.auction
         if self.name not in a.bidders:
             return
-        ctx = a.context
-        start = self.executor.state
-        mine = {v: x for v, x in ctx.knowledge.items() if v in self._shared}
-        if any(self.mdp.state(start)[v] != x for v, x in mine.items()):
-            start = self.mdp.with_values(start, mine)
-        bid, cand = self.model.bid(ctx, a.round, start)
+        bid, cand = self.model.bid(a.context, a.round, self.executor.state)
         self._offered[a.round] = cand
         if cand is not None:
             self._emit("auction.bid", round=a.round, option=bid.option, transition=bid.transition,

@@ -22,23 +22,17 @@ from typing import Any, Callable, Mapping
 
 @dataclass(frozen=True)
 class Context:
-    """What a round plans from: progress, each robot's own labels, the team knowledge.
-
-    ``base`` is the progress the auction started from (None: ``progress`` itself);
-    options of later rounds must keep its constraints too.
-    """
+    """What a round plans from: progress, each robot's own labels, the team knowledge."""
 
     progress: Any
     labels: Mapping[str, frozenset] = field(default_factory=dict)
     knowledge: Mapping[str, str] = field(default_factory=dict)
-    base: Any = None
 
     def after(self, bid: "Bid") -> "Context":
         """The context once the winner's option reached its most likely outcome."""
         labels = dict(self.labels)
         labels[bid.robot] = frozenset(bid.labels)
-        base = self.progress if self.base is None else self.base
-        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge}, base)
+        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge})
 
 
 @dataclass(frozen=True)

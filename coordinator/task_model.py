@@ -69,7 +69,7 @@ class Candidate:
     component: int
     target: Any            # the component's state after the move
     name: str              # readable: "reach <goal guard>"
-    transition: str        # readable: "<pattern>: <from> -> <to>"
+    transition: str        # readable: "<from> -> <to>" of the component
     value: float
     outcomes: tuple        # (probability, progress) pairs
     end: int               # the most likely absorbing MDP state
@@ -140,14 +140,9 @@ class TaskModel:
         q = context.progress
         others = self.others_true(context)
         loops = {j: self._partial_loop(j, q[j], others) for j in self.relevant}
-        now = context.base if context.base is not None else q
-        if now != q:  # a later round: keep what the present progress forbids too
-            kept = [self._partial_loop(j, now[j], others) for j in self.relevant if now[j] != q[j]]
-        else:
-            kept = []
-        if any(d == G.FALSE_DNF for d in list(loops.values()) + kept):
+        if any(d == G.FALSE_DNF for d in loops.values()):
             return []
-        constraint = tuple(dict.fromkeys(d for d in list(loops.values()) + kept if d != G.TRUE_DNF))
+        constraint = tuple(d for d in loops.values() if d != G.TRUE_DNF)
         out = []
         for i in self.relevant:
             comp = self.automaton.components[i]
@@ -166,8 +161,17 @@ class TaskModel:
         out.sort(key=lambda c: (c.value, c.name))
         return out
 
-    def bid(self, context: Context, round: int, start: int) -> tuple[Bid, Candidate | None]:
-        """This robot's bid in one round: its best candidate, or no bid."""
+    def start_state(self, context: Context, state: int) -> int:
+        """The MDP state to plan from: ``state`` with the context's shared knowledge."""
+        mine = {v: x for v, x in context.knowledge.items() if v in self.profile.table}
+        current = self.mdp.state(state)
+        if any(current[v] != x for v, x in mine.items()):
+            return self.mdp.with_values(state, mine)
+        return state
+
+    def bid(self, context: Context, round: int, state: int) -> tuple[Bid, Candidate | None]:
+        """This robot's bid in one round, from its MDP ``state``: its best candidate, or no bid."""
+        start = self.start_state(context, state)
         best = next(iter(self.candidates(context, start)), None)
         if best is None:
             return no_bid(self.robot, round), None
@@ -243,7 +247,7 @@ class TaskModel:
         for j in self.relevant:
             nxt = comps[j].successors(q[j], letter)
             nq[j] = nxt[0] if nxt else q[j]
-        transition = f"{self.automaton.labels[i]}: {comps[i].state_name(s)} -> {comps[i].state_name(t)}"
+        transition = f"{comps[i].state_name(s)} -> {comps[i].state_name(t)}"
         return Candidate(option, i, t, "reach " + G.show(goal_i), transition, value, outcomes,
                          end, tuple(nq))
 

@@ -1,0 +1,194 @@
+"""Sequential auctions over planned options: the corner cases of the paper's section 6.2."""
+
+import math
+
+import pytest
+from hypothesis import given, strategies as st
+
+from coord_models import check_and_deliver, mobile
+from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode, no_bid, run_auction
+from skillweave.coordinator.feasibility import TaskInfeasible, check
+from skillweave.coordinator.task_model import TaskModel, ValueTable, partial
+from skillweave.policy.planner import plan
+
+
+def team(task, mdps, typical=30.0):
+    """One TaskModel per robot, each with its own automaton (nothing shared)."""
+    models = {}
+    for name, mdp in mdps.items():
+        aut = task.automaton() if len(models) == 0 else type(task.automaton())(
+            task.automaton().components, task.automaton().labels)
+        models[name] = TaskModel(name, aut, mdp, ValueTable(aut, typical))
+    return models
+
+
+def start_context(task, models):
+    knowledge = {}
+    for m in models.values():
+        knowledge.update(m.profile.initial)
+    return Context(task.automaton().initial,
+                   {r: m.private(m.mdp.initial) for r, m in models.items()}, knowledge)
+
+
+def auction(task, models):
+    ctx = start_context(task, models)
+    bidders = {r: (lambda c, k, m=m: m.bid(c, k, m.mdp.initial)[0]) for r, m in models.items()}
+    return run_auction(bidders, ctx)
+
+
+# ---------------------------------------------------------------- the pure auction
+
+values = st.one_of(st.none(), st.integers(0, 5).map(float))
+
+
+@given(st.dictionaries(st.sampled_from("abcdef"), values, min_size=1))
+def test_rounds_award_in_value_order_with_name_ties_and_stop_when_nobody_bids(static):
+    """Bids that do not depend on the context: the awards are the robots with a value,
+    sorted by (value, name), and a round of no bids ends the auction."""
+    bidders = {r: (lambda ctx, k, r=r: Bid(r, k, static[r], next_progress=ctx.progress + 1)
+                   if static[r] is not None else no_bid(r, k)) for r in static}
+    a = run_auction(bidders, Context(0))
+    expected = sorted((v, r) for r, v in static.items() if v is not None)
+    assert [(b.value, b.robot) for b in sorted(a.awards.values(), key=lambda b: b.round)] == expected
+    assert [b.round for b in a.awards.values()] == sorted(b.round for b in a.awards.values())
+    assert a.done and a.context.progress == len(expected)
+
+
+def test_offers_are_idempotent_and_out_of_round_bids_ignored():
+    a = Auction(1, ["x", "y"], Context(0))
+    assert a.offer(Bid("x", 2, 1.0)) is None          # wrong round
+    assert a.offer(Bid("x", 1, 3.0)) is None
+    assert a.offer(Bid("x", 1, 0.0)) is None          # repeated: the first one counts
+    assert a.offer(Bid("z", 1, 0.0)) is None          # not a member
+    winner = a.offer(Bid("y", 1, 2.0, next_progress=5))
+    assert winner.robot == "y" and a.round == 2 and a.context.progress == 5
+    assert a.bidders == ("x",)
+
+
+def test_bids_round_trip_through_json_bodies():
+    b = Bid("M1", 3, 12.5, "reach at_A1", "t", 4.0, ((0.7, (2, 0)), (0.3, (1, 0))), (2, 0),
+            ("at_A1",), {"status_A1": "b"})
+    assert Bid.from_body(b.to_body()) == b
+    assert decode(encode((frozenset({1, 2}), (3, "a")))) == (frozenset({1, 2}), (3, "a"))
+
+
+# ---------------------------------------------------------------- partial guards
+
+def brute(dnf, labels):
+    return any(all((p in labels) == v for p, v in c) for c in dnf)
+
+
+props = st.sampled_from(["a", "b", "c", "d"])
+cubes = st.lists(st.tuples(props, st.booleans()), max_size=3).map(
+    lambda c: tuple(sorted(dict(c).items())))
+
+
+@given(st.lists(cubes, max_size=4).map(tuple), st.frozensets(props), st.frozensets(props),
+       st.frozensets(props))
+def test_partial_evaluation_agrees_with_evaluating_the_whole_team(dnf, others, mine, own):
+    """partial(g) evaluated on my labels == g evaluated on (others' true) | (my labels),
+    for every label set of mine within my vocabulary (foreign propositions false)."""
+    own = own & mine
+    reduced = partial(dnf, others, mine)
+    assert brute(reduced, own) == brute(dnf, (others | own))
+
+
+# ---------------------------------------------------------------- corner cases of 6.2
+
+def test_all_robots_different_each_takes_its_own_skills():
+    task = check_and_deliver("A1", "A2")
+    models = team(task, {"M1": mobile(("A1",), travel=5).compile(),
+                         "M2": mobile(("A2",), travel=7).compile()})
+    assert models["M1"].relevant == (0,) and models["M2"].relevant == (1,)
+    a = auction(task, models)
+    assert set(a.awards) == {"M1", "M2"}
+    assert "A1" in a.awards["M1"].option and "A2" in a.awards["M2"].option
+
+
+def test_homogeneous_team_first_round_goes_to_the_fastest_robot():
+    task = check_and_deliver("A1")
+    models = team(task, {"slow": mobile(("A1",), travel=9).compile(),
+                         "fast": mobile(("A1",), travel=4).compile()})
+    a = auction(task, models)
+    first = min(a.awards.values(), key=lambda b: b.round)
+    assert first.robot == "fast" and first.round == 1
+    # its expected duration is the closed form: drive there, check (8 s)
+    assert first.expected_duration == pytest.approx(4 + 8)
+    # and every option of the slow robot for the same move takes longer
+    slow = models["slow"].candidates(start_context(task, models), models["slow"].mdp.initial)
+    assert min(c.option.expected_duration for c in slow) == pytest.approx(9 + 8)
+
+
+def test_later_rounds_prepare_other_sub_tasks_in_parallel():
+    task = check_and_deliver("A1", "A2")
+    models = team(task, {"M1": mobile(("A1", "A2"), travel=5).compile(),
+                         "M2": mobile(("A1", "A2"), travel=6).compile()})
+    a = auction(task, models)
+    r1 = next(b for b in a.awards.values() if b.round == 1)
+    r2 = next(b for b in a.awards.values() if b.round == 2)
+    assert r1.robot == "M1" and r2.robot == "M2"
+    # round 2 was planned from the progress round 1 is expected to reach
+    assert r1.next_progress != task.automaton().initial
+    changed = [i for i, (x, y) in enumerate(zip(task.automaton().initial, r1.next_progress)) if x != y]
+    assert len(changed) == 1
+    moved = [i for i, (x, y) in enumerate(zip(r1.next_progress, r2.next_progress)) if x != y]
+    assert moved and moved != changed                  # the other station
+    assert r2.knowledge and r1.knowledge and set(r1.knowledge) != set(r2.knowledge)
+
+
+def test_option_figures_match_the_planner_and_outcomes_sum_to_one():
+    task = check_and_deliver("A1")
+    models = team(task, {"M": mobile(("A1",), travel=3, p_ready=0.25).compile()})
+    m = models["M"]
+    ctx = start_context(task, models)
+    for c in m.candidates(ctx, m.mdp.initial):
+        ref = plan(m.mdp, m.mdp.initial, c.option.goal, c.option.constraint)
+        assert c.option.expected_duration == pytest.approx(ref.expected_duration)
+        assert sum(p for p, _ in c.outcomes) == pytest.approx(1.0)
+        # the value is the duration plus the expected value of the next progress states
+        v = sum(p * m.values(q) for p, q in c.outcomes)
+        assert c.value == pytest.approx(c.option.expected_duration + v)
+    # checking finds the station busy with 0.75, ready with 0.25
+    busy = next(c for c in m.candidates(ctx, m.mdp.initial) if "!A1_ready" in c.name)
+    assert sorted(p for p, _ in busy.outcomes) == pytest.approx([0.25, 0.75])
+
+
+def test_a_failed_option_is_penalized_until_its_component_moves():
+    task = check_and_deliver("A1")
+    models = team(task, {"M": mobile(("A1",), travel=3).compile()})
+    m = models["M"]
+    ctx = start_context(task, models)
+    best = m.candidates(ctx, m.mdp.initial)[0]
+    m.penalize(best, ctx.progress)
+    again = next(c for c in m.candidates(ctx, m.mdp.initial) if c.name == best.name)
+    assert again.value == pytest.approx(best.value + m.penalty)
+    m.forgive(ctx.progress, best.next_progress)
+    again = next(c for c in m.candidates(ctx, m.mdp.initial) if c.name == best.name)
+    assert again.value == pytest.approx(best.value)
+
+
+def test_values_learn_from_observed_durations():
+    task = check_and_deliver("A1")
+    aut = task.automaton()
+    v = ValueTable(aut, typical=30.0, rate=0.5)
+    q0 = aut.initial
+    prior = v(q0)
+    assert prior == 30.0 * aut.moves_to_accept(q0)
+    q1 = aut.component_edges(q0)[0][2]
+    v.update(q0, 10.0, q1, completed=False)
+    assert v(q0) == pytest.approx(prior + 0.5 * (10.0 + v(q1) - prior))
+    v.update(q0, 10.0, q1, completed=True)   # an iteration ended: nothing left after it
+    assert v.learned[q0] < prior
+
+
+# ---------------------------------------------------------------- feasibility
+
+def test_infeasible_task_names_pattern_and_proposition():
+    task = check_and_deliver("A1", "A3")
+    vocab = frozenset(mobile(("A1",)).compile().propositions)
+    with pytest.raises(TaskInfeasible) as e:
+        check(task.automaton(), vocab)
+    text = str(e.value)
+    assert "check_and_deliver(A3, F)" in text and "at_A3" in text
+    assert "check_and_deliver(A1, F)" not in text
+    check(check_and_deliver("A1").automaton(), vocab)   # the feasible part passes
