@@ -1,0 +1,227 @@
+"""The policy executor: follows one option's policy, one skill behaviour at a time.
+
+In each MDP state it takes the policy's action, runs that skill's behaviour with the
+action's parameters through a behaviour ``Runner``, and applies the effect of the
+outcome the behaviour ended with. The option ends when a goal state is reached
+(succeeded), the constraint set is left (violated), or the option fails.
+
+Recovery, rungs 3 and 4 of the layered ladder (paper 7.1) -- rungs 1 and 2 are the
+behaviour's own retries and recovery branches:
+
+* a failure outcome (one with no effect) retries the action up to ``retries`` times;
+* then the action is blocked in that state and the option is re-planned around it:
+  the best remaining action with a positive chance (``executor.alternative``);
+* a state the policy does not cover (the team changed shared knowledge, say) is
+  re-planned from (``executor.replan``);
+* when nothing is left, the option fails and ``on_done`` is told why (``option.failed``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from skillweave.behaviors.runner import Runner
+from skillweave.events import Event, EventBus
+from skillweave.policy.mdp import CompiledMDP
+from skillweave.policy.planner import Option, plan
+
+SUCCEEDED, VIOLATED, FAILED, STOPPED = "succeeded", "violated", "failed", "stopped"
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """How an option ended, and in which MDP state."""
+
+    status: str  # succeeded | violated | failed | stopped
+    reason: str
+    state: int
+
+
+class PolicyExecutor:
+    """Runs options of one robot; all its mutable state lives here."""
+
+    def __init__(self, mdp: CompiledMDP, library, resources: Mapping[str, Any], clock,
+                 events: EventBus, robot: str, retries: int = 2, rng=None, cache=None,
+                 rate: float = 10.0):
+        if retries < 0:
+            raise ValueError("retries must be >= 0")
+        self.mdp = mdp
+        self.library = library
+        self.resources = resources
+        self.clock = clock
+        self.events = events
+        self.robot = robot
+        self.retries = retries
+        self.rng = rng if rng is not None else np.random.default_rng()
+        self.cache = cache
+        self.rate = rate
+        self.state = mdp.initial
+        self.option: Option | None = None
+        self._on_done: Callable[[ExecutionResult], None] | None = None
+        self._runner: Runner | None = None
+        self._action = -1
+        self._action_state = -1
+        self._failures = 0
+        self._blocked: set[tuple[int, int]] = set()
+        self._stopping = False
+        self._listeners: list[Callable[[int], None]] = []
+
+    # -- public -----------------------------------------------------------------
+
+    @property
+    def busy(self) -> bool:
+        return self.option is not None
+
+    @property
+    def action(self) -> str | None:
+        """The name of the action whose behaviour is running, if any."""
+        return self.mdp.actions[self._action].name if self._runner is not None else None
+
+    def on_state(self, callback: Callable[[int], None]) -> Callable[[], None]:
+        """Call ``callback(state)`` after every skill outcome; returns an unsubscribe."""
+        self._listeners.append(callback)
+        return lambda: self._listeners.remove(callback)
+
+    def observe(self, assignment: Mapping[str, str]) -> None:
+        """Overwrite shared variables with what the team knows."""
+        for name in assignment:
+            if name not in self.mdp.shared_variables:
+                raise KeyError(f"{name!r} is not a shared variable of this robot "
+                               f"(shared: {', '.join(self.mdp.shared_variables) or 'none'})")
+        self.state = self.mdp.with_values(self.state, assignment)
+
+    def start(self, option: Option, on_done: Callable[[ExecutionResult], None]) -> None:
+        """Follow ``option`` from the current state; ``on_done`` gets the result."""
+        if self.busy:
+            raise RuntimeError("the executor is already running an option; stop() it first")
+        if option.digest and option.digest != self.mdp.digest:
+            raise ValueError("the option was planned for another MDP")
+        self.option, self._on_done = option, on_done
+        self._blocked, self._failures, self._stopping = set(), 0, False
+        self._emit("option.started", goal=option.goal, constraint=option.constraint,
+                   start=option.start, state=self.state, expected_duration=option.expected_duration,
+                   success_probability=option.success_probability)
+        self._next()
+
+    def tick(self) -> None:
+        """Advance the running behaviour; take the next action when it ends."""
+        if self._runner is None:
+            if self.busy:
+                self._next()
+            return
+        outcome = self._runner.tick()
+        if outcome is None:
+            return
+        self._runner = None
+        self._outcome(self._action, outcome)
+
+    def stop(self) -> None:
+        """Preempt the running behaviour; the option ends as ``stopped`` once it has."""
+        if not self.busy:
+            return
+        if self._runner is None:
+            self._finish(STOPPED, "stopped")
+            return
+        self._stopping = True
+        self._runner.preempt()
+
+    # -- internals --------------------------------------------------------------
+
+    def _emit(self, kind: str, **data) -> None:
+        self.events.emit(Event(self.clock.now(), kind, self.robot, "", data))
+
+    def _next(self) -> None:
+        """Decide in the current state: done, or which action to run."""
+        option, s = self.option, self.state
+        if self._stopping:
+            self._finish(STOPPED, "stopped")
+            return
+        if self.mdp.mask(option.goal)[s]:
+            self._finish(SUCCEEDED, "goal reached")
+            return
+        if not self.mdp.mask(option.constraint)[s]:
+            self._finish(VIOLATED, "constraint left: " + ", ".join(sorted(self.mdp.labels(s))))
+            return
+        action = option.action(s)
+        if action < 0 or action not in self.mdp.enabled(s):
+            self._emit("executor.replan", state=s, reason="state not covered by the policy",
+                       labels=sorted(self.mdp.labels(s)))
+            replanned = self._plan(s)
+            if replanned is None:
+                self._fail(f"no option from state {s} ({', '.join(sorted(self.mdp.labels(s)))})")
+                return
+            self.option = replanned
+            action = replanned.action(s)
+        self._run(action)
+
+    def _plan(self, s: int) -> Option | None:
+        option = self.option
+        if self._blocked:
+            return plan(self.mdp, s, option.goal, option.constraint, blocked=frozenset(self._blocked))
+        return plan(self.mdp, s, option.goal, option.constraint, cache=self.cache)
+
+    def _run(self, action: int) -> None:
+        a = self.mdp.actions[action]
+        self._action, self._action_state = action, self.state
+        self._emit("executor.action", action=a.name, skill=a.skill, behavior=a.behavior,
+                   params=a.parameters, state=self.state, attempt=self._failures + 1)
+        root = self.library.instantiate(a.behavior, a.parameters)
+        self._runner = Runner(root, self.clock, self.events, self.resources, robot=self.robot,
+                              rate=self.rate, rng=self.rng)
+        self._runner.start()
+
+    def _outcome(self, action: int, outcome: str) -> None:
+        s = self.state
+        try:
+            succ = self.mdp.successor(s, action, outcome)
+        except KeyError as e:
+            self._fail(f"outcome {outcome!r} of {self.mdp.actions[action].name} leads outside the model: {e}")
+            return
+        if succ is not None:
+            self.state, self._failures = succ, 0
+            for callback in list(self._listeners):
+                callback(succ)
+            self._next()
+            return
+        if self._stopping:
+            self._finish(STOPPED, "stopped")
+            return
+        if s != self._action_state:  # the team changed what we know meanwhile: decide afresh
+            self._failures = 0
+            self._next()
+            return
+        name = self.mdp.actions[action].name
+        self._failures += 1
+        if self._failures <= self.retries:
+            self._emit("executor.retry", action=name, outcome=outcome, attempt=self._failures,
+                       retries=self.retries, state=s)
+            self._run(action)
+            return
+        self._blocked.add((s, action))
+        self._failures = 0
+        alternative = self._plan(s)
+        if alternative is None:
+            self._fail(f"{name} ended with {outcome!r} {self.retries + 1} times and no other action "
+                       f"can still reach the goal")
+            return
+        self.option = alternative
+        self._emit("executor.alternative", failed=name, outcome=outcome, state=s,
+                   action=self.mdp.actions[alternative.action(s)].name,
+                   success_probability=alternative.success_probability,
+                   expected_duration=alternative.expected_duration)
+        self._run(alternative.action(s))
+
+    def _fail(self, reason: str) -> None:
+        self._emit("option.failed", reason=reason, state=self.state)
+        self._finish(FAILED, reason, emit=False)
+
+    def _finish(self, status: str, reason: str, emit: bool = True) -> None:
+        if emit:
+            self._emit("option.finished", status=status, reason=reason, state=self.state)
+        on_done = self._on_done
+        self.option, self._on_done, self._runner, self._stopping = None, None, None, False
+        if on_done is not None:
+            on_done(ExecutionResult(status, reason, self.state))

@@ -1,0 +1,253 @@
+"""The executor and the recovery ladder: each injected fault is absorbed at its rung."""
+
+import textwrap
+
+import numpy as np
+import pytest
+
+from skillweave.behaviors.library import BehaviorLibrary
+from skillweave.clock import SimClock
+from skillweave.events import EventBus
+from skillweave.policy.executor import PolicyExecutor
+from skillweave.policy.planner import plan
+from skillweave.policy.robotfile import load_robot
+from skillweave.states.base import State, register
+
+
+@register("test_policy.scripted")
+class Scripted(State):
+    """Takes ``duration`` seconds, then ends with the next outcome scripted for ``key`` in
+    the robot's ``script`` resource (a dict of lists; an empty list means ``ok``)."""
+
+    outcomes = ("ok", "failed", "other")
+
+    def __init__(self, key: str, duration: float = 1.0):
+        self.key = key
+        self.duration = duration
+        self._until = 0.0
+
+    def on_enter(self, userdata):
+        self._until = self.context.clock.now() + self.duration
+
+    def execute(self, userdata):
+        if self.context.clock.now() < self._until - 1e-9:
+            return None
+        script = self.context.resources["script"].setdefault(self.key, [])
+        return script.pop(0) if script else "ok"
+
+
+MOVE = """
+behavior:
+  name: tp_move
+  parameters:
+    region: {type: str}
+    route: {type: str}
+  outcomes: [arrived, slipped, failed]
+  initial: go
+  states:
+    go:
+      type: test_policy.scripted
+      parameters: {key: $route}
+      retry: {times: 1, on: [failed]}
+      recovery: recover
+      transitions: {ok: arrived, other: slipped, failed: failed}
+    recover:
+      type: test_policy.scripted
+      parameters: {key: recovery}
+      transitions: {ok: arrived, other: failed, failed: failed}
+"""
+
+ROBOT = """
+robot:
+  kind: tiago_base
+  variables:
+    loc: {domain: [A, B, C, X], initial: A}
+    door: {domain: [open, closed], initial: open, shared: true}
+  labels:
+    at_{r}: {for: {r: loc}, when: "loc == '{r}'"}
+    door_open: "door == 'open'"
+  skills:
+    move:
+      behavior: tp_move
+      actions:
+        direct_{t}:
+          for: {t: [A, B, C]}
+          params: {region: "{t}", route: "direct_{t}"}
+          precondition: "loc != '{t}' and door == 'open'"
+          duration: 10
+          effects:
+            - {p: 0.9, outcome: arrived, set: {loc: "{t}"}}
+            - {p: 0.1, outcome: failed}
+        detour_{t}:
+          for: {t: [A, B, C]}
+          params: {region: "{t}", route: "detour_{t}"}
+          precondition: "loc != '{t}'"
+          duration: 30
+          effects:
+            - {p: 0.85, outcome: arrived, set: {loc: "{t}"}}
+            - {p: 0.05, outcome: slipped, set: {loc: X}}
+            - {p: 0.1, outcome: failed}
+"""
+
+AT_B = ((( ("at_B", True),),),)
+SAFE = ((( ("at_X", False),),),)
+
+
+class Robot:
+    """One robot's executor on a simulated clock, with its events recorded."""
+
+    def __init__(self, tmp_path, script=None, retries=2):
+        folder = tmp_path / "behaviors"
+        folder.mkdir(exist_ok=True)
+        (folder / "tp_move.yaml").write_text(textwrap.dedent(MOVE))
+        (tmp_path / "robot.yaml").write_text(ROBOT)
+        robot = load_robot(tmp_path / "robot.yaml", behavior_dirs=[str(folder)])
+        self.mdp = robot.mdp.compile()
+        self.clock = SimClock()
+        self.bus = EventBus()
+        self.events = []
+        self.bus.subscribe(self.events.append)
+        self.script = dict(script or {})
+        self.executor = PolicyExecutor(self.mdp, BehaviorLibrary([str(folder)]), {"script": self.script},
+                                       self.clock, self.bus, "r1", retries=retries,
+                                       rng=np.random.default_rng(0))
+        self.results = []
+        self.visited = []
+        self.executor.on_state(self.visited.append)
+
+    def run(self, goal=AT_B, constraint=SAFE, limit=2000, start=True):
+        if start:
+            option = plan(self.mdp, self.executor.state, goal, constraint)
+            self.executor.start(option, self.results.append)
+        for _ in range(limit):
+            if not self.executor.busy:
+                break
+            self.clock.advance(0.1)
+            self.executor.tick()
+        return self.results[-1]
+
+    def kinds(self, prefix=("executor.", "option.", "state.retry", "state.recovery")):
+        def what(e):
+            if e.kind == "executor.alternative":
+                return f"{e.data['failed']} -> {e.data['action']}"
+            return e.data.get("action") or e.data.get("status") or ""
+        return [(e.kind, what(e)) for e in self.events if e.kind.startswith(prefix)]
+
+    def loc(self):
+        return self.mdp.state(self.executor.state)["loc"]
+
+
+def test_plain_run_succeeds_and_reports_every_outcome(tmp_path):
+    r = Robot(tmp_path)
+    result = r.run()
+    assert result.status == "succeeded" and r.loc() == "B"
+    assert r.kinds() == [("option.started", ""), ("executor.action", "direct_B"),
+                         ("option.finished", "succeeded")]
+    assert r.visited == [r.executor.state]
+    assert any(e.kind == "behavior.finished" and e.data["outcome"] == "arrived" for e in r.events)
+
+
+def test_rung1_state_fails_once_and_its_own_retry_absorbs_it(tmp_path):
+    r = Robot(tmp_path, {"direct_B": ["failed"]})
+    assert r.run().status == "succeeded"
+    assert r.kinds() == [("option.started", ""), ("executor.action", "direct_B"),
+                         ("state.retry", ""), ("option.finished", "succeeded")]
+
+
+def test_rung2_behaviour_recovery_branch_absorbs_it(tmp_path):
+    r = Robot(tmp_path, {"direct_B": ["failed", "failed"]})
+    assert r.run().status == "succeeded"
+    assert r.kinds() == [("option.started", ""), ("executor.action", "direct_B"), ("state.retry", ""),
+                         ("state.recovery", ""), ("option.finished", "succeeded")]
+
+
+def test_rung3_executor_retries_then_takes_the_alternative_action(tmp_path):
+    r = Robot(tmp_path, {"direct_B": ["failed"] * 6, "recovery": ["failed"] * 3})
+    assert r.run().status == "succeeded"
+    kinds = [k for k in r.kinds() if k[0].startswith(("executor", "option"))]
+    assert kinds == [("option.started", ""), ("executor.action", "direct_B"),
+                     ("executor.retry", "direct_B"), ("executor.action", "direct_B"),
+                     ("executor.retry", "direct_B"), ("executor.action", "direct_B"),
+                     # the best remaining way is through C (10 + 10 s), not the 30 s detour
+                     ("executor.alternative", "direct_B -> direct_C"), ("executor.action", "direct_C"),
+                     ("executor.action", "direct_B"), ("option.finished", "succeeded")]
+    assert r.loc() == "B"
+    assert r.visited == [r.mdp.index({"loc": "C", "door": "open"}), r.mdp.index({"loc": "B", "door": "open"})]
+
+
+def test_rung4_option_fails_through_and_is_reported_upward(tmp_path):
+    always = ["failed"] * 50
+    r = Robot(tmp_path, {"direct_B": always, "detour_B": always, "direct_C": always,
+                         "detour_C": always, "recovery": always}, retries=1)
+    result = r.run()
+    assert result.status == "failed"
+    assert "no other action can still reach the goal" in result.reason
+    alternatives = [e.data["action"] for e in r.events if e.kind == "executor.alternative"]
+    assert alternatives[0] == "direct_C"
+    assert set(alternatives) <= {"detour_B", "direct_C", "detour_C"}
+    failed = [e for e in r.events if e.kind == "option.failed"]
+    assert len(failed) == 1 and failed[0].data["reason"] == result.reason
+    assert not any(e.kind == "option.finished" for e in r.events)
+    assert not r.executor.busy
+
+
+def test_violation_ends_the_option(tmp_path):
+    r = Robot(tmp_path)
+    r.executor.observe({"door": "closed"})  # only the detour remains, and it may slip
+    r.script["detour_B"] = ["other"]
+    result = r.run()
+    assert result.status == "violated" and r.loc() == "X"
+    assert "at_X" in result.reason
+
+
+def test_changed_knowledge_leads_to_a_replan(tmp_path):
+    r = Robot(tmp_path)
+    option = plan(r.mdp, r.executor.state, AT_B, SAFE)
+    r.executor.start(option, r.results.append)
+    assert r.executor.action == "direct_B"
+    r.executor.observe({"door": "closed"})  # the team learnt the door is shut
+    r.script["direct_B"] = ["failed"] * 10  # the running attempt cannot pass it
+    r.script["recovery"] = ["failed"]
+    result = r.run(start=False)
+    assert result.status == "succeeded"
+    kinds = [k[0] for k in r.kinds()]
+    assert "executor.replan" in kinds and kinds.index("executor.replan") < len(kinds) - 1
+    actions = [e.data["action"] for e in r.events if e.kind == "executor.action"]
+    assert actions[-1] == "detour_B"
+
+
+def test_stop_preempts_the_behaviour(tmp_path):
+    r = Robot(tmp_path)
+    r.executor.start(plan(r.mdp, r.executor.state, AT_B, SAFE), r.results.append)
+    r.clock.advance(0.1)
+    r.executor.tick()
+    r.executor.stop()
+    result = r.run(start=False)
+    assert result.status == "stopped" and r.loc() == "A"
+    assert any(e.kind == "behavior.finished" and e.data["outcome"] == "preempted" for e in r.events)
+
+
+def test_observe_only_shared_variables(tmp_path):
+    r = Robot(tmp_path)
+    with pytest.raises(KeyError, match="not a shared variable"):
+        r.executor.observe({"loc": "B"})
+    r.executor.observe({"door": "closed"})
+    assert r.mdp.state(r.executor.state)["door"] == "closed"
+
+
+def test_two_executors_side_by_side_share_nothing(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    a = Robot(tmp_path / "a", {"direct_B": ["failed"] * 6, "recovery": ["failed"] * 3})
+    b = Robot(tmp_path / "b")
+    a.executor.start(plan(a.mdp, a.executor.state, AT_B, SAFE), a.results.append)
+    b.executor.start(plan(b.mdp, b.executor.state, AT_B, SAFE), b.results.append)
+    for _ in range(2000):
+        for r in (a, b):
+            r.clock.advance(0.1)
+            r.executor.tick()
+        if not a.executor.busy and not b.executor.busy:
+            break
+    assert a.results[0].status == b.results[0].status == "succeeded"
+    assert any(e.kind == "executor.alternative" for e in a.events)
+    assert not any(e.kind == "executor.alternative" for e in b.events)
