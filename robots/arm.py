@@ -204,7 +204,7 @@ class Arm:
         self.configurations = MappingProxyType(self._resolve(configurations))
         for name, q in self.configurations.items():
             self._set_joints(q)
-            hits = self._collisions()
+            hits = self.collisions()
             if hits:
                 raise ValueError(f"configuration {name!r} is in collision: {hits[0]}")
         self._set_joints(self.q)
@@ -275,7 +275,7 @@ class Arm:
         finished = self._t >= self._motion.duration
         if self._since_check >= self.check_period or finished:
             self._since_check = 0.0
-            hits = self._collisions()
+            hits = self.collisions()
             if hits:
                 self.q = self._last_free
                 self._set_joints(self.q)
@@ -289,12 +289,12 @@ class Arm:
 
     # simulation -------------------------------------------------------------------
     def _set_joints(self, q) -> None:
-        for index, value in zip(self._joint_index, q):
-            p.resetJointState(self.body, index, float(value), physicsClientId=self.client)
+        p.resetJointStatesMultiDof(self.body, self._joint_index, [[float(v)] for v in q],
+                                   physicsClientId=self.client)
 
     def set_fingers(self, opening: float) -> None:
-        for index in self.finger_index:
-            p.resetJointState(self.body, index, float(opening), physicsClientId=self.client)
+        p.resetJointStatesMultiDof(self.body, self.finger_index, [[float(opening)]] * len(self.finger_index),
+                                   physicsClientId=self.client)
 
     def tip_pose(self) -> pin.SE3:
         """The tool frame in world coordinates, as pybullet has it."""
@@ -312,7 +312,8 @@ class Arm:
                 pairs.append((c[2], c[3], c[4]))
         return pairs
 
-    def _collisions(self) -> list[str]:
+    def collisions(self) -> list[str]:
+        """The contacts that count as collisions at the arm's current joints, described."""
         hits = []
         for other, link, other_link in self._contact_pairs():
             if (other, link, other_link) in self._allowed or other == self.held:

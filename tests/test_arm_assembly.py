@@ -42,9 +42,7 @@ class Station:
 
 @pytest.fixture
 def station():
-    s = Station()
-    yield s
-    s.world.close()
+    return Station()
 
 
 def test_the_routine_runs_to_done_and_assembles_a_part(station):
@@ -96,7 +94,6 @@ def test_a_collision_fails_the_step():
     p.createMultiBody(0, shape, basePosition=list(tip), physicsClientId=s.world.physics)
     assert s.run("pick") == "failed"
     assert any((m or "").startswith("arm: collision") for m in s.messages())
-    s.world.close()
 
 
 def test_an_unknown_step_fails_with_a_message(station):
@@ -108,4 +105,3 @@ def test_panda_station_runs_the_same_behaviour():
     s = Station("panda_station")
     assert [s.run(step) for step in ("pick", "place", "home")] == ["done"] * 3
     assert s.resources["gripper"].cell.completed == 1
-    s.world.close()

@@ -28,8 +28,7 @@ def run(world, component, dt=0.01, limit=60.0):
 def station(request):
     w = new_world()
     parts = build_arm_components(request.param, "arm1", w, {"station": "A1"})
-    yield w, parts["arm"], parts["gripper"]
-    w.close()
+    return w, parts["arm"], parts["gripper"]
 
 
 def joints(arm):
@@ -108,7 +107,6 @@ def test_injected_grasp_fault_fails_the_grasp_and_a_retry_succeeds():
     assert w.faults.count == 1
     gripper.grasp(), run(w, gripper)
     assert gripper.status == "done" and gripper.holding
-    w.close()
 
 
 def test_an_obstacle_in_the_path_stops_the_motion_with_a_collision(station):
@@ -140,7 +138,6 @@ def test_self_colliding_or_unreachable_configurations_are_refused():
                              {"base": [0, 0, 0], "configurations": {"bad": {"joints": [9, 0, 0, 0, 0, 0]}}})
     with pytest.raises(ValueError, match="no region 'Z9'"):
         build_arm_components("hebi_station", "h", w, {"station": "Z9"})
-    w.close()
 
 
 def test_unknown_configuration_is_a_key_error(station):
@@ -157,7 +154,6 @@ def test_two_arms_in_two_worlds_do_not_interfere():
     run(a, arm_a)
     assert arm_a.at == "pick" and arm_b.at == "home" and arm_b.status == "idle"
     np.testing.assert_allclose(joints(arm_b), ARM_KINDS["hebi_station"].home, atol=1e-12)
-    a.close(), b.close()
 
 
 def test_schema_and_classes():
@@ -177,7 +173,6 @@ def test_cell_stands_between_the_worker_and_the_robots_stop():
     # the part lies on the table, on the worker's side of the arm
     tip = arm.base * arm.kinematics.fk(arm.configurations["pick"])
     assert tip.translation[1] < y and abs(tip.translation[2] - 0.75 - 0.035) < 1e-3
-    w.close()
 
 
 def test_an_assembly_is_reported_to_the_world():
@@ -191,7 +186,6 @@ def test_an_assembly_is_reported_to_the_world():
         getattr(component, command)() if component is gripper else arm.move_to(command)
         run(w, component)
     assert [e.data for e in seen if e.kind == "world.part_assembled"] == [{"robot": "p1", "completed": 1}]
-    w.close()
 
 
 def test_settings_are_checked_all_at_once_without_a_world():
