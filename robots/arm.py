@@ -214,7 +214,7 @@ class Arm:
         self.target: str | None = None
         self._motion: Motion | None = None
         self._t = 0.0
-        self._since_check = 0.0
+        self._next_check = 0.0
         self._last_free = self.q.copy()
         self._durations: dict[tuple[str, str], float] = {}
 
@@ -254,7 +254,8 @@ class Arm:
             raise KeyError(f"{self.robot}: no configuration {name!r} (has {', '.join(self.configurations)})")
         self._motion = plan(self.q, self.configurations[name], self.limits)
         self.target, self.at, self.error = name, None, None
-        self._t = self._since_check = 0.0
+        self._t = 0.0
+        self._next_check = self.check_period
         self._last_free = self.q.copy()
         self.status = "moving"
 
@@ -265,16 +266,20 @@ class Arm:
             self.status, self.error = "failed", "stopped"
 
     def step(self, dt: float) -> None:
-        """Advance the motion by dt seconds of simulated time."""
+        """Advance the motion by dt seconds of simulated time.
+
+        Collisions are checked at every multiple of the check period along the
+        motion and at its end, however long the tick, so a coarse simulation
+        step cannot jump through an obstacle."""
         if self.status != "moving":
             return
-        self._t += dt
-        self._since_check += dt
-        self.q = self._motion.position(self._t)
-        self._set_joints(self.q)
-        finished = self._t >= self._motion.duration
-        if self._since_check >= self.check_period or finished:
-            self._since_check = 0.0
+        motion = self._motion
+        self._t = min(self._t + dt, motion.duration)
+        finished = self._t >= motion.duration
+        while self._next_check <= self._t or finished:
+            at = min(self._next_check, self._t)
+            q = motion.position(at)
+            self._set_joints(q)
             hits = self.collisions()
             if hits:
                 self.q = self._last_free
@@ -282,7 +287,12 @@ class Arm:
                 self._motion = None
                 self.status, self.error = "failed", "collision: " + hits[0]
                 return
-            self._last_free = self.q.copy()
+            self._last_free = q
+            if at >= self._t:
+                break
+            self._next_check += self.check_period
+        self.q = motion.position(self._t)
+        self._set_joints(self.q)
         if finished:
             self._motion = None
             self.status, self.at = "done", self.target

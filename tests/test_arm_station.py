@@ -109,15 +109,17 @@ def test_injected_grasp_fault_fails_the_grasp_and_a_retry_succeeds():
     assert gripper.status == "done" and gripper.holding
 
 
-def test_an_obstacle_in_the_path_stops_the_motion_with_a_collision(station):
+@pytest.mark.parametrize("dt", [0.01, 1.0])
+def test_an_obstacle_in_the_path_stops_the_motion_with_a_collision(station, dt):
     world, arm, _ = station
     middle = (arm.configurations["home"] + arm.configurations["pick"]) / 2
     tip = arm.base * arm.kinematics.fk(middle)
     box(world, (0.12, 0.12, 0.12), tip.translation)
     arm.move_to("pick")
-    elapsed = run(world, arm)
+    elapsed = run(world, arm, dt=dt)  # a coarse tick cannot jump through the obstacle
     assert arm.status == "failed" and arm.error.startswith("collision")
     assert elapsed < arm.move_time("home", "pick")
+    assert arm.collisions() == []
     # it stopped at the last configuration found free and can go back home
     np.testing.assert_allclose(joints(arm), arm.q, atol=1e-12)
     arm.move_to("home")
