@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from skillweave.robots.navigation import Trajectory
+from skillweave.robots.worker import Handover
 
 MARGIN = 0.2          # metres kept between the base and what blocks it
 SAMPLE = 0.1          # metres between the path samples checked against blockages
@@ -87,6 +88,12 @@ class MobileBase:
         path = np.array([self.position] + inner + [self._trajectory.point(back_to)])
         self.target = None
         self._start(Trajectory(path, self.max_speed, self.max_acceleration))
+
+    def handover(self, kind: str, item: str, station: str):
+        """Ask the worker at ``station`` to ``load`` or ``unload`` the item (a ``worker.Handover``)."""
+        if station not in self.world.workers:
+            return Handover(kind, self.name, item, math.inf, "refused", f"no worker at '{station}'")
+        return self.world.workers[station].request(kind, self, item)
 
     def stop(self) -> None:
         """Brake to a standstill; the status becomes idle."""

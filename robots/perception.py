@@ -85,7 +85,7 @@ class GestureCamera:
     DURATIONS = ()
 
     def __init__(self, world, station: str, noise: float = 0.03, dropout: float = 0.05, robot: str = "",
-                 template_sigma: float = 0.15, max_distance: float = 0.25, max_angle: float = 0.35):
+                 template_sigma: float = 0.2, max_distance: float = 0.35, max_angle: float = 0.35):
         region = world.regions.get(station)
         if region is None or region.worker is None or not region.indicators:
             raise ValueError(f"station '{station}' has no worker or no supply indicators in the map")

@@ -308,11 +308,11 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
                 and 0 <= value[0] <= value[1]):
             problems.error(p, "expected [min, max] seconds with 0 <= min <= max")
 
-    def region(p, value, what="region"):
+    def region(p, value, what="region", key=False):
         if not isinstance(value, str):
-            problems.error(p, f"expected a {what} name")
+            problems.error(p, f"expected a {what} name", key=key)
         elif regions is not None and value not in regions:
-            problems.error(p, f"unknown {what} '{value}' (the map has {', '.join(map(str, regions))})")
+            problems.error(p, f"unknown {what} '{value}' (the map has {', '.join(map(str, regions))})", key=key)
 
     def mapping(p, value, keys=None):
         """The value if it is a mapping (with only ``keys``, unless None); else an error and {}."""
@@ -329,7 +329,7 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
         region(path + ("supplies", supply), pickup)
     for station, spec in mapping(path + ("products",), config.get("products", {})).items():
         p = path + ("products", station)
-        region(p, station, "station")
+        region(p, station, "station", key=True)
         spec = mapping(p, spec if spec is not None else {}, ("interval", "ready"))
         if "interval" in spec:
             interval(p + ("interval",), spec["interval"])
@@ -339,7 +339,7 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
             problems.error(p, f"station '{station}' has no scan area in the map")
     for station, spec in mapping(path + ("needs",), config.get("needs", {})).items():
         p = path + ("needs", station)
-        region(p, station, "station")
+        region(p, station, "station", key=True)
         spec = mapping(p, spec if spec is not None else {}, ("interval", "supplies", "initial"))
         if "interval" in spec:
             interval(p + ("interval",), spec["interval"])
