@@ -51,6 +51,20 @@ class Interface:
     embeds: frozenset[str] = frozenset()
 
 
+_BOOLEAN_HINT = " (YAML reads unquoted yes, no, on, off as booleans: quote the name)"
+
+
+def _hint(value) -> str:
+    """The boolean hint when ``value`` holds a boolean somewhere, as a name YAML misread would."""
+    if isinstance(value, bool):
+        return _BOOLEAN_HINT
+    if isinstance(value, dict):
+        return _BOOLEAN_HINT if any(_hint(k) or _hint(v) for k, v in value.items()) else ""
+    if isinstance(value, list):
+        return _BOOLEAN_HINT if any(_hint(v) for v in value) else ""
+    return ""
+
+
 def _strings(value) -> tuple[str, ...]:
     return tuple(v for v in value if isinstance(v, str)) if isinstance(value, list) else ()
 
@@ -101,7 +115,7 @@ def validate_document(doc: Document, search_dirs=(), library: "BehaviorLibrary |
     if library is None:
         from skillweave.behaviors.library import BehaviorLibrary
         library = BehaviorLibrary(search_dirs)
-    return _Validator(doc, library).run(params)
+    return sorted(_Validator(doc, library).run(params))
 
 
 class _Scope:
@@ -145,6 +159,7 @@ class _Validator:
         if not isinstance(name, str) or not name.replace("_", "a").replace("-", "a").isalnum():
             self.error(root + ("name",), "expected a name of letters, digits, '_' and '-'")
             name = _stem(self.doc.file)
+        self.name = name
         if "description" in b and not isinstance(b["description"], str):
             self.error(root + ("description",), "expected a string")
         self.check_parameters(b.get("parameters", {}), root + ("parameters",))
@@ -159,8 +174,7 @@ class _Validator:
             self.error(root + ("userdata",), "expected a mapping of userdata keys to initial values")
         else:
             scope.writes |= {str(k) for k in defaults}
-        self.check_machine(b, root, scope, behavior=True)
-        self.check_recursion(name, b, root)
+        self.check_machine(b, root, scope)
         for i, key in enumerate(outputs):
             if key not in scope.writes:
                 self.error(root + ("output_keys", i), f"output key {key!r} is never written by any state")
@@ -192,7 +206,7 @@ class _Validator:
                 continue
             self.unknown_keys(spec, ppath, PARAM_KEYS, "a parameter")
             t = spec.get("type")
-            if t not in PARAM_TYPES:
+            if not isinstance(t, str) or t not in PARAM_TYPES:
                 self.error(ppath + ("type",), f"unknown parameter type {t!r}; expected one of {', '.join(PARAM_TYPES)}")
                 annotation = Any
             else:
@@ -216,7 +230,7 @@ class _Validator:
                 self.error(path, f"required parameter {pname!r} not given")
 
     # -- containers
-    def check_machine(self, node: dict, path: tuple, scope: _Scope, behavior: bool = False) -> tuple[str, ...]:
+    def check_machine(self, node: dict, path: tuple, scope: _Scope) -> tuple[str, ...]:
         outcomes = self.outcome_list(node, path)
         states = self.states_of(node, path)
         if states is None:
@@ -228,7 +242,7 @@ class _Validator:
         if initial is None:
             self.error(path, "missing initial state: add 'initial:' naming one of "
                        + ", ".join(map(str, states)))
-        elif initial not in states:
+        elif not isinstance(initial, str) or initial not in states:
             self.error(path + ("initial",), f"initial state {initial!r} is not one of the states"
                        f"{_suggest(str(initial), map(str, states))}")
             initial = None
@@ -247,12 +261,15 @@ class _Validator:
                 transitions = {}
             for outcome, target in transitions.items():
                 tpath = spath + ("transitions", outcome)
+                if not isinstance(outcome, str):
+                    self.error(spath + ("transitions",), f"outcome {outcome!r} is not a name" + _hint(outcome))
+                    continue
                 if outcome not in state_outcomes and outcome != PREEMPTED:
                     self.error(tpath, f"state {sname!r} has no outcome {outcome!r}"
                                f"{_suggest(str(outcome), state_outcomes)}; its outcomes are "
                                + ", ".join(state_outcomes), key=True)
                 if not isinstance(target, str):
-                    self.error(tpath, "expected the name of a state or an outcome of the container")
+                    self.error(tpath, "expected the name of a state or an outcome of the container" + _hint(target))
                 elif target in states:
                     graph[sname].add(target)
                 elif target not in outcomes and target != PREEMPTED:
@@ -288,7 +305,7 @@ class _Validator:
             return ()
         if (not isinstance(outcomes, list) or not outcomes
                 or not all(isinstance(o, str) and o.isidentifier() for o in outcomes)):
-            self.error(path + ("outcomes",), "expected a non-empty list of outcome names")
+            self.error(path + ("outcomes",), "expected a non-empty list of outcome names" + _hint(outcomes))
             return _strings(outcomes)
         if PREEMPTED in outcomes:
             self.error(path + ("outcomes",), f"'{PREEMPTED}' is implicit; do not declare it")
@@ -304,7 +321,8 @@ class _Validator:
             return None
         for sname in states:
             if not isinstance(sname, str) or not sname or "/" in sname:
-                self.error(path + ("states", sname), "state names are strings without '/'", key=True)
+                self.error(path + ("states",), f"state name {sname!r}: state names are strings without '/'"
+                           + _hint(sname))
         return states
 
     def retry_and_recovery(self, spec: dict, spath: tuple, outcomes, siblings) -> tuple[frozenset, str | None]:
@@ -353,7 +371,7 @@ class _Validator:
         for outcome, level in autonomy.items():
             if outcome not in outcomes:
                 self.error(spath + ("autonomy", outcome), f"state has no outcome {outcome!r}", key=True)
-            if level not in AUTONOMY and not (isinstance(level, int) and not isinstance(level, bool)
+            if not (isinstance(level, str) and level in AUTONOMY) and not (isinstance(level, int) and not isinstance(level, bool)
                                               and 0 <= level <= 3):
                 self.error(spath + ("autonomy", outcome), f"unknown autonomy level {level!r}; "
                            f"expected one of {', '.join(AUTONOMY)}")
@@ -411,7 +429,7 @@ class _Validator:
                     continue
                 outs_list = [outs] if isinstance(outs, str) else outs
                 if not isinstance(outs_list, list) or not all(isinstance(o, str) for o in outs_list):
-                    self.error(wpath, "expected an outcome or a list of outcomes")
+                    self.error(wpath, "expected an outcome or a list of outcomes" + _hint(outs))
                     ok = False
                     continue
                 own = declared.get(sname)
@@ -502,6 +520,10 @@ class _Validator:
             return None
         self.check_arguments(spec, spath, info.parameters, f"behaviour {name!r}")
         self.use_keys(spec, spath, scope, info.input_keys, info.output_keys)
+        cycle = self.library.cycle_from(name, self.name)
+        if cycle is not None:
+            self.error(spath + ("behavior",), "behaviour embeds itself: " + " -> ".join([self.name, *cycle]))
+            return info.outcomes
         own = self.library.problems(name)
         if own:
             self.error(spath + ("behavior",), f"behaviour {name!r} has {len(own)} problem(s) "
@@ -532,7 +554,8 @@ class _Validator:
                 continue
             msg = check_value(resolved, annotation)
             if msg:
-                self.error(ppath + (pname,), f"parameter {pname!r} of {what}: {msg}")
+                self.error(ppath + (pname,), f"parameter {pname!r} of {what}: {msg}"
+                           + ("" if annotation is bool else _hint(resolved)))
                 concrete = False
             values[pname] = resolved
         missing = [p for p, (_, d) in declared.items() if d is REQUIRED and p not in given]
@@ -582,23 +605,6 @@ class _Validator:
             scope.reads.setdefault(remap.get(k, k), spath + (("remap", k) if k in remap else ()))
         for k in outputs:
             scope.writes.add(remap.get(k, k))
-
-    def check_recursion(self, name: str, b: dict, root: tuple) -> None:
-        """An embedded behaviour that leads back to this one, reported at the embedding state."""
-        def find(states, path):
-            if not isinstance(states, dict):
-                return
-            for sname, spec in states.items():
-                if not isinstance(spec, dict):
-                    continue
-                spath = path + ("states", sname)
-                if isinstance(spec.get("behavior"), str):
-                    cycle = self.library.cycle_from(spec["behavior"], name)
-                    if cycle is not None:
-                        self.error(spath + ("behavior",), "behaviour embeds itself: "
-                                   + " -> ".join([name, *cycle]))
-                find(spec.get("states"), spath)
-        find(b.get("states"), root)
 
 
 def _retry_spec(retry):

@@ -1,0 +1,2 @@
+# expect: 2:11: behavior: expected a mapping with outcomes, initial and states
+behavior: [outcomes, states]

@@ -1,0 +1,4 @@
+# expect: 4:10: (document): YAML syntax error: expected ',' or ']', but got ':'
+behavior:
+  outcomes: [done
+  initial: a
