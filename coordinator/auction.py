@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Callable, Mapping
 
 
@@ -27,6 +28,15 @@ class Context:
     progress: Any
     labels: Mapping[str, frozenset] = field(default_factory=dict)
     knowledge: Mapping[str, str] = field(default_factory=dict)
+
+    @cached_property
+    def holders(self) -> dict[str, int]:
+        """How many robots hold each proposition (computed once, shared by every bidder)."""
+        out: dict[str, int] = {}
+        for labels in self.labels.values():
+            for p in labels:
+                out[p] = out.get(p, 0) + 1
+        return out
 
     def after(self, bid: "Bid") -> "Context":
         """The context once the winner's option reached its most likely outcome."""
@@ -93,11 +103,12 @@ class Auction:
         self.awards: dict[str, Bid] = {}
         self.bids: dict[str, Bid] = {}
         self.done = not self.robots
+        self._bidders = self.robots
 
     @property
     def bidders(self) -> tuple[str, ...]:
         """The robots expected to bid in the current round."""
-        return () if self.done else tuple(r for r in self.robots if r not in self.awards)
+        return () if self.done else self._bidders
 
     def offer(self, bid: Bid) -> Bid | None:
         """Take one bid; when the round is complete, award it and return the winner.
@@ -105,8 +116,8 @@ class Auction:
         Bids of another round, of an assigned robot or repeated ones are ignored, so
         handling a message twice changes nothing.
         """
-        if self.done or bid.round != self.round or bid.robot not in self.bidders \
-                or bid.robot in self.bids:
+        if self.done or bid.round != self.round or bid.robot in self.bids \
+                or bid.robot not in self._bidders:
             return None
         self.bids[bid.robot] = bid
         if len(self.bids) < len(self.bidders):
@@ -117,6 +128,7 @@ class Auction:
             self.done = True
             return None
         self.awards[winner.robot] = winner
+        self._bidders = tuple(r for r in self._bidders if r != winner.robot)
         self.context = self.context.after(winner)
         self.round += 1
         self.done = len(self.awards) == len(self.robots)

@@ -39,15 +39,27 @@ class ValueTable:
         self.automaton, self.typical, self.rate = automaton, float(typical), float(rate)
         self.learned: dict = {}
         self._moves: dict = {}
+        self._table: list | None = None
+
+    def _m(self, i: int, s) -> float:
+        m = self._moves.get((i, s))
+        if m is None:
+            m = self._moves[(i, s)] = float(self.automaton.components[i].moves_to_accept(s))
+        return m
 
     def prior(self, q) -> float:
-        total = 0.0
-        for i, s in enumerate(q):
-            m = self._moves.get((i, s))
-            if m is None:
-                m = self._moves[(i, s)] = float(self.automaton.components[i].moves_to_accept(s))
-            total += m
-        return total * self.typical
+        if self._table is None:  # moves of every component state, for C-speed sums
+            self._table = [[self._m(i, s) for s in c.states]
+                           for i, c in enumerate(self.automaton.components)]
+        return self.typical * sum(map(list.__getitem__, self._table, q))
+
+    def moved(self, q, changes, nq) -> float:
+        """V(nq) for nq = q with ``changes`` ((i, s') pairs): the prior is updated, not summed
+        (``nq`` may be None while nothing is learned yet)."""
+        v = self.learned.get(nq) if nq is not None else None
+        if v is not None:
+            return v
+        return self.prior(q) + self.typical * sum(self._m(i, s) - self._m(i, q[i]) for i, s in changes)
 
     def __call__(self, q) -> float:
         v = self.learned.get(q)
@@ -104,7 +116,6 @@ class TaskModel:
         self.robot, self.automaton, self.mdp, self.values = robot, automaton, mdp, values
         self.cache = cache
         self.profile = profile(mdp)
-        self.team = team or self.profile
         self.penalty = float(penalty)
         self.penalties: dict[tuple, float] = {}       # (component, from, to) -> seconds
         self.vocabulary = frozenset(mdp.propositions)
@@ -113,9 +124,11 @@ class TaskModel:
                               if c.props & self.vocabulary)
         self._relevant_props = frozenset().union(
             *(automaton.components[i].props for i in self.relevant))
+        self.team = team or self.profile
         self._loops: dict = {}
         self._partials: dict = {}
         self._memo: dict = {}
+        self._local: dict = {}
 
     # -- labels ---------------------------------------------------------------
 
@@ -125,29 +138,70 @@ class TaskModel:
 
     def others_true(self, context: Context) -> frozenset:
         """What the rest of the team makes true, as far as this robot's components care."""
-        out = set()
-        for robot, labels in context.labels.items():
-            if robot != self.robot:
-                out |= labels
-        foreign = {v: x for v, x in context.knowledge.items() if v not in self.profile.table}
-        out |= derived(self.team, foreign)
-        return frozenset(out) & self._relevant_props
+        holders = context.holders
+        mine = context.labels.get(self.robot, frozenset())
+        out = {p for p in self._relevant_props if holders.get(p, 0) > (p in mine)}
+        foreign = {v: context.knowledge[v] for v in self._foreign if v in context.knowledge}
+        return frozenset(out | (derived(self.team, foreign) & self._relevant_props))
+
+    @property
+    def team(self) -> Profile:
+        return self._team
+
+    @team.setter
+    def team(self, value: Profile) -> None:
+        """The team's knowledge profile; its variables this robot lacks are *foreign*."""
+        self._team = value
+        self._foreign = frozenset(v for v, values in value.table.items()
+                                  if v not in self.profile.table
+                                  and any(ps & self._relevant_props for ps in values.values()))
 
     # -- options --------------------------------------------------------------
 
     def candidates(self, context: Context, start: int) -> list[Candidate]:
-        """Every option of this robot from MDP state ``start`` in ``context``, best first."""
+        """Every option of this robot from MDP state ``start`` in ``context``, best first.
+
+        What the options are depends only on this robot's components of the progress,
+        the others' propositions they mention and ``start``; that part is memoized, so
+        a later round or auction that changed only other components just re-values.
+        """
+        q = context.progress
+        out = [self._valued(c, q) for c in self._local_options(context, start)]
+        out.sort(key=lambda c: (c.value, c.name))
+        return out
+
+    def best(self, context: Context, start: int) -> Candidate | None:
+        """The first of `candidates`, valuing every option but building only the winner."""
+        q = context.progress
+        best, key = None, None
+        for local in self._local_options(context, start):
+            k = (self._value_of(local, q), local[4])
+            if key is None or k < key:
+                best, key = local, k
+        return None if best is None else self._valued(best, q)
+
+    def _local_options(self, context: Context, start: int) -> list[tuple]:
         q = context.progress
         others = self.others_true(context)
+        key = (tuple(q[j] for j in self.relevant), others, start)
+        local = self._local.get(key)
+        if local is None:
+            if len(self._local) >= MEMO_LIMIT:
+                self._local.clear()
+            local = self._local[key] = self._options(q, others, start)
+        return local
+
+    def _options(self, q, others: frozenset, start: int) -> list[tuple]:
+        """The options for progress q, with outcomes as changes to this robot's components."""
         loops = {j: self._partial_loop(j, q[j], others) for j in self.relevant}
         if any(d == G.FALSE_DNF for d in loops.values()):
             return []
         constraint = tuple(d for d in loops.values() if d != G.TRUE_DNF)
+        comps = self.automaton.components
         out = []
         for i in self.relevant:
-            comp = self.automaton.components[i]
             s = q[i]
-            for g, t in comp.edges(s):
+            for g, t in comps[i].edges(s):
                 if t == s:
                     continue
                 goal_i = self._partial(g, others)
@@ -157,13 +211,58 @@ class TaskModel:
                 option = self._plan(start, goal, constraint)
                 if option is None or option.expected_duration <= 0.0:
                     continue
-                out.append(self._value(option, context, others, i, s, t, goal_i))
-        out.sort(key=lambda c: (c.value, c.name))
+                outcomes: dict = {}
+                for p, state in option.outcomes:
+                    change = self._changes(q, others, state)
+                    outcomes[change] = outcomes.get(change, 0.0) + p
+                total = sum(outcomes.values()) or 1.0
+                outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
+                                  key=lambda x: (-x[0], repr(x[1])))
+                end = max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]
+                transition = f"{comps[i].state_name(s)} -> {comps[i].state_name(t)}"
+                out.append((option, i, s, t, "reach " + G.show(goal_i), transition,
+                            tuple(outcomes), end, self._changes(q, others, end, keep=True)))
         return out
+
+    def _changes(self, q, others, state: int, keep: bool = False) -> tuple:
+        """How this robot's components move when it ends in MDP ``state``: ``(j, q_j')``
+        pairs; ``q_j'`` None when the letter breaks the task (``keep``: stay instead)."""
+        letter = self.mdp.labels(state) | others
+        out = []
+        for j in self.relevant:
+            c = self.automaton.components[j]
+            nxt = c.successors(q[j], letter & c.props)
+            t = nxt[0] if nxt else (q[j] if keep else None)
+            if t != q[j]:
+                out.append((j, t))
+        return tuple(out)
+
+    def _value_of(self, local: tuple, q) -> float:
+        option, i, s, t, _, _, changes, _, _ = local
+        expected = 0.0
+        for p, change in changes:
+            if any(x is None for _, x in change):
+                expected += p * self._violation(q)
+            else:
+                expected += p * self.values.moved(q, change, _moved(q, change)
+                                                  if self.values.learned else None)
+        return option.expected_duration + expected + self.penalties.get((i, s, t), 0.0)
+
+    def _valued(self, local: tuple, q) -> Candidate:
+        option, i, s, t, name, transition, changes, end, most_likely = local
+        outcomes, expected = [], 0.0
+        for p, change in changes:
+            nq = _moved(q, change)
+            v = self._violation(q) if None in nq else self.values.moved(q, change, nq)
+            expected += p * v
+            outcomes.append((p, nq))
+        value = option.expected_duration + expected + self.penalties.get((i, s, t), 0.0)
+        return Candidate(option, i, t, name, transition, value, tuple(outcomes), end,
+                         _moved(q, most_likely))
 
     def start_state(self, context: Context, state: int) -> int:
         """The MDP state to plan from: ``state`` with the context's shared knowledge."""
-        mine = {v: x for v, x in context.knowledge.items() if v in self.profile.table}
+        mine = {v: context.knowledge[v] for v in self.profile.table if v in context.knowledge}
         current = self.mdp.state(state)
         if any(current[v] != x for v, x in mine.items()):
             return self.mdp.with_values(state, mine)
@@ -171,8 +270,7 @@ class TaskModel:
 
     def bid(self, context: Context, round: int, state: int) -> tuple[Bid, Candidate | None]:
         """This robot's bid in one round, from its MDP ``state``: its best candidate, or no bid."""
-        start = self.start_state(context, state)
-        best = next(iter(self.candidates(context, start)), None)
+        best = self.best(context, self.start_state(context, state))
         if best is None:
             return no_bid(self.robot, round), None
         end_state = self.mdp.state(best.end)
@@ -221,36 +319,15 @@ class TaskModel:
         option = self._memo[key] = plan(self.mdp, start, goal, constraint, self.cache)
         return option
 
-    def _value(self, option: Option, context: Context, others, i, s, t, goal_i) -> Candidate:
-        q = context.progress
-        comps = self.automaton.components
-        by_progress: dict = {}
-        best_p, end = -1.0, option.start
-        for p, state in option.outcomes:
-            letter = self.mdp.labels(state) | others
-            nq = list(q)
-            for j in self.relevant:
-                nxt = comps[j].successors(q[j], letter)
-                nq[j] = nxt[0] if nxt else None
-            key = tuple(nq)
-            by_progress[key] = by_progress.get(key, 0.0) + p
-            if p > best_p + 1e-12:
-                best_p, end = p, state
-        total = sum(by_progress.values()) or 1.0
-        outcomes = tuple(sorted(((p / total, nq) for nq, p in by_progress.items()),
-                                key=lambda x: -x[0]))
-        expected = sum(p * (self.values(nq) if None not in nq else self._violation(q))
-                       for p, nq in outcomes)
-        value = option.expected_duration + expected + self.penalties.get((i, s, t), 0.0)
-        letter = self.mdp.labels(end) | others
-        nq = list(q)
-        for j in self.relevant:
-            nxt = comps[j].successors(q[j], letter)
-            nq[j] = nxt[0] if nxt else q[j]
-        transition = f"{comps[i].state_name(s)} -> {comps[i].state_name(t)}"
-        return Candidate(option, i, t, "reach " + G.show(goal_i), transition, value, outcomes,
-                         end, tuple(nq))
-
     def _violation(self, q) -> float:
         """The value of an outcome that breaks the task: far worse than any progress."""
         return self.values(q) + VIOLATION_MOVES * self.values.typical
+
+
+def _moved(q, changes) -> tuple:
+    if not changes:
+        return q
+    nq = list(q)
+    for j, t in changes:
+        nq[j] = t
+    return tuple(nq)
