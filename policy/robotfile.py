@@ -242,6 +242,13 @@ def _components(p, value, kind, path) -> dict:
         expected = schema[key][0]
         if not _type_ok(setting, expected):
             p.error(path + (key,), f"expected {getattr(expected, '__name__', expected)}")
+    from skillweave.robots import ARM_KINDS
+
+    if kind in ARM_KINDS:  # shapes, ranges and reachability of the arm's configurations
+        from skillweave.robots.arm import check_arm_settings
+
+        for key_path, message in check_arm_settings(kind, value):
+            p.error(path + tuple(key_path), message)
     return dict(value)
 
 

@@ -1,0 +1,56 @@
+# Station A1 with the HEBI A-2085-06 arm (paper Exp. III and IV): the pick-and-place
+# assembly routine plus the worker's gesture camera. Format: docs/skills.md.
+robot:
+  kind: hebi_station
+  description: >
+    HEBI arm at assembly station A1 running a pick -> place -> home routine, and the
+    gesture camera that observes the worker's supply need once the routine is done.
+  components: {station: A1}
+  variables:
+    need: {domain: [u, n, s1, s2], initial: u, shared: true, reset: iteration}
+    # progress of the routine; assembled once the arm is home after placing
+    phase: {domain: [ready, picked, placed, assembled], initial: ready}
+  labels:
+    at_A1: "true"
+    need_s1: "need == 's1'"
+    need_s2: "need == 's2'"
+    need_unknown: "need == 'u'"
+    assembled_A1: "phase == 'assembled'"
+  skills:
+    check:
+      behavior: check_need
+      actions:
+        check_need:
+          params: {station: A1}
+          precondition: "need == 'u'"
+          duration: 6
+          effects:
+            - {p: 0.29, outcome: need_s1, set: {need: s1}}
+            - {p: 0.29, outcome: need_s2, set: {need: s2}}
+            - {p: 0.39, outcome: no_need, set: {need: n}}
+            - {p: 0.03, outcome: failed}
+    assemble:
+      behavior: assembly_step
+      actions:
+        pick:
+          params: {step: pick}
+          precondition: "phase in ['ready', 'assembled']"
+          duration: {of: arm.move_time, args: {a: home, b: pick}}
+          effects:
+            # a new routine starts: the need of the next product is not known yet (Exp. III)
+            - {p: 0.95, outcome: done, set: {phase: picked, need: u}}
+            - {p: 0.05, outcome: failed}
+        place:
+          params: {step: place}
+          precondition: "phase == 'picked'"
+          duration: {of: arm.move_time, args: {a: pick, b: place}}
+          effects:
+            - {p: 0.98, outcome: done, set: {phase: placed}}
+            - {p: 0.02, outcome: failed}
+        home:
+          params: {step: home}
+          precondition: "phase == 'placed'"
+          duration: {of: arm.move_time, args: {a: place, b: home}}
+          effects:
+            - {p: 0.99, outcome: done, set: {phase: assembled}}
+            - {p: 0.01, outcome: failed}
