@@ -13,7 +13,9 @@ behaviour's own retries and recovery branches:
   the best remaining action with a positive chance (``executor.alternative``);
 * a state the policy does not cover (the team changed shared knowledge, say) is
   re-planned from (``executor.replan``);
-* when nothing is left, the option fails and ``on_done`` is told why (``option.failed``).
+* when nothing is left, the option fails and ``on_done`` is told why; the task layer
+  records that as ``option.failed`` (it also emits ``option.started``/``finished``,
+  naming the option, so the executor itself emits only ``executor.*`` events).
 """
 
 from __future__ import annotations
@@ -101,9 +103,6 @@ class PolicyExecutor:
             raise ValueError("the option was planned for another MDP")
         self.option, self._on_done = option, on_done
         self._blocked, self._failures, self._stopping = set(), 0, False
-        self._emit("option.started", goal=option.goal, constraint=option.constraint,
-                   start=option.start, state=self.state, expected_duration=option.expected_duration,
-                   success_probability=option.success_probability)
         self._next()
 
     def tick(self) -> None:
@@ -151,7 +150,7 @@ class PolicyExecutor:
                        labels=sorted(self.mdp.labels(s)))
             replanned = self._plan(s)
             if replanned is None:
-                self._fail(f"no option from state {s} ({', '.join(sorted(self.mdp.labels(s)))})")
+                self._finish(FAILED, f"no option from state {s} ({', '.join(sorted(self.mdp.labels(s)))})")
                 return
             self.option = replanned
             action = replanned.action(s)
@@ -178,7 +177,8 @@ class PolicyExecutor:
         try:
             succ = self.mdp.successor(s, action, outcome)
         except KeyError as e:
-            self._fail(f"outcome {outcome!r} of {self.mdp.actions[action].name} leads outside the model: {e}")
+            self._finish(FAILED, f"outcome {outcome!r} of {self.mdp.actions[action].name} "
+                         f"leads outside the model: {e}")
             return
         if succ is not None:
             self.state, self._failures = succ, 0
@@ -204,8 +204,8 @@ class PolicyExecutor:
         self._failures = 0
         alternative = self._plan(s)
         if alternative is None:
-            self._fail(f"{name} ended with {outcome!r} {self.retries + 1} times and no other action "
-                       f"can still reach the goal")
+            self._finish(FAILED, f"{name} ended with {outcome!r} {self.retries + 1} times and no "
+                         f"other action can still reach the goal")
             return
         self.option = alternative
         self._emit("executor.alternative", failed=name, outcome=outcome, state=s,
@@ -214,13 +214,7 @@ class PolicyExecutor:
                    expected_duration=alternative.expected_duration)
         self._run(alternative.action(s))
 
-    def _fail(self, reason: str) -> None:
-        self._emit("option.failed", reason=reason, state=self.state)
-        self._finish(FAILED, reason, emit=False)
-
-    def _finish(self, status: str, reason: str, emit: bool = True) -> None:
-        if emit:
-            self._emit("option.finished", status=status, reason=reason, state=self.state)
+    def _finish(self, status: str, reason: str) -> None:
         on_done = self._on_done
         self.option, self._on_done, self._runner, self._stopping = None, None, None, False
         if on_done is not None:

@@ -126,7 +126,7 @@ class Robot:
             self.executor.tick()
         return self.results[-1]
 
-    def kinds(self, prefix=("executor.", "option.", "state.retry", "state.recovery")):
+    def kinds(self, prefix=("executor.", "state.retry", "state.recovery")):
         def what(e):
             if e.kind == "executor.alternative":
                 return f"{e.data['failed']} -> {e.data['action']}"
@@ -141,8 +141,8 @@ def test_plain_run_succeeds_and_reports_every_outcome(tmp_path):
     r = Robot(tmp_path)
     result = r.run()
     assert result.status == "succeeded" and r.loc() == "B"
-    assert r.kinds() == [("option.started", ""), ("executor.action", "direct_B"),
-                         ("option.finished", "succeeded")]
+    assert r.kinds() == [("executor.action", "direct_B")]
+    assert not any(e.kind.startswith("option.") for e in r.events)  # the task layer emits those
     assert r.visited == [r.executor.state]
     assert any(e.kind == "behavior.finished" and e.data["outcome"] == "arrived" for e in r.events)
 
@@ -150,27 +150,25 @@ def test_plain_run_succeeds_and_reports_every_outcome(tmp_path):
 def test_rung1_state_fails_once_and_its_own_retry_absorbs_it(tmp_path):
     r = Robot(tmp_path, {"direct_B": ["failed"]})
     assert r.run().status == "succeeded"
-    assert r.kinds() == [("option.started", ""), ("executor.action", "direct_B"),
-                         ("state.retry", ""), ("option.finished", "succeeded")]
+    assert r.kinds() == [("executor.action", "direct_B"), ("state.retry", "")]
 
 
 def test_rung2_behaviour_recovery_branch_absorbs_it(tmp_path):
     r = Robot(tmp_path, {"direct_B": ["failed", "failed"]})
     assert r.run().status == "succeeded"
-    assert r.kinds() == [("option.started", ""), ("executor.action", "direct_B"), ("state.retry", ""),
-                         ("state.recovery", ""), ("option.finished", "succeeded")]
+    assert r.kinds() == [("executor.action", "direct_B"), ("state.retry", ""), ("state.recovery", "")]
 
 
 def test_rung3_executor_retries_then_takes_the_alternative_action(tmp_path):
     r = Robot(tmp_path, {"direct_B": ["failed"] * 6, "recovery": ["failed"] * 3})
     assert r.run().status == "succeeded"
-    kinds = [k for k in r.kinds() if k[0].startswith(("executor", "option"))]
-    assert kinds == [("option.started", ""), ("executor.action", "direct_B"),
+    kinds = [k for k in r.kinds() if k[0].startswith("executor")]
+    assert kinds == [("executor.action", "direct_B"),
                      ("executor.retry", "direct_B"), ("executor.action", "direct_B"),
                      ("executor.retry", "direct_B"), ("executor.action", "direct_B"),
                      # the best remaining way is through C (10 + 10 s), not the 30 s detour
                      ("executor.alternative", "direct_B -> direct_C"), ("executor.action", "direct_C"),
-                     ("executor.action", "direct_B"), ("option.finished", "succeeded")]
+                     ("executor.action", "direct_B")]
     assert r.loc() == "B"
     assert r.visited == [r.mdp.index({"loc": "C", "door": "open"}), r.mdp.index({"loc": "B", "door": "open"})]
 
@@ -185,9 +183,8 @@ def test_rung4_option_fails_through_and_is_reported_upward(tmp_path):
     alternatives = [e.data["action"] for e in r.events if e.kind == "executor.alternative"]
     assert alternatives[0] == "direct_C"
     assert set(alternatives) <= {"detour_B", "direct_C", "detour_C"}
-    failed = [e for e in r.events if e.kind == "option.failed"]
-    assert len(failed) == 1 and failed[0].data["reason"] == result.reason
-    assert not any(e.kind == "option.finished" for e in r.events)
+    assert len(r.results) == 1 and result.state == r.executor.state
+    assert r.mdp.state(result.state)["loc"] in ("A", "C")
     assert not r.executor.busy
 
 
