@@ -234,6 +234,8 @@ class StateMachine(Container):
     def child_outcome(self, name: str, outcome: str) -> str | None:
         c = self._children[name]
         if outcome == PREEMPTED:
+            self.context.run.drop_approval(c.state.path)
+            c.pending = None
             stop(c.state, c.view)
             return self._after(c, outcome)
         return self._handle(c, outcome)

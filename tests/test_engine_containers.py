@@ -321,3 +321,30 @@ def test_missing_behaviour_input_is_reported_at_start():
     runner, clock, _ = make_runner(sm)
     with pytest.raises(UserdataError, match="/b: userdata key 'goal'"):
         runner.start({})
+
+
+def test_preempting_a_state_that_waits_for_approval_withdraws_the_request():
+    s = Script()
+    sm = StateMachine(["done"], initial="a")
+    sm.add("a", s.state((1, "done")), {"done": "done", "preempted": "b"}, autonomy={"done": "full"})
+    sm.add("b", s.state((1, "done")), {"done": "done"})
+    runner, clock, _ = make_runner(sm)
+    runner.autonomy = "off"
+    runner.start()
+    runner.tick(); clock.advance(0.1)
+    assert len(runner.pending_approvals()) == 1
+    runner.preempt("/b/a")
+    assert run_to_end(runner, clock) == "done"
+    assert runner.pending_approvals() == [] and s.calls("enter") == ["/b/a", "/b/b"]
+
+
+def test_retry_inside_a_concurrency_re_enters_only_that_child():
+    s = Script()
+    c = Concurrency(["done"], [("done", "all", {"flaky": "done", "steady": "done"})])
+    c.add("flaky", s.state((1, "failed"), (1, "done")), retry=(1, ["failed"]))
+    c.add("steady", s.state((3, "done")))
+    runner, clock, events = make_runner(c)
+    runner.start()
+    assert run_to_end(runner, clock) == "done"
+    assert s.calls("enter") == ["/b/flaky", "/b/steady", "/b/flaky"]
+    assert [e.path for e in events if e.kind == "state.retry"] == ["/b/flaky"]
