@@ -100,7 +100,8 @@ def summarize(events: Iterable[Event]) -> Summary:
         if kind == "auction.bid":
             s.bids[e.source] += 1
         elif kind == "auction.award":
-            s.awards[e.data.get("winner", e.source)] += 1
+            if e.data.get("winner", e.source) == e.source:  # every agent logs the award; count it once
+                s.awards[e.source] += 1
         elif kind in RUNGS:
             s.rungs[RUNGS[kind]] += 1
         elif kind == "iteration.completed":

@@ -5,7 +5,7 @@ scenario: experiment1
 description: two TIAGo bases check and deliver at A1-A3
 world:
   map: lab                  # robots/maps/lab.yaml, or a path relative to this file
-  ...                       # stations, worker, faults: see docs/robots.md
+  products: {A1: {interval: [90, 240]}}   # the rest: see robots.world.validate_world_config
 team:
   - {name: M1, robot: tiago_base, start: home}
 task: tasks/phi1.yaml       # relative to this file
@@ -45,7 +45,7 @@ class Scenario:
     description: str
     file: str
     map_file: str
-    world: dict
+    world: dict  # as written, for robots.world.World
     team: list[Member]
     task_file: str
     run: dict[str, Any]
@@ -77,10 +77,6 @@ def resolve(base_file: str, ref: str, package_dir: str | None = None, suffix: st
     return here
 
 
-def map_file(doc_file: str, ref: str) -> str:
-    return resolve(doc_file, ref, os.path.join(PACKAGE_ROBOTS, "maps"))
-
-
 def robot_file(doc_file: str, ref: str) -> str:
     return resolve(doc_file, ref, PACKAGE_ROBOTS)
 
@@ -99,12 +95,7 @@ def validate_document(doc: Document, behavior_dirs=()) -> list[Problem]:
     if problems:
         return problems.items
 
-    world = data["world"]
-    if "map" not in world or not isinstance(world.get("map"), str):
-        problems.error(("world",), "missing required key 'map' (a map name or file)")
-        regions: set[str] = set()
-    else:
-        regions = _validate_world(problems, doc, world)
+    regions = _validate_world(problems, doc, data["world"])
 
     names: dict[str, int] = {}
     for i, member in enumerate(data["team"]):
@@ -149,18 +140,15 @@ def validate_document(doc: Document, behavior_dirs=()) -> list[Problem]:
 
 
 def _validate_world(problems: Problems, doc: Document, world: dict) -> set[str]:
-    from skillweave.robots.world import validate_world_config
+    """The world section is the components layer's to check; the regions are ours to use."""
+    from skillweave.robots.world import DEFAULT_MAP, resolve_map, validate_world_config
 
-    mfile = map_file(doc.file, world["map"])
-    if not os.path.exists(mfile):
-        problems.error(("world", "map"), f"no map '{world['map']}'")
+    world_problems = validate_world_config(world, doc, ("world",))
+    problems.extend(world_problems)
+    if world_problems or not isinstance(world, dict):
         return set()
-    map_problems = _validate_other(mfile, "map", ())
-    problems.extend(map_problems)
-    problems.extend(validate_world_config(world, doc, ("world",)))
-    if map_problems:
-        return set()
-    regions = load(mfile).data["map"].get("regions", {})
+    folder = os.path.dirname(os.path.abspath(doc.file))
+    regions = load(resolve_map(world.get("map", DEFAULT_MAP), folder)).data.get("regions", {})
     return set(regions) if isinstance(regions, dict) else set()
 
 
@@ -182,11 +170,14 @@ def load_scenario(path: str, behavior_dirs=()) -> Scenario:
     problems = validate_document(doc, behavior_dirs)
     if problems:
         raise UserFileError(problems)
+    from skillweave.robots.world import DEFAULT_MAP, resolve_map
+
     data = doc.data
     world = dict(data["world"])
+    map_path = resolve_map(world.get("map", DEFAULT_MAP), os.path.dirname(os.path.abspath(doc.file)))
     run = {**RUN_DEFAULTS, **data.get("run", {})}
     team = [Member(m["name"], robot_file(doc.file, m["robot"]), m.get("start"), m.get("components", {}))
             for m in data["team"]]
     return Scenario(data["scenario"], data.get("description", ""), doc.file,
-                    map_file(doc.file, world.pop("map")), world, team,
+                    map_path, world, team,
                     resolve(doc.file, data["task"]), run)

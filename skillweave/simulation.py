@@ -1,0 +1,152 @@
+"""The main job: a team executing a task in the simulated factory, on the simulated clock.
+
+One ``Run`` owns everything of one mission — clock, world, transport, agents, event bus
+and log — so two runs can share a process without touching each other.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from dataclasses import dataclass
+
+from skillweave.clock import SimClock
+from skillweave.events import Event, EventBus, JsonlSink, read_jsonl
+from skillweave.scenario import Scenario, load_scenario
+
+
+@dataclass
+class RunResult:
+    scenario: str
+    log_path: str
+    report_path: str
+    timeline_path: str
+    iterations: int
+    task_holds: bool
+    simulated: float
+    wall: float
+
+
+class Run:
+    """Builds the team of a scenario and steps it; ``events`` sees everything that happens."""
+
+    def __init__(self, scenario: Scenario, seed: int, out: str):
+        from skillweave.behaviors.library import BehaviorLibrary
+        from skillweave.coordinator.agent import Agent, Team
+        from skillweave.coordinator.taskspec import load_task
+        from skillweave.coordinator.transport import LocalBus
+        from skillweave.policy.cache import PolicyCache
+        from skillweave.policy.robotfile import load_robot
+        from skillweave.robots import build_components, component_schema
+        from skillweave.robots.world import World
+
+        self.scenario = scenario
+        self.seed = seed
+        self.tick = float(scenario.run["tick"])
+        self.clock = SimClock()
+        self.events = EventBus()
+        self.world = World(scenario.map_file, seed=seed, config=scenario.world, events=self.events)
+        self.task = load_task(scenario.task_file)
+        self.transport = LocalBus()
+        library = BehaviorLibrary()
+        settings = {"executor_retries": scenario.run["retries"],
+                    "failure_penalty": scenario.run["failure_penalty"]}
+        agents = []
+        self.caches: dict = {}
+        for member in scenario.team:
+            model = load_robot(member.robot_file)
+            config = {**model.components, **member.components}
+            if member.start and "start" in component_schema(model.kind):
+                config["start"] = member.start
+            resources = build_components(model.kind, member.name, self.world, config)
+            cache = PolicyCache(folder=os.path.join(out, "policies", member.name))
+            names = {v.name for v in model.mdp.variables}
+            initial = {"loc": member.start} if member.start and "loc" in names else None
+            self.caches[member.name] = cache
+            agents.append(Agent(member.name, model, resources, self.task, self.transport,
+                                self.clock, self.events, library, cache=cache, settings=settings,
+                                initial=initial, rng=self.world.rng("robots/" + member.name)))
+        self.agents = agents
+        self.team = Team(agents, self.transport)
+
+    def step(self) -> None:
+        self.clock.advance(self.tick)
+        self.world.step(self.tick)
+        self.team.tick()
+
+    def policy_stats(self) -> None:
+        """One ``run.policies`` event per robot, so a saved log rebuilds the report."""
+        for name, cache in self.caches.items():
+            self.events.emit(Event(self.clock.now(), "run.policies", name, "",
+                                   {"planned": cache.misses, "cached": cache.count,
+                                    "bytes": cache.bytes, "hits": cache.hits,
+                                    "misses": cache.misses}))
+
+
+def check_trace(task, events: list[Event]) -> dict:
+    """Replay the recorded team labels through the task automaton (independent of the agents):
+    no safety part may break, and each completed iteration is an accepting visit."""
+    from skillweave.coordinator.automata import Monitor
+
+    monitor = Monitor(task.automaton())
+    labels: dict[str, frozenset] = {}
+    letters = 0
+    violated_at = None
+    for e in events:
+        if e.kind != "labels.changed":
+            continue
+        labels[e.source] = frozenset(e.data.get("labels", ()))
+        monitor.step(frozenset().union(*labels.values()))
+        letters += 1
+        if monitor.violated and violated_at is None:
+            violated_at = e.time
+    return {"holds": violated_at is None, "letters": letters,
+            "accepting_visits": monitor.iterations,
+            **({"violated_at": violated_at} if violated_at is not None else {})}
+
+
+def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
+                 out: str = "out", watch: bool = False, progress: bool = True) -> RunResult:
+    """``skillweave run``: validate, build, simulate, then write the log, report and timeline."""
+    import time
+
+    from skillweave.report import write_report
+    from skillweave.watch import Display
+
+    scenario = load_scenario(path)
+    duration = float(duration if duration is not None else scenario.run["duration"])
+    seed = int(seed if seed is not None else scenario.run["seed"])
+    os.makedirs(out, exist_ok=True)
+    log_path = os.path.join(out, "mission.jsonl")
+    if os.path.exists(log_path):
+        os.unlink(log_path)
+    shutil.rmtree(os.path.join(out, "policies"), ignore_errors=True)
+
+    started = time.perf_counter()
+    run = Run(scenario, seed, out)
+    sink = JsonlSink(log_path, fsync=False)
+    run.events.subscribe(sink)
+    display = Display(duration, watch=watch, enabled=progress)
+    run.events.subscribe(display.view)
+    run.events.emit(Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,
+                                                       "duration": duration}))
+    try:
+        with display:
+            run.team.start()
+            steps = int(round(duration / run.tick))
+            for _ in range(steps):
+                run.step()
+                display.update(run.clock.now())
+        run.policy_stats()
+        events = list(read_jsonl(log_path))
+        verdict = check_trace(run.task, events)
+        run.events.emit(Event(run.clock.now(), "run.verdict", "", "", verdict))
+    finally:
+        sink.close()
+        run.world.close()
+    wall = time.perf_counter() - started
+    events = list(read_jsonl(log_path))
+    report_path, timeline_path = write_report(events, out, title=f"Mission report: {scenario.name}")
+    iterations = len({e.data.get("iteration") for e in events if e.kind == "iteration.completed"})
+    return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
+                     verdict["holds"], run.clock.now(), wall)

@@ -1,0 +1,6 @@
+# expect: 6:17: run.duration: must be positive
+scenario: broken
+world: {map: lab}
+team: [{name: M1, robot: tiago_base}]
+task: ../../../scenarios/tasks/phi1.yaml
+run: {duration: -5}
