@@ -1,0 +1,602 @@
+"""Büchi automata with symbolic guards, lazy products of them, and run-time monitors.
+
+Acceptance is *state-based generalized Büchi*: ``acceptance`` is a list of state sets
+and a run is accepting iff it visits every set infinitely often. Every automaton has
+at least one set (a safety automaton has one set holding all its states), so a product
+keeps exactly one set per conjunct and an *iteration* of a task is a round in which
+every set was visited. Missing edges mean rejection: there is no explicit sink.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import deque
+from typing import Callable, Hashable, Iterable, Sequence
+
+from skillweave.coordinator import guards as G
+from skillweave.coordinator.guards import TRUE_DNF, MaskIndex
+
+__all__ = ["Automaton", "Product", "Monitor", "intersect", "translate", "scc_iter"]
+
+State = Hashable
+
+
+class _Base:
+    """What every automaton offers on top of ``initial``, ``edges`` and ``acceptance``."""
+
+    initial: State
+    acceptance: list
+
+    def edges(self, q) -> list[tuple[tuple, State]]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def successors(self, q, true_props) -> list[State]:
+        return [t for g, t in self.edges(q) if G.holds(g, true_props)]
+
+    def accepting_marks(self, q) -> frozenset[int]:
+        return frozenset(i for i, s in enumerate(self.acceptance) if q in s)
+
+    def accepts(self, prefix: Sequence[Iterable[str]], cycle: Sequence[Iterable[str]]) -> bool:
+        """True iff the lasso word ``prefix . cycle^omega`` is accepted."""
+        if not cycle:
+            raise ValueError("the cycle of a lasso word must not be empty")
+        word = [frozenset(x) for x in prefix] + [frozenset(x) for x in cycle]
+        loop = len(prefix)
+        n = len(word)
+
+        def succ(node):
+            q, i = node
+            j = i + 1 if i + 1 < n else loop
+            return [(t, j) for t in self.successors(q, word[i])]
+
+        need = len(self.acceptance)
+        for comp, cyclic in scc_iter([(self.initial, 0)], succ):
+            if not cyclic:
+                continue
+            marks: set[int] = set()
+            for q, _ in comp:
+                marks |= self.accepting_marks(q)
+            if len(marks) == need:
+                return True
+        return False
+
+    def summary(self) -> str:
+        det = "deterministic" if self.is_deterministic else "nondeterministic"
+        states = self.states
+        n_edges = sum(len(self.edges(q)) for q in states)
+        return (f"{type(self).__name__.lower()}: {len(states)} states, {n_edges} edges, "
+                f"{len(self.acceptance)} acceptance set(s), {det}")
+
+    def to_dot(self) -> str:
+        """Graphviz text of the reachable part; accepting states carry the set numbers."""
+        return "\n".join(["digraph automaton {", "  rankdir=LR;", *self._dot_body("s"), "}"])
+
+    def _dot_body(self, prefix: str) -> list[str]:
+        states = self.states
+        number = {q: f"{prefix}{k}" for k, q in enumerate(states)}
+        lines = [f"  {prefix}init [shape=point];"]
+        for q in states:
+            marks = sorted(self.accepting_marks(q))
+            label = self.state_name(q) + (" {" + ",".join(map(str, marks)) + "}" if marks else "")
+            shape = "doublecircle" if marks else "circle"
+            lines.append(f'  {number[q]} [shape={shape}, label="{label}"];')
+        lines.append(f"  {prefix}init -> {number[self.initial]};")
+        for q in states:
+            for g, t in self.edges(q):
+                lines.append(f'  {number[q]} -> {number[t]} [label="{G.show(g)}"];')
+        return lines
+
+    def state_name(self, q) -> str:
+        return str(q)
+
+
+class Automaton(_Base):
+    """An explicit automaton: states are ``0..n-1``, edges merged per target."""
+
+    def __init__(self, n_states: int, initial: int, edges: dict, acceptance: list,
+                 names: Sequence[str] | None = None):
+        self.states = list(range(n_states))
+        self.initial = initial
+        merged: dict[int, list] = {}
+        for q in self.states:
+            by_target: dict[int, list] = {}
+            for g, t in edges.get(q, ()):
+                by_target.setdefault(t, []).extend(g)
+            merged[q] = [(G.simplify(cs), t) for t, cs in sorted(by_target.items())
+                         if G.simplify(cs)]
+        self._edges = merged
+        self.acceptance = [frozenset(s) for s in acceptance] or [frozenset(self.states)]
+        self.names = list(names) if names else [str(q) for q in self.states]
+        self.props = frozenset(p for es in merged.values() for g, _ in es for p in G.props(g))
+        self._det: bool | None = None
+        self._live: frozenset | None = None
+        self._dist: dict | None = None
+
+    def edges(self, q) -> list[tuple[tuple, int]]:
+        return self._edges[q]
+
+    def state_name(self, q) -> str:
+        return self.names[q]
+
+    @property
+    def is_deterministic(self) -> bool:
+        if self._det is None:
+            self._det = all(G.disjoint(g1, g2)
+                            for q in self.states
+                            for (g1, _), (g2, _) in itertools.combinations(self._edges[q], 2))
+        return self._det
+
+    def live_states(self) -> frozenset:
+        """States from which some accepting run exists (reachable or not)."""
+        if self._live is None:
+            self._live = _live(self.states, self.edges, self.acceptance)
+        return self._live
+
+    def is_empty(self) -> bool:
+        return self.initial not in self.live_states()
+
+    def moves_to_accept(self, q) -> float:
+        """Fewest state changes from ``q`` to a state of every acceptance set, in order
+        of whichever is nearest; 0 when ``q`` is in all of them (a planning heuristic)."""
+        if self._dist is None:
+            self._dist = {}
+            for i, acc in enumerate(self.acceptance):
+                self._dist[i] = _distances_to(self.states, self.edges, acc)
+        return max((self._dist[i].get(q, float("inf")) for i in self._dist), default=0)
+
+    def trimmed(self) -> "Automaton":
+        """The same language without states that cannot reach an accepting cycle."""
+        live = self.live_states()
+        keep = [q for q in _reachable(self.initial, lambda q: [t for _, t in self.edges(q)])
+                if q in live]
+        if self.initial not in live:
+            keep = [self.initial]
+        number = {q: k for k, q in enumerate(keep)}
+        edges = {number[q]: [(g, number[t]) for g, t in self.edges(q) if t in number]
+                 for q in keep}
+        acc = [[number[q] for q in s if q in number] for s in self.acceptance]
+        return Automaton(len(keep), number[self.initial], edges, acc,
+                         [self.names[q] for q in keep])
+
+
+# ------------------------------------------------------------------------- graphs
+
+def scc_iter(roots, succ: Callable):
+    """Tarjan's algorithm without recursion over the graph reachable from ``roots``.
+
+    Yields ``(component, cyclic)``; ``cyclic`` is True when the component has an edge
+    inside it (a single state needs a self-loop)."""
+    index: dict = {}
+    low: dict = {}
+    on_stack: set = set()
+    stack: list = []
+    counter = 0
+    for root in roots:
+        if root in index:
+            continue
+        work = [(root, iter(succ(root)))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack.add(root)
+        self_loop: set = set()
+        while work:
+            v, it = work[-1]
+            advanced = False
+            for w in it:
+                if w == v:
+                    self_loop.add(v)
+                if w not in index:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(succ(w))))
+                    advanced = True
+                    break
+                if w in on_stack and index[w] < low[v]:
+                    low[v] = index[w]
+            if advanced:
+                continue
+            work.pop()
+            if work:
+                u = work[-1][0]
+                if low[v] < low[u]:
+                    low[u] = low[v]
+            if low[v] == index[v]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on_stack.discard(w)
+                    comp.append(w)
+                    if w == v:
+                        break
+                yield comp, len(comp) > 1 or v in self_loop
+
+
+def _reachable(root, succ) -> list:
+    seen = {root: None}
+    order = [root]
+    queue = deque([root])
+    while queue:
+        q = queue.popleft()
+        for t in succ(q):
+            if t not in seen:
+                seen[t] = None
+                order.append(t)
+                queue.append(t)
+    return order
+
+
+def _live(states, edges, acceptance) -> frozenset:
+    succ = lambda q: [t for _, t in edges(q)]  # noqa: E731
+    good: set = set()
+    need = len(acceptance)
+    for comp, cyclic in scc_iter(states, succ):
+        if cyclic and sum(1 for s in acceptance if any(q in s for q in comp)) == need:
+            good.update(comp)
+    pred: dict = {}
+    for q in states:
+        for t in succ(q):
+            pred.setdefault(t, []).append(q)
+    queue = deque(good)
+    while queue:
+        q = queue.popleft()
+        for p in pred.get(q, ()):
+            if p not in good:
+                good.add(p)
+                queue.append(p)
+    return frozenset(good)
+
+
+def _distances_to(states, edges, targets) -> dict:
+    pred: dict = {}
+    for q in states:
+        for _, t in edges(q):
+            if t != q:
+                pred.setdefault(t, []).append(q)
+    dist = {q: 0 for q in targets}
+    queue = deque(targets)
+    while queue:
+        q = queue.popleft()
+        for p in pred.get(q, ()):
+            if p not in dist:
+                dist[p] = dist[q] + 1
+                queue.append(p)
+    return dist
+
+
+# ------------------------------------------------------------------------ products
+
+class _Component:
+    """A component's edges as bit-mask cubes over the product's proposition index."""
+
+    def __init__(self, aut: _Base, masks: MaskIndex):
+        self.aut = aut
+        self.moves: dict = {}
+        self.masks = masks
+
+    def at(self, q) -> list[tuple[int, int, State]]:
+        got = self.moves.get(q)
+        if got is None:
+            got = self.moves[q] = [(*self.masks.cube(c), t) for g, t in self.aut.edges(q) for c in g]
+        return got
+
+
+def _joint(components: Sequence[_Component], state: tuple):
+    """Every satisfiable combination of one cube per component: ``(pos, neg, target)``."""
+    partial = [(0, 0, ())]
+    for comp, q in zip(components, state):
+        nxt = []
+        for pos, neg, ts in partial:
+            for p2, n2, t in comp.at(q):
+                p, n = pos | p2, neg | n2
+                if not p & n:
+                    nxt.append((p, n, ts + (t,)))
+        partial = nxt
+        if not partial:
+            break
+    return partial
+
+
+class _Acceptance:
+    """Acceptance set ``j`` of component ``i``, as a set of product states."""
+
+    def __init__(self, i: int, states: frozenset):
+        self.i = i
+        self.states = states
+
+    def __contains__(self, q) -> bool:
+        return q[self.i] in self.states
+
+
+class Product(_Base):
+    """The conjunction of automata, built on the fly: a state exists once reached.
+
+    States are tuples of component states. Acceptance keeps every set of every
+    component (one per conjunct for pattern automata). ``component_edges`` lists
+    the moves of one component while the others stay, which is what the task model
+    turns into options; ``edges`` gives the full product edges of one state.
+    """
+
+    def __init__(self, components: Sequence[_Base], labels: Sequence[str] | None = None):
+        if not components:
+            raise ValueError("a product needs at least one automaton")
+        self.components = list(components)
+        self.labels = list(labels) if labels else [f"c{i}" for i in range(len(components))]
+        self.initial = tuple(c.initial for c in self.components)
+        self.acceptance = [_Acceptance(i, s) for i, c in enumerate(self.components)
+                           for s in c.acceptance]
+        self.owner = [i for i, c in enumerate(self.components) for _ in c.acceptance]
+        self._masks = MaskIndex()
+        self._comps = [_Component(c, self._masks) for c in self.components]
+        self._edges: dict = {}
+        self._seen: dict = {self.initial: None}
+        self._clusters: list | None = None
+        self._cluster_live: list | None = None
+        self.props = frozenset().union(*(getattr(c, "props", frozenset()) for c in self.components))
+
+    @property
+    def states(self) -> list:
+        """Every reachable state: the cartesian product of each cluster's reachable
+        states, so no product edge is enumerated (clusters share no proposition)."""
+        parts = self._cluster_analysis()
+        out = []
+        for combo in itertools.product(*(reach for reach, _ in parts)):
+            q = [None] * len(self.components)
+            for members, sub in zip(self.clusters(), combo):
+                for i, s in zip(members, sub):
+                    q[i] = s
+            out.append(tuple(q))
+        return out
+
+    def summary(self) -> str:
+        det = "deterministic" if self.is_deterministic else "nondeterministic"
+        sizes = ", ".join(str(len(c.states)) for c in self.components)
+        n = 1
+        for reach, _ in self._cluster_analysis():
+            n *= len(reach)
+        return (f"product of {len(self.components)} {det} components ({sizes} states), "
+                f"{n} reachable states, {len(self.acceptance)} acceptance sets, "
+                f"{len(self.clusters())} independent group(s); built lazily, "
+                f"{self.discovered} state(s) discovered so far")
+
+    def to_dot(self) -> str:
+        """One subgraph per component: the product itself is never drawn in full."""
+        lines = ["digraph task {", "  rankdir=LR;"]
+        for k, (c, label) in enumerate(zip(self.components, self.labels)):
+            lines += [f"  subgraph cluster_{k} {{", f'    label="{label}";']
+            lines += ["  " + line for line in c._dot_body(f"c{k}s")]
+            lines.append("  }")
+        lines.append("}")
+        return "\n".join(lines)
+
+    @property
+    def discovered(self) -> int:
+        """How many product states exist so far."""
+        return len(self._seen)
+
+    @property
+    def is_deterministic(self) -> bool:
+        return all(c.is_deterministic for c in self.components)
+
+    def edges(self, q) -> list[tuple[tuple, tuple]]:
+        got = self._edges.get(q)
+        if got is None:
+            by_target: dict = {}
+            for pos, neg, t in _joint(self._comps, q):
+                by_target.setdefault(t, []).append(self._masks.unmask(pos, neg))
+            got = self._edges[q] = [(G.simplify(cs), t) for t, cs in by_target.items()]
+            for _, t in got:
+                self._seen.setdefault(t, None)
+        return got
+
+    def successors(self, q, true_props) -> list[tuple]:
+        options = [c.successors(s, true_props) for c, s in zip(self.components, q)]
+        out = [tuple(t) for t in itertools.product(*options)]
+        for t in out:
+            self._seen.setdefault(t, None)
+        return out
+
+    def component_edges(self, q) -> list[tuple[int, tuple, tuple]]:
+        """``(i, guard, q')``: component i moves under ``guard``, every other one stays."""
+        out = []
+        for i, (c, s) in enumerate(zip(self.components, q)):
+            for g, t in c.edges(s):
+                if t != s:
+                    nq = q[:i] + (t,) + q[i + 1:]
+                    self._seen.setdefault(nq, None)
+                    out.append((i, g, nq))
+        return out
+
+    def self_loop(self, q, i: int) -> tuple:
+        """The guard under which component ``i`` stays in its state of ``q`` (``()`` if none)."""
+        s = q[i]
+        return next((g for g, t in self.components[i].edges(s) if t == s), ())
+
+    def moves_to_accept(self, q) -> float:
+        """Lower bound on component moves until every component visited its acceptance
+        sets, counting components already in them as done (auction value heuristic)."""
+        return sum(c.moves_to_accept(s) for c, s in zip(self.components, q))
+
+    def accepting_marks(self, q) -> frozenset[int]:
+        return frozenset(k for k, a in enumerate(self.acceptance) if q in a)
+
+    def state_name(self, q) -> str:
+        return "(" + ",".join(c.state_name(s) for c, s in zip(self.components, q)) + ")"
+
+    # -- emptiness and liveness, exact, one cluster of proposition-sharing components at a time
+
+    def clusters(self) -> list[list[int]]:
+        """Components grouped by shared propositions: independent groups' languages
+        combine freely, so emptiness and liveness are decided per group."""
+        if self._clusters is None:
+            parent = list(range(len(self.components)))
+
+            def find(i):
+                while parent[i] != i:
+                    parent[i] = parent[parent[i]]
+                    i = parent[i]
+                return i
+
+            owner: dict[str, int] = {}
+            for i, c in enumerate(self.components):
+                for p in _props_of(c):
+                    if p in owner:
+                        parent[find(i)] = find(owner[p])
+                    else:
+                        owner[p] = i
+            groups: dict[int, list[int]] = {}
+            for i in range(len(self.components)):
+                groups.setdefault(find(i), []).append(i)
+            self._clusters = list(groups.values())
+        return self._clusters
+
+    def _cluster_analysis(self) -> list[tuple[list, frozenset]]:
+        """Per cluster: its reachable states (tuples over its members) and the live ones."""
+        if self._cluster_live is None:
+            out = []
+            for members in self.clusters():
+                comps = [self._comps[i] for i in members]
+                sub_edges: dict = {}
+
+                def edges(q, comps=comps, sub_edges=sub_edges):
+                    got = sub_edges.get(q)
+                    if got is None:
+                        got = sub_edges[q] = [(TRUE_DNF, t) for t in
+                                              {t for _, _, t in _joint(comps, q)}]
+                    return got
+
+                start = tuple(self.components[i].initial for i in members)
+                states = _reachable(start, lambda q: [t for _, t in edges(q)])
+                acceptance = [_Acceptance(k, s) for k, i in enumerate(members)
+                              for s in self.components[i].acceptance]
+                out.append((states, _live(states, edges, acceptance)))
+            self._cluster_live = out
+        return self._cluster_live
+
+    def is_live(self, q) -> bool:
+        """True iff some accepting run starts in ``q`` (exact; ``q`` must be reachable)."""
+        return all(tuple(q[i] for i in members) in live
+                   for members, (_, live) in zip(self.clusters(), self._cluster_analysis()))
+
+    def is_empty(self) -> bool:
+        return not self.is_live(self.initial)
+
+    def empty_clusters(self) -> list[list[int]]:
+        """The groups of components whose conjunction has no accepting run."""
+        return [members for members, (_, live) in zip(self.clusters(), self._cluster_analysis())
+                if tuple(self.components[i].initial for i in members) not in live]
+
+
+def _props_of(aut) -> frozenset:
+    return getattr(aut, "props", frozenset())
+
+
+def intersect(parts: Sequence[_Base], names: Sequence[str] | None = None) -> Automaton:
+    """The explicit, trimmed product of small automata, degeneralized to one set.
+
+    Pattern templates are conjunctions of small building blocks; this turns them into
+    one deterministic Büchi automaton (when the blocks are deterministic)."""
+    prod = Product(parts)
+    states = prod.states
+    number = {q: k for k, q in enumerate(states)}
+    sets = [a for a in prod.acceptance
+            if not all(q in a for q in states)]
+    edges = {number[q]: [(g, number[t]) for g, t in prod.edges(q)] for q in states}
+    names = [prod.state_name(q) for q in states]
+    if len(sets) <= 1:
+        acc = [[number[q] for q in states if not sets or q in sets[0]]]
+        return Automaton(len(states), number[prod.initial], edges, acc, names).trimmed()
+    return _degeneralize(states, number, prod, sets, names).trimmed()
+
+
+def _degeneralize(states, number, prod, sets, names) -> Automaton:
+    """Counter construction: (q, j) waits for set j; visiting them all in turn accepts."""
+    k = len(sets)
+
+    def advance(q, j):
+        j = 0 if j == k else j
+        while j < k and q in sets[j]:
+            j += 1
+        return j
+
+    start = (prod.initial, advance(prod.initial, 0))
+    ids = {start: 0}
+    order = [start]
+    edges: dict[int, list] = {}
+    queue = deque([start])
+    while queue:
+        q, j = queue.popleft()
+        out = []
+        for g, t in prod.edges(q):
+            node = (t, advance(t, j))
+            if node not in ids:
+                ids[node] = len(order)
+                order.append(node)
+                queue.append(node)
+            out.append((g, ids[node]))
+        edges[ids[(q, j)]] = out
+    acc = [ids[n] for n in order if n[1] == k]
+    return Automaton(len(order), 0, edges, [acc],
+                     [f"{names[number[q]]}/{j}" for q, j in order])
+
+
+# ------------------------------------------------------------------------- monitor
+
+class Monitor:
+    """Follows a deterministic automaton one letter (event) at a time.
+
+    ``violated`` turns true as soon as no accepting continuation exists (a safety
+    part broke); ``iterations`` counts rounds in which every acceptance set was
+    visited."""
+
+    def __init__(self, aut: _Base):
+        if not aut.is_deterministic:
+            raise ValueError("a monitor needs a deterministic automaton")
+        self.aut = aut
+        self.state = aut.initial
+        self.iterations = 0
+        self.violated = not _is_live(aut, aut.initial)
+        self._visited: set[int] = set()
+        self._need = len(aut.acceptance)
+
+    def step(self, true_props) -> State:
+        if self.violated:
+            return self.state
+        nxt = self.aut.successors(self.state, frozenset(true_props))
+        if not nxt:
+            self.violated = True
+            return self.state
+        self.state = nxt[0]
+        if not _is_live(self.aut, self.state):
+            self.violated = True
+            return self.state
+        self._visited |= self.aut.accepting_marks(self.state)
+        if len(self._visited) == self._need:
+            self.iterations += 1
+            self._visited = set()
+        return self.state
+
+    @property
+    def pending(self) -> frozenset[int]:
+        """Acceptance sets not yet visited in the current round."""
+        return frozenset(range(self._need)) - self._visited
+
+    def copy(self) -> "Monitor":
+        other = Monitor.__new__(Monitor)
+        other.__dict__.update(self.__dict__)
+        other._visited = set(self._visited)
+        return other
+
+
+def _is_live(aut, q) -> bool:
+    if isinstance(aut, Product):
+        return aut.is_live(q)
+    return q in aut.live_states()
+
+
+def translate(formula, max_states: int = 20000):  # noqa: F811 - defined in translate.py
+    from skillweave.coordinator.translate import translate as _translate
+
+    return _translate(formula, max_states=max_states)

@@ -1,0 +1,156 @@
+"""Task-spec files (top-level key ``task:``): parametrized patterns and their composition.
+
+```yaml
+task:
+  name: phi1
+  patterns:                      # all of them must hold (conjunction)
+    - {pattern: check_and_deliver, station: A1}
+    - {pattern: check_and_deliver, station: A2, target: F}
+    - ltl: "G (at_A3 -> F at_home)"          # any LTL formula
+    - any:                                    # disjunction of items
+        - {pattern: visit, locations: [at_S1]}
+        - {pattern: visit, locations: [at_S2]}
+```
+
+Every top-level item becomes one component of the task automaton: a pattern brings its
+deterministic automaton, any other item is translated from its formula. A task whose
+automaton accepts no word is rejected, naming the patterns involved.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+from skillweave.coordinator import composition
+from skillweave.coordinator.automata import Product
+from skillweave.coordinator.ltl import Formula, And, props
+from skillweave.coordinator.patterns import Pattern
+from skillweave.userfiles import Document, Problem, Problems, load
+
+__all__ = ["Task", "load_task", "validate_document", "task_from_data"]
+
+_TASK_KEYS = {"name", "description", "patterns"}
+
+
+@dataclass
+class Item:
+    """One conjunct of a task: a pattern, or a composed formula with its label."""
+
+    label: str
+    formula: Formula
+    pattern: Pattern | None = None
+
+    def automaton(self):
+        if self.pattern is not None:
+            return self.pattern.automaton()
+        from skillweave.coordinator.automata import translate
+
+        return translate(self.formula)
+
+
+class Task:
+    """A loaded task: its formula, its items and the lazy product automaton."""
+
+    def __init__(self, name: str, items: list[Item], description: str = ""):
+        self.name = name
+        self.description = description
+        self.items = items
+        self.formula = And(*(i.formula for i in items))
+        self._aut: Product | None = None
+
+    @property
+    def patterns(self) -> list[Pattern]:
+        return [i.pattern for i in self.items if i.pattern is not None]
+
+    @property
+    def propositions(self) -> frozenset[str]:
+        return props(self.formula)
+
+    def automaton(self) -> Product:
+        """The product of the items' automata, one component (and acceptance set) each."""
+        if self._aut is None:
+            self._aut = Product([i.automaton() for i in self.items], [i.label for i in self.items])
+        return self._aut
+
+    def empty_groups(self) -> list[list[str]]:
+        """Labels of the items whose conjunction accepts no word (empty list: satisfiable)."""
+        aut = self.automaton()
+        return [[self.items[i].label for i in group] for group in aut.empty_clusters()]
+
+
+def validate_document(doc: Document) -> list[Problem]:
+    """Every problem of a task-spec document, one located line each (never raises)."""
+    problems = Problems(doc)
+    _items_of(doc, problems)
+    return problems.items
+
+
+def _items_of(doc: Document, problems: Problems) -> Task | None:
+    data = doc.data
+    if not isinstance(data, dict) or "task" not in data:
+        problems.error((), "a task spec needs the top-level key 'task'")
+        return None
+    for key in data:
+        if key != "task":
+            problems.error((key,), "unknown top-level key (a task spec holds only 'task')", key=True)
+    task = data["task"]
+    if not isinstance(task, dict):
+        problems.error(("task",), "expected a mapping with 'patterns'")
+        return None
+    for key in task:
+        if key not in _TASK_KEYS:
+            problems.error(("task", key), f"unknown key (expected one of: {', '.join(sorted(_TASK_KEYS))})",
+                           key=True)
+    name = task.get("name", os.path.splitext(os.path.basename(doc.file))[0])
+    if not isinstance(name, str):
+        problems.error(("task", "name"), "expected text")
+    description = task.get("description", "")
+    if not isinstance(description, str):
+        problems.error(("task", "description"), "expected text")
+    entries = task.get("patterns")
+    if not isinstance(entries, list) or not entries:
+        problems.error(("task", "patterns"), "expected a non-empty list of patterns")
+        return None
+    before = len(problems)
+    items = []
+    for i, entry in enumerate(entries):
+        item = composition.compile_item(entry, ("task", "patterns", i), problems)
+        if item is not None:
+            items.append(Item(*item))
+    if len(problems) > before or not isinstance(name, str):
+        return None
+    result = Task(name, items, description if isinstance(description, str) else "")
+    try:
+        empty = result.empty_groups()
+    except composition.TooLarge as e:
+        problems.error(("task", "patterns"), str(e))
+        return None
+    for group in empty:
+        which = ", ".join(group)
+        problems.error(("task", "patterns"),
+                       f"the task can never be satisfied: no run fulfils {which} together"
+                       if len(group) > 1 else f"the task can never be satisfied: {which} accepts no run")
+    return None if empty else result
+
+
+def task_from_data(data: dict, file: str = "<task>") -> Task:
+    """Build a task from plain data (for tests and tools); raises ``UserFileError``."""
+    import yaml
+
+    from skillweave.userfiles import loads
+
+    return _checked(loads(yaml.safe_dump(data, sort_keys=False), file))
+
+
+def _checked(doc: Document) -> Task:
+    problems = Problems(doc)
+    task = _items_of(doc, problems)
+    problems.raise_if_any()
+    assert task is not None
+    return task
+
+
+def load_task(path: str | os.PathLike) -> Task:
+    """Load and validate a task spec; every mistake is reported as ``UserFileError``."""
+    return _checked(load(path))
