@@ -238,3 +238,12 @@ def test_validator_reports_problems_never_raises(body):
 
 
 _LIB = BehaviorLibrary()
+
+
+def test_the_complete_examples_in_docs_behaviors_md_are_valid():
+    text = (Path(__file__).parents[1] / "docs" / "behaviors.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in text.split("```yaml\n")[1:]]
+    complete = [b for b in blocks if b.startswith("behavior:")]
+    assert len(complete) >= 2
+    for i, block in enumerate(complete):
+        assert validate_document(loads(block, f"example{i}.yaml"), library=_LIB) == []
