@@ -80,27 +80,47 @@ class Kinematics:
         *,
         position_tol: float = 1e-4,
         rotation_tol: float = 1e-3,
-        iterations: int = 300,
-        damping: float = 1e-4,
-        step: float = 1.0,
+        iterations: int = 200,
+        damping: float = 1e-3,
+        max_step: float = 0.5,
     ) -> IKSolution:
-        """Closed-loop IK from ``seed``: damped least squares on the local-frame
-        twist error, clamped to the joint limits after every step."""
+        """Closed-loop IK from ``seed``: damped least squares on the tool-frame twist
+        error, projected onto the joint limits. The damping adapts as in
+        Levenberg-Marquardt: a step that does not reduce the error is refused and
+        the damping raised, an accepted one lowers it."""
         q = np.clip(np.asarray(seed, dtype=float), self.lower, self.upper)
-        for it in range(1, iterations + 1):
-            current = self.fk(q)
-            err = pin.log6(current.actInv(target)).vector  # tool frame, [v, w]
-            pe, re = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
-            if pe < position_tol and re < rotation_tol:
-                return IKSolution(q, pe, re, it - 1, True)
+        err = self._error(q, target)
+        cost = float(err @ err)
+        lam = damping
+        it = 0
+        for it in range(iterations):
+            if np.linalg.norm(err[:3]) < position_tol and np.linalg.norm(err[3:]) < rotation_tol:
+                return self._solution(q, err, it, True)
             jac = pin.computeFrameJacobian(self.model, self.data, q, self._frame, pin.LOCAL)
-            jac = pin.Jlog6(current.actInv(target)) @ jac
-            dq = jac.T @ np.linalg.solve(jac @ jac.T + damping * np.eye(6), err)
-            q = np.clip(pin.integrate(self.model, q, step * dq), self.lower, self.upper)
-        current = self.fk(q)
-        err = pin.log6(current.actInv(target)).vector
-        pe, re = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
-        return IKSolution(q, pe, re, iterations, pe < position_tol and re < rotation_tol)
+            jac = pin.Jlog6(self.fk(q).actInv(target)) @ jac
+            dq = jac.T @ np.linalg.solve(jac @ jac.T + lam * np.eye(6), err)
+            norm = float(np.linalg.norm(dq))
+            if norm > max_step:
+                dq *= max_step / norm
+            trial = np.clip(pin.integrate(self.model, q, dq), self.lower, self.upper)
+            trial_err = self._error(trial, target)
+            trial_cost = float(trial_err @ trial_err)
+            if trial_cost < cost:
+                q, err, cost, lam = trial, trial_err, trial_cost, max(lam / 3.0, 1e-9)
+            else:
+                lam *= 10.0
+                if lam > 1e6:
+                    break  # stuck at a limit or in a local minimum: let a restart try
+        ok = np.linalg.norm(err[:3]) < position_tol and np.linalg.norm(err[3:]) < rotation_tol
+        return self._solution(q, err, it + 1, bool(ok))
+
+    def _error(self, q, target: pin.SE3) -> np.ndarray:
+        """The twist from the tool at ``q`` to ``target``, in the tool frame ([v, w])."""
+        return pin.log6(self.fk(q).actInv(target)).vector
+
+    @staticmethod
+    def _solution(q, err, iterations, ok) -> IKSolution:
+        return IKSolution(q, float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:])), iterations, ok)
 
     def solve(self, target: pin.SE3, seed, restarts: int = 20, rng_seed: int = 0) -> IKSolution:
         """IK from ``seed``, then from random configurations within the limits
