@@ -45,6 +45,7 @@ class MobileBase:
         self._braking = False
         self._samples = None
         self._stop_status = "blocked"
+        self._then = None                      # a command waiting for the base to stop
         self._blocking: dict = {}
         world.add_body(self)
 
@@ -65,10 +66,17 @@ class MobileBase:
         return None
 
     def goto(self, region: str) -> None:
-        """Plan from here to the centre of ``region`` and start moving.
+        """Plan from here to the centre of ``region`` and start moving (after braking to a stop
+        if the base is moving). With the ``navigation_blocked`` fault, something is put on
+        the path ahead."""
+        self.navigation.goal(region)  # an unknown region is an error now, not when stopped
+        self._after_stop(lambda: self._goto(region))
 
-        With the ``navigation_blocked`` fault, something is put on the path ahead.
-        """
+    def back_off(self, distance: float = 1.0) -> None:
+        """Retrace the current path backwards by up to ``distance`` metres (a recovery waypoint)."""
+        self._after_stop(lambda: self._back_off(distance))
+
+    def _goto(self, region: str) -> None:
         path = self.navigation.path_from(self.position, region)
         self.target = region
         self._start(Trajectory(path, self.max_speed, self.max_acceleration))
@@ -77,8 +85,7 @@ class MobileBase:
             s = max(0.5, 0.6 * trajectory.length)
             self.world.block(*trajectory.point(s), robot=self.name)
 
-    def back_off(self, distance: float = 1.0) -> None:
-        """Retrace the current path backwards by up to ``distance`` metres (a recovery waypoint)."""
+    def _back_off(self, distance: float) -> None:
         if self._trajectory is None or self._s <= 1e-6:
             self.status = "arrived"
             return
@@ -89,6 +96,13 @@ class MobileBase:
         self.target = None
         self._start(Trajectory(path, self.max_speed, self.max_acceleration))
 
+    def _after_stop(self, command) -> None:
+        """Run a motion command now if the base stands still, else once it has braked."""
+        if self.status == "moving" and self.speed > 0:
+            self._braking, self._then = True, command
+        else:
+            command()
+
     def handover(self, kind: str, item: str, station: str):
         """Ask the worker at ``station`` to ``load`` or ``unload`` the item (a ``worker.Handover``)."""
         if station not in self.world.workers:
@@ -97,6 +111,7 @@ class MobileBase:
 
     def stop(self) -> None:
         """Brake to a standstill; the status becomes idle."""
+        self._then = None
         if self.status == "moving":
             self._braking = True
             self._stop_status = "idle"
@@ -128,10 +143,6 @@ class MobileBase:
         if self._braking:
             v = max(0.0, self.speed - self.max_acceleration * dt)
             s = min(trajectory.length, self._s + 0.5 * (self.speed + v) * dt)
-            if v == 0.0:
-                self.status = self._stop_status
-                self.world.emit("base_stopped", robot=self.name, status=self.status,
-                                x=round(self.position[0], 2), y=round(self.position[1], 2))
         else:
             self._t += dt
             s, v = trajectory.at(self._t)
@@ -141,6 +152,14 @@ class MobileBase:
         self.odometer += s - self._s
         self._s, self.speed = s, v
         self.position = trajectory.point(s)
+        if self._braking and v == 0.0:
+            command, self._then = self._then, None
+            if command is not None:
+                command()
+            else:
+                self.status = self._stop_status
+                self.world.emit("base_stopped", robot=self.name, status=self.status,
+                                x=round(self.position[0], 2), y=round(self.position[1], 2))
 
     def _obstacle_ahead(self) -> float:
         """Arc length on the current path of the nearest blockage ahead (inf if none)."""

@@ -132,12 +132,19 @@ class HarmonicPlanner:
         return not grid.blocked[rows, cols].any()
 
     def _shortcut(self, points: np.ndarray) -> np.ndarray:
+        """Keep a point only where the straight line from the previous kept one would hit
+        an obstacle; the far end is found by galloping, then halving, over the path."""
         keep = [0]
-        i = 0
-        while i < len(points) - 1:
-            j = i + 1
-            while j + 1 < len(points) and self.visible(points[i], points[j + 1]):
-                j += 1
+        i, last = 0, len(points) - 1
+        while i < last:
+            j, step = i + 1, 1
+            while j + step <= last and self.visible(points[i], points[j + step]):
+                j += step
+                step *= 2
+            while step > 1:
+                step //= 2
+                if j + step <= last and self.visible(points[i], points[j + step]):
+                    j += step
             keep.append(j)
             i = j
         return points[keep]
@@ -221,20 +228,21 @@ class Navigation:
         self.radius = radius
         self._routes: dict[tuple[str, str], np.ndarray] = {}
 
-    def _goal(self, region: str) -> tuple[float, float]:
+    def goal(self, region: str) -> tuple[float, float]:
+        """The centre of a region; an unknown name is a KeyError that lists the known ones."""
         if region not in self.regions:
             raise KeyError(f"unknown region '{region}' (known: {', '.join(sorted(self.regions))})")
         return self.regions[region].center
 
     def path_from(self, point: tuple[float, float], region: str) -> np.ndarray:
         """Waypoints from any free point to the centre of a region."""
-        return self.planner.path(point, self._goal(region))
+        return self.planner.path(point, self.goal(region))
 
     def route(self, origin: str, goal: str) -> np.ndarray:
         """Waypoints from the centre of one region to the centre of another (cached)."""
         key = (origin, goal)
         if key not in self._routes:
-            self._routes[key] = self.path_from(self._goal(origin), goal)
+            self._routes[key] = self.path_from(self.goal(origin), goal)
         return self._routes[key]
 
     def travel_time(self, origin: str, goal: str, max_speed: float, max_acceleration: float) -> float:

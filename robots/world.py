@@ -140,20 +140,25 @@ class SupplyNeed:
 
 
 class World:
-    """The shared factory of one run. ``step(dt)`` advances it by dt simulated seconds."""
+    """The shared factory of one run. ``step(dt)`` advances it by dt simulated seconds.
+
+    ``config`` is a scenario's ``world:`` section (see ``validate_world_config``); events go
+    to ``events``, stamped with ``clock`` when given (else with the world's own time).
+    """
 
     def __init__(self, map_path: str | None = None, seed: int = 0, config: dict | None = None,
-                 events=None, start: float = 0.0):
+                 events=None, clock=None):
         config = dict(config or {})
         self.config = config
         self.seed = int(seed)
         self.events = events
-        self.time = float(start)
+        self.clock = clock
+        self.time = float(clock.now()) if clock is not None else 0.0
         self.map = load_map(map_path or resolve_map(config.get("map", DEFAULT_MAP)))
         self.grid = self.map.grid
         self.regions = self.map.regions
         self.physics = pb.connect(pb.DIRECT)
-        weakref.finalize(self, _disconnect, self.physics)
+        self._release = weakref.finalize(self, _disconnect, self.physics)  # runs at most once
         self.product_shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[s / 2 for s in PRODUCT_SIZE],
                                                      physicsClientId=self.physics)
         faults = dict(config.get("faults", {}))
@@ -211,7 +216,8 @@ class World:
 
     def emit(self, kind: str, **data) -> None:
         if self.events is not None:
-            self.events.emit(Event(self.time, "world." + kind, "world", "", data))
+            now = self.clock.now() if self.clock is not None else self.time
+            self.events.emit(Event(now, "world." + kind, "world", "", data))
 
     def block(self, x: float, y: float, robot: str = "") -> Blockage:
         """Put something on the floor at (x, y) for a random while."""
@@ -259,8 +265,11 @@ class World:
             body.step(dt)
 
     def close(self) -> None:
-        """Release the physics client now rather than when the world is collected."""
-        _disconnect(self.physics)
+        """Release the physics client now rather than when the world is collected.
+
+        pybullet reuses client ids, so the release must never run twice: a second
+        disconnect would cut off a newer world that got the same id."""
+        self._release()
 
 
 def _disconnect(client: int) -> None:

@@ -19,7 +19,7 @@ class Sim:
         self.events = EventBus()
         self.log = []
         self.events.subscribe(self.log.append)
-        self.world = World(seed=seed, config=world_config, events=self.events)
+        self.world = World(seed=seed, config=world_config, events=self.events, clock=self.clock)
         self.robots: dict[str, dict] = {}
 
     def add(self, kind: str, name: str, **config) -> dict:

@@ -248,3 +248,15 @@ def test_unknown_region_is_a_clear_error():
     base = Sim().add("tiago_base", "t")["base"]
     with pytest.raises(KeyError, match="unknown region 'Z9'"):
         base.goto("Z9")
+
+
+def test_a_new_goal_while_driving_brakes_first_then_goes_there():
+    sim = Sim()
+    base = sim.add("tiago_base", "t", start="A1")["base"]
+    base.goto("A3")
+    sim.advance(6.0)
+    assert base.speed > 0.5
+    base.goto("A2")           # preempted and sent elsewhere, as the executor does
+    speeds, _ = drive(sim, base)
+    assert base.status == "arrived" and base.region == "A2"
+    assert np.abs(np.diff(speeds)).max() <= base.max_acceleration * 0.1 + 1e-9

@@ -202,3 +202,15 @@ def test_build_components_for_every_kind_in_one_world():
     assert {"arm", "gripper", "camera", "station"} <= set(h) and h["camera"].station == "A1"
     with pytest.raises(ValueError, match="unknown component settings for tiago_base: wheels"):
         build_components("tiago_base", "t2", sim.world, {"wheels": 4})
+
+
+def test_a_closed_world_never_disconnects_a_newer_one():
+    old = World(seed=0)
+    old.close()
+    new = World(seed=0)
+    del old
+    import gc
+
+    gc.collect()
+    assert pb.isConnected(physicsClientId=new.physics)
+    new.close()
