@@ -125,9 +125,6 @@ class Container(State):
     def children(self) -> Iterator[State]:
         return (c.state for c in self._children.values())
 
-    def child_names(self) -> list[str]:
-        return list(self._children)
-
     def bind(self, run, path: str, userdata: Userdata) -> None:
         super().bind(run, path, userdata)
         for c in self._children.values():

@@ -15,7 +15,6 @@ import threading
 import types
 import typing
 from importlib import metadata
-from types import MappingProxyType
 from typing import Any, Callable, Iterator, Mapping
 
 PREEMPTED = "preempted"
@@ -275,6 +274,15 @@ def register(type_name: str) -> Callable[[type[State]], type[State]]:
     return deco
 
 
+def register_entry_points(entry_points) -> None:
+    """Load each entry point: a module registers its own states, a State class is
+    registered under the entry point's name."""
+    for ep in entry_points:
+        obj = ep.load()
+        if isinstance(obj, type) and issubclass(obj, State) and ep.name not in _TYPES:
+            register(ep.name)(obj)
+
+
 class Registry:
     """Read-only view of the registered state types.
 
@@ -292,10 +300,7 @@ class Registry:
             package = importlib.import_module("skillweave.states")
             for info in pkgutil.iter_modules(package.__path__, "skillweave.states."):
                 importlib.import_module(info.name)
-            for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
-                obj = ep.load()
-                if isinstance(obj, type) and issubclass(obj, State) and ep.name not in _TYPES:
-                    register(ep.name)(obj)
+            register_entry_points(metadata.entry_points(group=ENTRY_POINT_GROUP))
             _LOADED = True
 
     def get(self, type_name: str) -> type[State] | None:
@@ -314,10 +319,6 @@ class Registry:
     def names(self) -> list[str]:
         self._ensure()
         return sorted(_TYPES)
-
-    def items(self):
-        self._ensure()
-        return MappingProxyType(_TYPES).items()
 
 
 registry = Registry()

@@ -63,16 +63,9 @@ class Userdata:
     def __iter__(self) -> Iterator[str]:
         return (k for k in sorted(self._read) if self._remap.get(k, k) in self._data)
 
-    def keys(self) -> list[str]:
-        return list(self)
-
     def to_dict(self) -> dict[str, Any]:
         """A copy of the readable keys that are set (for logging and adapters)."""
         return {k: self._data[self._remap.get(k, k)] for k in self}
-
-    def scope_key(self, key: str) -> str:
-        """The name of ``key`` in the enclosing scope."""
-        return self._remap.get(key, key)
 
     def child(self, input_keys: Iterable[str], output_keys: Iterable[str],
               remap: Mapping[str, str] | None, path: str) -> "Userdata":

@@ -168,6 +168,8 @@ def test_preempt_whole_behaviour_exits_every_active_state_innermost_first():
     runner.start()
     runner.tick(); clock.advance(0.1)
     assert runner.active_path() == "/b/c/x/long, /b/c/y"
+    assert runner.active_paths() == ["/b", "/b/c", "/b/c/x", "/b/c/x/long", "/b/c/y"]
+    assert sm["c"] is c
     runner.preempt()
     assert run_to_end(runner, clock) == "preempted"
     exits = [p for k, p, o in kinds(events, "state.exited")]
@@ -348,3 +350,16 @@ def test_retry_inside_a_concurrency_re_enters_only_that_child():
     assert run_to_end(runner, clock) == "done"
     assert s.calls("enter") == ["/b/flaky", "/b/steady", "/b/flaky"]
     assert [e.path for e in events if e.kind == "state.retry"] == ["/b/flaky"]
+
+
+def test_ticks_of_a_waiting_state_emit_nothing():
+    sm = StateMachine(["done"], initial="w")
+    sm.add("w", Wait(100.0), {"done": "done"})
+    runner, clock, events = make_runner(sm)
+    runner.start()
+    runner.tick(); clock.advance(0.1)
+    before = len(events)
+    for _ in range(500):
+        runner.tick()
+        clock.advance(0.1)
+    assert len(events) == before

@@ -164,3 +164,19 @@ def test_expressions_never_reach_python():
     assert compile_expression("x == 'a b' and n >= 2.5").evaluate({"x": "a b", "n": 3})
     with pytest.raises(ExpressionError, match="unknown name 'zz'"):
         compile_expression("zz").evaluate({})
+
+
+class PluginState(State):
+    outcomes = ("done",)
+
+    def execute(self, userdata):
+        return "done"
+
+
+def test_entry_points_add_state_types():
+    from importlib.metadata import EntryPoint
+
+    from skillweave.states.base import register_entry_points
+
+    register_entry_points([EntryPoint("plugin.hello", f"{__name__}:PluginState", "skillweave.states")])
+    assert registry["plugin.hello"] is PluginState and PluginState.type_name == "plugin.hello"
