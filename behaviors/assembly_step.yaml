@@ -17,7 +17,13 @@ behavior:
     move:
       type: arm.move_to
       parameters: {configuration: $step}
+      retry: {times: 0, on: [collision]}   # a collision stops the arm where it was free:
+      recovery: retreat                    # back off home, then fail the step
       transitions: {done: gripper, collision: failed, failed: failed}
+    retreat:
+      type: arm.move_to
+      parameters: {configuration: home}
+      transitions: {done: failed, collision: failed, failed: failed}
     gripper:
       type: utility.decide
       parameters:

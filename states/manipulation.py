@@ -43,16 +43,16 @@ class _Component(State):
     def execute(self, userdata) -> str | None:
         component = self.component
         if self._refused is not None:
-            self.context.emit("log", message=self._refused)
+            self.context.emit("log", level="warning", message=self._refused)
             return "failed"
         if component.status in self.busy:
             if self.context.clock.now() >= self._deadline:
-                self.context.emit("log", message=f"{self.role} timed out after {self.timeout:g} s")
+                self.context.emit("log", level="warning", message=f"{self.role} timed out after {self.timeout:g} s")
                 return "failed"
             return None
         result = self.outcome(component)
         if component.error:
-            self.context.emit("log", message=f"{self.role}: {component.error}")
+            self.context.emit("log", level="warning", message=f"{self.role}: {component.error}")
         return result
 
 

@@ -1,6 +1,7 @@
 """The assembly_step behaviour (pick, place, home) run by the engine against a
 simulated station: each of its outcomes, the grasp retry, and the routine's time."""
 
+import pybullet as p
 import pytest
 
 from skillweave.behaviors.library import BehaviorLibrary
@@ -84,9 +85,8 @@ def test_place_without_a_part_fails(station):
     assert any("nothing to release" in (m or "") for m in station.messages())
 
 
-def test_a_collision_fails_the_step():
+def test_a_collision_backs_off_home_and_fails_the_step():
     s = Station()
-    import pybullet as p
     arm = s.resources["arm"]
     middle = (arm.configurations["home"] + arm.configurations["pick"]) / 2
     tip = (arm.base * arm.kinematics.fk(middle)).translation
@@ -94,6 +94,9 @@ def test_a_collision_fails_the_step():
     p.createMultiBody(0, shape, basePosition=list(tip), physicsClientId=s.world.physics)
     assert s.run("pick") == "failed"
     assert any((m or "").startswith("arm: collision") for m in s.messages())
+    # the recovery branch backed the arm off home before the step failed
+    assert any(e.kind == "state.recovery" for e in s.log)
+    assert arm.at == "home" and arm.status == "done"
 
 
 def test_an_unknown_step_fails_with_a_message(station):
