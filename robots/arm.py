@@ -200,7 +200,8 @@ class Arm:
         self.q = np.array(kind.home, dtype=float)
         self._set_joints(self.q)
         self.set_fingers(kind.finger_open)
-        self._allowed = frozenset(self._contact_pairs())  # touching at home: by design
+        # link pairs of the arm touching at home do so by design of the model
+        self._allowed = frozenset(c for c in self._contact_pairs() if c[0] == self.body)
         self.configurations = MappingProxyType(self._resolve(configurations))
         for name, q in self.configurations.items():
             self._set_joints(q)
@@ -314,12 +315,16 @@ class Arm:
         return pin.SE3(pin.Quaternion(w, x, y, z).matrix(), np.array(state[4]))
 
     def _contact_pairs(self) -> list[tuple[int, int, int]]:
-        """(other body, own link, other link) of every penetrating contact."""
+        """(other body, own link, other link) of every penetrating contact; a pair of
+        the arm's own links is given in index order."""
         p.performCollisionDetection(physicsClientId=self.client)
         pairs = []
         for c in p.getContactPoints(bodyA=self.body, physicsClientId=self.client):
             if c[8] < -1e-3:
-                pairs.append((c[2], c[3], c[4]))
+                other, link, other_link = c[2], c[3], c[4]
+                if other == self.body and other_link < link:
+                    link, other_link = other_link, link
+                pairs.append((other, link, other_link))
         return pairs
 
     def collisions(self) -> list[str]:
