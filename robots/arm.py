@@ -208,6 +208,7 @@ class Arm:
             hits = self.collisions()
             if hits:
                 raise ValueError(f"configuration {name!r} is in collision: {hits[0]}")
+        self.q = self.configurations["home"].copy()  # a robot file may move home
         self._set_joints(self.q)
         self.status = "idle"
         self.error: str | None = None

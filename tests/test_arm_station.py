@@ -204,3 +204,16 @@ def test_settings_are_checked_all_at_once_without_a_world():
     assert paths == ["grasp_time", "speed", "base", "tray", "configurations.short.joints",
                      "configurations.far", "configurations.odd"]
     assert check_arm_settings("panda_station", {"station": "A1"}) == []
+
+
+def test_a_robot_file_may_move_home_and_add_configurations():
+    w = new_world()
+    home = [0.2, -0.3, 1.8, 1.6, 0.0, 0.0]
+    arm = build_arm_components("hebi_station", "h", w, {"base": [0, 0, 0], "configurations": {
+        "home": {"joints": home}, "inspect": {"position": [0.35, 0.0, 0.3], "rpy": [3.14159, 0, 3.14159]}}})["arm"]
+    np.testing.assert_allclose(joints(arm), home)
+    assert arm.at == "home" and set(arm.configurations) == {"home", "pick", "place", "inspect"}
+    arm.move_to("inspect")
+    run(w, arm)
+    assert arm.status == "done"
+    np.testing.assert_allclose(arm.tip_pose().translation, [0.35, 0.0, 0.3 + 0.75], atol=2e-4)
