@@ -363,6 +363,18 @@ class Concurrency(Container):
                 c.state.on_resume(c.view)
                 c.state.resume_active()
 
+    def pause_active(self) -> None:
+        for c in self._running:
+            if c.name not in self._held:  # a held child is paused already
+                c.state.pause_active()
+                c.state.on_pause()
+
+    def resume_active(self) -> None:
+        for c in self._running:
+            if c.name not in self._held:  # a held child waits for the priority to end
+                c.state.on_resume(c.view)
+                c.state.resume_active()
+
     def child_outcome(self, name: str, outcome: str) -> str | None:
         c = self._children[name]
         if outcome == PREEMPTED:

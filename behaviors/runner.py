@@ -173,6 +173,30 @@ class Runner:
             return self._finish(outcome)
         return None
 
+    @property
+    def next_tick(self) -> float:
+        """Clock time of the next tick."""
+        return self._next
+
+    def run_until_done(self, userdata: Mapping[str, Any] | None = None,
+                       timeout: float | None = None) -> str | None:
+        """Start and tick until the behaviour ends, sleeping on the clock between ticks.
+
+        For one behaviour on its own (a wall clock, a test); a simulation with several
+        runners on one clock calls ``tick`` itself. ``None`` if ``timeout`` (clock
+        seconds) passed first; the behaviour is then preempted.
+        """
+        self.start(userdata)
+        deadline = None if timeout is None else self.clock.now() + timeout
+        timed_out = False
+        while not self.done:
+            if deadline is not None and self._next > deadline and not timed_out:
+                timed_out = True
+                self.preempt()
+            self.clock.sleep_until(self._next)
+            self.tick()
+        return None if timed_out else self.outcome
+
     def _finish(self, outcome: str) -> str:
         self.done, self.outcome = True, outcome
         for s in self._states.values():

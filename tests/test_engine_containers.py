@@ -363,3 +363,45 @@ def test_ticks_of_a_waiting_state_emit_nothing():
         runner.tick()
         clock.advance(0.1)
     assert len(events) == before
+
+
+def test_pausing_while_a_priority_holds_a_branch_pauses_and_resumes_it_once():
+    s = Script()
+    c = Concurrency(["done"], [("done", "all", {"p": "done", "bg": "done"})])
+    prio = Priority(["done"], initial="urgent", scoped=False)
+    prio.add("urgent", s.state((4, "done")), {"done": "done"})
+    c.add("p", prio)
+    c.add("bg", s.state((3, "done")))
+    runner, clock, _ = make_runner(c)
+    runner.start()
+    runner.tick(); clock.advance(0.1)
+    runner.pause()
+    runner.resume()
+    assert run_to_end(runner, clock) == "done"
+    assert s.calls("pause") == ["/b/bg", "/b/p/urgent"]
+    assert s.calls("resume") == ["/b/p/urgent", "/b/bg"]
+    assert s.calls("execute").count("/b/bg") == 3
+
+
+def test_run_sleeps_on_a_wall_clock_between_ticks():
+    import time
+
+    from skillweave.clock import WallClock
+
+    sm = StateMachine(["done"], initial="w")
+    sm.add("w", Wait(0.05), {"done": "done"})
+    sm.name = "b"
+    runner = Runner(sm, WallClock(), EventBus(), {}, rate=100.0)
+    t0 = time.monotonic()
+    assert runner.run_until_done() == "done"
+    assert 0.04 <= time.monotonic() - t0 < 1.0
+
+
+def test_run_on_a_simulated_clock_moves_it_and_times_out_by_preempting():
+    s = Script()
+    sm = StateMachine(["done"], initial="a")
+    sm.add("a", s.state((1000, "done")), {"done": "done"})
+    runner, clock, events = make_runner(sm, rate=10.0)
+    assert runner.run_until_done(timeout=2.0) is None
+    assert runner.outcome == "preempted" and 1.9 <= clock.now() <= 2.1
+    assert events[-1].kind == "behavior.finished"
