@@ -217,3 +217,17 @@ def test_a_robot_file_may_move_home_and_add_configurations():
     run(w, arm)
     assert arm.status == "done"
     np.testing.assert_allclose(arm.tip_pose().translation, [0.35, 0.0, 0.3 + 0.75], atol=2e-4)
+
+
+def test_two_stations_share_one_world():
+    w = new_world()
+    cells = [build_arm_components(kind, name, w, {"station": region})
+             for kind, name, region in (("hebi_station", "h", "A1"), ("panda_station", "p", "A2"))]
+    for command in ("pick", "grasp", "place", "release", "home"):
+        for parts in cells:
+            arm, gripper = parts["arm"], parts["gripper"]
+            getattr(gripper, command)() if command in ("grasp", "release") else arm.move_to(command)
+        for parts in cells:
+            run(w, parts["gripper"] if command in ("grasp", "release") else parts["arm"])
+    assert [parts["gripper"].cell.completed for parts in cells] == [1, 1]
+    assert all(parts["arm"].status == "done" for parts in cells)
