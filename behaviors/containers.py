@@ -105,7 +105,6 @@ class Container(State):
         self.scoped = scoped
         self._children: dict[str, _Child] = {}
         self._data: dict = {}
-        self.parent: Container | None = None
 
     def add(self, name: str, state: State, transitions: Mapping[str, str] | None = None, *,
             remap: Mapping[str, str] | None = None, retry: tuple[int, Iterable[str]] | None = None,
@@ -134,8 +133,6 @@ class Container(State):
                 c.view = Userdata(self._data, s.input_keys, s.output_keys, c.remap, child_path)
             else:
                 c.view = userdata.child(s.input_keys, s.output_keys, c.remap, child_path)
-            if isinstance(s, Container):
-                s.parent = self
             s.bind(run, child_path, c.view)
 
     def on_enter(self, userdata: Userdata) -> None:
@@ -201,6 +198,14 @@ class StateMachine(Container):
     def active_children(self):
         c = self._current
         return ((c.state, c.view),) if c is not None else ()
+
+    def bind(self, run, path: str, userdata: Userdata) -> None:
+        for c in self._children.values():
+            for target in [*c.transitions.values(), *([c.recovery] if c.recovery else [])]:
+                if target not in self._children and target not in self.outcomes and target != PREEMPTED:
+                    raise BehaviorError(f"{path}/{c.name}: {target!r} is neither a state of "
+                                        f"{path} nor one of its outcomes")
+        super().bind(run, path, userdata)
 
     def on_enter(self, userdata: Userdata) -> None:
         super().on_enter(userdata)

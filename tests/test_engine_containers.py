@@ -405,3 +405,11 @@ def test_run_on_a_simulated_clock_moves_it_and_times_out_by_preempting():
     assert runner.run_until_done(timeout=2.0) is None
     assert runner.outcome == "preempted" and 1.9 <= clock.now() <= 2.1
     assert events[-1].kind == "behavior.finished"
+
+
+def test_a_machine_wired_to_a_missing_state_is_refused_at_start():
+    sm = StateMachine(["done"], initial="a")
+    sm.add("a", Wait(0), {"done": "nowhere"})
+    runner, clock, _ = make_runner(sm)
+    with pytest.raises(BehaviorError, match="/b/a: 'nowhere' is neither a state"):
+        runner.start()
