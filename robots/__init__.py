@@ -39,7 +39,6 @@ class Station:
             raise ValueError(f"unknown station region '{region}'")
         self.world, self.name, self.region = world, name, region
         self.worker = world.workers[region]
-        self.carrying = None
 
 
 def _check(kind: str) -> None:
