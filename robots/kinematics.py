@@ -89,7 +89,7 @@ class Kinematics:
         Levenberg-Marquardt: a step that does not reduce the error is refused and
         the damping raised, an accepted one lowers it."""
         q = np.clip(np.asarray(seed, dtype=float), self.lower, self.upper)
-        err = self._error(q, target)
+        err, offset = self._error(q, target)
         cost = float(err @ err)
         lam = damping
         it = 0
@@ -97,16 +97,17 @@ class Kinematics:
             if np.linalg.norm(err[:3]) < position_tol and np.linalg.norm(err[3:]) < rotation_tol:
                 return self._solution(q, err, it, True)
             jac = pin.computeFrameJacobian(self.model, self.data, q, self._frame, pin.LOCAL)
-            jac = pin.Jlog6(self.fk(q).actInv(target)) @ jac
+            jac = pin.Jlog6(offset) @ jac
             dq = jac.T @ np.linalg.solve(jac @ jac.T + lam * np.eye(6), err)
             norm = float(np.linalg.norm(dq))
             if norm > max_step:
                 dq *= max_step / norm
             trial = np.clip(pin.integrate(self.model, q, dq), self.lower, self.upper)
-            trial_err = self._error(trial, target)
+            trial_err, trial_offset = self._error(trial, target)
             trial_cost = float(trial_err @ trial_err)
             if trial_cost < cost:
-                q, err, cost, lam = trial, trial_err, trial_cost, max(lam / 3.0, 1e-9)
+                q, err, offset, cost = trial, trial_err, trial_offset, trial_cost
+                lam = max(lam / 3.0, 1e-9)
             else:
                 lam *= 10.0
                 if lam > 1e6:
@@ -114,9 +115,11 @@ class Kinematics:
         ok = np.linalg.norm(err[:3]) < position_tol and np.linalg.norm(err[3:]) < rotation_tol
         return self._solution(q, err, it + 1, bool(ok))
 
-    def _error(self, q, target: pin.SE3) -> np.ndarray:
-        """The twist from the tool at ``q`` to ``target``, in the tool frame ([v, w])."""
-        return pin.log6(self.fk(q).actInv(target)).vector
+    def _error(self, q, target: pin.SE3) -> tuple[np.ndarray, pin.SE3]:
+        """The twist from the tool at ``q`` to ``target`` in the tool frame ([v, w]),
+        and the placement of the target seen from the tool."""
+        offset = self.fk(q).actInv(target)
+        return pin.log6(offset).vector, offset
 
     @staticmethod
     def _solution(q, err, iterations, ok) -> IKSolution:
