@@ -497,7 +497,7 @@ class _Validator:
             except ParameterError as e:
                 if not self.guessed:
                     self.error(spath + ("parameters", e.parameter), e.message)
-            except (ValueError, TypeError) as e:
+            except Exception as e:  # a constructor refusing what the file gave it
                 if not self.guessed:
                     self.error(spath + ("parameters",), f"{t}: {e}")
         source = instance if instance is not None else cls
