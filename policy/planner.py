@@ -5,12 +5,13 @@ a goal state without leaving the constraint set, then, among the policies attain
 the minimal expected duration until the option ends. Only the part of the MDP that the
 start state can reach inside the constraint set is planned on:
 
-1. graph search: states that cannot reach the goal at all become absorbing dead ends;
-2. value iteration for the maximal reach probability, to ``TOLERANCE``;
-3. among value-preserving actions, policy iteration for the minimal expected duration
-   (a stochastic shortest path), started from a proper policy built backwards from the
-   absorbing states;
-4. the option's figures come from ``evaluate`` on the chain of the final policy.
+1. value iteration from below for the maximal reach probability, to ``TOLERANCE``; it
+   runs until the set of states with a positive value stops growing, so the states
+   with no path to the goal are found exactly and end the option as dead ends;
+2. among the probability-optimal actions, value iteration on expected durations (a
+   stochastic shortest path; every action takes time) and its greedy policy, or policy
+   iteration from a proper policy when that does not settle;
+3. the option's figures come from ``evaluate`` on the chain of the final policy.
 """
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ from skillweave.policy.mdp import CompiledMDP
 TOLERANCE = 1e-10  # on reach probabilities; actions within it of the best count as optimal
 MAX_SWEEPS = 100_000
 MAX_IMPROVEMENTS = 1_000
+TIME_SWEEPS = 10_000  # value iteration on durations; beyond, policy iteration takes over
+DURATION_TOLERANCE = 1e-10  # relative
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
 
 
@@ -115,54 +118,41 @@ def _plan(mdp: CompiledMDP, start: int, goal, constraint, blocked) -> Option | N
     M = sp.csr_matrix((M.data, where[M.indices], M.indptr), shape=(rows.size, k))
     dur = mdp.choice_duration[rows]
 
-    # 1. who can reach the goal at all (backwards from the goal over choice edges)
-    can = _can_reach(M, row_state, goal_l, k)
-    if not can[s0]:
-        return None
-    live = trans_l & can  # transient states with a positive chance; the rest end the option
-    keep = live[row_state]
-    M, row_state, row_action, dur = M[keep], row_state[keep], row_action[keep], dur[keep]
-
-    # 2. maximal reach probability by value iteration
+    # 1. maximal reach probability by value iteration from below; it also finds the
+    # states with no path to the goal: they stay at 0 once the positive set stops growing
     x = goal_l.astype(float)
-    starts = np.flatnonzero(np.diff(np.r_[-1, row_state]))  # first row of each live state
+    starts = np.flatnonzero(np.diff(np.r_[-1, row_state]))  # first row of each state
     owners = row_state[starts]
+    positive = int(np.count_nonzero(x))
     for _ in range(MAX_SWEEPS):
-        q = M @ x
-        best = np.maximum.reduceat(q, starts)
-        change = np.max(np.abs(best - x[owners])) if owners.size else 0.0
+        best = np.maximum.reduceat(M @ x, starts) if owners.size else x[owners]
+        change = np.max(np.abs(best - x[owners]), initial=0.0)
         x[owners] = best
-        if change < TOLERANCE * 1e-2:
+        grown, positive = np.count_nonzero(x) > positive, int(np.count_nonzero(x))
+        if change < TOLERANCE * 1e-2 and not grown:
             break
-    q = M @ x
-    good = q >= x[row_state] - TOLERANCE
-    M, row_state, row_action, dur = M[good], row_state[good], row_action[good], dur[good]
-
-    # 3. minimal expected duration among the optimal actions, by policy iteration
-    choice = _proper_policy(M, row_state, ~live, k)
-    if (choice[live] < 0).any():  # cannot happen with exact values; guard the tolerance
-        live &= choice >= 0
-        keep = live[row_state]
-        M, row_state, row_action, dur = M[keep], row_state[keep], row_action[keep], dur[keep]
-        choice = _proper_policy(M, row_state, ~live, k)
+    if x[s0] <= 0.0:
+        return None
+    live = trans_l & (x > 0.0)  # the rest end the option: goal, violation or dead end
+    keep = live[row_state] & (M @ x >= x[row_state] - TOLERANCE)  # probability-optimal rows
+    M, row_state, row_action, dur = M[keep], row_state[keep], row_action[keep], dur[keep]
     absorbing = ~live
     starts = np.flatnonzero(np.diff(np.r_[-1, row_state]))
-    policy_rows = choice[live]
-    for _ in range(MAX_IMPROVEMENTS):
-        cost = dur + M @ _times(M, dur, policy_rows, live, k)
-        best_rows = np.lexsort((cost, row_state))[starts]
-        better = cost[policy_rows] > cost[best_rows] + 1e-9 * np.maximum(1.0, np.abs(cost[best_rows]))
-        if not better.any():
-            break
-        policy_rows = np.where(better, best_rows, policy_rows)
 
-    # 4. the option's figures from the chain of the final policy
-    P = _chain(M[policy_rows], live, k)
-    durations = np.zeros(k)
-    durations[live] = dur[policy_rows]
-    initial = np.zeros(k)
-    initial[s0] = 1.0
-    ev = evaluate(P, durations, initial, absorbing)
+    # 2. minimal expected duration among those rows: value iteration, then the exact
+    # figures of its greedy policy; policy iteration if that does not settle
+    policy_rows = _fastest_rows(M, row_state, dur, starts, k)
+    ev = None
+    if policy_rows is not None:
+        try:
+            ev = _evaluate(M, dur, policy_rows, live, s0, k)
+        except ValueError:  # the greedy policy is improper: values had not settled
+            ev = None
+    if ev is None:
+        policy_rows = _improve(M, row_state, dur, starts, live, k)
+        ev = _evaluate(M, dur, policy_rows, live, s0, k)
+
+    # 3. the option's figures come from evaluate (see _evaluate)
     success = ev.success_probability(goal_l)
     if success <= 0.0:
         return None
@@ -177,15 +167,39 @@ def _policy_dtype(n_actions: int):
     return np.int16 if n_actions < 2 ** 15 else np.int32
 
 
-def _can_reach(M: sp.csr_matrix, row_state: np.ndarray, target: np.ndarray, k: int) -> np.ndarray:
-    """Local states with a path to ``target`` (backwards search with a virtual source k)."""
-    coo = M.tocoo()
-    src = np.concatenate([coo.col, np.full(int(target.sum()), k)])
-    dst = np.concatenate([row_state[coo.row], np.flatnonzero(target)])
-    g = sp.csr_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(k + 1, k + 1))
-    out = np.zeros(k + 1, dtype=bool)
-    out[breadth_first_order(g, k, directed=True, return_predecessors=False)] = True
-    return out[:k]
+def _fastest_rows(M, row_state, dur, starts, k) -> np.ndarray | None:
+    """Greedy rows of value iteration on expected durations, None if it did not settle."""
+    t = np.zeros(k)
+    owners = row_state[starts]
+    for _ in range(TIME_SWEEPS):
+        cost = dur + M @ t
+        best = np.minimum.reduceat(cost, starts) if owners.size else t[owners]
+        change = np.max(np.abs(best - t[owners]), initial=0.0)
+        t[owners] = best
+        if change <= DURATION_TOLERANCE * max(1.0, float(t.max(initial=0.0))):
+            return np.lexsort((dur + M @ t, row_state))[starts]
+    return None
+
+
+def _improve(M, row_state, dur, starts, live, k) -> np.ndarray:
+    """Policy iteration from a proper policy: exact, for when value iteration is slow."""
+    policy_rows = _proper_policy(M, row_state, ~live, k)[live]
+    for _ in range(MAX_IMPROVEMENTS):
+        cost = dur + M @ _times(M, dur, policy_rows, live, k)
+        best_rows = np.lexsort((cost, row_state))[starts]
+        better = cost[policy_rows] > cost[best_rows] + 1e-9 * np.maximum(1.0, np.abs(cost[best_rows]))
+        if not better.any():
+            break
+        policy_rows = np.where(better, best_rows, policy_rows)
+    return policy_rows
+
+
+def _evaluate(M, dur, policy_rows, live, s0, k):
+    durations = np.zeros(k)
+    durations[live] = dur[policy_rows]
+    initial = np.zeros(k)
+    initial[s0] = 1.0
+    return evaluate(_chain(M[policy_rows], live, k), durations, initial, ~live)
 
 
 def _proper_policy(M: sp.csr_matrix, row_state: np.ndarray, absorbing: np.ndarray, k: int) -> np.ndarray:
