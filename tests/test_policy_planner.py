@@ -1,12 +1,14 @@
 """plan() against brute-force enumeration of every deterministic policy."""
 
 import itertools
+from unittest import mock
 
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from skillweave.policy.mdp import Action, Duration, Effect, SkillMDP, Variable
+from skillweave.policy import planner
 from skillweave.policy.planner import plan
 
 
@@ -97,6 +99,17 @@ SAFE = ((( ("bad", False),),),)
 @settings(max_examples=150, deadline=None)
 @given(small_mdps())
 def test_optimal_against_brute_force(case):
+    check_against_brute_force(case)
+
+
+@settings(max_examples=60, deadline=None)
+@given(small_mdps())
+def test_policy_iteration_fallback_against_brute_force(case):
+    with mock.patch.object(planner, "TIME_SWEEPS", 0):  # value iteration never settles
+        check_against_brute_force(case)
+
+
+def check_against_brute_force(case):
     n, transitions, goal, bad = case
     mdp = explicit_mdp(n, transitions, {"g": goal, "bad": bad})
     start = mdp.initial
