@@ -94,6 +94,7 @@ class Agent:
         self._own_labels = self.mdp.labels(self.executor.state)
         self._private_sent: list[str] = []
         self._stopping = False
+        self._next: Any = _KEEP
 
     # -- wiring ---------------------------------------------------------------
 
@@ -174,20 +175,21 @@ class Agent:
 
     def _on_done(self, result) -> None:
         cand, self.running = self.running, None
-        if cand is None:
-            return
+        stopping, self._stopping = self._stopping, False
         duration = self.clock.now() - self._started_at
         self._emit("option.finished", option=cand.name, status=result.status, duration=duration)
-        if result.status == "stopped" and self._stopping:
-            return
-        if result.status in ("failed", "violated"):
-            self._emit("option.failed", option=cand.name, reason=result.reason or result.status)
-            self.model.penalize(cand, self._started_progress)
-        report = self._report or {"observed": {}}
-        report["ended"] = {"option": cand.name, "status": result.status, "duration": duration,
-                           "from": encode(self._started_progress),
-                           "iteration": self._started_iteration}
-        self._report = report
+        if result.status == "failed":   # "violated" is an outcome: progress went elsewhere
+            self._emit("option.failed", option=cand.name, reason=result.reason)
+            self.model.penalize(cand)
+        if not (stopping and result.status == "stopped"):   # a stop we asked for is no news
+            report = self._report or {"observed": {}}
+            report["ended"] = {"option": cand.name, "status": result.status, "duration": duration,
+                               "from": encode(self._started_progress),
+                               "pending": sorted(self._started_pending),
+                               "iteration": self._started_iteration}
+            self._report = report
+        if stopping:
+            self._start_next()
 
     def _flush_report(self) -> None:
         report, self._report = self._report, None
@@ -221,7 +223,8 @@ class Agent:
         if "ended" in body:
             e = body["ended"]
             completed = self.monitor.iterations > e["iteration"]
-            self.values.update(decode(e["from"]), e["duration"], self.monitor.state, completed)
+            self.values.update(decode(e["from"]), e["pending"], e["duration"], self.monitor.state,
+                               completed)
         started = first and len(self.labels) == len(self.team)
         if started or (len(self.labels) == len(self.team) and (moved or "ended" in body)):
             self._new_auction()
@@ -231,6 +234,9 @@ class Agent:
         letter = frozenset().union(*self.labels.values()) | derived(self.model.team, self.knowledge)
         before, iterations = self.monitor.state, self.monitor.iterations
         after = self.monitor.step(letter)
+        self.values.set_pending(self.automaton.owner[k] for k in self.monitor.pending)
+        if self.monitor.violated:
+            self._emit("log", level="error", message=f"the task is violated at {sorted(letter)}")
         if after != before:
             self.model.forgive(before, after)
             self._emit("progress.changed", **{"from": self.automaton.state_name(before),
@@ -240,9 +246,11 @@ class Agent:
         if self.monitor.iterations > iterations:
             self._emit("iteration.completed", iteration=self.monitor.iterations)
             reset = {v: self.model.team.initial[v] for v in self.model.team.reset}
-            self.knowledge.update(reset)
-            self._observe(reset)
-        return after != before
+            if any(self.knowledge.get(v) != x for v, x in reset.items()):
+                self.knowledge.update(reset)
+                self._observe(reset)
+                self._step()             # the team forgot: that is a letter of its own
+        return self.monitor.state != before
 
     def _observe(self, values: Mapping[str, str]) -> None:
         mine = {v: x for v, x in values.items() if v in self._shared}
@@ -276,7 +284,7 @@ class Agent:
         if a is None or body["epoch"] != a.epoch:
             return
         winner = a.offer(Bid.from_body(body))
-        if winner is not None:
+        if winner is not None and winner.robot == self.name:
             self._emit("auction.award", round=winner.round, winner=winner.robot,
                        option=winner.option, transition=winner.transition, value=winner.value)
         if a.done:
@@ -289,21 +297,31 @@ class Agent:
         award = a.awards.get(self.name)
         cand = self._offered.get(award.round) if award else None
         run = self.running
-        if run is not None and cand is not None and run.option.goal == cand.option.goal \
-                and run.option.constraint == cand.option.constraint:
+        if run is not None and cand is not None and (run.component, run.source, run.target,
+                                                     run.name) == (cand.component, cand.source,
+                                                                   cand.target, cand.name):
+            self._next = _KEEP
             return
-        if run is not None:
+        self._next = cand
+        if run is not None and not self._stopping:
             self._stopping = True
-            self.executor.stop()
-            if self.running is run:      # the executor did not report the stop
-                self._on_done(_Stopped())
-            self._stopping = False
+            self.executor.stop()         # ends now or once the behaviour was preempted
+        self._start_next()
+
+    def _start_next(self) -> None:
+        cand, self._next = self._next, _KEEP
+        if cand is _KEEP:
+            return
+        if self.executor.busy:          # still stopping: start once it has
+            self._next = cand
+            return
         if cand is None:
             return
         self.running = cand
         self._started_at = self.clock.now()
         self._started_progress = self.monitor.state
         self._started_iteration = self.monitor.iterations
+        self._started_pending = self.values.pending
         self._emit("option.started", option=cand.name, transition=cand.transition)
         self.executor.start(cand.option, self._on_done)
 
@@ -311,11 +329,7 @@ class Agent:
         self.events.emit(Event(self.clock.now(), kind, self.name, "", data))
 
 
-@dataclass(frozen=True)
-class _Stopped:
-    status: str = "stopped"
-    reason: str = "taken away by a new allocation"
-    state: int = -1
+_KEEP = object()  # no change of option pending
 
 
 class Team:

@@ -23,11 +23,15 @@ from typing import Any, Callable, Mapping
 
 @dataclass(frozen=True)
 class Context:
-    """What a round plans from: progress, each robot's own labels, the team knowledge."""
+    """What a round plans from: progress, each robot's own labels, the team knowledge.
+
+    ``base`` is the progress the auction started from (None: ``progress`` itself).
+    """
 
     progress: Any
     labels: Mapping[str, frozenset] = field(default_factory=dict)
     knowledge: Mapping[str, str] = field(default_factory=dict)
+    base: Any = None
 
     @cached_property
     def holders(self) -> dict[str, int]:
@@ -42,7 +46,8 @@ class Context:
         """The context once the winner's option reached its most likely outcome."""
         labels = dict(self.labels)
         labels[bid.robot] = frozenset(bid.labels)
-        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge})
+        base = self.progress if self.base is None else self.base
+        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge}, base)
 
 
 @dataclass(frozen=True)

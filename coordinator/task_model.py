@@ -30,47 +30,64 @@ VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many e
 class ValueTable:
     """V(q): the expected time to finish the current task iteration from progress q.
 
-    Starts from the automaton's count of component moves to acceptance times a
-    typical option duration; learned online by temporal differences from observed
-    option durations (every agent applies the same updates in the same order).
+    An iteration ends when every component has visited its acceptance set, so the
+    value is kept per (q, components still *pending* in this iteration). It starts
+    from the pending components' moves to acceptance times a typical option duration
+    and is learned online by temporal differences from observed option durations
+    (every agent applies the same updates in the same order).
     """
 
     def __init__(self, automaton, typical: float = 30.0, rate: float = 0.3):
         self.automaton, self.typical, self.rate = automaton, float(typical), float(rate)
         self.learned: dict = {}
-        self._moves: dict = {}
-        self._table: list | None = None
+        self.pending: frozenset | None = None     # component indices; None: all
+        self._rows: list | None = None
+        self._last: tuple = (None, 0.0)           # the last progress valued, and its prior
 
-    def _m(self, i: int, s) -> float:
-        m = self._moves.get((i, s))
-        if m is None:
-            m = self._moves[(i, s)] = float(self.automaton.components[i].moves_to_accept(s))
-        return m
+    def set_pending(self, components) -> None:
+        """The components that still have to visit their acceptance set this iteration."""
+        pending = frozenset(components)
+        if pending != self.pending:
+            self.pending, self._rows, self._last = pending, None, (None, 0.0)
+
+    def _table(self) -> list:
+        """Per component and state, its moves to acceptance (0 unless pending)."""
+        if self._rows is None:
+            self._rows = [[float(c.moves_to_accept(s)) if self.pending is None or i in self.pending
+                           else 0.0 for s in c.states]
+                          for i, c in enumerate(self.automaton.components)]
+        return self._rows
 
     def prior(self, q) -> float:
-        if self._table is None:  # moves of every component state, for C-speed sums
-            self._table = [[self._m(i, s) for s in c.states]
-                           for i, c in enumerate(self.automaton.components)]
-        return self.typical * sum(map(list.__getitem__, self._table, q))
+        if q is not self._last[0]:
+            self._last = (q, self.typical * sum(map(list.__getitem__, self._table(), q)))
+        return self._last[1]
 
     def moved(self, q, changes, nq) -> float:
         """V(nq) for nq = q with ``changes`` ((i, s') pairs): the prior is updated, not summed
         (``nq`` may be None while nothing is learned yet)."""
-        v = self.learned.get(nq) if nq is not None else None
+        v = self.learned.get((nq, self.pending)) if nq is not None else None
         if v is not None:
             return v
-        return self.prior(q) + self.typical * sum(self._m(i, s) - self._m(i, q[i]) for i, s in changes)
+        rows = self._table()
+        return self.prior(q) + self.typical * sum(rows[i][s] - rows[i][q[i]] for i, s in changes)
 
     def __call__(self, q) -> float:
-        v = self.learned.get(q)
+        v = self.learned.get((q, self.pending))
         return self.prior(q) if v is None else v
 
-    def update(self, q, duration: float, q_next, completed: bool) -> float:
-        """TD(0) towards ``duration + V(q_next)`` (just ``duration`` if an iteration ended)."""
+    def update(self, q, pending, duration: float, q_next, completed: bool) -> float:
+        """TD(0) for (q, pending then) towards ``duration + V(q_next)`` (pending now), or
+        just ``duration`` if an iteration ended meanwhile."""
+        key = (q, None if pending is None else frozenset(pending))
+        v = self.learned.get(key)
+        if v is None:
+            comps = self.automaton.components
+            v = self.typical * sum(float(comps[i].moves_to_accept(s)) for i, s in enumerate(q)
+                                   if key[1] is None or i in key[1])
         target = float(duration) + (0.0 if completed else self(q_next))
-        v = self(q)
-        self.learned[q] = v + self.rate * (target - v)
-        return self.learned[q]
+        self.learned[key] = v + self.rate * (target - v)
+        return self.learned[key]
 
 
 @dataclass(frozen=True)
@@ -79,6 +96,7 @@ class Candidate:
 
     option: Option
     component: int
+    source: Any            # the component's state before the move
     target: Any            # the component's state after the move
     name: str              # readable: "reach <goal guard>"
     transition: str        # readable: "<from> -> <to>" of the component
@@ -129,6 +147,7 @@ class TaskModel:
         self._partials: dict = {}
         self._memo: dict = {}
         self._local: dict = {}
+        self._assignments: dict = {}
 
     # -- labels ---------------------------------------------------------------
 
@@ -183,19 +202,32 @@ class TaskModel:
     def _local_options(self, context: Context, start: int) -> list[tuple]:
         q = context.progress
         others = self.others_true(context)
-        key = (tuple(q[j] for j in self.relevant), others, start)
+        base = q if context.base is None else context.base
+        taken = tuple(j for j in self.relevant if base[j] != q[j])
+        key = (tuple(q[j] for j in self.relevant), others, start, taken)
         local = self._local.get(key)
         if local is None:
             if len(self._local) >= MEMO_LIMIT:
                 self._local.clear()
-            local = self._local[key] = self._options(q, others, start)
+            local = self._local[key] = self._options(q, others, start, taken)
         return local
 
-    def _options(self, q, others: frozenset, start: int) -> list[tuple]:
-        """The options for progress q, with outcomes as changes to this robot's components."""
-        loops = {j: self._partial_loop(j, q[j], others) for j in self.relevant}
-        if any(d == G.FALSE_DNF for d in loops.values()):
-            return []
+    def _options(self, q, others: frozenset, start: int, taken: tuple) -> list[tuple]:
+        """The options for progress q, with outcomes as changes to this robot's components.
+
+        ``taken``: components that options awarded in earlier rounds are expected to
+        move; their guards there are not this robot's to keep (it executes now, in the
+        present progress, where they do not hold yet), so they leave its conditions.
+        So do components whose self-loop does not hold in ``start``.
+        """
+        now = self.mdp.labels(start)
+        loops = {}
+        for j in self.relevant:
+            loop = self._partial_loop(j, q[j], others)
+            # a component whose self-loop the present letter breaks moves with the next
+            # event anyway: it constrains nothing (as one taken by an earlier round)
+            if j not in taken and G.holds(loop, now):
+                loops[j] = loop
         constraint = tuple(d for d in loops.values() if d != G.TRUE_DNF)
         comps = self.automaton.components
         out = []
@@ -238,6 +270,7 @@ class TaskModel:
         return tuple(out)
 
     def _value_of(self, local: tuple, q) -> float:
+        """The bid value of a memoized option."""
         option, i, s, t, _, _, changes, _, _ = local
         expected = 0.0
         for p, change in changes:
@@ -257,13 +290,13 @@ class TaskModel:
             expected += p * v
             outcomes.append((p, nq))
         value = option.expected_duration + expected + self.penalties.get((i, s, t), 0.0)
-        return Candidate(option, i, t, name, transition, value, tuple(outcomes), end,
+        return Candidate(option, i, s, t, name, transition, value, tuple(outcomes), end,
                          _moved(q, most_likely))
 
     def start_state(self, context: Context, state: int) -> int:
         """The MDP state to plan from: ``state`` with the context's shared knowledge."""
         mine = {v: context.knowledge[v] for v in self.profile.table if v in context.knowledge}
-        current = self.mdp.state(state)
+        current = self._assignment(state)
         if any(current[v] != x for v, x in mine.items()):
             return self.mdp.with_values(state, mine)
         return state
@@ -273,16 +306,16 @@ class TaskModel:
         best = self.best(context, self.start_state(context, state))
         if best is None:
             return no_bid(self.robot, round), None
-        end_state = self.mdp.state(best.end)
+        end_state = self._assignment(best.end)
         knowledge = {v: end_state[v] for v in self.profile.table
                      if end_state[v] != context.knowledge.get(v)}
         return Bid(self.robot, round, best.value, best.name, best.transition,
                    best.option.expected_duration, best.outcomes, best.next_progress,
                    tuple(sorted(self.private(best.end))), knowledge), best
 
-    def penalize(self, candidate: Candidate, q) -> None:
-        """Make this option less attractive after it failed (cleared once it succeeds)."""
-        key = (candidate.component, q[candidate.component], candidate.target)
+    def penalize(self, candidate: Candidate) -> None:
+        """Make this option less attractive after it failed (until its component moves)."""
+        key = (candidate.component, candidate.source, candidate.target)
         self.penalties[key] = self.penalties.get(key, 0.0) + self.penalty
 
     def forgive(self, q_before, q_after) -> None:
@@ -293,6 +326,14 @@ class TaskModel:
                     del self.penalties[key]
 
     # -- internals ------------------------------------------------------------
+
+    def _assignment(self, state: int) -> dict:
+        got = self._assignments.get(state)
+        if got is None:
+            if len(self._assignments) >= MEMO_LIMIT:
+                self._assignments.clear()
+            got = self._assignments[state] = self.mdp.state(state)
+        return got
 
     def _partial(self, dnf, others) -> tuple:
         key = (dnf, others & G.props(dnf)) if len(self._partials) < MEMO_LIMIT else None

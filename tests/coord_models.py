@@ -1,14 +1,54 @@
-"""Small hand-written skill MDPs and tasks for the coordinator tests."""
+"""Small hand-written skill MDPs, test behaviours and tasks for the coordinator tests."""
 
 from __future__ import annotations
 
+import os
+from dataclasses import dataclass
+
 from skillweave.coordinator.taskspec import task_from_data
 from skillweave.policy.mdp import Action, Duration, Effect, SkillMDP, Variable
+from skillweave.states.base import State, register
+
+BEHAVIORS = os.path.join(os.path.dirname(__file__), "coord_behaviors")
+
+
+@register("coordtest.chance")
+class Chance(State):
+    """After ``duration`` s: ``failed`` with probability ``fail``, else ``first`` with ``p``."""
+
+    outcomes = ("first", "second", "failed")
+
+    def __init__(self, duration: float, p: float = 1.0, fail: float = 0.0):
+        self.duration, self.p, self.fail = float(duration), float(p), float(fail)
+        self._until = 0.0
+
+    def on_enter(self, userdata) -> None:
+        self._until = self.context.clock.now() + self.duration
+
+    def execute(self, userdata):
+        if self.context.clock.now() < self._until - 1e-9:
+            return None
+        u = self.context.rng.random()
+        if u < self.fail:
+            return "failed"
+        return "first" if u < self.fail + (1.0 - self.fail) * self.p else "second"
+
+
+@dataclass(frozen=True)
+class Robot:
+    """What an Agent needs of a robot file: its skill MDP."""
+
+    mdp: SkillMDP
+    kind: str = "tiago_base"
 
 
 def mobile(stations=("A1",), travel=10.0, p_ready=0.3, fail=0.0, start="home",
-           check=8.0) -> SkillMDP:
-    """A mobile base that checks stations, loads ready products and unloads them at F."""
+           check=8.0, real_fail=None) -> SkillMDP:
+    """A mobile base that checks stations, loads ready products and unloads them at F.
+
+    ``fail`` is what the model expects of navigation, ``real_fail`` what its behaviour
+    does (default: the same)."""
+    real_fail = fail if real_fail is None else real_fail
     locs = ("home", *stations, "F")
     variables = (Variable("loc", locs, start),
                  Variable("carry", ("n",) + tuple(f"p{s}" for s in stations), "n"),
@@ -21,25 +61,29 @@ def mobile(stations=("A1",), travel=10.0, p_ready=0.3, fail=0.0, start="home",
         labels += ((f"{s}_unknown", f"status_{s} == 'u'"), (f"{s}_ready", f"status_{s} == 'r'"),
                    (f"delivered_F_{s}", f"delivered == 'F_{s}'"))
 
-    def effects(ok, outcome, assign):
-        out = (Effect(1.0 - fail, outcome, assign),)
-        return out + ((Effect(fail, "failed"),) if fail else ())
+    def ok(outcome, assign, p_fail=0.0):
+        return (Effect(1.0 - p_fail, outcome, assign),) + ((Effect(p_fail, "failed"),) if p_fail else ())
 
-    actions = [Action(f"goto_{l}", "navigate", "t_go", (("region", l),), f"loc != '{l}'",
-                      effects(1.0, "arrived", (("loc", l),)), Duration(travel)) for l in locs]
+    actions = [Action(f"goto_{l}", "navigate", "t_go",
+                      (("region", l), ("duration", travel), ("fail", real_fail)),
+                      f"loc != '{l}'", ok("arrived", (("loc", l),), fail), Duration(travel))
+               for l in locs]
     for s in stations:
-        actions.append(Action(f"check_{s}", "check", "t_check", (("station", s),),
+        actions.append(Action(f"check_{s}", "check", "t_check",
+                              (("station", s), ("duration", check), ("p", p_ready)),
                               f"loc == '{s}' and status_{s} == 'u'",
                               (Effect(p_ready, "ready", ((f"status_{s}", "r"),)),
                                Effect(1.0 - p_ready, "busy", ((f"status_{s}", "b"),))),
                               Duration(check)))
-        actions.append(Action(f"load_{s}", "load", "t_load", (("item", f"p{s}"), ("station", s)),
+        actions.append(Action(f"load_{s}", "load", "t_load",
+                              (("item", f"p{s}"), ("station", s), ("duration", 5.0)),
                               f"loc == '{s}' and carry == 'n' and status_{s} == 'r'",
-                              effects(1.0, "loaded", (("carry", f"p{s}"), (f"status_{s}", "u"))),
+                              ok("loaded", (("carry", f"p{s}"), (f"status_{s}", "u"))),
                               Duration(5.0)))
-        actions.append(Action(f"unload_{s}", "unload", "t_unload", (("item", f"p{s}"), ("station", "F")),
+        actions.append(Action(f"unload_{s}", "unload", "t_unload",
+                              (("item", f"p{s}"), ("station", "F"), ("duration", 5.0)),
                               f"loc == 'F' and carry == 'p{s}'",
-                              effects(1.0, "unloaded", (("carry", "n"), ("delivered", f"F_{s}"))),
+                              ok("unloaded", (("carry", "n"), ("delivered", f"F_{s}"))),
                               Duration(5.0)))
     return SkillMDP(variables, labels, tuple(actions))
 

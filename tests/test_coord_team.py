@@ -1,0 +1,141 @@
+"""The team runtime end to end: agents on a bus, executors, test behaviours, simulated clock."""
+
+import numpy as np
+import pytest
+
+from coord_models import BEHAVIORS, Robot, check_and_deliver, mobile
+from skillweave.behaviors.library import BehaviorLibrary
+from skillweave.clock import SimClock
+from skillweave.coordinator.agent import Agent, Team
+from skillweave.coordinator.automata import Monitor
+from skillweave.coordinator.feasibility import TaskInfeasible
+from skillweave.coordinator.transport import LocalBus, LossyBus
+from skillweave.events import EventBus
+
+LIBRARY = BehaviorLibrary([BEHAVIORS])
+
+
+def make_team(task, robots, bus=None, clock=None, seed=0):
+    """``robots``: name -> skill MDP. Returns (team, clock, events list)."""
+    clock = clock or SimClock()
+    bus = bus if bus is not None else LocalBus()
+    events = EventBus()
+    log = []
+    events.subscribe(log.append)
+    agents = [Agent(name, Robot(mdp), {}, task, bus, clock, events, LIBRARY,
+                    rng=np.random.default_rng(seed + i))
+              for i, (name, mdp) in enumerate(robots.items())]
+    return Team(agents, bus), clock, log
+
+
+def run(team, clock, seconds, dt=0.1):
+    team.start()
+    for _ in range(int(seconds / dt)):
+        clock.advance(dt)
+        team.tick()
+
+
+def of(log, kind, source=None):
+    return [e for e in log if e.kind == kind and (source is None or e.source == source)]
+
+
+def test_two_robots_check_and_deliver_for_many_iterations_and_the_task_holds():
+    task = check_and_deliver("A1", "A2")
+    team, clock, log = make_team(task, {"M1": mobile(("A1", "A2"), travel=5.0),
+                                        "M2": mobile(("A1", "A2"), travel=6.0)})
+    run(team, clock, 600)
+    a1, a2 = team.agents
+    assert a1.monitor.iterations >= 10
+    assert a1.monitor.iterations == a2.monitor.iterations
+    assert not a1.monitor.violated and a1.progress == a2.progress
+    # every agent saw the same progress, letter by letter
+    seen = {name: [(e.data["from"], e.data["to"], tuple(e.data["letter"]))
+                   for e in of(log, "progress.changed", name)] for name in ("M1", "M2")}
+    assert seen["M1"] == seen["M2"]
+    # the recorded letters satisfy the task: an independent monitor follows them
+    monitor = Monitor(check_and_deliver("A1", "A2").automaton())
+    aut = monitor.aut
+    for _, to, letter in seen["M1"]:
+        monitor.step(letter)
+        assert not monitor.violated
+        assert aut.state_name(monitor.state) == to
+    assert monitor.iterations == a1.monitor.iterations
+    assert [e.data["iteration"] for e in of(log, "iteration.completed", "M1")] == \
+        list(range(1, a1.monitor.iterations + 1))
+    # products were delivered, and both robots worked
+    delivered = [e for e in of(log, "labels.changed") if any(p.startswith("delivered_F") for p in e.data["labels"])]
+    assert delivered
+    for name in ("M1", "M2"):
+        assert any(e.data["status"] == "succeeded" for e in of(log, "option.finished", name))
+        assert of(log, "auction.bid", name) and of(log, "auction.award", name)
+    # observations were broadcast by whoever made them, and only by that robot
+    for e in of(log, "knowledge.observed"):
+        assert e.data["variable"].startswith("status_")
+
+
+def first_allocation(bus_factory):
+    clock = SimClock()
+    task = check_and_deliver("A1", "A2")
+    team, clock, log = make_team(task, {"M1": mobile(("A1", "A2"), travel=5.0),
+                                        "M2": mobile(("A1", "A2"), travel=6.0),
+                                        "M3": mobile(("A1", "A2"), travel=7.0)},
+                                 bus=bus_factory(clock), clock=clock)
+    team.start()
+    for _ in range(600):
+        clock.advance(0.05)
+        team.tick()
+        if len(of(log, "option.started")) >= 2:
+            break
+    awards = sorted((e.data["round"], e.data["winner"], e.data["option"]) for e in of(log, "auction.award"))
+    return awards, [a.epoch for a in team.agents]
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_a_lossy_delaying_bus_gives_the_same_allocation(seed):
+    perfect, _ = first_allocation(lambda clock: LocalBus())
+    lossy, epochs = first_allocation(lambda clock: LossyBus(clock, loss=0.3, duplicate=0.2,
+                                                            delay=(0.0, 0.3), seed=seed))
+    assert perfect and lossy == perfect
+    assert len(set(epochs)) == 1
+
+
+def test_an_option_that_fails_is_reauctioned_and_another_robot_finishes_it():
+    task = check_and_deliver("A1")
+    # M1 is fast on paper, but its navigation always fails
+    team, clock, log = make_team(task, {"M1": mobile(("A1",), travel=3.0, fail=0.05, real_fail=1.0),
+                                        "M2": mobile(("A1",), travel=8.0)})
+    run(team, clock, 200)
+    first = min(of(log, "auction.award"), key=lambda e: e.time)
+    assert first.data["winner"] == "M1"
+    failed = of(log, "option.failed", "M1")
+    failed = [e for e in failed if "option" in e.data]
+    assert failed
+    later = [e for e in of(log, "auction.award", "M2") if e.time >= failed[0].time]
+    assert later, "the failed option went to nobody"
+    done = [e for e in of(log, "option.finished", "M2") if e.time >= failed[0].time
+            and e.data["status"] in ("succeeded", "violated")]
+    assert done
+    assert team.agents[0].monitor.iterations >= 1     # the team finished the task once
+
+
+def test_an_infeasible_task_is_rejected_before_anything_runs():
+    task = check_and_deliver("A1", "A3")
+    team, clock, log = make_team(task, {"M1": mobile(("A1",)), "M2": mobile(("A1",))})
+    with pytest.raises(TaskInfeasible) as e:
+        team.start()
+    assert "check_and_deliver(A3, F)" in str(e.value) and "A3" in str(e.value)
+    assert log == []
+
+
+def test_two_teams_run_side_by_side_in_one_process():
+    task = check_and_deliver("A1")
+    one = make_team(task, {"M1": mobile(("A1",), travel=4.0)}, seed=1)
+    two = make_team(task, {"M1": mobile(("A1",), travel=4.0)}, seed=1)
+    for team, clock, _ in (one, two):
+        team.start()
+    for _ in range(1000):
+        for team, clock, _ in (one, two):
+            clock.advance(0.1)
+            team.tick()
+    strip = lambda log: [(e.time, e.kind, e.source, sorted(e.data)) for e in log]
+    assert strip(one[2]) == strip(two[2]) and one[0].agents[0].monitor.iterations > 0
