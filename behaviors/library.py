@@ -10,9 +10,9 @@ import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from skillweave.behaviors.loader import Interface, build, interface, validate_document
-from skillweave.states.base import REQUIRED, State, check_value
-from skillweave.userfiles import Document, Problem, Problems, UserFileError, load
+from skillweave.behaviors.loader import Interface, build, check_given, interface, validate_document
+from skillweave.states.base import REQUIRED, State
+from skillweave.userfiles import Document, Problem, UserFileError, load
 
 __all__ = ["BehaviorLibrary", "REQUIRED"]
 
@@ -126,28 +126,11 @@ class BehaviorLibrary:
                 todo.extend((n, chain + [n]) for n in sorted(info.embeds))
         return None
 
-    def _check_params(self, doc: Document, name: str, params: Mapping[str, Any]) -> list[Problem]:
-        found = Problems(doc)
-        where = ("behavior", "parameters")
-        declared = self.parameters(name)
-        for pname, value in params.items():
-            if pname not in declared:
-                found.error(where, f"behaviour {name!r} has no parameter {pname!r} "
-                            f"(its parameters: {', '.join(declared) or 'none'})")
-                continue
-            message = check_value(value, declared[pname][0])
-            if message:
-                found.error(where + (pname,), f"value given for {pname!r}: {message}")
-        for pname, (_, default) in declared.items():
-            if default is REQUIRED and pname not in params:
-                found.error(where, f"required parameter {pname!r} of behaviour {name!r} not given")
-        return found.items
-
     def instantiate(self, name: str, params: Mapping[str, Any] | None = None) -> State:
         """A fresh state machine of the behaviour; mistakes raise :class:`UserFileError`."""
         params = dict(params or {})
         doc = self.document(name)
-        problems = list(self.problems(name)) or self._check_params(doc, name, params)
+        problems = list(self.problems(name)) or check_given(doc, params)
         if problems:
             raise UserFileError(problems)
         return build(doc, params, self)

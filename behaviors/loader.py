@@ -106,16 +106,31 @@ def _suggest(name: str, options) -> str:
 
 # -- validation ------------------------------------------------------------------------
 
-def validate_document(doc: Document, search_dirs=(), library: "BehaviorLibrary | None" = None,
-                      params: Mapping[str, Any] | None = None) -> list[Problem]:
-    """Every problem of a behaviour document; ``[]`` means it can be built and run.
-
-    ``params``, when given, are also checked against the behaviour's parameters.
-    """
+def validate_document(doc: Document, search_dirs=(), library: "BehaviorLibrary | None" = None) -> list[Problem]:
+    """Every problem of a behaviour document; ``[]`` means it can be built and run."""
     if library is None:
         from skillweave.behaviors.library import BehaviorLibrary
         library = BehaviorLibrary(search_dirs)
-    return sorted(_Validator(doc, library).run(params))
+    return sorted(_Validator(doc, library).run())
+
+
+def check_given(doc: Document, params: Mapping[str, Any]) -> list[Problem]:
+    """Problems of the parameters given to the behaviour of ``doc`` (unknown, wrong type, missing)."""
+    info = interface(doc)
+    found = Problems(doc)
+    where = ("behavior", "parameters")
+    for pname, value in params.items():
+        if pname not in info.parameters:
+            found.error(where, f"behaviour {info.name!r} has no parameter {pname!r} "
+                        f"(its parameters: {', '.join(info.parameters) or 'none'})")
+            continue
+        message = check_value(value, info.parameters[pname][0])
+        if message:
+            found.error(where + (pname,), f"value given for {pname!r}: {message}")
+    for pname, (_, default) in info.parameters.items():
+        if default is REQUIRED and pname not in params:
+            found.error(where, f"required parameter {pname!r} of behaviour {info.name!r} not given")
+    return found.items
 
 
 class _Scope:
@@ -143,7 +158,7 @@ class _Validator:
                 self.error(path + (k,), f"unknown key{_suggest(str(k), allowed)} in {what}; "
                            f"expected {', '.join(allowed)}", key=True)
 
-    def run(self, given: Mapping[str, Any] | None) -> list[Problem]:
+    def run(self) -> list[Problem]:
         data = self.doc.data
         if not isinstance(data, dict) or "behavior" not in data:
             self.error((), "a behaviour file has the top-level key 'behavior'")
@@ -163,8 +178,6 @@ class _Validator:
         if "description" in b and not isinstance(b["description"], str):
             self.error(root + ("description",), "expected a string")
         self.check_parameters(b.get("parameters", {}), root + ("parameters",))
-        if given is not None:
-            self.check_given(given, root + ("parameters",))
         inputs = self.key_list(b, "input_keys", root)
         outputs = self.key_list(b, "output_keys", root)
         scope = _Scope()
@@ -216,18 +229,6 @@ class _Validator:
                 if msg:
                     self.error(ppath + ("default",), f"default does not fit type {t}: {msg}")
             self.params[pname] = (annotation, spec.get("default", REQUIRED))
-
-    def check_given(self, given: Mapping[str, Any], path: tuple) -> None:
-        for pname, value in given.items():
-            if pname not in self.params:
-                self.error(path, f"unknown parameter {pname!r}{_suggest(pname, self.params)} given")
-                continue
-            msg = check_value(value, self.params[pname][0])
-            if msg:
-                self.error(path + (pname,), f"value given for {pname!r}: {msg}")
-        for pname, (_, default) in self.params.items():
-            if default is REQUIRED and pname not in given:
-                self.error(path, f"required parameter {pname!r} not given")
 
     # -- containers
     def check_machine(self, node: dict, path: tuple, scope: _Scope) -> tuple[str, ...]:
@@ -693,7 +694,7 @@ def load_behavior(path, params: Mapping[str, Any] | None = None, library: "Behav
 
     library = library or BehaviorLibrary(search_dirs)
     doc = load(path)
-    problems = validate_document(doc, library=library, params=params or {})
+    problems = validate_document(doc, library=library) or check_given(doc, params or {})
     if problems:
         raise UserFileError(problems)
     return build(doc, params or {}, library)
