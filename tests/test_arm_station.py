@@ -98,13 +98,16 @@ def test_a_part_dropped_off_the_fixture_leaves_the_tray_empty(station):
 
 
 def test_injected_grasp_fault_fails_the_grasp_and_a_retry_succeeds():
-    w = new_world()
+    events = EventBus()
+    seen = []
+    events.subscribe(seen.append)
+    w = World(seed=7, events=events)
     arm, gripper = build_arm_components("hebi_station", "h1", w, {"base": [5, 5, 1.0]}).values()
     arm.move_to("pick"), run(w, arm)
     w.faults.force("h1", "grasp_failed")
     gripper.grasp(), run(w, gripper)
     assert gripper.status == "failed" and "grasp_failed" in gripper.error and not gripper.holding
-    assert w.faults.count == 1
+    assert [e.data for e in seen if e.kind == "world.fault"] == [{"robot": "h1", "fault": "grasp_failed"}]
     gripper.grasp(), run(w, gripper)
     assert gripper.status == "done" and gripper.holding
 
