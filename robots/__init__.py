@@ -75,13 +75,57 @@ def component_schema(kind: str) -> dict[str, tuple[type, object]]:
     return schema | dict(SCHEMAS["assembly_station"])
 
 
+POSITIVE = ("max_speed", "max_acceleration", "radius")
+FRACTIONS = ("scan_dropout", "camera_dropout")
+NOISES = ("scan_noise", "camera_noise")
+
+
+def check_settings(kind: str, config: dict) -> list[tuple[tuple, str]]:
+    """Every mistake in a robot's component settings as (key path, message), without a world:
+    unknown keys, types, ranges (and, for arm kinds, the arm's own checks)."""
+    schema = component_schema(kind)
+    problems = []
+    for key, value in config.items():
+        if key not in schema:
+            problems.append(((key,), f"unknown setting (known: {', '.join(sorted(schema))})"))
+            continue
+        expected = schema[key][0]
+        if not _fits(value, expected):
+            problems.append(((key,), f"expected {expected.__name__}"))
+        elif key in POSITIVE and not value > 0:
+            problems.append(((key,), "expected a positive number"))
+        elif key in FRACTIONS and not 0 <= value < 1:
+            problems.append(((key,), "expected a probability, at least 0 and below 1"))
+        elif key in NOISES and value < 0:
+            problems.append(((key,), "expected a standard deviation >= 0 (metres)"))
+        elif key == "scan_rays" and value < 2:
+            problems.append(((key,), "expected at least 2 rays"))
+    if kind in ARM_KINDS:
+        from skillweave.robots.arm import check_arm_settings
+
+        arm_keys = {k: v for k, v in config.items() if k not in SCHEMAS["assembly_station"] or k == "station"}
+        problems += check_arm_settings(kind, arm_keys)
+    return problems
+
+
+def _fits(value, expected: type) -> bool:
+    if isinstance(value, bool):
+        return expected is bool
+    if expected is float:
+        return isinstance(value, (int, float))
+    return isinstance(value, expected) or (value is None and expected in (list, dict))
+
+
 def build_components(kind: str, name: str, world, config: dict | None = None) -> dict:
-    """The components of robot ``name`` in ``world``, by role; unknown config keys are errors."""
+    """The components of robot ``name`` in ``world``, by role.
+
+    Settings that ``check_settings`` rejects raise one ValueError naming them all."""
     schema = component_schema(kind)
     config = dict(config or {})
-    unknown = sorted(set(config) - set(schema))
-    if unknown:
-        raise ValueError(f"unknown component settings for {kind}: {', '.join(unknown)}")
+    problems = check_settings(kind, config)
+    if problems:
+        raise ValueError(f"invalid component settings for {kind}: "
+                         + "; ".join(f"{'.'.join(map(str, path))}: {message}" for path, message in problems))
     settings = {key: config.get(key, default) for key, (_, default) in schema.items()}
     if kind == "tiago_base":
         from skillweave.robots.base import MobileBase

@@ -35,10 +35,8 @@ class MobileBase:
         self.position = world.regions[start].center
         self.speed = 0.0
         self.status = "idle"
-        self.target: str | None = None
         self.carrying: str | None = None       # the item label the robot's model uses
         self.cargo = None                      # what the world handed over: ("product", "A1"), ("supply", "s1")
-        self.odometer = 0.0
         self._trajectory: Trajectory | None = None
         self._t = 0.0
         self._s = 0.0
@@ -78,7 +76,6 @@ class MobileBase:
 
     def _goto(self, region: str) -> None:
         path = self.navigation.path_from(self.position, region)
-        self.target = region
         self._start(Trajectory(path, self.max_speed, self.max_acceleration))
         trajectory = self._trajectory
         if trajectory.length > 1.0 and self.world.faults.should_fail(self.name, "navigation_blocked"):
@@ -93,7 +90,6 @@ class MobileBase:
         back_to = max(0.0, self._s - distance)
         inner = [self._trajectory.waypoints[k] for k in range(len(arc) - 1, -1, -1) if back_to < arc[k] < self._s]
         path = np.array([self.position] + inner + [self._trajectory.point(back_to)])
-        self.target = None
         self._start(Trajectory(path, self.max_speed, self.max_acceleration))
 
     def _after_stop(self, command) -> None:
@@ -149,7 +145,6 @@ class MobileBase:
             if self._t >= trajectory.duration:
                 s, v = trajectory.length, 0.0
                 self.status = "arrived"
-        self.odometer += s - self._s
         self._s, self.speed = s, v
         self.position = trajectory.point(s)
         if self._braking and v == 0.0:

@@ -25,7 +25,6 @@ class FaultInjector:
         self._rngs: dict[tuple[str, str], np.random.Generator] = {}
         self._forced: dict[tuple[str, str], int] = {}
         self._emit = emit
-        self.count = 0
 
     def rate(self, robot: str, kind: str) -> float:
         return self.per_robot.get(robot, {}).get(kind, self.rates.get(kind, 0.0))
@@ -45,7 +44,6 @@ class FaultInjector:
             rate = self.rate(robot, kind)
             fail = rate > 0 and bool(self._rng(key).random() < rate)
         if fail:
-            self.count += 1
             if self._emit:
                 self._emit("fault", robot=robot, fault=kind)
         return fail

@@ -34,7 +34,6 @@ class RegionScanner:
         self.rng = world.rng("scanner/" + base.name)
         self.station: str | None = None
         self.missed = False
-        self.scans = 0
 
     def start(self, station: str) -> None:
         """Begin an observation of a station; a ``missed_detection`` fault blinds all of it."""
@@ -57,7 +56,6 @@ class RegionScanner:
         starts = [(x, y, self.height)] * self.rays
         ends = [(x + reach * math.cos(a), y + reach * math.sin(a), self.height) for a in fan]
         results = pb.rayTestBatch(starts, ends, physicsClientId=self.world.physics)
-        self.scans += 1
         if self.missed:
             return 0
         hits = 0

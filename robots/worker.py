@@ -46,7 +46,6 @@ class Worker:
         self.delay = tuple(delay)
         self.absent = absent
         self.pending: list[Handover] = []
-        self.served = 0
         self.pointing: str | None = None   # the supply the worker points at, if any
         self._bodies: list[int] = []
         if region.worker is not None:
@@ -86,7 +85,6 @@ class Worker:
                 continue
             if now >= h.due and h.base.region == self.region.name and self._serve(h):
                 h.status = "done"
-                self.served += 1
             else:
                 still.append(h)
         self.pending = still

@@ -68,7 +68,6 @@ class ProductStation:
         self.rng = world.rng("products/" + region.name)
         self.ready = False
         self.body = -1
-        self.made = 0
         self.next_at = math.inf
         if ready:
             self._finish()
@@ -86,7 +85,6 @@ class ProductStation:
         self.body = pb.createMultiBody(0, self.world.product_shape, basePosition=(x, y, PRODUCT_SIZE[2] / 2),
                                        physicsClientId=self.world.physics)
         self.ready = True
-        self.made += 1
         self.next_at = math.inf
         self.world.emit("product_ready", station=self.region.name)
 
@@ -149,7 +147,6 @@ class World:
     def __init__(self, map_path: str | None = None, seed: int = 0, config: dict | None = None,
                  events=None, clock=None):
         config = dict(config or {})
-        self.config = config
         self.seed = int(seed)
         self.events = events
         self.clock = clock

@@ -125,3 +125,14 @@ def test_gesture_confusion_is_rare_and_degrades_to_no_need():
     outcomes = [sim.run("a1", "check_need", station="A1") for _ in range(40)]
     assert outcomes.count("need_s2") <= 1
     assert outcomes.count("need_s1") < 40
+
+
+def test_an_arm_cell_at_the_station_does_not_fool_the_scanner():
+    for ready in (False, True):
+        sim = Sim(products={"A1": {"ready": ready}})
+        sim.add("hebi_station", "h", station="A1")
+        scanner = sim.add("tiago_base", "t", start="A1")["scanner"]
+        assert sim.run("h", "assembly_step", step="pick") == "done"
+        scanner.start("A1")
+        hits = [scanner.scan() for _ in range(5)]
+        assert (min(hits) >= 5) if ready else (max(hits) == 0)

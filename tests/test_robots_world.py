@@ -7,7 +7,7 @@ import pybullet as pb
 import pytest
 
 from robots_sim import Sim
-from skillweave.robots import KINDS, build_components, component_classes, component_schema
+from skillweave.robots import KINDS, build_components, check_settings, component_classes, component_schema
 from skillweave.robots.faults import FaultInjector
 from skillweave.robots.gridmap import GridMap, load_map, occupancy, read_pgm, write_pgm
 from skillweave.robots.world import World, resolve_map, validate_map_document, validate_world_config
@@ -200,8 +200,20 @@ def test_build_components_for_every_kind_in_one_world():
     assert set(t) == {"base", "scanner"} and t["base"].region == "S1" and t["base"].max_speed == 0.6
     assert set(a) == {"station", "camera"} and a["station"].region == "A2"
     assert {"arm", "gripper", "camera", "station"} <= set(h) and h["camera"].station == "A1"
-    with pytest.raises(ValueError, match="unknown component settings for tiago_base: wheels"):
+    with pytest.raises(ValueError, match="invalid component settings for tiago_base: wheels: unknown setting"):
         build_components("tiago_base", "t2", sim.world, {"wheels": 4})
+
+
+def test_component_settings_are_checked_without_a_world():
+    problems = dict(check_settings("tiago_base", {"max_speed": 0, "scan_rays": 1.5, "start": 3,
+                                                  "scan_dropout": 1.0, "wheels": 4, "radius": True}))
+    assert problems == {("max_speed",): "expected a positive number", ("scan_rays",): "expected int",
+                        ("start",): "expected str", ("scan_dropout",): "expected a probability, at least 0 and below 1",
+                        ("wheels",): problems[("wheels",)], ("radius",): "expected float"}
+    assert problems[("wheels",)].startswith("unknown setting (known: max_acceleration")
+    arm = dict(check_settings("hebi_station", {"station": "A1", "camera_noise": -0.1, "speed": 2}))
+    assert set(arm) == {("camera_noise",), ("speed",)}
+    assert check_settings("assembly_station", {"station": "A2", "camera_dropout": 0.2}) == []
 
 
 def test_a_closed_world_never_disconnects_a_newer_one():
