@@ -4,10 +4,11 @@ collisions stop a motion, grasps depend on the part being there and on faults.""
 import numpy as np
 import pybullet as p
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from skillweave.events import EventBus
 
-from skillweave.robots.arm import (ARM_KINDS, arm_classes, arm_schema, build_arm_components,
+from skillweave.robots.arm import (ARM_KINDS, ARM_SCHEMA, arm_classes, arm_schema, build_arm_components,
                                    check_arm_settings, station_pose)
 from skillweave.robots.world import World
 
@@ -234,3 +235,17 @@ def test_two_stations_share_one_world():
             run(w, parts["gripper"] if command in ("grasp", "release") else parts["arm"])
     assert [parts["gripper"].cell.completed for parts in cells] == [1, 1]
     assert all(parts["arm"].status == "done" for parts in cells)
+
+
+_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-5, 5) | st.floats(allow_nan=True) | st.text(max_size=3),
+    lambda inner: st.lists(inner, max_size=7)
+    | st.dictionaries(st.text(max_size=8) | st.sampled_from(["joints", "position", "rpy"]), inner, max_size=3),
+    max_leaves=12)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.dictionaries(st.sampled_from(sorted(ARM_SCHEMA)), _values, max_size=5))
+def test_any_settings_get_an_answer_not_an_exception(config):
+    problems = check_arm_settings("hebi_station", config)
+    assert all(isinstance(path, tuple) and isinstance(message, str) for path, message in problems)
