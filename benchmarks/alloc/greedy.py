@@ -22,6 +22,9 @@ class Greedy:
         self.observed: set[str] = set()
         self.iteration = 0
 
+    def wakeup(self, sim: Simulation) -> None:
+        return None
+
     def decide(self, sim: Simulation, idle: list[int]) -> dict[int, int | None]:
         inst = sim.inst
         if len(sim.completions) != self.iteration:

@@ -20,6 +20,7 @@ new allocation takes effect when a robot's current action ends.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Protocol
 
@@ -59,6 +60,9 @@ class Instance:
     """Who plays, where they start, what the task is and how likely products are."""
 
     mdp: CompiledMDP
+    model: object                    # the robot file (policy.robotfile.RobotModel)
+    resources: dict                  # the components the MDP's durations come from
+    task: object                     # the task spec (coordinator.taskspec.Task)
     robots: tuple[str, ...]
     starts: tuple[int, ...]          # MDP state of each robot at the start
     automaton: object                # the task's product automaton
@@ -78,6 +82,10 @@ class Instance:
     def region(self, state: int) -> str:
         return self.mdp.state(state)["loc"]
 
+    @cached_property
+    def dynamics(self) -> "Dynamics":
+        return Dynamics(self)
+
 
 def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start="home",
                 unit: float = 1.0) -> Instance:
@@ -86,7 +94,8 @@ def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start=
     settings = {k: d for k, (_, d) in component_schema(model.kind).items()} | model.components
     navigation = Navigation(load_map(MAP_FILE), settings["radius"])
     base = RoundedTravel(navigation, settings["max_speed"], settings["max_acceleration"], unit)
-    mdp = model.mdp.compile({"base": base}, initial={"loc": start})
+    resources = {"base": base}
+    mdp = model.mdp.compile(resources, initial={"loc": start})
     task = load_task(TASK_FILE)
     if tuple(stations) != tuple(p.params["station"] for p in task.patterns):
         data = {"task": {"name": "phi1_" + "_".join(stations),
@@ -100,75 +109,126 @@ def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start=
         p = {e.outcome: e.probability for e in check.effects}
         ready[s] = p["ready"] / (p["ready"] + p["busy"])
         failure[s] = 1.0 - p["ready"] - p["busy"]
-    return Instance(mdp, tuple(robots), (mdp.initial,) * len(robots), task.automaton(),
+    return Instance(mdp, model, resources, task, tuple(robots), (mdp.initial,) * len(robots),
+                    task.automaton(),
                     tuple(stations), ready, failure, unit,
                     f"Experiment I, {len(robots)} TIAGo bases, stations {', '.join(stations)}")
 
 
 # --------------------------------------------------------------------------- world
 
-def outcome_distribution(inst: Instance, state: int, action: int, taken: frozenset,
-                         hidden: dict | None = None) -> list[tuple[float, str]]:
-    """The behaviour outcomes of ``action`` ending in MDP state ``state``.
+class Dynamics:
+    """What the model-level world does with an action; memoized (one per instance)."""
 
-    ``hidden`` (station -> ready?) known: the world's truth; None: the prior over it.
-    """
-    mdp = inst.mdp
-    a = mdp.actions[action]
-    if action not in mdp.enabled(state):
-        return [(1.0, "failed")]
-    if a.behavior == "check_station":
-        s = a.parameters["station"]
-        fail = inst.check_failure[s]
-        if s in taken or (hidden is not None and not hidden[s]):
-            ready = 0.0
+    def __init__(self, inst: "Instance"):
+        self.inst, self.mdp = inst, inst.mdp
+        self._labels: dict = {}
+        self._enabled: dict = {}
+        self._shared: dict = {}
+        self._outcomes: dict = {}
+        self._apply: dict = {}
+        self._letters: dict = {}
+
+    def duration(self, state: int, action: int) -> float:
+        """The action's duration from ``state``; if the knowledge there disables it (the
+        allocator acted on older news), its duration under knowledge that enables it."""
+        if action in self.enabled(state):
+            return self.mdp.duration(state, action)
+        assignment = self.mdp.state(state)
+        private = {v: x for v, x in assignment.items() if v not in self.mdp.shared_variables}
+        for other in range(self.mdp.n_states):
+            if action in self.enabled(other):
+                values = self.mdp.state(other)
+                if all(values[v] == x for v, x in private.items()):
+                    return self.mdp.duration(other, action)
+        raise ValueError(f"{self.mdp.actions[action].name} is never enabled where robot state {state} is")
+
+    def labels(self, state: int) -> frozenset:
+        got = self._labels.get(state)
+        if got is None:
+            got = self._labels[state] = self.mdp.labels(state)
+        return got
+
+    def enabled(self, state: int) -> frozenset:
+        got = self._enabled.get(state)
+        if got is None:
+            got = self._enabled[state] = frozenset(self.mdp.enabled(state))
+        return got
+
+    def shared(self, state: int) -> tuple:
+        got = self._shared.get(state)
+        if got is None:
+            values = self.mdp.state(state)
+            got = self._shared[state] = tuple((v, values[v]) for v in self.mdp.shared_variables)
+        return got
+
+    def letter(self, states: tuple) -> frozenset:
+        """The team's labels: the union of every robot's labels (knowledge included)."""
+        got = self._letters.get(states)
+        if got is None:
+            got = frozenset().union(*(self.labels(s) for s in states))
+            self._letters[states] = got
+        return got
+
+    def outcomes(self, state: int, action: int, taken: frozenset,
+                 hidden: dict | None = None) -> list[tuple[float, str]]:
+        """The behaviour outcomes of ``action`` ending in MDP state ``state``.
+
+        ``hidden`` (station -> ready?) given: the world's truth; None: the prior over it.
+        """
+        a = self.mdp.actions[action]
+        station = a.parameters.get("station") if a.behavior == "check_station" else None
+        truth = None if hidden is None or station is None else hidden[station]
+        key = (state, action, station in taken, truth)
+        got = self._outcomes.get(key)
+        if got is not None:
+            return got
+        if action not in self.enabled(state):
+            got = [(1.0, "failed")]
+        elif station is not None:
+            fail = self.inst.check_failure[station]
+            ready = 0.0 if station in taken or truth is False else \
+                1.0 if truth else self.inst.ready[station]
+            got = [(p, o) for p, o in (((1 - fail) * ready, "ready"), ((1 - fail) * (1 - ready), "busy"),
+                                       (fail, "failed")) if p > 0]
         else:
-            ready = 1.0 if hidden is not None else inst.ready[s]
-        out = [((1 - fail) * ready, "ready"), ((1 - fail) * (1 - ready), "busy"), (fail, "failed")]
-        return [(p, o) for p, o in out if p > 0]
-    merged: dict[str, float] = {}
-    for e in a.effects:
-        merged[e.outcome] = merged.get(e.outcome, 0.0) + e.probability
-    return [(p, o) for o, p in merged.items() if p > 0]
+            merged: dict[str, float] = {}
+            for e in a.effects:
+                merged[e.outcome] = merged.get(e.outcome, 0.0) + e.probability
+            got = [(p, o) for o, p in merged.items() if p > 0]
+        self._outcomes[key] = got
+        return got
 
+    def apply(self, states: tuple, robot: int, action: int, outcome: str,
+              taken: frozenset) -> tuple[tuple, frozenset]:
+        """The team's MDP states after one robot's action ended with ``outcome``: its own
+        successor, and the shared knowledge it changed copied to every other robot."""
+        key = (states, robot, action, outcome, taken)
+        got = self._apply.get(key)
+        if got is not None:
+            return got
+        mdp = self.mdp
+        nxt = mdp.successor(states[robot], action, outcome) if action in self.enabled(states[robot]) else None
+        if nxt is None:
+            got = (states, taken)
+        else:
+            a = mdp.actions[action]
+            if a.behavior == "load_item" and outcome == "loaded" and a.parameters["station"] in self.inst.stations:
+                taken = taken | {a.parameters["station"]}
+            out = list(states)
+            out[robot] = nxt
+            shared = self.shared(nxt)
+            for j, s in enumerate(states):
+                if j != robot and self.shared(s) != shared:
+                    out[j] = mdp.with_values(s, dict(shared))
+            got = (tuple(out), taken)
+        self._apply[key] = got
+        return got
 
-def apply_outcome(inst: Instance, states: tuple, robot: int, action: int, outcome: str,
-                  taken: frozenset) -> tuple[tuple, frozenset]:
-    """The team's MDP states after one robot's action ended with ``outcome``: its own
-    successor, and the shared knowledge it changed copied to every other robot."""
-    mdp = inst.mdp
-    nxt = mdp.successor(states[robot], action, outcome) if action in mdp.enabled(states[robot]) else None
-    if nxt is None:
-        return states, taken
-    a = mdp.actions[action]
-    if a.behavior == "load_item" and outcome == "loaded" and a.parameters["station"] in inst.stations:
-        taken = taken | {a.parameters["station"]}
-    out = list(states)
-    out[robot] = nxt
-    shared = _shared(mdp, nxt)
-    for j, s in enumerate(states):
-        if j != robot and _shared(mdp, s) != shared:
-            out[j] = mdp.with_values(s, shared)
-    return tuple(out), taken
-
-
-def _shared(mdp: CompiledMDP, state: int) -> dict:
-    values = mdp.state(state)
-    return {v: values[v] for v in mdp.shared_variables}
-
-
-def team_letter(inst: Instance, states) -> frozenset:
-    """The team's labels: the union of every robot's labels (knowledge included)."""
-    out = frozenset()
-    for s in states:
-        out |= inst.mdp.labels(s)
-    return out
-
-
-def iteration_reset(inst: Instance, states) -> tuple:
-    """Every robot's state once the team forgot the iteration's knowledge."""
-    reset = inst.mdp.iteration_reset()
-    return tuple(inst.mdp.with_values(s, reset) for s in states)
+    def iteration_reset(self, states: tuple) -> tuple:
+        """Every robot's state once the team forgot the iteration's knowledge."""
+        reset = self.mdp.iteration_reset()
+        return tuple(self.mdp.with_values(s, reset) for s in states)
 
 
 # ---------------------------------------------------------------------- simulation
@@ -181,7 +241,11 @@ class Allocator(Protocol):
     def start(self, sim: "Simulation") -> None: ...
 
     def decide(self, sim: "Simulation", idle: list[int]) -> dict[int, int | None]:
-        """An MDP action per idle robot (None: wait for the next event)."""
+        """An MDP action per idle robot (None: wait for the next event); it may also
+        `Simulation.preempt` a busy robot and give it a new action."""
+
+    def wakeup(self, sim: "Simulation") -> float | None:
+        """When to be asked again although no action ends (None: at the next end)."""
 
 
 @dataclass
@@ -218,7 +282,8 @@ class Simulation:
         self.busy: list[tuple[float, int] | None] = [None] * len(inst.robots)
         self.taken: frozenset = frozenset()
         self.monitor = Monitor(inst.automaton)
-        self.letter = team_letter(inst, self.states)
+        self.world = inst.dynamics
+        self.letter = self.world.letter(self.states)
         self.monitor.step(self.letter)
         self.completions: list[float] = []
         self.trace: list[Step] = []
@@ -236,6 +301,9 @@ class Simulation:
         self._decide()
         while len(self.completions) < self.iterations:
             ends = [b[0] for b in self.busy if b is not None]
+            wake = self.allocator.wakeup(self)
+            if wake is not None:
+                ends.append(max(wake, self.time))
             if not ends:
                 raise Deadlock(f"{self.allocator.name}: every robot idle at t={self.time:.1f}s, "
                                f"progress {self.monitor.state}")
@@ -250,18 +318,29 @@ class Simulation:
             self._decide()
         return self.completions
 
+    def preempt(self, i: int) -> None:
+        """Cut robot i's action short: its state stays, the time spent is lost."""
+        if self.busy[i] is not None:
+            self.busy[i] = None
+            step = self.trace[self._running[i]]
+            step.end, step.outcome = self.time, "preempted"
+
+    def outcome(self, i: int) -> str:
+        """The outcome of robot i's latest action."""
+        return self.trace[self._running[i]].outcome
+
     def _complete(self, i: int) -> None:
         _, action = self.busy[i]
         self.busy[i] = None
-        dist = outcome_distribution(self.inst, self.states[i], action, self.taken, self.hidden)
+        dist = self.world.outcomes(self.states[i], action, self.taken, self.hidden)
         probs = np.array([p for p, _ in dist])
         outcome = dist[int(self.rng.choice(len(dist), p=probs / probs.sum()))][1]
         self.trace[self._running[i]].outcome = outcome
-        self.states, self.taken = apply_outcome(self.inst, self.states, i, action, outcome, self.taken)
+        self.states, self.taken = self.world.apply(self.states, i, action, outcome, self.taken)
         self._observe()
 
     def _observe(self) -> None:
-        letter = team_letter(self.inst, self.states)
+        letter = self.world.letter(self.states)
         if letter == self.letter:
             return
         self.letter = letter
@@ -271,7 +350,7 @@ class Simulation:
             raise RuntimeError(f"{self.allocator.name} violated the task at t={self.time:.1f}s")
         if self.monitor.iterations > done:
             self.completions.append(self.time)
-            self.states = iteration_reset(self.inst, self.states)
+            self.states = self.world.iteration_reset(self.states)
             self.taken = frozenset()
             self._draw_world()
             self._observe()
@@ -280,17 +359,13 @@ class Simulation:
         if len(self.completions) >= self.iterations:
             return
         idle = [i for i, b in enumerate(self.busy) if b is None]
-        if not idle:
-            return
         choice = self.allocator.decide(self, idle)
-        for i in idle:
-            action = choice.get(i)
+        for i, action in sorted(choice.items()):
             if action is None:
                 continue
-            if action not in self.inst.mdp.enabled(self.states[i]):
-                raise RuntimeError(f"{self.allocator.name} chose {self.inst.mdp.actions[action].name} "
-                                   f"for robot {i}, not enabled in its state")
-            d = self.inst.mdp.duration(self.states[i], action)
+            if self.busy[i] is not None:
+                raise RuntimeError(f"{self.allocator.name} gave robot {i} an action while it is busy")
+            d = self.world.duration(self.states[i], action)
             self.busy[i] = (self.time + d, action)
             self._running[i] = len(self.trace)
             self.trace.append(Step(i, self.inst.mdp.actions[action].name, self.time, self.time + d))
