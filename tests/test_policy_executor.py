@@ -248,3 +248,36 @@ def test_two_executors_side_by_side_share_nothing(tmp_path):
     assert a.results[0].status == b.results[0].status == "succeeded"
     assert any(e.kind == "executor.alternative" for e in a.events)
     assert not any(e.kind == "executor.alternative" for e in b.events)
+
+
+def test_tiago_checks_a_station_in_the_simulated_world():
+    """End to end: the package's robot file, behaviours and components."""
+    from pathlib import Path
+
+    import skillweave.robots
+    from skillweave.robots import build_components
+    from skillweave.robots.world import World
+
+    folder = Path(skillweave.robots.__file__).parent
+    bus, clock = EventBus(), SimClock()
+    events = []
+    bus.subscribe(events.append)
+    world = World(str(folder / "maps" / "lab.yaml"), 3, {}, events=bus)
+    resources = build_components("tiago_base", "m1", world, {})
+    mdp = load_robot(folder / "tiago_base.yaml").mdp.compile(resources)
+    executor = PolicyExecutor(mdp, BehaviorLibrary(), resources, clock, bus, "m1",
+                              rng=np.random.default_rng(0))
+    results = []
+    executor.start(plan(mdp, mdp.initial, ((( ("A1_unknown", False),),),), ()), results.append)
+    for _ in range(3000):
+        if not executor.busy:
+            break
+        clock.advance(0.1)
+        world.step(0.1)
+        executor.tick()
+    assert results[0].status == "succeeded"
+    state = mdp.state(executor.state)
+    assert state["loc"] == "A1" and state["status_A1"] in ("b", "r")
+    assert resources["base"].region == "A1"
+    actions = [e.data["action"] for e in events if e.kind == "executor.action"]
+    assert actions[0] == "goto_A1" and actions[-1] == "check_A1"
