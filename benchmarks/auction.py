@@ -5,17 +5,18 @@ Check and deliver with one station per robot: robot i serves stations i and i+1
 components as the team has robots. Each robot has its own task automaton and its
 own task model, as on separate machines; the auction runs in one process.
 
-Reported per team size: the first selection (cold: every option planned), a
-re-selection after the progress moved (warm: the realistic case during a run, most
-options come from the robots' memo) and the per-robot time; the baseline is the
-per-robot time of the 2-robot team measured in the same run, so ratio 1.0 means
-linear growth.
+Reported per team size: the first selection (cold: every option planned) and a
+re-selection after the progress moved (warm, best of 7: the realistic case during a
+run, options come from the robots' memo and are re-valued). An auction of N robots
+has N rounds with one bid per unassigned robot, N(N+1)/2 bids in all, so each
+robot's share of the work is N bids: the baseline is the time per bid of the
+2-robot team in the same run, and ratio 1.0 means each robot's work grows
+linearly with the team.
 """
 
 from __future__ import annotations
 
 import os
-import statistics
 import sys
 import time
 
@@ -27,6 +28,7 @@ from skillweave.coordinator.automata import Product  # noqa: E402
 from skillweave.coordinator.task_model import TaskModel, ValueTable  # noqa: E402
 
 SIZES = (2, 5, 10, 20, 50)
+REPEAT = 7
 
 
 def build(n: int):
@@ -50,7 +52,7 @@ def select(models, ctx):
 
 
 def main() -> None:
-    print(f"{'robots':>6} {'cold ms':>9} {'warm ms':>9} {'warm/robot':>11} {'ratio':>6} {'awards':>6}")
+    print(f"{'robots':>6} {'bids':>5} {'cold ms':>8} {'warm ms':>8} {'us/bid':>7} {'ratio':>6} {'per robot ms':>12}")
     base = None
     for n in SIZES:
         models, ctx = build(n)
@@ -61,15 +63,16 @@ def main() -> None:
         moved = ctx.after(min(first.awards.values(), key=lambda b: b.round))
         select(models, moved)
         warm = []
-        for _ in range(5):
+        for _ in range(REPEAT):
             t0 = time.perf_counter()
             a = select(models, moved)
             warm.append(time.perf_counter() - t0)
-        w = statistics.median(warm)
-        per = w / n
-        base = base or per
-        print(f"{n:>6} {cold * 1e3:>9.1f} {w * 1e3:>9.2f} {per * 1e3:>11.3f} {per / base:>6.2f} "
-              f"{len(a.awards):>6}")
+        w = min(warm)
+        bids = sum(n - k for k in range(len(a.awards) + (0 if len(a.awards) == n else 1)))
+        per_bid = w / bids
+        base = base or per_bid
+        print(f"{n:>6} {bids:>5} {cold * 1e3:>8.1f} {w * 1e3:>8.2f} {per_bid * 1e6:>7.1f} "
+              f"{per_bid / base:>6.2f} {w / n * 1e3:>12.3f}")
 
 
 if __name__ == "__main__":

@@ -9,8 +9,9 @@ knowledge, the same learned values and award the same auctions, without a leader
 - A report that changes progress, or ends an option, starts a new auction (a new
   *epoch*); every agent bids in the rounds in which it holds no option yet.
 - When the auction is complete, each agent starts its award in its policy executor;
-  it keeps its running option when the award is the same option, and stops it when
-  the new allocation took it away. Robots never wait for each other to finish.
+  it keeps its running option when the award is the same option (same component,
+  target state and goal), and stops it when the new allocation took it away.
+  Robots never wait for each other to finish.
 - An option that fails (the top rung of the recovery ladder) is reported; its robot
   penalizes that option in its later bids, so another robot may take over.
 - When a task iteration completes, every agent resets the shared variables that
@@ -297,9 +298,8 @@ class Agent:
         award = a.awards.get(self.name)
         cand = self._offered.get(award.round) if award else None
         run = self.running
-        if run is not None and cand is not None and (run.component, run.source, run.target,
-                                                     run.name) == (cand.component, cand.source,
-                                                                   cand.target, cand.name):
+        if run is not None and cand is not None and \
+                (run.component, run.target, run.name) == (cand.component, cand.target, cand.name):
             self._next = _KEEP
             return
         self._next = cand

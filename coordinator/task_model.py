@@ -99,7 +99,7 @@ class Candidate:
     source: Any            # the component's state before the move
     target: Any            # the component's state after the move
     name: str              # readable: "reach <goal guard>"
-    transition: str        # readable: "<from> -> <to>" of the component
+    transition: str        # readable: "<pattern>: <from> -> <to>"
     value: float
     outcomes: tuple        # (probability, progress) pairs
     end: int               # the most likely absorbing MDP state
@@ -251,7 +251,7 @@ class TaskModel:
                 outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
                                   key=lambda x: (-x[0], repr(x[1])))
                 end = max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]
-                transition = f"{comps[i].state_name(s)} -> {comps[i].state_name(t)}"
+                transition = self._transition(i, s, t)
                 out.append((option, i, s, t, "reach " + G.show(goal_i), transition,
                             tuple(outcomes), end, self._changes(q, others, end, keep=True)))
         return out
@@ -326,6 +326,13 @@ class TaskModel:
                     del self.penalties[key]
 
     # -- internals ------------------------------------------------------------
+
+    def _transition(self, i: int, s, t) -> str:
+        """``<pattern>: <from> -> <to>`` in the component's state names."""
+        label, comp = self.automaton.labels[i], self.automaton.components[i]
+        short = [n[len(label) + 1:] if n.startswith(label + ":") else n
+                 for n in (comp.state_name(s), comp.state_name(t))]
+        return f"{label}: {short[0]} -> {short[1]}"
 
     def _assignment(self, state: int) -> dict:
         got = self._assignments.get(state)
