@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import gc
+import os
+import tempfile
+
 import numpy as np
 import pybullet as pb
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from robots_sim import Sim
 from skillweave.robots import KINDS, build_components, check_settings, component_classes, component_schema
@@ -12,6 +17,7 @@ from skillweave.robots.faults import FaultInjector
 from skillweave.robots.gridmap import GridMap, load_map, occupancy, read_pgm, write_pgm
 from skillweave.robots.world import World, resolve_map, validate_map_document, validate_world_config
 from skillweave.userfiles import UserFileError, loads
+from skillweave.validate import validate_paths
 
 
 def test_lab_map_has_the_papers_regions_and_scale():
@@ -221,8 +227,36 @@ def test_a_closed_world_never_disconnects_a_newer_one():
     old.close()
     new = World(seed=0)
     del old
-    import gc
-
     gc.collect()
     assert pb.isConnected(physicsClientId=new.physics)
     new.close()
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 12), st.integers(1, 12), st.integers(0, 2 ** 32 - 1), st.booleans())
+def test_pgm_round_trip(width, height, seed, binary):
+    grey = np.random.default_rng(seed).integers(0, 256, (height, width)).astype(np.uint8)
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "m.pgm")
+        if binary:
+            write_pgm(path, grey)
+        else:
+            with open(path, "w") as f:
+                f.write(f"P2 {width} {height} 255\n" + " ".join(map(str, grey.ravel())) + "\n")
+        assert np.array_equal(read_pgm(path), grey)
+
+
+def test_broken_images_are_reported_not_raised(tmp_path):
+    for content, message in [(b"P6\n2 2\n255\n" + bytes(12), "not a PGM image"),
+                             (b"P5\n4 4\n255\n" + bytes(3), "PGM has 3 pixels, header says 4x4"),
+                             (b"P5\n4", "truncated PGM header")]:
+        (tmp_path / "m.pgm").write_bytes(content)
+        path = write_map(tmp_path, "map: {image: m.pgm, resolution: 0.1, origin: [0, 0, 0], occupied_thresh: 0.65,"
+                                   " free_thresh: 0.2, negate: 0}\nregions: {A: {center: [0.1, 0.1], size: [1, 1]}}\n",
+                         image=False)
+        problems = validate_paths([path])
+        assert len(problems) == 1 and message in str(problems[0]) and "map.image" in str(problems[0])
+
+
+def test_the_shipped_map_validates_from_the_command_line_entry():
+    assert validate_paths([resolve_map("lab")]) == []
