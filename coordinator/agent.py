@@ -22,7 +22,7 @@ Before any of it, the team checks that the task is feasible (`feasibility.check`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
 
 from skillweave.clock import Clock
@@ -51,10 +51,30 @@ class Settings:
     executor_retries: int = 2         # retries of a failed action in the executor
 
     @staticmethod
+    def problems(value: Mapping) -> list[tuple[str, str]]:
+        """``(key, message)`` for every mistake in a settings mapping (for validators)."""
+        if not isinstance(value, Mapping):
+            return [("", "expected a mapping of coordination settings")]
+        known = {f.name: f.type for f in fields(Settings)}
+        out = []
+        for key, v in value.items():
+            if key not in known:
+                out.append((key, f"unknown setting (known: {', '.join(sorted(known))})"))
+            elif isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 \
+                    or (known[key] == "int" and not isinstance(v, int)):
+                out.append((key, f"expected a non-negative {'whole number' if known[key] == 'int' else 'number'}"))
+        return out
+
+    @staticmethod
     def of(value: "Settings | Mapping | None") -> "Settings":
+        """Settings from a mapping; a mistake raises ValueError naming the key."""
         if isinstance(value, Settings):
             return value
-        return Settings(**dict(value or {}))
+        value = dict(value or {})
+        bad = Settings.problems(value)
+        if bad:
+            raise ValueError("; ".join(f"{k}: {m}" if k else m for k, m in bad))
+        return Settings(**value)
 
 
 class Agent:

@@ -139,3 +139,14 @@ def test_two_teams_run_side_by_side_in_one_process():
             team.tick()
     strip = lambda log: [(e.time, e.kind, e.source, sorted(e.data)) for e in log]
     assert strip(one[2]) == strip(two[2]) and one[0].agents[0].monitor.iterations > 0
+
+
+def test_settings_mistakes_are_named_by_key():
+    from skillweave.coordinator.agent import Settings
+
+    bad = dict(Settings.problems({"retry": 0.2, "retries": 2.5, "bogus": 1, "learning_rate": "x"}))
+    assert set(bad) == {"retries", "bogus", "learning_rate"}
+    assert "unknown setting" in bad["bogus"] and "whole number" in bad["retries"]
+    with pytest.raises(ValueError, match="bogus"):
+        Settings.of({"bogus": 1})
+    assert Settings.of({"retry": 0.2}).retry == 0.2
