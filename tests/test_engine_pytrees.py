@@ -10,6 +10,7 @@ from skillweave.clock import SimClock
 from skillweave.events import read_jsonl, JsonlSink
 from skillweave.states.base import ParameterError
 from skillweave.states.pytrees import NamedTree, PyTreeState, register_tree
+from skillweave.userfiles import UserFileError
 
 
 class Countdown(py_trees.behaviour.Behaviour):
@@ -106,3 +107,27 @@ def test_runner_events_survive_a_jsonl_sink(tmp_path):
         run_to_end(runner, clock)
     back = list(read_jsonl(tmp_path / "log.jsonl"))
     assert [(e.kind, e.path, e.data) for e in back] == [(e.kind, e.path, e.data) for e in events]
+
+
+def test_a_behaviour_file_names_a_registered_tree(tmp_path):
+    from skillweave.behaviors.loader import load_behavior
+
+    path = tmp_path / "counted.yaml"
+    path.write_text(
+        "behavior:\n"
+        "  userdata: {n: 3, fail: false}\n"
+        "  output_keys: [res]\n"
+        "  outcomes: [ok, bad]\n"
+        "  initial: tree\n"
+        "  states:\n"
+        "    tree:\n"
+        "      type: pytrees.tree\n"
+        "      parameters: {tree: test.countdown, inputs: {n: n, fail: fail}, outputs: {res: result}}\n"
+        "      transitions: {succeeded: ok, failed: bad}\n")
+    runner, clock, _ = make_runner(load_behavior(path), name="counted")
+    runner.start()
+    assert run_to_end(runner, clock) == "ok" and runner.userdata == {"res": "counted 3"}
+    path.write_text(path.read_text().replace("test.countdown", "test.nothing"))
+    with pytest.raises(UserFileError) as err:
+        load_behavior(path)
+    assert "behavior.states.tree.parameters.tree: unknown tree 'test.nothing'" in str(err.value)
