@@ -111,8 +111,9 @@ def _plan(mdp: CompiledMDP, start: int, goal, constraint, blocked) -> Option | N
     row_state = np.repeat(np.arange(k), counts)
     row_action = mdp.choice_action[rows].astype(np.int64)
     if blocked:
-        keep = np.array([(int(local[s]), int(a)) not in blocked for s, a in zip(row_state, row_action)],
-                        dtype=bool)
+        width = len(mdp.actions)
+        codes = np.array([s * width + a for s, a in blocked], dtype=np.int64)
+        keep = ~np.isin(local[row_state] * width + row_action, codes)
         rows, row_state, row_action = rows[keep], row_state[keep], row_action[keep]
     M = mdp.choice_matrix[rows]
     M = sp.csr_matrix((M.data, where[M.indices], M.indptr), shape=(rows.size, k))
