@@ -39,6 +39,7 @@ DEFAULTS = {
     "need_interval": (60.0, 240.0),
     "handover_delay": (3.0, 8.0),
     "blockage_duration": (5.0, 40.0),
+    "blockage_radius": 0.4,
 }
 
 
@@ -161,8 +162,9 @@ class World:
         faults = dict(config.get("faults", {}))
         per_robot = faults.pop("robots", {})
         self.faults = FaultInjector(faults, per_robot, seed=self.seed, emit=self.emit)
-        self.blockage_duration = tuple(config.get("blockage", {}).get("duration", DEFAULTS["blockage_duration"]))
-        self.blockage_radius = float(config.get("blockage", {}).get("radius", 0.4))
+        blockage = config.get("blockage", {})
+        self.blockage_duration = tuple(blockage.get("duration", DEFAULTS["blockage_duration"]))
+        self.blockage_radius = float(blockage.get("radius", DEFAULTS["blockage_radius"]))
         self.blockages: list[Blockage] = []
         handover = config.get("handover", {})
         self.workers = {name: Worker(self, region, self.rng("workers/" + name),
@@ -182,12 +184,14 @@ class World:
         if products is None:
             products = {name: {} for name, r in self.regions.items() if r.scan is not None}
         self.stations = {name: ProductStation(self, self.regions[name],
-                                              spec.get("interval", DEFAULTS["product_interval"]),
-                                              bool(spec.get("ready", False)))
+                                              (spec or {}).get("interval", DEFAULTS["product_interval"]),
+                                              bool((spec or {}).get("ready", False)))
                          for name, spec in products.items()}
-        self.needs = {name: SupplyNeed(self, self.workers[name], spec.get("interval", DEFAULTS["need_interval"]),
-                                       spec.get("supplies", sorted(self.supplies)), spec.get("initial"))
-                      for name, spec in config.get("needs", {}).items()}
+        self.needs = {}
+        for name, spec in config.get("needs", {}).items():
+            spec = spec or {}
+            self.needs[name] = SupplyNeed(self, self.workers[name], spec.get("interval", DEFAULTS["need_interval"]),
+                                          spec.get("supplies", sorted(self.supplies)), spec.get("initial"))
         self._bodies: list = []
         self._navigation: dict[float, Navigation] = {}
 
