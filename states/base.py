@@ -11,6 +11,7 @@ import importlib
 import inspect
 import pkgutil
 import collections.abc
+import functools
 import threading
 import types
 import typing
@@ -150,17 +151,11 @@ class State:
     @classmethod
     def parameters(cls) -> dict[str, tuple[Any, Any]]:
         """``{name: (annotation, default or REQUIRED)}`` from the constructor's signature."""
-        return _parameters(cls)
+        return dict(_parameters(cls))
 
 
-_PARAM_CACHE: dict[type, dict] = {}
-_PARAM_LOCK = threading.Lock()
-
-
+@functools.cache
 def _parameters(cls: type) -> dict[str, tuple[Any, Any]]:
-    cached = _PARAM_CACHE.get(cls)
-    if cached is not None:
-        return cached
     init = cls.__init__
     if init is object.__init__:
         out: dict = {}
@@ -175,8 +170,6 @@ def _parameters(cls: type) -> dict[str, tuple[Any, Any]]:
                 continue
             default = REQUIRED if p.default is inspect.Parameter.empty else p.default
             out[name] = (hints.get(name, Any), default)
-    with _PARAM_LOCK:
-        _PARAM_CACHE[cls] = out
     return out
 
 
