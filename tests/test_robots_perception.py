@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 import pybullet as pb
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from robots_sim import Sim
 from skillweave.robots.perception import GestureFilter
@@ -136,3 +140,33 @@ def test_an_arm_cell_at_the_station_does_not_fool_the_scanner():
         scanner.start("A1")
         hits = [scanner.scan() for _ in range(5)]
         assert (min(hits) >= 5) if ready else (max(hits) == 0)
+
+
+@functools.lru_cache(maxsize=1)
+def empty_station():
+    sim, scanner = scanner_at("A2", products={})
+    scanner.dropout = 0.0
+    return sim, scanner
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-1, 1), st.floats(-1, 1), st.booleans())
+def test_scan_sees_a_box_exactly_when_it_stands_in_the_area(u, v, inside):
+    """A box anywhere in the scan area is detected; one anywhere beside it never is."""
+    sim, scanner = empty_station()
+    (cx, cy), (w, h) = sim.world.regions["A2"].scan
+    half = (0.2, 0.15)
+    if inside:
+        x, y = cx + u * (w / 2 - half[0] - 0.05), cy + v * (h / 2 - half[1] - 0.05)
+    else:  # beside the area, left or right, clear of it by 5 cm
+        x = cx + math.copysign(w / 2 + half[0] + 0.05 + abs(u) * 0.5, u or 1.0)
+        y = cy + v * h / 2
+    client = sim.world.physics
+    shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[*half, 0.3], physicsClientId=client)
+    body = pb.createMultiBody(0, shape, basePosition=(x, y, 0.3), physicsClientId=client)
+    try:
+        scanner.start("A2")
+        hits = scanner.scan()
+    finally:
+        pb.removeBody(body, physicsClientId=client)
+    assert (hits >= 4) if inside else (hits == 0)
