@@ -175,6 +175,12 @@ class Agent:
     def progress(self):
         return self.monitor.state
 
+    @property
+    def letter(self) -> frozenset:
+        """The team's propositions as this agent knows them: reported private labels
+        of every robot and what the shared knowledge makes true."""
+        return frozenset().union(*self.labels.values()) | derived(self.model.team, self.knowledge)
+
     # -- own execution --------------------------------------------------------
 
     def _on_state(self, state: int) -> None:
@@ -252,7 +258,7 @@ class Agent:
 
     def _step(self) -> bool:
         """Feed the team's letter to the monitor; True if progress changed."""
-        letter = frozenset().union(*self.labels.values()) | derived(self.model.team, self.knowledge)
+        letter = self.letter
         before, iterations = self.monitor.state, self.monitor.iterations
         after = self.monitor.step(letter)
         self.values.set_pending(self.automaton.owner[k] for k in self.monitor.pending)

@@ -159,7 +159,7 @@ def test_a_failed_option_is_penalized_until_its_component_moves():
     m = models["M"]
     ctx = start_context(task, models)
     best = m.candidates(ctx, m.mdp.initial)[0]
-    m.penalize(best, ctx.progress)
+    m.penalize(best)
     again = next(c for c in m.candidates(ctx, m.mdp.initial) if c.name == best.name)
     assert again.value == pytest.approx(best.value + m.penalty)
     m.forgive(ctx.progress, best.next_progress)
@@ -175,10 +175,12 @@ def test_values_learn_from_observed_durations():
     prior = v(q0)
     assert prior == 30.0 * aut.moves_to_accept(q0)
     q1 = aut.component_edges(q0)[0][2]
-    v.update(q0, 10.0, q1, completed=False)
+    v.update(q0, None, 10.0, q1, completed=False)
     assert v(q0) == pytest.approx(prior + 0.5 * (10.0 + v(q1) - prior))
-    v.update(q0, 10.0, q1, completed=True)   # an iteration ended: nothing left after it
-    assert v.learned[q0] < prior
+    v.update(q0, None, 10.0, q1, completed=True)   # an iteration ended: nothing left after it
+    assert v.learned[(q0, None)] < prior
+    v.set_pending([])                                # nothing pending: a fresh table
+    assert v(q0) == 0.0
 
 
 # ---------------------------------------------------------------- feasibility
@@ -192,3 +194,24 @@ def test_infeasible_task_names_pattern_and_proposition():
     assert "check_and_deliver(A3, F)" in text and "at_A3" in text
     assert "check_and_deliver(A1, F)" not in text
     check(check_and_deliver("A1").automaton(), vocab)   # the feasible part passes
+
+
+# ---------------------------------------------------------------- knowledge profiles
+
+@given(st.data())
+def test_labels_split_into_private_ones_and_what_the_knowledge_makes_true(data):
+    """For every state: labels = private labels | the profile's labels of its shared values,
+    which is what lets every agent rebuild the team's letter from reports and knowledge."""
+    from skillweave.coordinator.knowledge import derived, profile
+
+    mdp = MDP_2
+    prof = profile(mdp)
+    i = data.draw(st.integers(0, mdp.n_states - 1))
+    state = mdp.state(i)
+    shared = {v: state[v] for v in mdp.shared_variables}
+    private = mdp.labels(i) - prof.propositions
+    assert mdp.labels(i) == private | derived(prof, shared)
+    assert not any(p.startswith("at_") for p in prof.propositions)
+
+
+MDP_2 = mobile(("A1", "A2")).compile()

@@ -71,6 +71,16 @@ def test_two_robots_check_and_deliver_for_many_iterations_and_the_task_holds():
     # observations were broadcast by whoever made them, and only by that robot
     for e in of(log, "knowledge.observed"):
         assert e.data["variable"].startswith("status_")
+    # with the robots paused and the messages delivered, every agent's letter is the
+    # union of the robots' true labels
+    for _ in range(50):
+        clock.advance(0.1)
+        for a in team.agents:
+            a.endpoint.poll()
+            a.endpoint.flush()
+    assert all(a.endpoint.idle for a in team.agents)
+    truth = frozenset().union(*(a.mdp.labels(a.executor.state) for a in team.agents))
+    assert a1.letter == a2.letter == truth
 
 
 def first_allocation(bus_factory):
