@@ -16,9 +16,14 @@ from typing import Callable, Hashable, Iterable, Sequence
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.guards import TRUE_DNF, MaskIndex
 
-__all__ = ["Automaton", "Product", "Monitor", "intersect", "translate", "scc_iter"]
+__all__ = ["Automaton", "Product", "Monitor", "TooLarge", "intersect", "union", "complete",
+           "starting_with", "translate", "scc_iter"]
 
 State = Hashable
+
+
+class TooLarge(Exception):
+    """The general translator gave up: the automaton would exceed its state limit."""
 
 
 class _Base:
@@ -542,6 +547,49 @@ def _degeneralize(states, number, prod, sets, names) -> Automaton:
                      [f"{names[number[q]]}/{j}" for q, j in order])
 
 
+def complete(aut: Automaton) -> Automaton:
+    """The same language with a rejecting sink taking every letter that had no edge."""
+    n = len(aut.states)
+    edges = {q: list(aut.edges(q)) for q in aut.states}
+    needs_sink = False
+    for q in aut.states:
+        rest = G.dnf_not(G.dnf_or(*(g for g, _ in aut.edges(q))))
+        if rest:
+            edges[q].append((rest, n))
+            needs_sink = True
+    if not needs_sink:
+        return aut
+    edges[n] = [(TRUE_DNF, n)]
+    return Automaton(n + 1, aut.initial, edges, [set(s) for s in aut.acceptance],
+                     [aut.state_name(q) for q in aut.states] + ["sink"])
+
+
+def union(parts: Sequence[Automaton]) -> Automaton:
+    """The disjunction of Büchi automata with one acceptance set each, as their product:
+    a run is accepting when some component's set is visited infinitely often (exact,
+    because every component is completed first and so always has a run). Deterministic
+    parts give a deterministic result."""
+    for a in parts:
+        if len(a.acceptance) != 1:
+            raise ValueError("union needs automata with one acceptance set each")
+    prod = Product([complete(a) for a in parts])
+    states = prod.states
+    number = {q: k for k, q in enumerate(states)}
+    edges = {number[q]: [(g, number[t]) for g, t in prod.edges(q)] for q in states}
+    accepting = [number[q] for q in states if prod.accepting_marks(q)]
+    return Automaton(len(states), number[prod.initial], edges, [accepting],
+                     [prod.state_name(q) for q in states]).trimmed()
+
+
+def starting_with(aut: Automaton, guard: tuple) -> Automaton:
+    """The words of ``aut`` whose first letter satisfies ``guard`` (a fresh initial state)."""
+    n = len(aut.states)
+    edges = {q: list(aut.edges(q)) for q in aut.states}
+    edges[n] = [(g2, t) for g, t in aut.edges(aut.initial) if (g2 := G.dnf_and(g, guard))]
+    return Automaton(n + 1, n, edges, [set(s) for s in aut.acceptance],
+                     [aut.state_name(q) for q in aut.states] + ["start"]).trimmed()
+
+
 # ------------------------------------------------------------------------- monitor
 
 class Monitor:
@@ -596,7 +644,8 @@ def _is_live(aut, q) -> bool:
     return q in aut.live_states()
 
 
-def translate(formula, max_states: int = 20000):  # noqa: F811 - defined in translate.py
-    from skillweave.coordinator.translate import translate as _translate
+def translate(formula, max_states: int = 20000) -> Automaton:
+    """Any LTL formula (or its text) to a Büchi automaton; see ``translator.py``."""
+    from skillweave.coordinator.translator import translate as _translate
 
     return _translate(formula, max_states=max_states)

@@ -139,3 +139,12 @@ def fewer_than(p: Formula, n: int) -> Automaton:
         if i + 1 < n:
             rows.append((i, p, i + 1))
     return _aut(n, rows, list(range(n)), [f"seen{i}" for i in range(n)])
+
+
+def exactly(p: Formula, n: int) -> Automaton:
+    """!p U (p & X(!p U (p & ... X G !p))) with n occurrences: p holds at exactly n instants."""
+    rows = []
+    for i in range(n):
+        rows += [(i, Not(p), i), (i, p, i + 1)]
+    rows.append((n, Not(p), n))
+    return _aut(n + 1, rows, [n], [f"seen{i}" for i in range(n + 1)])

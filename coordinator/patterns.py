@@ -79,7 +79,8 @@ class Pattern:
 
     @property
     def label(self) -> str:
-        shown = [str(v) for k, v in self.params.items()
+        shown = ["[" + ", ".join(map(str, v)) + "]" if isinstance(v, (list, tuple)) else str(v)
+                 for k, v in self.params.items()
                  if not isinstance(v, bool) and v is not None and k not in _OVERRIDES]
         return f"{self.name}({', '.join(shown)})"
 
@@ -256,7 +257,8 @@ def _assembly(station, need_constraint, assembled, need_unknown):
 _L = Param("locations", "props", doc="location propositions l1..ln")
 
 
-def _chain(ls: list[Formula]) -> Formula:
+def chain(ls: list[Formula]) -> Formula:
+    """F(l1 & F(l2 & ... F ln)), the sequenced-visit template."""
     out = ls[-1]
     for l in reversed(ls[:-1]):
         out = And(l, F(out))
@@ -277,14 +279,14 @@ def _visit(locations):
 @_pattern("sequenced_visit", "core movement", _L)
 def _sequenced_visit(locations):
     """Visit the locations in sequence (others may come in between)."""
-    return _chain(locations), [blocks.sequence(locations)]
+    return chain(locations), [blocks.sequence(locations)]
 
 
 @_pattern("ordered_visit", "core movement", _L)
 def _ordered_visit(locations):
     """Visit in sequence, and never a successor before its predecessor."""
     fs, bs = _order(locations)
-    return And(_chain(locations), *fs), [blocks.sequence(locations)] + bs
+    return And(chain(locations), *fs), [blocks.sequence(locations)] + bs
 
 
 def _strict_visit_parts(ls):
@@ -298,13 +300,13 @@ def _strict_ordered_visit(locations):
     """Ordered visit where no location is visited twice before its successor."""
     fo, bo = _order(locations)
     fs, bs = _strict_visit_parts(locations)
-    return And(_chain(locations), *fo, *fs), [blocks.sequence(locations)] + bo + bs
+    return And(chain(locations), *fo, *fs), [blocks.sequence(locations)] + bo + bs
 
 
 def _fair_parts(ls):
     n = len(ls)
-    fs = [G(Implies(ls[i], X(U(Not(ls[i]), ls[(i + 1) % n])))) for i in range(n)]
-    bs = [blocks.trigger_until(ls[i], Not(ls[i]), ls[(i + 1) % n]) for i in range(n)]
+    fs = [G(Implies(ls[i], X(W(Not(ls[i]), ls[(i + 1) % n])))) for i in range(n)]
+    bs = [blocks.trigger_until(ls[i], Not(ls[i]), ls[(i + 1) % n], weak=True) for i in range(n)]
     return fs, bs
 
 
@@ -324,7 +326,7 @@ def _patrolling(locations):
 @_pattern("sequenced_patrolling", "core movement", _L)
 def _sequenced_patrolling(locations):
     """Keep visiting the locations in sequence."""
-    return G(_chain(locations)), [blocks.sequence(locations, repeat=True)]
+    return G(chain(locations)), [blocks.sequence(locations, repeat=True)]
 
 
 def _cyclic_order(ls):
@@ -339,7 +341,7 @@ def _ordered_patrolling(locations):
     """Keep visiting in sequence; a successor never comes again before its predecessor."""
     fo, bo = _order(locations)
     fc, bc = _cyclic_order(locations)
-    return (And(G(_chain(locations)), *fo, *fc),
+    return (And(G(chain(locations)), *fo, *fc),
             [blocks.sequence(locations, repeat=True)] + bo + bc)
 
 
@@ -351,7 +353,7 @@ def _strict_ordered_patrolling(locations):
     fc, bc = _cyclic_order(ls)
     fs = [G(Implies(ls[i], X(U(Not(ls[i]), ls[i + 1])))) for i in range(len(ls) - 1)]
     bs = [blocks.trigger_until(ls[i], Not(ls[i]), ls[i + 1]) for i in range(len(ls) - 1)]
-    return (And(G(_chain(ls)), *fo, *fc, *fs),
+    return (And(G(chain(ls)), *fo, *fc, *fs),
             [blocks.sequence(ls, repeat=True)] + bo + bc + bs)
 
 
@@ -410,8 +412,10 @@ def _upper_restricted(location, n):
 @_pattern("exact_restricted_avoidance", "avoidance", Param("location", "prop"), _N)
 def _exact_restricted(location, n):
     """Enter the location exactly n times."""
-    return (And(_times(location, n), Not(_times(location, n + 1))),
-            [blocks.at_least(location, n), blocks.fewer_than(location, n + 1)])
+    out = And(location, X(G(Not(location))))
+    for _ in range(n - 1):
+        out = And(location, X(U(Not(location), out)))
+    return U(Not(location), out), [blocks.exactly(location, n)]
 
 
 _P1 = Param("trigger", "prop", doc="stimulus p1")

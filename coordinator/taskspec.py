@@ -12,19 +12,17 @@ task:
         - {pattern: visit, locations: [at_S2]}
 ```
 
-Every top-level item becomes one component of the task automaton: a pattern brings its
-deterministic automaton, any other item is translated from its formula. A task whose
-automaton accepts no word is rejected, naming the patterns involved.
+Every top-level item becomes one component of the task automaton (``composition.py``
+lists the operators). A task whose automaton accepts no word is rejected, naming the
+patterns involved.
 """
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
-
-from skillweave.coordinator import composition
-from skillweave.coordinator.automata import Product
-from skillweave.coordinator.ltl import Formula, And, props
+from skillweave.coordinator.automata import Product, TooLarge
+from skillweave.coordinator.composition import Compiled, compile_item
+from skillweave.coordinator.ltl import And, props
 from skillweave.coordinator.patterns import Pattern
 from skillweave.userfiles import Document, Problem, Problems, load
 
@@ -33,26 +31,10 @@ __all__ = ["Task", "load_task", "validate_document", "task_from_data"]
 _TASK_KEYS = {"name", "description", "patterns"}
 
 
-@dataclass
-class Item:
-    """One conjunct of a task: a pattern, or a composed formula with its label."""
-
-    label: str
-    formula: Formula
-    pattern: Pattern | None = None
-
-    def automaton(self):
-        if self.pattern is not None:
-            return self.pattern.automaton()
-        from skillweave.coordinator.automata import translate
-
-        return translate(self.formula)
-
-
 class Task:
     """A loaded task: its formula, its items and the lazy product automaton."""
 
-    def __init__(self, name: str, items: list[Item], description: str = ""):
+    def __init__(self, name: str, items: list[Compiled], description: str = ""):
         self.name = name
         self.description = description
         self.items = items
@@ -70,7 +52,7 @@ class Task:
     def automaton(self) -> Product:
         """The product of the items' automata, one component (and acceptance set) each."""
         if self._aut is None:
-            self._aut = Product([i.automaton() for i in self.items], [i.label for i in self.items])
+            self._aut = Product([i.build() for i in self.items], [i.label for i in self.items])
         return self._aut
 
     def empty_groups(self) -> list[list[str]]:
@@ -115,15 +97,15 @@ def _items_of(doc: Document, problems: Problems) -> Task | None:
     before = len(problems)
     items = []
     for i, entry in enumerate(entries):
-        item = composition.compile_item(entry, ("task", "patterns", i), problems)
+        item = compile_item(entry, ("task", "patterns", i), problems)
         if item is not None:
-            items.append(Item(*item))
+            items.append(item)
     if len(problems) > before or not isinstance(name, str):
         return None
     result = Task(name, items, description if isinstance(description, str) else "")
     try:
         empty = result.empty_groups()
-    except composition.TooLarge as e:
+    except TooLarge as e:
         problems.error(("task", "patterns"), str(e))
         return None
     for group in empty:

@@ -1,0 +1,218 @@
+"""Automata against independent references: the lasso evaluator, brute-force products
+over the explicit alphabet (networkx for the graph algorithms), and the monitor."""
+
+import functools
+import itertools
+
+import networkx as nx
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from skillweave.coordinator import guards
+from skillweave.coordinator.automata import (Monitor, Product, TooLarge, complete, starting_with,
+                                             translate, union)
+from skillweave.coordinator.ltl import And, Or, parse
+from skillweave.coordinator.patterns import instantiate
+from spec_lasso import holds
+from spec_strategies import formulas, lassos
+
+
+@settings(max_examples=1000, deadline=None)
+@given(formulas(), st.lists(lassos(), min_size=3, max_size=3))
+def test_translator_agrees_with_the_evaluator(f, words):
+    aut = translate(f)
+    for prefix, cycle in words:
+        assert aut.accepts(prefix, cycle) == holds(f, prefix, cycle), (str(f), prefix, cycle)
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(max_leaves=6), lassos())
+def test_emptiness_is_consistent_with_acceptance(f, word):
+    aut = translate(f)
+    if holds(f, *word):
+        assert not aut.is_empty()
+    assert translate(And(f, parse("!(" + str(f) + ")"))).is_empty()
+
+
+def test_translator_sizes_stay_small():
+    assert len(translate("G F a").states) <= 3
+    assert len(translate("a U b").states) <= 3
+    assert translate("F a & G !a").is_empty()
+    assert translate("true").accepts([], [set()])
+
+
+def test_translator_state_limit():
+    big = " & ".join(f"G F p{i}" for i in range(8))
+    with pytest.raises(TooLarge):
+        translate(big, max_states=50)
+
+
+def test_accepts_needs_a_cycle():
+    with pytest.raises(ValueError):
+        translate("a").accepts([{"a"}], [])
+
+
+def _brute(product, props):
+    """Reachable product graph over every letter of 2^props, and its live states."""
+    alphabet = [frozenset(s) for r in range(len(props) + 1)
+                for s in itertools.combinations(sorted(props), r)]
+    g = nx.DiGraph()
+    g.add_node(product.initial)
+    todo = [product.initial]
+    while todo:
+        q = todo.pop()
+        for letter in alphabet:
+            for t in product.successors(q, letter):
+                if t not in g:
+                    todo.append(t)
+                g.add_edge(q, t)
+    good = set()
+    for comp in nx.strongly_connected_components(g):
+        sub = g.subgraph(comp)
+        cyclic = len(comp) > 1 or any(sub.has_edge(q, q) for q in comp)
+        if cyclic and all(any(q in acc for q in comp) for acc in product.acceptance):
+            good |= comp
+    live = set(good)
+    for q in good:
+        live |= nx.ancestors(g, q)
+    return g, live
+
+
+PAIRS = [
+    [("check_supplies", dict(station="A1", supply="s1")),
+     ("check_supplies", dict(station="A1", supply="s2")),
+     ("assembly", dict(station="A1"))],
+    [("visit", dict(locations=["a", "b"])), ("global_avoidance", dict(location="a"))],
+    [("fair_visit", dict(locations=["a", "b"])), ("upper_restricted_avoidance", dict(location="a", n=1))],
+    [("check_and_deliver", dict(station="A1")), ("delayed_reaction", dict(trigger="A1_ready", reaction="at_A1"))],
+    [("wait", dict(location="a", condition="b")), ("past_avoidance", dict(location="b", condition="c")),
+     ("bound_delay", dict(trigger="c", reaction="a"))],
+]
+
+
+@pytest.mark.parametrize("spec", PAIRS, ids=lambda s: "+".join(n for n, _ in s))
+def test_product_states_and_liveness_match_brute_force(spec):
+    patterns = [instantiate(n, **p) for n, p in spec]
+    product = Product([p.automaton() for p in patterns])
+    props = set().union(*(p.propositions for p in patterns))
+    g, live = _brute(product, props)
+    assert set(product.states) == set(g.nodes)
+    for q in g.nodes:
+        assert product.is_live(q) == (q in live)
+    assert product.is_empty() == (product.initial not in live)
+    # the full edges of a state give exactly the brute-force successors
+    alphabet = [frozenset(s) for r in range(len(props) + 1)
+                for s in itertools.combinations(sorted(props), r)]
+    for q in list(g.nodes)[:20]:
+        for letter in alphabet:
+            by_edges = {t for guard, t in product.edges(q) if guards.holds(guard, letter)}
+            assert by_edges == set(product.successors(q, letter))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.sampled_from(PAIRS), lassos(props=("a", "b", "c", "at_A1", "A1_ready", "A1_unknown",
+                                             "delivered_F_A1", "need_s1", "need_unknown",
+                                             "assembled_A1"), prefix=5, cycle=5))
+def test_product_accepts_exactly_the_conjunction(spec, word):
+    patterns = [instantiate(n, **p) for n, p in spec]
+    product = Product([p.automaton() for p in patterns])
+    conj = And(*(p.formula for p in patterns))
+    assert product.accepts(*word) == holds(conj, *word)
+
+
+@functools.lru_cache(maxsize=None)
+def _supplies_reference():
+    patterns = [instantiate(n, **p) for n, p in PAIRS[0]]
+    product = Product([p.automaton() for p in patterns])
+    _, live = _brute(product, set().union(*(p.propositions for p in patterns)))
+    return product, live
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.frozensets(st.sampled_from(["at_A1", "need_s1", "need_s2", "need_unknown",
+                                               "delivered_A1_s1", "delivered_A1_s2",
+                                               "assembled_A1"])), max_size=12))
+def test_monitor_violation_is_exact(letters):
+    product, live = _supplies_reference()
+    m = Monitor(product)
+    q = product.initial
+    for letter in letters:
+        before = m.copy()
+        m.step(letter)
+        assert before.state == q  # a copy does not move with the original
+        nxt = product.successors(q, letter)
+        if not nxt or nxt[0] not in live:
+            assert m.violated
+            break
+        q = nxt[0]
+        assert m.state == q and not m.violated
+
+
+def test_monitor_counts_rounds_over_all_sets():
+    aut = Product([instantiate("patrolling", locations=["a"]).automaton(),
+                   instantiate("patrolling", locations=["b"]).automaton()])
+    m = Monitor(aut)
+    for letter, rounds in [({"a"}, 0), ({"a"}, 0), ({"b"}, 1), ({"a", "b"}, 2), (set(), 2),
+                           ({"b"}, 2), ({"a"}, 3)]:
+        m.step(letter)
+        assert m.iterations == rounds and not m.violated
+    assert m.pending == {0, 1}
+
+
+def test_monitor_needs_determinism():
+    with pytest.raises(ValueError):
+        Monitor(translate("F G a"))
+
+
+def test_component_edges_and_self_loops():
+    task = Product([instantiate("check_and_deliver", station=s).automaton() for s in ("A1", "A2")])
+    q0 = task.initial
+    moves = task.component_edges(q0)
+    assert {i for i, _, _ in moves} == {0, 1}
+    for i, guard, q in moves:
+        assert q[1 - i] == q0[1 - i] and q[i] != q0[i]
+        stay = task.self_loop(q0, i)
+        assert guards.disjoint(guard, stay)
+    assert task.self_loop(q0, 0) == guards.of_formula(parse("A1_unknown | !at_A1"))
+    assert task.discovered >= 1 + len(moves)
+    assert task.moves_to_accept(q0) == 2
+    accepted = task.successors(q0, {"at_A1", "at_A2"})[0]
+    assert task.moves_to_accept(accepted) == 0
+
+
+def test_union_and_start_guards():
+    a1 = instantiate("visit", locations=["a"]).automaton()
+    b1 = instantiate("global_avoidance", location="b").automaton()
+    u = union([a1, b1])
+    assert u.is_deterministic
+    f = Or(parse("F a"), parse("G !b"))
+    for word in [([], [{"b"}]), ([{"a"}], [{"b"}]), ([], [set()]), ([{"b"}], [set()])]:
+        assert u.accepts(*word) == holds(f, *word)
+    s = starting_with(a1, guards.of_formula(parse("c")))
+    assert s.accepts([{"c"}], [{"a"}]) and not s.accepts([set()], [{"a"}])
+    full = complete(b1)
+    assert len(full.states) == len(b1.states) + 1 and full.accepts([], [set()])
+
+
+def test_guards_are_sorted_dnf_cubes():
+    aut = instantiate("check_and_deliver", station="A1").automaton()
+    for q in aut.states:
+        for guard, _ in aut.edges(q):
+            assert isinstance(guard, tuple) and guard
+            for cube in guard:
+                assert list(cube) == sorted(cube)
+                assert all(isinstance(p, str) and isinstance(v, bool) for p, v in cube)
+    assert guards.simplify([(("a", True),), (("a", False),)]) == ((),)
+    assert guards.dnf_not(((),)) == ()
+
+
+def test_dot_and_summary():
+    aut = translate("G (a -> F b)")
+    dot = aut.to_dot()
+    assert dot.startswith("digraph") and "doublecircle" in dot and "->" in dot
+    assert "states" in aut.summary()
+    task = Product([instantiate("check_and_deliver", station="A1").automaton(),
+                    instantiate("assembly", station="A2").automaton()], ["cd", "as"])
+    assert "2 independent group(s)" in task.summary() and "12 reachable states" in task.summary()
+    assert task.to_dot().count("subgraph") == 2
