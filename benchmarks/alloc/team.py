@@ -88,9 +88,9 @@ class Instance:
 
 
 def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start="home",
-                unit: float = 1.0) -> Instance:
+                unit: float = 1.0, robot_file=ROBOT_FILE) -> Instance:
     """Experiment I on the shipped files; ``stations`` picks a subset of phi1's patterns."""
-    model = load_robot(ROBOT_FILE)
+    model = load_robot(robot_file)
     settings = {k: d for k, (_, d) in component_schema(model.kind).items()} | model.components
     navigation = Navigation(load_map(MAP_FILE), settings["radius"])
     base = RoundedTravel(navigation, settings["max_speed"], settings["max_acceleration"], unit)
@@ -313,7 +313,8 @@ class Simulation:
             before = self.monitor.state
             self.finished = [i for i, b in enumerate(self.busy) if b is not None and b[0] == self.time]
             for i in self.finished:
-                self._complete(i)
+                if len(self.completions) < self.iterations:
+                    self._complete(i)
             self.progress_changed = self.monitor.state != before
             self._decide()
         return self.completions

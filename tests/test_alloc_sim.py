@@ -1,0 +1,126 @@
+"""The model-level team simulation, the greedy allocator and the runtime's agents in it."""
+
+import dataclasses
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks.alloc.auctioneer import Auction  # noqa: E402
+from benchmarks.alloc.greedy import Greedy  # noqa: E402
+from benchmarks.alloc.team import Deadlock, Simulation, experiment1  # noqa: E402
+from alloc_models import write_sure_robot  # noqa: E402
+
+from skillweave.coordinator.automata import Monitor  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def inst():
+    return experiment1()
+
+
+@pytest.fixture(scope="module")
+def sure(tmp_path_factory):
+    """Deterministic robots; every station busy."""
+    path = write_sure_robot(tmp_path_factory.mktemp("robot") / "tiago_sure.yaml")
+    i = experiment1(robot_file=path)
+    return dataclasses.replace(i, ready={s: 0.0 for s in i.stations},
+                               check_failure={s: 0.0 for s in i.stations})
+
+
+def replay(inst, sim):
+    """Re-run the trace's outcomes through a fresh monitor: when does it complete?"""
+    world = inst.dynamics
+    states, taken = tuple(inst.starts), frozenset()
+    monitor = Monitor(inst.automaton)
+    letter = world.letter(states)
+    monitor.step(letter)
+    for step in sorted(sim.trace, key=lambda s: (s.end, s.robot)):
+        if step.outcome in ("", "preempted"):
+            continue
+        action = inst.mdp.action_index(step.action)
+        states, taken = world.apply(states, step.robot, action, step.outcome, taken)
+        if world.letter(states) != letter:
+            letter = world.letter(states)
+            monitor.step(letter)
+            assert not monitor.violated
+            if monitor.iterations:
+                return step.end
+    return None
+
+
+def test_same_seed_same_run_and_every_allocator_meets_the_same_world(inst):
+    a, b = Simulation(inst, Greedy(), 7), Simulation(inst, Greedy(), 7)
+    assert a.run() == b.run()
+    assert [dataclasses.astuple(s) for s in a.trace] == [dataclasses.astuple(s) for s in b.trace]
+    worlds = {tuple(sorted(Simulation(inst, alloc, 11).hidden.items())) for alloc in (Greedy(), None)}
+    assert len(worlds) == 1
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_iteration_completes_when_the_task_automaton_says_so(inst, seed):
+    sim = Simulation(inst, Greedy(), seed)
+    (done,) = sim.run()
+    assert replay(inst, sim) == done
+    products = {s.action[len("check_"):] for s in sim.trace if s.action.startswith("check_")
+                and s.outcome == "ready"}
+    delivered = {s.action[len("unload_p"):] for s in sim.trace if s.action.startswith("unload_p")
+                 and s.outcome == "unloaded" and s.end <= done}
+    assert products == delivered
+
+
+def test_knowledge_is_shared_and_a_taken_station_stays_busy(inst):
+    world, mdp = inst.dynamics, inst.mdp
+    at_a1 = mdp.with_values(mdp.index({**mdp.state(mdp.initial), "loc": "A1"}), {})
+    states = (at_a1, mdp.initial)
+    check = inst.action("check_station", station="A1")
+    after, _ = world.apply(states, 0, check, "ready", frozenset())
+    assert mdp.state(after[1])["status_A1"] == "r" and mdp.state(after[1])["loc"] == "home"
+    assert {o for _, o in world.outcomes(at_a1, check, frozenset({"A1"}))} == {"busy", "failed"}
+    assert {o for _, o in world.outcomes(at_a1, check, frozenset())} == {"ready", "busy", "failed"}
+
+
+def test_greedy_takes_the_nearest_free_subtask(sure):
+    sim = Simulation(sure, Greedy(), 0)
+    sim.run()
+    travel = sure.resources["base"].travel_time
+    first = {s.robot: s.action for s in sim.trace if s.start == 0}
+    nearest = min(sure.stations, key=lambda s: (travel("home", s), s))
+    second = min((s for s in sure.stations if s != nearest), key=lambda s: (travel("home", s), s))
+    assert first == {0: f"goto_{nearest}", 1: f"goto_{second}"}
+    visited = [s.action for s in sim.trace if s.action.startswith("check_")]
+    assert sorted(visited) == sorted(f"check_{s}" for s in sure.stations)
+
+
+def test_an_allocator_that_gives_nothing_is_a_deadlock(inst):
+    class Idle:
+        name = "idle"
+
+        def start(self, sim):
+            pass
+
+        def decide(self, sim, idle):
+            return {}
+
+        def wakeup(self, sim):
+            return None
+
+    with pytest.raises(Deadlock):
+        Simulation(inst, Idle(), 0).run()
+
+
+def test_the_runtime_agents_complete_iterations_in_the_model_world():
+    small = experiment1(stations=("A1", "A2"))
+    cache = None
+    for seed in range(3):
+        auction = Auction(small, cache)
+        cache = auction.cache
+        sim = Simulation(small, auction, seed, horizon=3600.0)
+        (done,) = sim.run()
+        assert replay(small, sim) == done
+        assert auction.auctions >= 1
+    again = Auction(small, cache)
+    repeat = Simulation(small, again, 2, horizon=3600.0)
+    assert repeat.run() == [done]
