@@ -51,7 +51,7 @@ class Interface:
     embeds: frozenset[str] = frozenset()
 
 
-_BOOLEAN_HINT = " (YAML reads unquoted yes, no, on, off as booleans: quote the name)"
+_BOOLEAN_HINT = " (unquoted true and false are booleans: quote the name)"
 
 
 def _hint(value) -> str:
@@ -329,7 +329,7 @@ class _Validator:
     def retry_and_recovery(self, spec: dict, spath: tuple, outcomes, siblings) -> tuple[frozenset, str | None]:
         retry_on: frozenset = frozenset()
         if "retry" in spec:
-            retry = _retry_spec(spec["retry"])
+            retry = spec["retry"]
             if not isinstance(retry, dict):
                 self.error(spath + ("retry",), "expected {times: N, on: [outcomes]}")
             else:
@@ -606,13 +606,6 @@ class _Validator:
             scope.reads.setdefault(remap.get(k, k), spath + (("remap", k) if k in remap else ()))
         for k in outputs:
             scope.writes.add(remap.get(k, k))
-
-
-def _retry_spec(retry):
-    """``retry`` with its key ``on`` restored (YAML 1.1 reads a bare ``on`` as true)."""
-    if isinstance(retry, dict) and True in retry:
-        retry = {("on" if k is True else k): v for k, v in retry.items()}
-    return retry
 
 
 class _Unknown:

@@ -7,6 +7,7 @@ Every validator reports through :class:`Problems`, so that each mistake becomes 
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from typing import Any, Iterable
 
@@ -105,9 +106,23 @@ class Problems:
             raise UserFileError(self.items)
 
 
+class _Loader(yaml.SafeLoader):
+    """Safe loading with YAML 1.2 booleans: only true/false, so ``on:``, ``yes`` and ``no``
+    stay strings (``retry: {on: [failed]}`` must not become ``{True: [...]}``)."""
+
+
+_Loader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+_Loader.add_implicit_resolver("tag:yaml.org,2002:bool",
+                              re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                              list("tTfF"))
+
+
 def loads(text: str, file: str = "<string>") -> Document:
     """Parse YAML text safely; syntax errors and duplicate keys raise :class:`UserFileError`."""
-    loader = yaml.SafeLoader(text)
+    loader = _Loader(text)
     try:
         node = loader.get_single_node()
         if node is None:

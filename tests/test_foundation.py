@@ -94,3 +94,8 @@ def test_problems_collects_all_and_formats_paths():
 def test_format_path_shape(path):
     text = format_path(tuple(path))
     assert text == "(document)" if not path else all(str(p) in text for p in path)
+
+
+def test_only_true_and_false_are_booleans():
+    data = loads("retry: {on: [failed]}\nflags: [yes, no, off, true, False]\n", "f.yaml").data
+    assert data == {"retry": {"on": ["failed"]}, "flags": ["yes", "no", "off", True, False]}
