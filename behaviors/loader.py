@@ -652,7 +652,7 @@ def _substitute(value, values: Mapping[str, Any]):
 def _fill(container, states: dict, values, library) -> None:
     for sname, spec in states.items():
         state = _state(spec, values, library)
-        retry = _retry_spec(spec.get("retry"))
+        retry = spec.get("retry")
         kw = dict(remap=spec.get("remap"), autonomy=spec.get("autonomy"),
                   retry=(retry["times"], retry["on"]) if retry else None)
         if isinstance(container, Concurrency):
