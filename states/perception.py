@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from skillweave.robots.perception import GestureFilter
+from skillweave.robots.gestures import GestureFilter
 from skillweave.states.base import ParameterError, State, register
 
 
