@@ -4,6 +4,7 @@ import math
 import textwrap
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from skillweave.policy.robotfile import load_robot, validate_document
 from skillweave.userfiles import UserFileError, loads
@@ -202,3 +203,52 @@ def test_component_durations_are_called_once_per_combination(tmp_path, dirs):
     home = mdp.index({"loc": "home", "status_A1": "u", "status_A2": "u"})
     assert mdp.action_index("goto_A2") not in mdp.enabled(home)  # unreachable: disabled
     assert mdp.duration(home, mdp.action_index("goto_A1")) == 14.0
+
+
+scalars = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(-2, 2, allow_nan=False),
+                    st.sampled_from(["loc", "A1", "{s}", "{x}", "loc == 'A1'", "arrived", "t_go", "1 +", ""]))
+values = st.recursive(scalars, lambda inner: st.one_of(
+    st.lists(inner, max_size=3),
+    st.dictionaries(st.sampled_from(["for", "domain", "initial", "p", "outcome", "set", "when", "params",
+                                     "precondition", "duration", "effects", "of", "args", "behavior",
+                                     "actions", "shared", "reset", "s", "loc"]), inner, max_size=4)),
+    max_leaves=12)
+
+
+def _paths(node, path=()):
+    yield path
+    if isinstance(node, dict):
+        for k, v in node.items():
+            yield from _paths(v, path + (k,))
+    elif isinstance(node, list):
+        for i, v in enumerate(node):
+            yield from _paths(v, path + (i,))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.data())
+def test_damaged_files_get_problems_never_exceptions(data):
+    """Replace any node of a valid file by junk: the validator answers with located lines."""
+    import yaml
+
+    from skillweave.userfiles import UserFileError
+
+    doc = yaml.safe_load(ROBOT)
+    paths = sorted(_paths(doc), key=repr)
+    for _ in range(data.draw(st.integers(1, 3))):
+        path = data.draw(st.sampled_from(paths))
+        if not path:
+            continue
+        parent = doc
+        try:
+            for part in path[:-1]:
+                parent = parent[part]
+            parent[path[-1]] = data.draw(values)
+        except (KeyError, IndexError, TypeError):
+            continue
+    try:
+        loaded = loads(yaml.safe_dump(doc), "fuzz.yaml")
+    except UserFileError:
+        return
+    for p in validate_document(loaded, behavior_dirs=()):
+        assert str(p).startswith("fuzz.yaml:")
