@@ -96,10 +96,10 @@ class Agent:
                                        retries=s.executor_retries, rng=rng, cache=cache)
         self.executor.on_state(self._on_state)
         self.profile = self.model.profile
+        self.transients = frozenset(self.model.transient_props)
         self.endpoint: Endpoint | None = None
         self.team: tuple[str, ...] = ()
         self.profiles: dict[str, Profile] = {name: self.profile}
-        self.vocabularies: dict[str, frozenset] = {}
         self.knowledge: dict[str, str] = dict(self.profile.initial)
         self.labels: dict[str, frozenset] = {}
         self.epoch = 0
@@ -132,7 +132,7 @@ class Agent:
                                  retry=self.settings.retry, retries=self.settings.retries)
         self.endpoint.subscribe(TOPIC, self._deliver)
         self.endpoint.serve(PROFILE, lambda body, sender: {
-            "profile": self.profile.to_body(), "vocabulary": sorted(self.vocabulary)})
+            "profile": self.profile.to_body(), "transient": sorted(self.model.transient_props)})
 
     def start(self) -> None:
         """Ask every peer for its knowledge profile and report the initial labels."""
@@ -148,7 +148,7 @@ class Agent:
                 self._ask_profile(peer)
                 return
             self.profiles[peer] = Profile.from_body(body["profile"])
-            self.vocabularies[peer] = frozenset(body["vocabulary"])
+            self.transients |= frozenset(body["transient"])
             if self.ready:
                 self.model.team = merge(self.profiles[r] for r in self.team)
                 for v, x in self.model.team.initial.items():
@@ -247,6 +247,8 @@ class Agent:
         moved = False
         if len(self.labels) == len(self.team) and ("labels" in body or observed):
             moved = self._step()
+        if robot in self.labels:   # the event is over: its transient propositions too
+            self.labels[robot] -= self.transients
         if "ended" in body:
             e = body["ended"]
             completed = self.monitor.iterations > e["iteration"]
@@ -261,6 +263,8 @@ class Agent:
         letter = self.letter
         before, iterations = self.monitor.state, self.monitor.iterations
         after = self.monitor.step(letter)
+        for robot in self.labels:  # they belonged to this letter only
+            self.labels[robot] -= self.transients
         self.values.set_pending(self.automaton.owner[k] for k in self.monitor.pending)
         if self.monitor.violated:
             self._emit("log", level="error", message=f"the task is violated at {sorted(letter)}")
@@ -343,6 +347,9 @@ class Agent:
             return
         if cand is None:
             return
+        # the last outcome's event is over: its transient variables (what was just
+        # unloaded) must not make the new option's goal hold before it did anything
+        self.executor.state = self.model.settled(self.executor.state)
         self.running = cand
         self._started_at = self.clock.now()
         self._started_progress = self.monitor.state

@@ -8,6 +8,9 @@ ones that every agent derives from the shared variables it holds in common with 
 team. A robot's `Profile` says, per shared variable and value, which propositions
 hold; the agents exchange profiles when the team starts, so that every agent
 derives the same letter from the same knowledge.
+
+Propositions of *transient* variables (``delivered_F_A1``: a product has just been
+unloaded) belong to the letter of the event that made them true only.
 """
 
 from __future__ import annotations
@@ -41,7 +44,20 @@ class Profile:
 
 
 def profile(mdp) -> Profile:
-    """The knowledge profile of a compiled skill MDP.
+    """The knowledge profile of a compiled skill MDP (see `tables`)."""
+    initial = {v: mdp.variables[v].initial for v in mdp.shared_variables}
+    return Profile(tables(mdp, mdp.shared_variables), initial, frozenset(mdp.iteration_reset()))
+
+
+def transient_propositions(mdp) -> frozenset:
+    """The propositions of a robot's transient variables (e.g. ``delivered_F_A1``): they
+    describe the event of one skill outcome, not a lasting state."""
+    transient = [v for v, var in mdp.variables.items() if var.transient]
+    return frozenset(p for values in tables(mdp, transient).values() for ps in values.values() for p in ps)
+
+
+def tables(mdp, variables) -> dict[str, dict[str, frozenset]]:
+    """``{var: {value: propositions}}`` for the propositions that belong to one variable.
 
     A proposition belongs to variable v when its truth is a function of v alone and
     not constant; found from the label matrix grouped by v's value.
@@ -49,7 +65,7 @@ def profile(mdp) -> Profile:
     labels = np.asarray(mdp.label_matrix, dtype=bool)
     states = mdp.states
     table: dict[str, dict[str, frozenset]] = {}
-    for var in mdp.shared_variables:
+    for var in variables:
         domain = mdp.variables[var].domain
         codes = np.fromiter((domain.index(s[var]) for s in states), dtype=np.int64, count=len(states))
         function = np.ones(labels.shape[1], dtype=bool)
@@ -68,8 +84,7 @@ def profile(mdp) -> Profile:
         mine = function & varies
         table[var] = {value: frozenset(p for p, on in zip(mdp.propositions, t & mine) if on)
                       for value, t in truth.items()}
-    initial = {v: mdp.variables[v].initial for v in mdp.shared_variables}
-    return Profile(table, initial, frozenset(mdp.iteration_reset()))
+    return table
 
 
 def merge(profiles) -> Profile:

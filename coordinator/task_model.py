@@ -20,7 +20,7 @@ from typing import Any, Mapping
 
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.auction import Bid, Context, no_bid
-from skillweave.coordinator.knowledge import Profile, derived, profile
+from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
 from skillweave.policy.planner import Option, plan
 
 MEMO_LIMIT = 20_000  # planned options kept per robot before the memo is cleared
@@ -138,6 +138,8 @@ class TaskModel:
         self.penalties: dict[tuple, float] = {}       # (component, from, to) -> seconds
         self.vocabulary = frozenset(mdp.propositions)
         self.knowledge_props = self.profile.propositions
+        self.transient_props = transient_propositions(mdp)
+        self.transient_initial = {v: x.initial for v, x in mdp.variables.items() if x.transient}
         self.relevant = tuple(i for i, c in enumerate(automaton.components)
                               if c.props & self.vocabulary)
         self._relevant_props = frozenset().union(
@@ -294,11 +296,20 @@ class TaskModel:
                          _moved(q, most_likely))
 
     def start_state(self, context: Context, state: int) -> int:
-        """The MDP state to plan from: ``state`` with the context's shared knowledge."""
+        """The MDP state to plan from: ``state`` with the context's shared knowledge and
+        its transient variables back at their initial values (the event is over)."""
         mine = {v: context.knowledge[v] for v in self.profile.table if v in context.knowledge}
+        return self.settled(state, mine)
+
+    def settled(self, state: int, values=None) -> int:
+        """``state`` with ``values`` set and the transient variables at their initial values."""
+        values = {**self.transient_initial, **(values or {})}
         current = self._assignment(state)
-        if any(current[v] != x for v, x in mine.items()):
-            return self.mdp.with_values(state, mine)
+        if any(current[v] != x for v, x in values.items()):
+            try:
+                return self.mdp.with_values(state, values)
+            except KeyError:     # not a state of the model: plan from where it is
+                return state
         return state
 
     def bid(self, context: Context, round: int, state: int) -> tuple[Bid, Candidate | None]:

@@ -91,3 +91,40 @@ def mobile(stations=("A1",), travel=10.0, p_ready=0.3, fail=0.0, start="home",
 def check_and_deliver(*stations):
     return task_from_data({"task": {"name": "cd", "patterns": [
         {"pattern": "check_and_deliver", "station": s, "target": "F"} for s in stations]}})
+
+
+def station(p_need=0.5, check=3.0) -> SkillMDP:
+    """An assembly station at A1 whose camera learns the worker's need for supplies s1."""
+    variables = (Variable("need", ("u", "n", "s1"), "u", shared=True, reset="iteration"),)
+    labels = (("at_A1", "true"), ("need_unknown", "need == 'u'"), ("need_s1", "need == 's1'"))
+    actions = (Action("check_need", "check_need", "t_check",
+                      (("station", "A1"), ("duration", check), ("p", p_need)),
+                      "need == 'u'",
+                      (Effect(p_need, "ready", (("need", "s1"),)),
+                       Effect(1.0 - p_need, "busy", (("need", "n"),))),
+                      Duration(check)),)
+    return SkillMDP(variables, labels, actions)
+
+
+def supplier(travel=6.0) -> SkillMDP:
+    """A mobile base that fetches supplies s1 from S1 and unloads them at A1."""
+    locs = ("home", "S1", "A1")
+    variables = (Variable("loc", locs, "home"), Variable("carry", ("n", "s1"), "n"),
+                 Variable("delivered", ("none", "A1_s1"), "none", transient=True))
+    labels = tuple((f"at_{l}", f"loc == '{l}'") for l in locs) + \
+        (("delivered_A1_s1", "delivered == 'A1_s1'"),)
+    actions = tuple(Action(f"goto_{l}", "navigate", "t_go", (("region", l), ("duration", travel)),
+                           f"loc != '{l}'", (Effect(1.0, "arrived", (("loc", l),)),), Duration(travel))
+                    for l in locs) + (
+        Action("load_s1", "load", "t_load", (("item", "s1"), ("station", "S1"), ("duration", 4.0)),
+               "loc == 'S1' and carry == 'n'", (Effect(1.0, "loaded", (("carry", "s1"),)),),
+               Duration(4.0)),
+        Action("unload_s1", "unload", "t_unload", (("item", "s1"), ("station", "A1"), ("duration", 4.0)),
+               "loc == 'A1' and carry == 's1'",
+               (Effect(1.0, "unloaded", (("carry", "n"), ("delivered", "A1_s1"))),), Duration(4.0)))
+    return SkillMDP(variables, labels, actions)
+
+
+def check_supplies():
+    return task_from_data({"task": {"name": "cs", "patterns": [
+        {"pattern": "check_supplies", "station": "A1", "supply": "s1"}]}})

@@ -160,3 +160,30 @@ def test_settings_mistakes_are_named_by_key():
     with pytest.raises(ValueError, match="bogus"):
         Settings.of({"bogus": 1})
     assert Settings.of({"retry": 0.2}).retry == 0.2
+
+
+def test_heterogeneous_team_station_observes_needs_and_the_mobile_robot_supplies():
+    """All robots different: the station checks the need (knowledge the mobile robot
+    does not model), the mobile robot delivers; each takes only its own skills."""
+    from coord_models import check_supplies, station, supplier
+
+    task = check_supplies()
+    team, clock, log = make_team(task, {"AS": station(p_need=0.5), "M1": supplier()}, seed=3)
+    run(team, clock, 400)
+    station_agent, mobile_agent = team.agents
+    assert station_agent.monitor.iterations == mobile_agent.monitor.iterations >= 10
+    station_awards = [e.data["option"] for e in of(log, "auction.award", "AS")]
+    mobile_awards = [e.data["option"] for e in of(log, "auction.award", "M1")]
+    assert station_awards and all("need" in o and "delivered" not in o for o in station_awards)
+    assert mobile_awards and all("delivered" in o and "need" not in o for o in mobile_awards)
+    needs = [e for e in of(log, "knowledge.observed", "AS") if e.data["value"] == "s1"]
+    deliveries = [e for e in of(log, "labels.changed", "M1") if "delivered_A1_s1" in e.data["labels"]]
+    assert needs and deliveries and len(deliveries) <= len(needs)
+    # "just delivered" is one event: it is in the letter of the delivery and no other
+    letters = [e.data["letter"] for e in of(log, "progress.changed", "M1")]
+    assert sum("delivered_A1_s1" in l for l in letters) <= len(deliveries)
+    monitor = Monitor(check_supplies().automaton())
+    for l in letters:
+        monitor.step(l)
+        assert not monitor.violated
+    assert monitor.iterations == mobile_agent.monitor.iterations
