@@ -48,13 +48,22 @@ def useful_actions(inst: Instance) -> frozenset[int]:
     return frozenset(out)
 
 
+DONE, VIOLATED = -1, -2   # situations that end the iteration
+
+
 @dataclass(frozen=True, eq=False)
 class JointModel:
-    """The reachable decision states and their (state, joint action) rows."""
+    """The reachable decision states and their (state, joint action) rows.
+
+    A decision state is ``(situation, busy)``: the situation numbers a (progress,
+    robots' MDP states, stations emptied) triple; ``busy`` holds per robot None (idle)
+    or (action, remaining time units).
+    """
 
     inst: Instance
-    keys: list                  # decision states: (progress, robot states, taken, busy)
-    index: dict                 # key -> state number
+    situations: dict            # (progress, robot states, taken) -> situation number
+    keys: list                  # decision states (situation, busy)
+    index: dict                 # decision state -> its number
     row_state: np.ndarray       # per row: its decision state (rows sorted by state)
     row_choice: list            # per row: the joint action (an action or WAIT per robot)
     cost: np.ndarray            # per row: expected time (and violation cost) until the next state
@@ -64,6 +73,10 @@ class JointModel:
     @property
     def n_states(self) -> int:
         return len(self.keys)
+
+    def state_of(self, progress, states: tuple, taken: frozenset, busy: tuple) -> int | None:
+        situation = self.situations.get((progress, tuple(states), taken))
+        return None if situation is None else self.index.get((situation, busy))
 
 
 class _Progress:
@@ -90,12 +103,6 @@ class _Progress:
         return memo
 
 
-def initial_key(inst: Instance, progress: _Progress):
-    monitor = Monitor(inst.automaton)
-    monitor.step(inst.dynamics.letter(tuple(inst.starts)))
-    return (progress.key(monitor), tuple(inst.starts), frozenset(), (None,) * len(inst.robots))
-
-
 def build(inst: Instance, actions: frozenset[int] | None = None,
           recheck_taken: bool = False) -> JointModel:
     """Enumerate the joint model reachable from the instance's start.
@@ -108,52 +115,74 @@ def build(inst: Instance, actions: frozenset[int] | None = None,
     """
     mdp, unit = inst.mdp, inst.unit
     actions = useful_actions(inst) if actions is None else actions
-    progress = _Progress(inst.automaton)
-    start = initial_key(inst, progress)
-    keys, index = [start], {start: 0}
-    enabled_memo: dict = {}
     checks = {inst.action("check_station", station=s): s for s in inst.stations}
+    progress = _Progress(inst.automaton)
+    monitor = Monitor(inst.automaton)
+    monitor.step(inst.dynamics.letter(tuple(inst.starts)))
+    situations: dict = {}
+    triples: list = []
+
+    def situation(triple) -> int:
+        n = situations.get(triple)
+        if n is None:
+            n = situations[triple] = len(triples)
+            triples.append(triple)
+        return n
+
+    start = (situation((progress.key(monitor), tuple(inst.starts), frozenset())),
+             (None,) * len(inst.robots))
+    keys, index = [start], {start: 0}
+    choice_memo: dict = {}
+    outcome_memo: dict = {}
 
     def choices(s: int, taken: frozenset) -> list[tuple[int, int]]:
-        got = enabled_memo.get((s, taken))
+        got = choice_memo.get((s, taken))
         if got is None:
-            got = enabled_memo[(s, taken)] = [
+            got = choice_memo[(s, taken)] = [
                 (a, int(round(mdp.duration(s, a) / unit))) for a in mdp.enabled(s)
-                if a in actions and not (recheck_taken is False and checks.get(a) in taken)]
+                if a in actions and not (not recheck_taken and checks.get(a) in taken)]
+        return got
+
+    def outcomes(sit: int, finishing: tuple) -> list:
+        got = outcome_memo.get((sit, finishing))
+        if got is None:
+            got = outcome_memo[(sit, finishing)] = [
+                (p, nxt if nxt in (DONE, VIOLATED) else situation(nxt))
+                for p, nxt in _outcomes(inst, progress, triples[sit], finishing)]
         return got
 
     rows_state, rows_choice, rows_cost, rows_done = [], [], [], []
     ent_row, ent_col, ent_p = [], [], []
     k = 0
     while k < len(keys):
-        prog, states, taken, busy = keys[k]
+        sit, busy = keys[k]
+        _, states, taken = triples[sit]
         idle = [i for i, b in enumerate(busy) if b is None]
         per_robot = [[(WAIT, 0)] + choices(states[i], taken) for i in idle]
         for combo in itertools.product(*per_robot):
             running = list(busy)
+            choice = [WAIT] * len(busy)
             for i, (a, d) in zip(idle, combo):
                 if a != WAIT:
                     running[i] = (a, d)
+                    choice[i] = a
             ends = [b[1] for b in running if b is not None]
             if not ends:
                 continue  # nobody acts: not a choice
             dt = min(ends)
-            finishing = [i for i, b in enumerate(running) if b is not None and b[1] == dt]
+            finishing = tuple((i, b[0]) for i, b in enumerate(running) if b is not None and b[1] == dt)
             after = tuple(None if b is None or b[1] == dt else (b[0], b[1] - dt) for b in running)
             row = len(rows_state)
             rows_state.append(k)
-            choice = [WAIT] * len(busy)
-            for i, (a, _) in zip(idle, combo):
-                choice[i] = a
             rows_choice.append(tuple(choice))
             done = violated = 0.0
-            for p, nxt in _outcomes(inst, progress, prog, states, taken, running, finishing):
-                if nxt == "done":
+            for p, nxt in outcomes(sit, finishing):
+                if nxt == DONE:
                     done += p
-                elif nxt == "violated":
+                elif nxt == VIOLATED:
                     violated += p
                 else:
-                    key = (nxt[0], nxt[1], nxt[2], after)
+                    key = (nxt, after)
                     j = index.get(key)
                     if j is None:
                         j = index[key] = len(keys)
@@ -167,36 +196,34 @@ def build(inst: Instance, actions: frozenset[int] | None = None,
     n, m = len(keys), len(rows_state)
     P = sp.csr_matrix((ent_p, (ent_row, ent_col)), shape=(m, n))
     P.sum_duplicates()
-    return JointModel(inst, keys, index, np.array(rows_state), rows_choice, np.array(rows_cost),
-                      P, np.array(rows_done))
+    return JointModel(inst, situations, keys, index, np.array(rows_state), rows_choice,
+                      np.array(rows_cost), P, np.array(rows_done))
 
 
-def _outcomes(inst, progress, prog, states, taken, running, finishing):
-    """(probability, (progress, states, taken) | "done" | "violated") once ``finishing``
-    robots' actions end, one after the other."""
+def _outcomes(inst, progress, triple, finishing):
+    """(probability, next (progress, states, taken) | DONE | VIOLATED) once the
+    ``finishing`` (robot, action) pairs end, one after the other in robot order."""
     world = inst.dynamics
-    branches = [(1.0, prog, states, taken)]
-    for i in finishing:
-        action = running[i][0]
+    branches = [(1.0, triple)]
+    for i, action in finishing:
         nxt = []
-        for p, prog_, states_, taken_ in branches:
-            if prog_ in ("done", "violated"):
-                nxt.append((p, prog_, states_, taken_))
+        for p, t in branches:
+            if t in (DONE, VIOLATED):
+                nxt.append((p, t))
                 continue
-            for q, outcome in world.outcomes(states_[i], action, taken_):
-                s2, t2 = world.apply(states_, i, action, outcome, taken_)
-                g = prog_
-                before, letter = world.letter(states_), world.letter(s2)
-                if letter != before:
-                    g, completed, violated = progress.step(prog_, letter)
-                    g = "violated" if violated else "done" if completed else g
-                nxt.append((p * q, g, s2, t2))
+            prog, states, taken = t
+            for q, outcome in world.outcomes(states[i], action, taken):
+                s2, t2 = world.apply(states, i, action, outcome, taken)
+                g, end = prog, None
+                if world.letter(s2) != world.letter(states):
+                    g, completed, violated = progress.step(prog, world.letter(s2))
+                    end = VIOLATED if violated else DONE if completed else None
+                nxt.append((p * q, end if end is not None else (g, s2, t2)))
         branches = nxt
     merged: dict = {}
-    for p, g, s, t in branches:
-        key = g if g in ("done", "violated") else (g, s, t)
-        merged[key] = merged.get(key, 0.0) + p
-    return [(p, key) for key, p in merged.items()]
+    for p, t in branches:
+        merged[t] = merged.get(t, 0.0) + p
+    return [(p, t) for t, p in merged.items()]
 
 
 def solve(model: JointModel, tolerance: float = TOLERANCE, max_sweeps: int = 100_000):
@@ -226,16 +253,15 @@ class Optimum:
 
     def __init__(self, model: JointModel, best_rows: np.ndarray):
         self.model, self.best = model, best_rows
-        self.progress = _Progress(model.inst.automaton)
 
     def start(self, sim: Simulation) -> None:
         pass
 
-    def key(self, sim: Simulation):
+    def state_of(self, sim: Simulation) -> int | None:
         unit = self.model.inst.unit
         busy = tuple(None if b is None else (b[1], int(round((b[0] - sim.time) / unit)))
                      for b in sim.busy)
-        return ((sim.monitor.state, sim.monitor.pending), tuple(sim.states), sim.taken, busy)
+        return self.model.state_of((sim.monitor.state, sim.monitor.pending), sim.states, sim.taken, busy)
 
     def wakeup(self, sim: Simulation) -> None:
         return None
@@ -243,8 +269,8 @@ class Optimum:
     def decide(self, sim: Simulation, idle: list[int]) -> dict[int, int | None]:
         if not idle:
             return {}
-        k = self.model.index.get(self.key(sim))
+        k = self.state_of(sim)
         if k is None:
-            raise KeyError(f"the simulation left the joint model at t={sim.time}: {self.key(sim)}")
+            raise KeyError(f"the simulation left the joint model at t={sim.time}")
         choice = self.model.row_choice[self.best[k]]
         return {i: (None if choice[i] == WAIT else choice[i]) for i in idle}

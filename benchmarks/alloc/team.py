@@ -38,6 +38,7 @@ ROOT = Path(__file__).resolve().parents[2]
 ROBOT_FILE = ROOT / "robots" / "tiago_base.yaml"
 MAP_FILE = ROOT / "robots" / "maps" / "lab.yaml"
 TASK_FILE = ROOT / "scenarios" / "tasks" / "phi1.yaml"
+DAY = 24 * 3600.0
 
 
 class RoundedTravel:
@@ -263,6 +264,10 @@ class Deadlock(RuntimeError):
     """Every robot is idle, the iteration is not complete and nobody gets an action."""
 
 
+class Horizon(RuntimeError):
+    """The iterations did not complete within the simulation's horizon."""
+
+
 class Simulation:
     """One seeded run of the team until ``iterations`` task iterations complete.
 
@@ -272,7 +277,7 @@ class Simulation:
     """
 
     def __init__(self, inst: Instance, allocator: Allocator, seed: int, iterations: int = 1,
-                 horizon: float = 24 * 3600.0):
+                 horizon: float = DAY):
         self.inst, self.allocator, self.iterations, self.horizon = inst, allocator, iterations, horizon
         worlds, actions = np.random.SeedSequence(seed).spawn(2)
         self._world_rng = np.random.default_rng(worlds)
@@ -309,7 +314,8 @@ class Simulation:
                                f"progress {self.monitor.state}")
             self.time = min(ends)
             if self.time > self.horizon:
-                raise Deadlock(f"{self.allocator.name}: no completed iteration within the horizon")
+                raise Horizon(f"{self.allocator.name}: {len(self.completions)} of {self.iterations} "
+                              f"iterations within {self.horizon:.0f} s")
             before = self.monitor.state
             self.finished = [i for i, b in enumerate(self.busy) if b is not None and b[0] == self.time]
             for i in self.finished:
@@ -372,10 +378,16 @@ class Simulation:
             self.trace.append(Step(i, self.inst.mdp.actions[action].name, self.time, self.time + d))
 
 
-def mean_iteration_time(inst: Instance, make_allocator, seeds, iterations: int = 1) -> np.ndarray:
-    """Per seed, the mean time of one task iteration under a fresh allocator."""
+def mean_iteration_time(inst: Instance, make_allocator, seeds, iterations: int = 1,
+                        horizon: float = DAY) -> np.ndarray:
+    """Per seed, the mean time of one task iteration under a fresh allocator
+    (``inf``: the run did not complete its iterations within the horizon)."""
     out = []
     for seed in seeds:
-        times = Simulation(inst, make_allocator(), seed, iterations).run()
+        try:
+            times = Simulation(inst, make_allocator(), seed, iterations, horizon).run()
+        except Horizon:
+            out.append(np.inf)
+            continue
         out.append(times[-1] / len(times))
     return np.array(out)

@@ -1,0 +1,136 @@
+"""Allocation baselines (issue 7): the auction against greedy and the centralized optimum.
+
+One run, Experiment I (two TIAGo bases, phi1 = check-and-deliver at A1-A3), every
+allocator in the same model-level simulation (`benchmarks/alloc/team.py`) on the
+same seeds, which also fix the stations' products (common random numbers):
+
+- optimum: value iteration on the joint model of both robots, the world's belief and
+  the task monitor (`benchmarks/alloc/joint.py`), executed as a policy;
+- greedy: each idle robot takes the nearest available sub-task;
+- auction: the team runtime's own agents and auctions (`benchmarks/alloc/auctioneer.py`).
+
+Prints the mean task-iteration time of each (one iteration from the start, both
+robots at home), the ratios auction/optimum and auction/greedy with paired-bootstrap
+95 % intervals, and then the simulated-to-wall speed of the full Experiment IV run.
+Run: ``.venv/bin/python benchmarks/allocation.py [seeds]``.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from skillweave.policy.cache import PolicyCache
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from benchmarks.alloc.auctioneer import Auction  # noqa: E402
+from benchmarks.alloc.greedy import Greedy  # noqa: E402
+from benchmarks.alloc.joint import TOLERANCE, Optimum, build, solve  # noqa: E402
+from benchmarks.alloc.team import ROOT, experiment1, mean_iteration_time  # noqa: E402
+
+SEEDS = 200
+HORIZON = 900.0        # s: a run that has not completed its iteration by then is cut off
+BOOTSTRAP = 4000
+LONG, LONG_SEEDS = 5, 20   # the multi-iteration runs
+
+
+def interval(values: np.ndarray) -> str:
+    finite = values[np.isfinite(values)]
+    mean = values.mean() if finite.size == values.size else np.inf
+    half = 1.96 * finite.std(ddof=1) / np.sqrt(finite.size) if finite.size > 1 else np.nan
+    cut = values.size - finite.size
+    if cut:
+        bound = np.where(np.isfinite(values), values, HORIZON).mean()
+        return f">= {bound:7.1f}        ({cut} of {values.size} runs cut off at {HORIZON:.0f} s)"
+    return f"{mean:7.1f} +- {half:4.1f}"
+
+
+def ratio(a: np.ndarray, b: np.ndarray, rng) -> str:
+    """mean(a) / mean(b) over the same seeds, with a paired bootstrap 95 % interval."""
+    a, b = np.minimum(a, HORIZON), np.minimum(b, HORIZON)   # cut-off runs count at the horizon
+    idx = rng.integers(0, a.size, size=(BOOTSTRAP, a.size))
+    boot = a[idx].mean(axis=1) / b[idx].mean(axis=1)
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return f"{a.mean() / b.mean():5.3f}  [{lo:5.3f}, {hi:5.3f}]"
+
+
+def experiment4_speed() -> None:
+    try:
+        from skillweave.simulation import run_scenario
+    except ImportError:
+        print("Experiment IV speed: skillweave.simulation.run_scenario not available")
+        return
+    with tempfile.TemporaryDirectory() as out:
+        started = time.perf_counter()
+        result = run_scenario(str(ROOT / "scenarios" / "experiment4.yaml"), duration=900, seed=1,
+                              out=out, progress=False)
+        wall = time.perf_counter() - started
+    print(f"Experiment IV, {result.simulated:.0f} simulated s in {wall:.1f} s wall "
+          f"(simulation loop {result.wall:.1f} s): {result.simulated / wall:.0f} simulated s per wall s; "
+          f"goal 900 s in < 15 s: {'met' if wall < 15 else 'not met'}; "
+          f"{result.iterations} iterations, task holds: {result.task_holds}")
+
+
+def main(seeds: int = SEEDS) -> None:
+    started = time.perf_counter()
+    inst = experiment1()
+    print(f"{inst.name}; robot MDP {inst.mdp.n_states} states; durations in whole {inst.unit:g} s; "
+          f"{seeds} seeds, one iteration each from home")
+
+    t = time.perf_counter()
+    model = build(inst)
+    t_build = time.perf_counter() - t
+    t = time.perf_counter()
+    V, best, sweeps, change = solve(model)
+    t_solve = time.perf_counter() - t
+    print(f"joint model: {model.n_states} decision states, {len(model.row_state)} (state, joint action) "
+          f"rows, {model.P.nnz} transitions; built in {t_build:.1f} s; value iteration {sweeps} sweeps "
+          f"in {t_solve:.1f} s to a change below {TOLERANCE:g} s (last {change:.1e} s); "
+          f"optimal expected iteration time {V[0]:.2f} s")
+
+    cache = PolicyCache(capacity=100_000)   # options are pure functions of their inputs
+    runs = {}
+    for name, make in (("optimum", lambda: Optimum(model, best)),
+                       ("greedy", Greedy),
+                       ("auction", lambda: Auction(inst, cache))):
+        t = time.perf_counter()
+        runs[name] = mean_iteration_time(inst, make, range(seeds), horizon=HORIZON)
+        print(f"  {name:8s} mean iteration time {interval(runs[name])} s   "
+              f"({time.perf_counter() - t:5.1f} s wall)")
+
+    rng = np.random.default_rng(0)
+    auction, optimum, greedy = runs["auction"], runs["optimum"], runs["greedy"]
+    r_opt = np.minimum(auction, HORIZON).mean() / optimum.mean()
+    r_greedy = np.minimum(auction, HORIZON).mean() / greedy.mean()
+    print(f"auction / optimum = {ratio(auction, optimum, rng)}   goal <= 1.15: "
+          f"{'met' if r_opt <= 1.15 else 'not met'}")
+    print(f"auction / greedy  = {ratio(auction, greedy, rng)}   goal <= 0.85 (15 % faster): "
+          f"{'met' if r_greedy <= 0.85 else 'not met'}")
+    print(f"greedy  / optimum = {ratio(greedy, optimum, rng)}")
+    print(f"optimum in the simulation vs its value: {optimum.mean():.2f} s vs {V[0]:.2f} s")
+
+    t = time.perf_counter()
+    many = {name: mean_iteration_time(inst, make, range(LONG_SEEDS), LONG, horizon=LONG * HORIZON)
+            for name, make in (("greedy", Greedy), ("auction", lambda: Auction(inst, cache)))}
+    print(f"{LONG} iterations per run, {LONG_SEEDS} seeds (values learned online, later iterations "
+          f"prepared in parallel): greedy {interval(many['greedy'])} s, auction "
+          f"{interval(many['auction'])} s per iteration ({time.perf_counter() - t:.1f} s wall)")
+
+    two = experiment1(stations=("A1", "A2"))
+    intended = solve(build(two))[0][0]
+    loophole = solve(build(two, recheck_taken=True))[0][0]
+    print(f"phi1 loophole, stations A1, A2: optimum {intended:.2f} s when every ready product is "
+          f"delivered, {loophole:.2f} s when a robot may load a product and re-check the emptied "
+          f"station instead (the shipped templates accept that)")
+    print(f"allocation part: {time.perf_counter() - started:.1f} s wall")
+    experiment4_speed()
+    print(f"total: {time.perf_counter() - started:.1f} s wall")
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else SEEDS)
