@@ -9,8 +9,10 @@ Recovery, rungs 3 and 4 of the layered ladder (paper 7.1) -- rungs 1 and 2 are t
 behaviour's own retries and recovery branches:
 
 * a failure outcome (one with no effect) retries the action up to ``retries`` times;
-* then the action is blocked in that state and the option is re-planned around it:
-  the best remaining action with a positive chance (``executor.alternative``);
+* then the action is blocked in every state that agrees with this one on the variables
+  the action reads or writes, and the option is re-planned around it: the best
+  remaining action with a positive chance (``executor.alternative``) -- for a blocked
+  path, a route through another region;
 * a state the policy does not cover (the team changed shared knowledge, say) is
   re-planned from (``executor.replan``);
 * when nothing is left, the option fails and ``on_done`` is told why; the task layer
@@ -70,6 +72,7 @@ class PolicyExecutor:
         self._blocked: set[tuple[int, int]] = set()
         self._stopping = False
         self._listeners: list[Callable[[int], None]] = []
+        self._estimated = [v for v in mdp.variables.values() if v.estimate]
 
     # -- public -----------------------------------------------------------------
 
@@ -103,6 +106,9 @@ class PolicyExecutor:
             raise ValueError("the option was planned for another MDP")
         self.option, self._on_done = option, on_done
         self._blocked, self._failures, self._stopping = set(), 0, False
+        if self._sense():
+            for callback in list(self._listeners):
+                callback(self.state)
         self._next()
 
     def tick(self) -> None:
@@ -118,14 +124,17 @@ class PolicyExecutor:
         self._outcome(self._action, outcome)
 
     def stop(self) -> None:
-        """Preempt the running behaviour; the option ends as ``stopped`` once it has."""
+        """End the option as ``stopped``: at once if the running skill is preemptible (its
+        behaviour is preempted), else once its behaviour has ended and its outcome is
+        applied -- a base stopped between regions would be where the model cannot say."""
         if not self.busy:
             return
         if self._runner is None:
             self._finish(STOPPED, "stopped")
             return
+        if not self._stopping and self.mdp.actions[self._action].preemptible:
+            self._runner.preempt()
         self._stopping = True
-        self._runner.preempt()
 
     # -- internals --------------------------------------------------------------
 
@@ -135,14 +144,14 @@ class PolicyExecutor:
     def _next(self) -> None:
         """Decide in the current state: done, or which action to run."""
         option, s = self.option, self.state
-        if self._stopping:
-            self._finish(STOPPED, "stopped")
-            return
         if self.mdp.mask(option.goal)[s]:
             self._finish(SUCCEEDED, "goal reached")
             return
         if not self.mdp.mask(option.constraint)[s]:
             self._finish(VIOLATED, "constraint left: " + ", ".join(sorted(self.mdp.labels(s))))
+            return
+        if self._stopping:
+            self._finish(STOPPED, "stopped")
             return
         action = option.action(s)
         if action < 0 or action not in self.mdp.enabled(s):
@@ -172,20 +181,40 @@ class PolicyExecutor:
                               rate=self.rate, rng=self.rng)
         self._runner.start()
 
-    def _outcome(self, action: int, outcome: str) -> None:
-        s = self.state
+    def _sense(self) -> bool:
+        """Overwrite estimated variables with the components' readings; True if the state
+        changed. A reading outside the domain (a base between regions) changes nothing."""
+        readings = {}
+        for v in self._estimated:
+            role, attribute = v.estimate.split(".")
+            value = getattr(self.resources[role], attribute, None)
+            if value in v.domain and value != self.mdp.state(self.state)[v.name]:
+                readings[v.name] = value
+        if not readings:
+            return False
         try:
-            succ = self.mdp.successor(s, action, outcome)
+            self.state = self.mdp.with_values(self.state, readings)
+        except KeyError:
+            return False
+        return True
+
+    def _outcome(self, action: int, outcome: str) -> None:
+        try:
+            succ = self.mdp.successor(self.state, action, outcome)
         except KeyError as e:
             self._finish(FAILED, f"outcome {outcome!r} of {self.mdp.actions[action].name} "
                          f"leads outside the model: {e}")
             return
         if succ is not None:
             self.state, self._failures = succ, 0
+        sensed = self._sense()
+        if succ is not None or sensed:
             for callback in list(self._listeners):
-                callback(succ)
+                callback(self.state)
+        if succ is not None:
             self._next()
             return
+        s = self.state
         if self._stopping:
             self._finish(STOPPED, "stopped")
             return
@@ -200,7 +229,8 @@ class PolicyExecutor:
                        retries=self.retries, state=s)
             self._run(action)
             return
-        self._blocked.add((s, action))
+        # the action failed in this situation: not again wherever the situation is the same
+        self._blocked.update((int(t), action) for t in self.mdp.alike(s, self.mdp.context(action)))
         self._failures = 0
         alternative = self._plan(s)
         if alternative is None:

@@ -29,7 +29,9 @@ MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step co
 @dataclass(frozen=True)
 class Variable:
     """A finite state variable. ``shared`` ones are team knowledge; ``transient`` ones
-    return to ``initial`` with every successful action that does not set them."""
+    return to ``initial`` with every successful action that does not set them;
+    ``estimate`` (``role.attribute``) names a component reading that overrides the
+    model's value whenever it is one of the domain's values."""
 
     name: str
     domain: tuple[str, ...]
@@ -37,6 +39,7 @@ class Variable:
     shared: bool = False
     reset: str | None = None  # "iteration": the team resets it when a task iteration completes
     transient: bool = False
+    estimate: str | None = None
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,8 @@ class Duration:
 
 @dataclass(frozen=True)
 class Action:
-    """An MDP action: a skill's behaviour run with fixed parameters."""
+    """An MDP action: a skill's behaviour run with fixed parameters. A ``preemptible``
+    one may be cut short when the option is stopped; others finish first."""
 
     name: str
     skill: str
@@ -70,6 +74,7 @@ class Action:
     precondition: str | None
     effects: tuple[Effect, ...]
     duration: Duration
+    preemptible: bool = True
 
     @property
     def parameters(self) -> dict[str, Any]:
@@ -183,6 +188,25 @@ class CompiledMDP:
                 raise KeyError(f"unknown variable {name!r}")
             assignment[name] = value
         return self.index(assignment)
+
+    def alike(self, i: int, names) -> np.ndarray:
+        """The states that agree with state ``i`` on the variables ``names``."""
+        mask = np.ones(self.n_states, dtype=bool)
+        code = int(self._codes[i])
+        for name in names:
+            j = self._order.index(name)
+            stride, size = int(self._strides[j]), len(self.variables[name].domain)
+            mask &= (self._codes // stride) % size == (code // stride) % size
+        return np.flatnonzero(mask)
+
+    def context(self, action: int) -> tuple[str, ...]:
+        """The variables an action reads or writes (precondition, duration, effects):
+        the situation that a failure of the action tells something about."""
+        a = self.actions[action]
+        names = set(compile_expression(a.precondition).names) if a.precondition else set()
+        names |= {v for _, v in a.duration.args if v in self.variables}
+        names |= {v for e in a.effects for v, _ in e.assign}
+        return tuple(n for n in self._order if n in names)
 
     def iteration_reset(self) -> dict[str, str]:
         """The shared values the team restores when a task iteration completes."""

@@ -93,7 +93,7 @@ def _read(doc: Document, behavior_dirs) -> tuple[RobotModel | None, Problems]:
         p.error(base + ("description",), "expected text")
     classes = _component_classes(p, kind, base)
     components = _components(p, root.get("components", {}), kind, base + ("components",))
-    variables = _variables(p, root.get("variables"), base + ("variables",))
+    variables = _variables(p, root.get("variables"), base + ("variables",), classes, kind)
     labels = _labels(p, root.get("labels", {}), variables, base + ("labels",))
     skills, actions = _skills(p, root.get("skills"), variables, classes, kind, behavior_dirs,
                               base + ("skills",))
@@ -262,7 +262,26 @@ def _type_ok(value, expected) -> bool:
     return isinstance(value, expected)
 
 
-def _variables(p, value, path) -> dict[str, Variable]:
+def _estimate(p, value, classes, kind, path) -> str | None:
+    """``role.attribute`` of a component whose reading gives the variable's value."""
+    if value is None:
+        return None
+    if not isinstance(value, str) or value.count(".") != 1:
+        p.error(path, "expected role.attribute, e.g. base.region")
+        return None
+    role, attribute = value.split(".")
+    if classes == "missing":
+        p.error(path, f"cannot check component role {role!r} of {kind!r}: robots.component_classes is missing")
+    elif classes is not None:
+        if role not in classes:
+            p.error(path, f"robot kind {kind!r} has no component {role!r}; "
+                    f"roles: {', '.join(sorted(classes)) or 'none'}")
+        elif not hasattr(classes[role], attribute):
+            p.error(path, f"{classes[role].__name__} has no attribute {attribute!r}")
+    return value
+
+
+def _variables(p, value, path, classes=None, kind=None) -> dict[str, Variable]:
     out: dict[str, Variable] = {}
     for key, body in _mapping(p, value, path, "variable -> {domain, initial}").items():
         for name, spec, vpath in _family(p, key, body, path + (key,), None):
@@ -275,7 +294,8 @@ def _variables(p, value, path) -> dict[str, Variable]:
             if not isinstance(spec, dict):
                 p.error(vpath, "expected a mapping with domain and initial")
                 continue
-            _known_keys(p, spec, vpath, ("for", "domain", "initial", "shared", "reset", "transient"))
+            _known_keys(p, spec, vpath, ("for", "domain", "initial", "shared", "reset", "transient",
+                                         "estimate"))
             domain = spec.get("domain")
             if not isinstance(domain, list) or not domain or not all(isinstance(v, str) for v in domain):
                 p.error(vpath + ("domain",), "expected a non-empty list of value names (quote numbers)")
@@ -299,8 +319,9 @@ def _variables(p, value, path) -> dict[str, Variable]:
                 p.error(vpath + ("reset",), "only shared variables are reset by the team")
             if flags["shared"] is True and flags["transient"] is True:
                 p.error(vpath, "a variable cannot be both shared and transient")
+            estimate = _estimate(p, spec.get("estimate"), classes, kind, vpath + ("estimate",))
             out[name] = Variable(name, tuple(domain), initial, flags["shared"] is True, reset,
-                                 flags["transient"] is True)
+                                 flags["transient"] is True, estimate)
     return out
 
 
@@ -336,7 +357,10 @@ def _skills(p, value, variables, classes, kind, behavior_dirs, path):
         if not isinstance(body, dict):
             p.error(spath, "expected a mapping with behavior and actions")
             continue
-        _known_keys(p, body, spath, ("behavior", "actions"))
+        _known_keys(p, body, spath, ("behavior", "preemptible", "actions"))
+        preemptible = body.get("preemptible", True)
+        if not isinstance(preemptible, bool):
+            p.error(spath + ("preemptible",), "expected true or false")
         behavior = body.get("behavior")
         info = None
         if not isinstance(behavior, str):
@@ -349,7 +373,8 @@ def _skills(p, value, variables, classes, kind, behavior_dirs, path):
         mine = []
         for key, abody in _mapping(p, body.get("actions"), spath + ("actions",), "action -> {...}").items():
             for name, spec, apath in _family(p, key, abody, spath + ("actions", key), variables):
-                action = _action(p, str(name), skill, behavior, spec, variables, classes, kind, info, apath)
+                action = _action(p, str(name), skill, behavior, spec, variables, classes, kind, info, apath,
+                                 preemptible is not False)
                 if action is None:
                     continue
                 if action.name in names:
@@ -375,7 +400,8 @@ def _library(p, behavior_dirs, path):
         return None
 
 
-def _action(p, name, skill, behavior, spec, variables, classes, kind, info, path) -> Action | None:
+def _action(p, name, skill, behavior, spec, variables, classes, kind, info, path,
+            preemptible=True) -> Action | None:
     if not NAME.match(name):
         p.error(path, f"action name {name!r} is not a name", key=True)
         return None
@@ -407,7 +433,7 @@ def _action(p, name, skill, behavior, spec, variables, classes, kind, info, path
     if len(p) > errors:
         return None
     return Action(name, str(skill), str(behavior), tuple(sorted(params.items())), precondition,
-                  effects, duration)
+                  effects, duration, preemptible)
 
 
 def _duration(p, value, variables, classes, kind, path) -> Duration:

@@ -6,7 +6,8 @@ robot:
     Mobile base that checks assembly stations for finished products with its LIDAR,
     transports products to the final location F and supplies from S1/S2 to the stations.
   variables:
-    loc: {domain: [home, A1, A2, A3, F, S1, S2], initial: home}
+    # the region the base stands in; between regions the model keeps the last one
+    loc: {domain: [home, A1, A2, A3, F, S1, S2], initial: home, estimate: base.region}
     carry: {domain: [n, pA1, pA2, pA3, s1, s2], initial: n}
     # what the team knows of each station: unknown, busy, product ready
     status_{s}: {for: {s: [A1, A2, A3]}, domain: [u, b, r], initial: u, shared: true, reset: iteration}
@@ -24,6 +25,7 @@ robot:
   skills:
     navigate:
       behavior: navigate_to
+      preemptible: false  # a base stopped between regions is nowhere the model can say
       actions:
         goto_{target}:
           for: {target: loc}

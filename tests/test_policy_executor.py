@@ -17,12 +17,15 @@ from skillweave.states.base import State, register
 @register("test_policy.scripted")
 class Scripted(State):
     """Takes ``duration`` seconds, then ends with the next outcome scripted for ``key`` in
-    the robot's ``script`` resource (a dict of lists; an empty list means ``ok``)."""
+    the robot's ``script`` resource (a dict of lists; an empty list means ``ok``). Like
+    a real base, the ``base`` resource is in ``region`` after ``ok``; ``failed@C`` fails
+    with the base left in region C."""
 
     outcomes = ("ok", "failed", "other")
 
-    def __init__(self, key: str, duration: float = 1.0):
+    def __init__(self, key: str, region: str = "", duration: float = 1.0):
         self.key = key
+        self.region = region
         self.duration = duration
         self._until = 0.0
 
@@ -33,7 +36,13 @@ class Scripted(State):
         if self.context.clock.now() < self._until - 1e-9:
             return None
         script = self.context.resources["script"].setdefault(self.key, [])
-        return script.pop(0) if script else "ok"
+        outcome = script.pop(0) if script else "ok"
+        outcome, _, region = outcome.partition("@")  # "failed@C": the base ends up at C
+        if outcome == "ok":
+            region = region or self.region
+        if region:
+            self.context.resources["base"].region = region
+        return outcome
 
 
 MOVE = """
@@ -47,7 +56,7 @@ behavior:
   states:
     go:
       type: test_policy.scripted
-      parameters: {key: $route}
+      parameters: {key: $route, region: $region}
       retry: {times: 1, on: [failed]}
       recovery: recover
       transitions: {ok: arrived, other: slipped, failed: failed}
@@ -61,7 +70,7 @@ ROBOT = """
 robot:
   kind: tiago_base
   variables:
-    loc: {domain: [A, B, C, X], initial: A}
+    loc: {domain: [A, B, C, X], initial: A, estimate: base.region}
     door: {domain: [open, closed], initial: open, shared: true}
   labels:
     at_{r}: {for: {r: loc}, when: "loc == '{r}'"}
@@ -93,14 +102,20 @@ AT_B = ((( ("at_B", True),),),)
 SAFE = ((( ("at_X", False),),),)
 
 
+class FakeBase:
+    """Where the robot is, as a component would tell; None: between regions."""
+
+    region = None
+
+
 class Robot:
     """One robot's executor on a simulated clock, with its events recorded."""
 
-    def __init__(self, tmp_path, script=None, retries=2):
+    def __init__(self, tmp_path, script=None, retries=2, robot=ROBOT):
         folder = tmp_path / "behaviors"
         folder.mkdir(exist_ok=True)
         (folder / "tp_move.yaml").write_text(textwrap.dedent(MOVE))
-        (tmp_path / "robot.yaml").write_text(ROBOT)
+        (tmp_path / "robot.yaml").write_text(robot)
         robot = load_robot(tmp_path / "robot.yaml", behavior_dirs=[str(folder)])
         self.mdp = robot.mdp.compile()
         self.clock = SimClock()
@@ -108,7 +123,9 @@ class Robot:
         self.events = []
         self.bus.subscribe(self.events.append)
         self.script = dict(script or {})
-        self.executor = PolicyExecutor(self.mdp, BehaviorLibrary([str(folder)]), {"script": self.script},
+        self.base = FakeBase()
+        self.executor = PolicyExecutor(self.mdp, BehaviorLibrary([str(folder)]),
+                                       {"script": self.script, "base": self.base},
                                        self.clock, self.bus, "r1", retries=retries,
                                        rng=np.random.default_rng(0))
         self.results = []
@@ -248,6 +265,48 @@ def test_two_executors_side_by_side_share_nothing(tmp_path):
     assert a.results[0].status == b.results[0].status == "succeeded"
     assert any(e.kind == "executor.alternative" for e in a.events)
     assert not any(e.kind == "executor.alternative" for e in b.events)
+
+
+def test_the_state_estimate_overrides_the_model(tmp_path):
+    r = Robot(tmp_path)
+    r.base.region = "C"  # the model says A; the base stands at C
+    option = plan(r.mdp, r.executor.state, AT_B, SAFE)
+    r.executor.start(option, r.results.append)
+    assert r.loc() == "C" and r.visited == [r.executor.state]
+    assert r.run(start=False).status == "succeeded"
+    actions = [e.data["action"] for e in r.events if e.kind == "executor.action"]
+    assert actions == ["direct_B"] and r.events[0].data["state"] == r.mdp.index({"loc": "C", "door": "open"})
+
+
+def test_a_failure_that_moved_the_robot_is_decided_afresh(tmp_path):
+    # the behaviour fails, but the base got as far as C: no retry from A, go on from C
+    r = Robot(tmp_path, {"direct_B": ["failed", "failed@C"], "recovery": ["failed"]})
+    assert r.run().status == "succeeded"
+    assert r.kinds() == [("executor.action", "direct_B"), ("state.retry", ""), ("state.recovery", ""),
+                         ("executor.action", "direct_B")]
+    assert r.visited[0] == r.mdp.index({"loc": "C", "door": "open"})
+
+
+def test_a_skill_that_is_not_preemptible_finishes_before_the_stop(tmp_path):
+    text = ROBOT.replace("      behavior: tp_move\n", "      behavior: tp_move\n      preemptible: false\n")
+    assert text != ROBOT
+    r = Robot(tmp_path, robot=text)
+    far = ((( ("at_C", True),),),)
+    r.executor.start(plan(r.mdp, r.executor.state, far, SAFE), r.results.append)
+    r.clock.advance(0.1)
+    r.executor.tick()
+    r.executor.stop()
+    result = r.run(start=False)
+    assert result.status == "succeeded" and r.loc() == "C"  # it arrived, and that was the goal
+    assert not any(e.data.get("outcome") == "preempted" for e in r.events)
+    # a move that fails while the stop waits: no retry, the option ends as stopped
+    (tmp_path / "again").mkdir()
+    r2 = Robot(tmp_path / "again", {"direct_B": ["failed", "failed"], "recovery": ["failed"]}, robot=text)
+    r2.executor.start(plan(r2.mdp, r2.executor.state, AT_B, SAFE), r2.results.append)
+    r2.executor.stop()
+    assert r2.executor.busy  # still moving
+    assert r2.run(start=False).status == "stopped"
+    assert r2.kinds() == [("executor.action", "direct_B"), ("state.retry", ""), ("state.recovery", "")]
 
 
 def test_tiago_checks_a_station_in_the_simulated_world():

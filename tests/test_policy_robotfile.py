@@ -160,6 +160,9 @@ def test_all_mistakes_reported_with_lines(dirs):
     ("reset: iteration", "reset: always", "expected 'iteration'"),
     ("duration: 5", "duration: {of: base.travel_time, args: {origin: loc}}", "arguments do not fit"),
     ("duration: 5", "duration: {of: arm.move_time, args: {a: loc}}", "robot kind 'tiago_base' has no component 'arm'"),
+    ("initial: home}", "initial: home, estimate: base.nowhere}", "MobileBase has no attribute 'nowhere'"),
+    ("initial: home}", "initial: home, estimate: arm.region}", "robot kind 'tiago_base' has no component 'arm'"),
+    ("      behavior: t_go\n", "      behavior: t_go\n      preemptible: sometimes\n", "expected true or false"),
     ("  kind: tiago_base\n", "", "kind: expected the robot kind"),
     ("  labels:", "  colour: red\n  labels:", "unknown key 'colour'"),
 ])
