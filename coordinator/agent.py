@@ -107,6 +107,7 @@ class Agent:
         self.running: Candidate | None = None
         self._offered: dict[int, Candidate | None] = {}
         self._started_at = 0.0
+        self._last_outcome = 0.0          # when the running behaviour began
         self._started_progress = None
         self._started_iteration = 0
         self._backlog: list[Message] = []
@@ -184,6 +185,7 @@ class Agent:
     # -- own execution --------------------------------------------------------
 
     def _on_state(self, state: int) -> None:
+        self._last_outcome = self.clock.now()
         labels = self.mdp.labels(state)
         assignment = self.mdp.state(state)
         observed = {v: assignment[v] for v in self._shared if assignment[v] != self._shared[v]}
@@ -263,6 +265,8 @@ class Agent:
         letter = self.letter
         before, iterations = self.monitor.state, self.monitor.iterations
         after = self.monitor.step(letter)
+        self._emit("task.letter", letter=sorted(letter), progress=self.automaton.state_name(after),
+                   iteration=self.monitor.iterations)
         for robot in self.labels:  # they belonged to this letter only
             self.labels[robot] -= self.transients
         self.values.set_pending(self.automaton.owner[k] for k in self.monitor.pending)
@@ -303,7 +307,10 @@ class Agent:
         a = self.auction
         if self.name not in a.bidders:
             return
-        bid, cand = self.model.bid(a.context, a.round, self.executor.state)
+        run = self.running
+        running = None if run is None else (run.component, run.target, run.name,
+                                            self.clock.now() - self._last_outcome)
+        bid, cand = self.model.bid(a.context, a.round, self.executor.state, running)
         self._offered[a.round] = cand
         if cand is not None:
             self._emit("auction.bid", round=a.round, option=bid.option, transition=bid.transition,
@@ -351,7 +358,7 @@ class Agent:
         # unloaded) must not make the new option's goal hold before it did anything
         self.executor.state = self.model.settled(self.executor.state)
         self.running = cand
-        self._started_at = self.clock.now()
+        self._started_at = self._last_outcome = self.clock.now()
         self._started_progress = self.monitor.state
         self._started_iteration = self.monitor.iterations
         self._started_pending = self.values.pending

@@ -25,6 +25,7 @@ from skillweave.policy.planner import Option, plan
 
 MEMO_LIMIT = 20_000  # planned options kept per robot before the memo is cleared
 VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many extra moves
+PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V by more
 
 
 class ValueTable:
@@ -179,27 +180,39 @@ class TaskModel:
 
     # -- options --------------------------------------------------------------
 
-    def candidates(self, context: Context, start: int) -> list[Candidate]:
+    def candidates(self, context: Context, start: int, running=None) -> list[Candidate]:
         """Every option of this robot from MDP state ``start`` in ``context``, best first.
+
+        Options expected to bring the iteration's end closer (lower expected V) come
+        before those that only enable others (leaving a station, say), so a robot never
+        prefers a short pointless move to progress; within each group, lowest value.
+        ``running``: ``(component, target, name, seconds)`` of the option the robot is
+        executing, whose value is credited with the seconds already put into it.
 
         What the options are depends only on this robot's components of the progress,
         the others' propositions they mention and ``start``; that part is memoized, so
         a later round or auction that changed only other components just re-values.
         """
         q = context.progress
-        out = [self._valued(c, q) for c in self._local_options(context, start)]
-        out.sort(key=lambda c: (c.value, c.name))
-        return out
+        here = self.values(q)
+        ranked = [(self._rank(c, q, here, running), c) for c in self._local_options(context, start)]
+        ranked.sort(key=lambda x: x[0])
+        return [self._valued(c, q, running) for _, c in ranked]
 
-    def best(self, context: Context, start: int) -> Candidate | None:
-        """The first of `candidates`, valuing every option but building only the winner."""
+    def best(self, context: Context, start: int, running=None) -> Candidate | None:
+        """The first of `candidates`, ranking every option but building only the winner."""
         q = context.progress
+        here = self.values(q)
         best, key = None, None
         for local in self._local_options(context, start):
-            k = (self._value_of(local, q), local[4])
+            k = self._rank(local, q, here, running)
             if key is None or k < key:
                 best, key = local, k
-        return None if best is None else self._valued(best, q)
+        return None if best is None else self._valued(best, q, running)
+
+    def _rank(self, local: tuple, q, here: float, running) -> tuple:
+        value, expected = self._value_of(local, q, running)
+        return (0 if expected < here - PROGRESS_EPS else 1, value, local[4])
 
     def _local_options(self, context: Context, start: int) -> list[tuple]:
         q = context.progress
@@ -271,9 +284,9 @@ class TaskModel:
                 out.append((j, t))
         return tuple(out)
 
-    def _value_of(self, local: tuple, q) -> float:
-        """The bid value of a memoized option."""
-        option, i, s, t, _, _, changes, _, _ = local
+    def _value_of(self, local: tuple, q, running=None) -> tuple[float, float]:
+        """(bid value, expected V of the next progress) of a memoized option."""
+        option, i, s, t, name, _, changes, _, _ = local
         expected = 0.0
         for p, change in changes:
             if any(x is None for _, x in change):
@@ -281,18 +294,16 @@ class TaskModel:
             else:
                 expected += p * self.values.moved(q, change, _moved(q, change)
                                                   if self.values.learned else None)
-        return option.expected_duration + expected + self.penalties.get((i, s, t), 0.0)
+        duration = option.expected_duration
+        if running is not None and running[:3] == (i, t, name):
+            duration -= min(running[3], duration)
+        return duration + expected + self.penalties.get((i, s, t), 0.0), expected
 
-    def _valued(self, local: tuple, q) -> Candidate:
+    def _valued(self, local: tuple, q, running=None) -> Candidate:
         option, i, s, t, name, transition, changes, end, most_likely = local
-        outcomes, expected = [], 0.0
-        for p, change in changes:
-            nq = _moved(q, change)
-            v = self._violation(q) if None in nq else self.values.moved(q, change, nq)
-            expected += p * v
-            outcomes.append((p, nq))
-        value = option.expected_duration + expected + self.penalties.get((i, s, t), 0.0)
-        return Candidate(option, i, s, t, name, transition, value, tuple(outcomes), end,
+        outcomes = tuple((p, _moved(q, change)) for p, change in changes)
+        value = self._value_of(local, q, running)[0]
+        return Candidate(option, i, s, t, name, transition, value, outcomes, end,
                          _moved(q, most_likely))
 
     def start_state(self, context: Context, state: int) -> int:
@@ -312,9 +323,11 @@ class TaskModel:
                 return state
         return state
 
-    def bid(self, context: Context, round: int, state: int) -> tuple[Bid, Candidate | None]:
-        """This robot's bid in one round, from its MDP ``state``: its best candidate, or no bid."""
-        best = self.best(context, self.start_state(context, state))
+    def bid(self, context: Context, round: int, state: int,
+            running=None) -> tuple[Bid, Candidate | None]:
+        """This robot's bid in one round, from its MDP ``state``: its best candidate, or
+        no bid (``running`` as in `candidates`)."""
+        best = self.best(context, self.start_state(context, state), running)
         if best is None:
             return no_bid(self.robot, round), None
         end_state = self._assignment(best.end)

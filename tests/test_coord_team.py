@@ -52,13 +52,21 @@ def test_two_robots_check_and_deliver_for_many_iterations_and_the_task_holds():
     seen = {name: [(e.data["from"], e.data["to"], tuple(e.data["letter"]))
                    for e in of(log, "progress.changed", name)] for name in ("M1", "M2")}
     assert seen["M1"] == seen["M2"]
-    # the recorded letters satisfy the task: an independent monitor follows them
+    # the recorded letters (every one, task.letter) satisfy the task: an independent
+    # monitor follows them, and the changes among them are the progress.changed events
     monitor = Monitor(check_and_deliver("A1", "A2").automaton())
     aut = monitor.aut
-    for _, to, letter in seen["M1"]:
-        monitor.step(letter)
+    letters = [e.data for e in of(log, "task.letter", "M1")]
+    assert letters == [e.data for e in of(log, "task.letter", "M2")]
+    changes = []
+    for d in letters:
+        before = aut.state_name(monitor.state)
+        monitor.step(d["letter"])
         assert not monitor.violated
-        assert aut.state_name(monitor.state) == to
+        assert aut.state_name(monitor.state) == d["progress"]
+        if d["progress"] != before:
+            changes.append((before, d["progress"], tuple(d["letter"])))
+    assert changes == seen["M1"]
     assert monitor.iterations == a1.monitor.iterations
     assert [e.data["iteration"] for e in of(log, "iteration.completed", "M1")] == \
         list(range(1, a1.monitor.iterations + 1))
