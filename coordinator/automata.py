@@ -355,14 +355,19 @@ class Product(_Base):
             out.append(tuple(q))
         return out
 
-    def summary(self) -> str:
-        det = "deterministic" if self.is_deterministic else "nondeterministic"
-        sizes = ", ".join(str(len(c.states)) for c in self.components)
+    @property
+    def n_reachable(self) -> int:
+        """How many states are reachable, counted per group without building the product."""
         n = 1
         for reach, _ in self._cluster_analysis():
             n *= len(reach)
+        return n
+
+    def summary(self) -> str:
+        det = "deterministic" if self.is_deterministic else "nondeterministic"
+        sizes = ", ".join(str(len(c.states)) for c in self.components)
         return (f"product of {len(self.components)} {det} components ({sizes} states), "
-                f"{n} reachable states, {len(self.acceptance)} acceptance sets, "
+                f"{self.n_reachable} reachable states, {len(self.acceptance)} acceptance sets, "
                 f"{len(self.clusters())} independent group(s); built lazily, "
                 f"{self.discovered} state(s) discovered so far")
 
