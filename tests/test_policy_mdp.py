@@ -143,3 +143,24 @@ def test_unreachable_and_unknown_assignments_are_key_errors():
         mdp.index({})
     with pytest.raises(KeyError, match="unknown variable"):
         SkillMDP(v, (), ()).compile(initial={"y": "a"})
+
+
+def test_context_and_alike():
+    v = (Variable("loc", ("a", "b"), "a"), Variable("carry", ("n", "p"), "n"), Variable("st", ("u", "r"), "u"))
+    go = Action("go_b", "s", "b", (), "loc == 'a'", (Effect(1.0, "ok", (("loc", "b"),)),),
+                Duration(function="base.t", args=(("origin", "loc"), ("goal", "b"))))
+    look = Action("look", "s", "b", (), "st == 'u'", (Effect(1.0, "ok", (("st", "r"),)),), Duration(value=1.0))
+    take = Action("take", "s", "b", (), None, (Effect(1.0, "ok", (("carry", "p"),)),), Duration(value=1.0))
+
+    class Base:
+        def t(self, origin, goal):
+            return 1.0
+
+    mdp = SkillMDP(v, (), (go, look, take)).compile({"base": Base()})
+    assert mdp.context(0) == ("loc",)
+    assert mdp.context(1) == ("st",)
+    assert mdp.context(2) == ("carry",)
+    s = mdp.index({"loc": "a", "carry": "n", "st": "u"})
+    same_loc = {tuple(mdp.state(int(i)).values()) for i in mdp.alike(s, ("loc",))}
+    assert same_loc == {("a", c, t) for c in ("n", "p") for t in ("u", "r")}
+    assert list(mdp.alike(s, ())) == list(range(mdp.n_states))
