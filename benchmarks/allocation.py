@@ -40,14 +40,13 @@ LONG, LONG_SEEDS = 5, 20   # the multi-iteration runs
 
 
 def interval(values: np.ndarray) -> str:
-    finite = values[np.isfinite(values)]
-    mean = values.mean() if finite.size == values.size else np.inf
-    half = 1.96 * finite.std(ddof=1) / np.sqrt(finite.size) if finite.size > 1 else np.nan
-    cut = values.size - finite.size
+    """Mean and 95 % interval; with cut-off runs, a lower bound (they count at the horizon)."""
+    cut = int(np.sum(~np.isfinite(values)))
     if cut:
-        bound = np.where(np.isfinite(values), values, HORIZON).mean()
-        return f">= {bound:7.1f}        ({cut} of {values.size} runs cut off at {HORIZON:.0f} s)"
-    return f"{mean:7.1f} +- {half:4.1f}"
+        bound = np.minimum(values, HORIZON).mean()
+        return f">= {bound:.1f} s ({cut} of {values.size} runs cut off at {HORIZON:.0f} s)"
+    half = 1.96 * values.std(ddof=1) / np.sqrt(values.size)
+    return f"{values.mean():.1f} +- {half:.1f} s"
 
 
 def ratio(a: np.ndarray, b: np.ndarray, rng) -> str:
@@ -100,8 +99,8 @@ def main(seeds: int = SEEDS) -> None:
                        ("auction", lambda: Auction(inst, cache))):
         t = time.perf_counter()
         runs[name] = mean_iteration_time(inst, make, range(seeds), horizon=HORIZON)
-        print(f"  {name:8s} mean iteration time {interval(runs[name])} s   "
-              f"({time.perf_counter() - t:5.1f} s wall)")
+        print(f"  {name:8s} mean iteration time {interval(runs[name])}   "
+              f"({time.perf_counter() - t:.1f} s wall)")
 
     rng = np.random.default_rng(0)
     auction, optimum, greedy = runs["auction"], runs["optimum"], runs["greedy"]
@@ -118,8 +117,8 @@ def main(seeds: int = SEEDS) -> None:
     many = {name: mean_iteration_time(inst, make, range(LONG_SEEDS), LONG, horizon=LONG * HORIZON)
             for name, make in (("greedy", Greedy), ("auction", lambda: Auction(inst, cache)))}
     print(f"{LONG} iterations per run, {LONG_SEEDS} seeds (values learned online, later iterations "
-          f"prepared in parallel): greedy {interval(many['greedy'])} s, auction "
-          f"{interval(many['auction'])} s per iteration ({time.perf_counter() - t:.1f} s wall)")
+          f"prepared in parallel), per iteration: greedy {interval(many['greedy'])}, auction "
+          f"{interval(many['auction'])} ({time.perf_counter() - t:.1f} s wall)")
 
     two = experiment1(stations=("A1", "A2"))
     intended = solve(build(two))[0][0]

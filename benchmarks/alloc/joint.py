@@ -62,8 +62,7 @@ class JointModel:
 
     inst: Instance
     situations: dict            # (progress, robot states, taken) -> situation number
-    keys: list                  # decision states (situation, busy)
-    index: dict                 # decision state -> its number
+    index: dict                 # decision state (situation, busy) -> its number
     row_state: np.ndarray       # per row: its decision state (rows sorted by state)
     row_choice: list            # per row: the joint action (an action or WAIT per robot)
     cost: np.ndarray            # per row: expected time (and violation cost) until the next state
@@ -72,7 +71,7 @@ class JointModel:
 
     @property
     def n_states(self) -> int:
-        return len(self.keys)
+        return len(self.index)
 
     def state_of(self, progress, states: tuple, taken: frozenset, busy: tuple) -> int | None:
         situation = self.situations.get((progress, tuple(states), taken))
@@ -196,7 +195,7 @@ def build(inst: Instance, actions: frozenset[int] | None = None,
     n, m = len(keys), len(rows_state)
     P = sp.csr_matrix((ent_p, (ent_row, ent_col)), shape=(m, n))
     P.sum_duplicates()
-    return JointModel(inst, situations, keys, index, np.array(rows_state), rows_choice,
+    return JointModel(inst, situations, index, np.array(rows_state), rows_choice,
                       np.array(rows_cost), P, np.array(rows_done))
 
 
