@@ -15,7 +15,7 @@ import math
 import os
 import re
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Sequence
 
 from skillweave.policy.mdp import Action, Duration, Effect, SkillMDP, Variable
 from skillweave.states.base import REQUIRED, check_value
@@ -239,9 +239,9 @@ def _components(p, value, kind, path) -> dict:
             p.error(path + (key,), f"unknown component setting {key!r}; known: {', '.join(sorted(schema))}",
                     key=True)
             continue
-        expected = schema[key][0]
-        if not _type_ok(setting, expected):
-            p.error(path + (key,), f"expected {getattr(expected, '__name__', expected)}")
+        message = check_value(setting, schema[key][0])
+        if message is not None:
+            p.error(path + (key,), message)
     from skillweave.robots import ARM_KINDS
 
     if kind in ARM_KINDS:  # shapes, ranges and reachability of the arm's configurations
@@ -250,16 +250,6 @@ def _components(p, value, kind, path) -> dict:
         for key_path, message in check_arm_settings(kind, value):
             p.error(path + tuple(key_path), message)
     return dict(value)
-
-
-def _type_ok(value, expected) -> bool:
-    if not isinstance(expected, type):
-        return True
-    if expected is float:
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
-    if expected is int:
-        return isinstance(value, int) and not isinstance(value, bool)
-    return isinstance(value, expected)
 
 
 def _estimate(p, value, classes, kind, path) -> str | None:

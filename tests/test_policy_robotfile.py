@@ -255,3 +255,12 @@ def test_damaged_files_get_problems_never_exceptions(data):
         return
     for p in validate_document(loaded, behavior_dirs=()):
         assert str(p).startswith("fuzz.yaml:")
+
+
+def test_component_settings_are_checked(dirs):
+    text = ROBOT.replace("  kind: tiago_base\n", "  kind: tiago_base\n  components: {max_speed: fast, wheels: 4}\n")
+    found = problems(text, dirs)
+    assert any("components.max_speed: expected float, got a string ('fast')" in line for line in found)
+    assert any("unknown component setting 'wheels'" in line for line in found)
+    kind = problems(ROBOT.replace("kind: tiago_base", "kind: hovercraft"), dirs)
+    assert any("unknown robot kind 'hovercraft'" in line for line in kind)
