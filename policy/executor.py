@@ -207,10 +207,9 @@ class PolicyExecutor:
             return
         if succ is not None:
             self.state, self._failures = succ, 0
-        sensed = self._sense()
-        if succ is not None or sensed:
-            for callback in list(self._listeners):
-                callback(self.state)
+        self._sense()
+        for callback in list(self._listeners):
+            callback(self.state)
         if succ is not None:
             self._next()
             return

@@ -187,7 +187,8 @@ def test_rung3_executor_retries_then_takes_the_alternative_action(tmp_path):
                      ("executor.alternative", "direct_B -> direct_C"), ("executor.action", "direct_C"),
                      ("executor.action", "direct_B")]
     assert r.loc() == "B"
-    assert r.visited == [r.mdp.index({"loc": "C", "door": "open"}), r.mdp.index({"loc": "B", "door": "open"})]
+    a, c, b = (r.mdp.index({"loc": x, "door": "open"}) for x in "ACB")
+    assert r.visited == [a, a, a, c, b]  # after every skill outcome, failures too
 
 
 def test_rung4_option_fails_through_and_is_reported_upward(tmp_path):
@@ -284,7 +285,7 @@ def test_a_failure_that_moved_the_robot_is_decided_afresh(tmp_path):
     assert r.run().status == "succeeded"
     assert r.kinds() == [("executor.action", "direct_B"), ("state.retry", ""), ("state.recovery", ""),
                          ("executor.action", "direct_B")]
-    assert r.visited[0] == r.mdp.index({"loc": "C", "door": "open"})
+    assert r.visited == [r.mdp.index({"loc": x, "door": "open"}) for x in "CB"]
 
 
 def test_a_skill_that_is_not_preemptible_finishes_before_the_stop(tmp_path):
