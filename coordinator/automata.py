@@ -149,6 +149,41 @@ class Automaton(_Base):
                 self._dist[i] = _distances_to(self.states, self.edges, acc)
         return max((self._dist[i].get(q, float("inf")) for i in self._dist), default=0)
 
+    def reduced(self) -> "Automaton":
+        """The quotient by bisimulation (states with the same acceptance marks that move,
+        letter by letter, into equivalent states are merged): same language, fewer states."""
+        block = {q: self.accepting_marks(q) for q in self.states}
+        while True:
+            sig = {}
+            for q in self.states:
+                by_block: dict = {}
+                for g, t in self.edges(q):
+                    by_block.setdefault(block[t], []).extend(g)
+                sig[q] = (block[q], frozenset((b, G.canonical(tuple(cs)))
+                                              for b, cs in by_block.items()))
+            ids: dict = {}
+            new = {q: ids.setdefault(sig[q], len(ids)) for q in self.states}
+            if len(ids) == len(set(block.values())):
+                break
+            block = new
+        ids = {}
+        number = {q: ids.setdefault(block[q], len(ids)) for q in self.states}
+        if len(ids) == len(self.states):
+            return self
+        edges: dict[int, list] = {}
+        done: set = set()
+        names: dict[int, str] = {}
+        for q in self.states:
+            k = number[q]
+            names.setdefault(k, self.names[q])
+            if k in done:
+                continue
+            done.add(k)
+            edges[k] = [(g, number[t]) for g, t in self.edges(q)]
+        acc = [{number[q] for q in s} for s in self.acceptance]
+        return Automaton(len(ids), number[self.initial], edges, acc,
+                         [names[k] for k in range(len(ids))])
+
     def trimmed(self) -> "Automaton":
         """The same language without states that cannot reach an accepting cycle."""
         live = self.live_states()
@@ -517,8 +552,8 @@ def intersect(parts: Sequence[_Base], names: Sequence[str] | None = None) -> Aut
     names = [prod.state_name(q) for q in states]
     if len(sets) <= 1:
         acc = [[number[q] for q in states if not sets or q in sets[0]]]
-        return Automaton(len(states), number[prod.initial], edges, acc, names).trimmed()
-    return _degeneralize(states, number, prod, sets, names).trimmed()
+        return Automaton(len(states), number[prod.initial], edges, acc, names).trimmed().reduced()
+    return _degeneralize(states, number, prod, sets, names).trimmed().reduced()
 
 
 def _degeneralize(states, number, prod, sets, names) -> Automaton:
@@ -583,7 +618,7 @@ def union(parts: Sequence[Automaton]) -> Automaton:
     edges = {number[q]: [(g, number[t]) for g, t in prod.edges(q)] for q in states}
     accepting = [number[q] for q in states if prod.accepting_marks(q)]
     return Automaton(len(states), number[prod.initial], edges, [accepting],
-                     [prod.state_name(q) for q in states]).trimmed()
+                     [prod.state_name(q) for q in states]).trimmed().reduced()
 
 
 def starting_with(aut: Automaton, guard: tuple) -> Automaton:

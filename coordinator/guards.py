@@ -87,6 +87,28 @@ def simplify(cubes) -> tuple:
     return tuple(sorted(kept))
 
 
+def canonical(dnf: tuple) -> tuple:
+    """The Blake canonical form (all prime implicants): equal functions, equal tuples."""
+    cubes = {frozenset(c) for c in dnf}
+    changed = True
+    while changed:
+        changed = False
+        for x, y in [(x, y) for x in cubes for y in cubes if x != y]:
+            clash = [p for p, v in x if (p, not v) in y]
+            if len(clash) != 1:
+                continue
+            p = clash[0]
+            merged = {l for l in x | y if l[0] != p}
+            if any((q, not v) in merged for q, v in merged):
+                continue
+            new = frozenset(merged)
+            if not any(c <= new for c in cubes):
+                cubes = {c for c in cubes if not new <= c} | {new}
+                changed = True
+                break
+    return tuple(sorted(tuple(sorted(c)) for c in cubes))
+
+
 def of_formula(f: ltl.Formula) -> tuple:
     """The DNF of a propositional formula; raises ValueError on a temporal operator."""
     if not ltl.is_propositional(f):

@@ -174,7 +174,7 @@ class _Translation:
             edges[ids[node]] = out
         acceptance = [[ids[n] for n in order[1:] if k in n[1]] for k in range(len(self.finals))]
         names = ["init"] + ["{" + ", ".join(sorted(str(s) for s in S)) + "}" for S, _ in order[1:]]
-        return Automaton(len(order), 0, edges, acceptance, names).trimmed()
+        return Automaton(len(order), 0, edges, acceptance, names).trimmed().reduced()
 
 
 def _prune(moves: list) -> list:

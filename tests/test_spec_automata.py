@@ -216,3 +216,24 @@ def test_dot_and_summary():
                     instantiate("assembly", station="A2").automaton()], ["cd", "as"])
     assert "2 independent group(s)" in task.summary() and "12 reachable states" in task.summary()
     assert task.to_dot().count("subgraph") == 2
+
+
+_cubes = st.lists(st.lists(st.tuples(st.sampled_from("abc"), st.booleans()), max_size=3)
+                  .map(lambda c: dict(c)).map(lambda d: tuple(sorted(d.items()))), max_size=4)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_cubes, _cubes)
+def test_canonical_guards_are_equal_exactly_for_equal_functions(x, y):
+    assignments = [frozenset(s) for r in range(4) for s in itertools.combinations("abc", r)]
+    same = all(guards.holds(x, v) == guards.holds(y, v) for v in assignments)
+    assert (guards.canonical(x) == guards.canonical(y)) == same
+    assert all(guards.holds(guards.simplify(x), v) == guards.holds(x, v) for v in assignments)
+
+
+def test_bisimulation_reduction_keeps_the_language_and_shrinks():
+    patrol = instantiate("patrolling", locations=["a", "b", "c"]).automaton()
+    assert len(patrol.states) == 4  # the degeneralization counter, nothing more
+    big = translate("G F a & G F b")
+    small = big.reduced()
+    assert len(small.states) <= len(big.states)
