@@ -114,8 +114,6 @@ class PolicyExecutor:
     def tick(self) -> None:
         """Advance the running behaviour; take the next action when it ends."""
         if self._runner is None:
-            if self.busy:
-                self._next()
             return
         outcome = self._runner.tick()
         if outcome is None:
