@@ -2,8 +2,9 @@
 
 The task model is a Semi-MDP over the task automaton's progress states. For progress
 q = (q_1..q_k) and each move (i, g, q_i') of one component, this robot's option is the
-policy of its own skill MDP that reaches a state satisfying g while every component
-keeps its self-loop guard (planned by the policy layer). Guards are first evaluated
+policy of its own skill MDP that reaches a state satisfying g (where the other
+components may move along, but none may be left without a successor) while every
+component keeps its self-loop guard until then (planned by the policy layer). Guards are first evaluated
 partially against the rest of the team: a proposition true for another robot (or
 through team knowledge this robot does not model) is true, one this robot cannot
 make true is false, the rest is left to the planner. A component none of whose
@@ -147,6 +148,7 @@ class TaskModel:
             *(automaton.components[i].props for i in self.relevant))
         self.team = team or self.profile
         self._loops: dict = {}
+        self._alive: dict = {}
         self._partials: dict = {}
         self._memo: dict = {}
         self._local: dict = {}
@@ -244,6 +246,12 @@ class TaskModel:
             if j not in taken and G.holds(loop, now):
                 loops[j] = loop
         constraint = tuple(d for d in loops.values() if d != G.TRUE_DNF)
+        # at the goal the other components may stay or move along (one observation can
+        # move several: knowing the need moves both check_supplies patterns), but none
+        # may lose every successor
+        alive = {j: self._partial_alive(j, q[j], others) for j in self.relevant if j not in taken}
+        if any(d == G.FALSE_DNF for d in alive.values()):
+            return []
         comps = self.automaton.components
         out = []
         for i in self.relevant:
@@ -254,7 +262,7 @@ class TaskModel:
                 goal_i = self._partial(g, others)
                 if goal_i == G.FALSE_DNF or goal_i == G.TRUE_DNF:
                     continue
-                goal = (goal_i,) + tuple(d for j, d in loops.items() if j != i and d != G.TRUE_DNF)
+                goal = (goal_i,) + tuple(d for j, d in alive.items() if j != i and d != G.TRUE_DNF)
                 option = self._plan(start, goal, constraint)
                 if option is None or option.expected_duration <= 0.0:
                     continue
@@ -374,6 +382,13 @@ class TaskModel:
             if key:
                 self._partials[key] = got
         return got
+
+    def _partial_alive(self, j: int, s, others) -> tuple:
+        """Component j has some successor: the disjunction of all its guards at s."""
+        alive = self._alive.get((j, s))
+        if alive is None:
+            alive = self._alive[(j, s)] = G.dnf_or(*(g for g, _ in self.automaton.components[j].edges(s)))
+        return self._partial(alive, others)
 
     def _partial_loop(self, j: int, s, others) -> tuple:
         loop = self._loops.get((j, s))
