@@ -90,6 +90,7 @@ def simplify(cubes) -> tuple:
 def canonical(dnf: tuple) -> tuple:
     """The Blake canonical form (all prime implicants): equal functions, equal tuples."""
     cubes = {frozenset(c) for c in dnf}
+    cubes = {c for c in cubes if not any(d < c for d in cubes)}
     changed = True
     while changed:
         changed = False
