@@ -383,8 +383,11 @@ class _Compiler:
         names = sorted({self.pos[v] for _, v in d.args if v in self.pos})
 
         def call(vals):
-            kwargs = {k: vals.get(v, v) if v in self.pos else v for k, v in d.args}
-            t = float(fn(**kwargs))
+            kwargs = {k: vals[v] if v in self.pos else v for k, v in d.args}
+            try:
+                t = float(fn(**kwargs))
+            except ValueError:  # e.g. the navigation planner's Unreachable: no such move
+                return math.inf
             return t if math.isfinite(t) else math.inf
 
         table = self._table(names, call)

@@ -199,6 +199,8 @@ def test_component_durations_are_called_once_per_combination(tmp_path, dirs):
     class Base:
         def travel_time(self, origin, goal):
             calls.append((origin, goal))
+            if goal == "A1" and origin == "A2":
+                raise ValueError("no path")  # like the navigation planner's Unreachable
             return math.inf if goal == "A2" and origin == "home" else 10.0 + len(origin)
 
     mdp = model.mdp.compile({"base": Base()})
@@ -206,6 +208,8 @@ def test_component_durations_are_called_once_per_combination(tmp_path, dirs):
     home = mdp.index({"loc": "home", "status_A1": "u", "status_A2": "u"})
     assert mdp.action_index("goto_A2") not in mdp.enabled(home)  # unreachable: disabled
     assert mdp.duration(home, mdp.action_index("goto_A1")) == 14.0
+    a2 = mdp.index({"loc": "A2", "status_A1": "u", "status_A2": "u"})
+    assert mdp.action_index("goto_A1") not in mdp.enabled(a2)
 
 
 scalars = st.one_of(st.none(), st.booleans(), st.integers(-3, 3), st.floats(-2, 2, allow_nan=False),
