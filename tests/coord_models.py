@@ -93,15 +93,15 @@ def check_and_deliver(*stations):
         {"pattern": "check_and_deliver", "station": s, "target": "F"} for s in stations]}})
 
 
-def station(p_need=0.5, check=3.0) -> SkillMDP:
-    """An assembly station at A1 whose camera learns the worker's need for supplies s1."""
-    variables = (Variable("need", ("u", "n", "s1"), "u", shared=True, reset="iteration"),)
-    labels = (("at_A1", "true"), ("need_unknown", "need == 'u'"), ("need_s1", "need == 's1'"))
+def station(p_need=0.5, check=3.0, supplies=("s1",)) -> SkillMDP:
+    """An assembly station at A1 whose camera learns the worker's need for supplies."""
+    variables = (Variable("need", ("u", "n") + tuple(supplies), "u", shared=True, reset="iteration"),)
+    labels = (("at_A1", "true"), ("need_unknown", "need == 'u'")) + tuple(
+        (f"need_{k}", f"need == '{k}'") for k in supplies)
+    effects = tuple(Effect(p_need / len(supplies), "ready", (("need", k),)) for k in supplies)
     actions = (Action("check_need", "check_need", "t_check",
                       (("station", "A1"), ("duration", check), ("p", p_need)),
-                      "need == 'u'",
-                      (Effect(p_need, "ready", (("need", "s1"),)),
-                       Effect(1.0 - p_need, "busy", (("need", "n"),))),
+                      "need == 'u'", effects + (Effect(1.0 - p_need, "busy", (("need", "n"),)),),
                       Duration(check)),)
     return SkillMDP(variables, labels, actions)
 
@@ -125,6 +125,6 @@ def supplier(travel=6.0) -> SkillMDP:
     return SkillMDP(variables, labels, actions)
 
 
-def check_supplies():
+def check_supplies(*supplies):
     return task_from_data({"task": {"name": "cs", "patterns": [
-        {"pattern": "check_supplies", "station": "A1", "supply": "s1"}]}})
+        {"pattern": "check_supplies", "station": "A1", "supply": k} for k in supplies or ("s1",)]}})

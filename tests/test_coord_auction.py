@@ -5,7 +5,7 @@ import math
 import pytest
 from hypothesis import given, strategies as st
 
-from coord_models import check_and_deliver, mobile
+from coord_models import check_and_deliver, check_supplies, mobile, station
 from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode, no_bid, run_auction
 from skillweave.coordinator.feasibility import TaskInfeasible, check
 from skillweave.coordinator.task_model import TaskModel, ValueTable, partial
@@ -215,3 +215,17 @@ def test_labels_split_into_private_ones_and_what_the_knowledge_makes_true(data):
 
 
 MDP_2 = mobile(("A1", "A2")).compile()
+
+
+def test_one_observation_may_move_several_components():
+    """Knowing the need moves both check_supplies patterns at once: the station still
+    has its option, and its outcomes move both components."""
+    task = check_supplies("s1", "s2")
+    models = team(task, {"AS": station(p_need=0.6, supplies=("s1", "s2")).compile()})
+    m = models["AS"]
+    options = m.candidates(start_context(task, models), m.mdp.initial)
+    assert options
+    q0 = task.automaton().initial
+    moved = {tuple(i for i in range(2) if q[i] != q0[i]) for c in options for _, q in c.outcomes}
+    assert (0, 1) in moved
+    assert sum(p for p, _ in options[0].outcomes) == pytest.approx(1.0)
