@@ -41,7 +41,7 @@ PROFILE = "profile"
 
 @dataclass(frozen=True)
 class Settings:
-    """Task-layer settings (a scenario's ``settings.coordination`` section)."""
+    """Task-layer settings, given to an Agent as a mapping (e.g. from a scenario file)."""
 
     typical_duration: float = 30.0    # s per component move, for the initial values
     learning_rate: float = 0.3        # of the temporal-difference update
@@ -110,6 +110,7 @@ class Agent:
         self._last_outcome = 0.0          # when the running behaviour began
         self._started_progress = None
         self._started_iteration = 0
+        self._started_pending: frozenset | None = None
         self._backlog: list[Message] = []
         self._report: dict | None = None
         self._shared = {v: self.mdp.state(self.executor.state)[v] for v in self.profile.table}
@@ -214,7 +215,8 @@ class Agent:
             report = self._report or {"observed": {}}
             report["ended"] = {"option": cand.name, "status": result.status, "duration": duration,
                                "from": encode(self._started_progress),
-                               "pending": sorted(self._started_pending),
+                               "pending": None if self._started_pending is None
+                               else sorted(self._started_pending),
                                "iteration": self._started_iteration}
             self._report = report
         if stopping:

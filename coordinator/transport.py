@@ -165,6 +165,7 @@ class Endpoint:
         self._beat_due = False
         self._sync_due = False
         self._stuck_since: float | None = None
+        self._delivering = False
         # request / reply
         self._pending: dict[str, _Pending] = {}
         self._replies: dict[str, Message] = {}
@@ -318,14 +319,22 @@ class Endpoint:
         return True
 
     def _deliver_ready(self) -> None:
-        while self._ready:
-            time, sender, seq = self._ready[0]
-            if not self._stable(time, sender):
-                return
-            heapq.heappop(self._ready)
-            m = self._got[sender].pop(seq)
-            for handler in list(self._subscribers.get(m.topic, ())):
-                handler(m)
+        """Hand stable messages to the subscribers, one at a time: a handler that
+        publishes does not get the next message before it returned."""
+        if self._delivering:
+            return
+        self._delivering = True
+        try:
+            while self._ready:
+                time, sender, seq = self._ready[0]
+                if not self._stable(time, sender):
+                    return
+                heapq.heappop(self._ready)
+                m = self._got[sender].pop(seq)
+                for handler in list(self._subscribers.get(m.topic, ())):
+                    handler(m)
+        finally:
+            self._delivering = False
 
     def _got_undelivered(self) -> bool:
         return any(self._got.values())

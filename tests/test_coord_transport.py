@@ -100,3 +100,20 @@ def test_duplicate_join_is_refused():
         assert "already joined" in str(e)
     else:
         raise AssertionError("a second robot of the same name joined")
+
+
+def test_a_handler_that_publishes_is_not_reentered():
+    clock = SimClock()
+    alone = Endpoint("a", ["a"], LocalBus(), clock)
+    depth, seen = [0], []
+
+    def handler(m):
+        depth[0] += 1
+        seen.append((m.body, depth[0]))
+        if m.body < 3:
+            alone.publish("t", m.body + 1)
+        depth[0] -= 1
+
+    alone.subscribe("t", handler)
+    alone.publish("t", 0)
+    assert seen == [(0, 1), (1, 1), (2, 1), (3, 1)]
