@@ -124,3 +124,36 @@ def test_the_runtime_agents_complete_iterations_in_the_model_world():
     again = Auction(small, cache)
     repeat = Simulation(small, again, 2, horizon=3600.0)
     assert repeat.run() == [done]
+
+
+def test_a_stopped_base_drives_on_from_where_it_stopped(inst):
+    """The runtime stops an option mid-drive: the MDP keeps the region, the base keeps
+    its place, and the next drive is planned from there."""
+    goto_a3 = inst.action("navigate_to", region="A3")
+    full = inst.resources["base"].travel_time("home", "A3")
+
+    class StopOnce:
+        name = "stop-once"
+
+        def start(self, sim):
+            self.calls = 0
+
+        def decide(self, sim, idle):
+            self.calls += 1
+            if self.calls == 1:
+                return {0: goto_a3}
+            if sim.time == 10.0 and sim.busy[0] is not None:
+                sim.preempt(0)
+                return {0: goto_a3}
+            return {}
+
+        def wakeup(self, sim):
+            return 10.0 if sim.time < 10.0 else None
+
+    sim = Simulation(dataclasses.replace(inst, robots=("tiago1",), starts=inst.starts[:1]), StopOnce(), 0)
+    with pytest.raises(Deadlock):   # nothing left to do after the second drive
+        sim.run()
+    first, second = sim.trace[0], sim.trace[1]
+    assert (first.outcome, first.end) == ("preempted", 10.0)
+    assert inst.region(sim.states[0]) == ("A3" if second.outcome == "arrived" else "home")
+    assert full - 10.0 <= second.end - second.start <= full - 10.0 + 4.0   # starts again from rest

@@ -32,7 +32,7 @@ from skillweave.policy.mdp import CompiledMDP
 from skillweave.policy.robotfile import load_robot
 from skillweave.robots import component_schema
 from skillweave.robots.gridmap import load_map
-from skillweave.robots.navigation import Navigation
+from skillweave.robots.navigation import Navigation, Trajectory
 
 ROOT = Path(__file__).resolve().parents[2]
 ROBOT_FILE = ROOT / "robots" / "tiago_base.yaml"
@@ -52,7 +52,24 @@ class RoundedTravel:
         self.max_speed, self.max_acceleration = max_speed, max_acceleration
 
     def travel_time(self, origin: str, goal: str) -> float:
-        t = self.navigation.travel_time(origin, goal, self.max_speed, self.max_acceleration)
+        return self._rounded(self.navigation.travel_time(origin, goal, self.max_speed,
+                                                         self.max_acceleration))
+
+    def path(self, start, goal: str) -> np.ndarray:
+        """The planned path to a region from a region's centre or from a point."""
+        if isinstance(start, str):
+            return self.navigation.route(start, goal)
+        return self.navigation.path_from(start, goal)
+
+    def path_time(self, path: np.ndarray) -> float:
+        return self._rounded(Trajectory(path, self.max_speed, self.max_acceleration).duration)
+
+    def stop_point(self, path: np.ndarray, elapsed: float) -> tuple[float, float]:
+        """Where a base following ``path`` from rest is after ``elapsed`` seconds."""
+        trajectory = Trajectory(path, self.max_speed, self.max_acceleration)
+        return trajectory.point(trajectory.at(elapsed)[0])
+
+    def _rounded(self, t: float) -> float:
         return 0.0 if t == 0 else max(1, round(t / self.unit)) * self.unit
 
 
@@ -295,6 +312,8 @@ class Simulation:
         self.finished: list[int] = []          # robots whose action ended at this event
         self.progress_changed = True           # whether the last event moved the progress
         self._running: dict[int, int] = {}     # robot -> its step in the trace
+        self._paths: dict[int, np.ndarray] = {}   # robot -> the path it drives (if stopped before)
+        self.stopped_at: dict[int, tuple] = {}    # robot -> where its base stopped, off its region
         self._draw_world()
 
     def _draw_world(self) -> None:
@@ -326,11 +345,15 @@ class Simulation:
         return self.completions
 
     def preempt(self, i: int) -> None:
-        """Cut robot i's action short: its state stays, the time spent is lost."""
+        """Cut robot i's action short, as the runtime stops an option: its MDP state
+        stays; a base that was driving stops where it is and later drives on from there."""
         if self.busy[i] is not None:
             self.busy[i] = None
             step = self.trace[self._running[i]]
             step.end, step.outcome = self.time, "preempted"
+            if i in self._paths:
+                self.stopped_at[i] = self.inst.resources["base"].stop_point(self._paths.pop(i),
+                                                                           step.end - step.start)
 
     def outcome(self, i: int) -> str:
         """The outcome of robot i's latest action."""
@@ -343,6 +366,8 @@ class Simulation:
         probs = np.array([p for p, _ in dist])
         outcome = dist[int(self.rng.choice(len(dist), p=probs / probs.sum()))][1]
         self.trace[self._running[i]].outcome = outcome
+        if self._paths.pop(i, None) is not None and outcome != "failed":
+            self.stopped_at.pop(i, None)
         self.states, self.taken = self.world.apply(self.states, i, action, outcome, self.taken)
         self._observe()
 
@@ -372,10 +397,22 @@ class Simulation:
                 continue
             if self.busy[i] is not None:
                 raise RuntimeError(f"{self.allocator.name} gave robot {i} an action while it is busy")
-            d = self.world.duration(self.states[i], action)
+            d = self._duration(i, action)
             self.busy[i] = (self.time + d, action)
             self._running[i] = len(self.trace)
             self.trace.append(Step(i, self.inst.mdp.actions[action].name, self.time, self.time + d))
+
+    def _duration(self, i: int, action: int) -> float:
+        """The model's duration; a drive from where a stopped base stands is planned anew."""
+        a = self.inst.mdp.actions[action]
+        if a.behavior != "navigate_to":
+            return self.world.duration(self.states[i], action)
+        base, goal = self.inst.resources["base"], a.parameters["region"]
+        if i not in self.stopped_at:
+            self._paths[i] = base.path(self.inst.region(self.states[i]), goal)
+            return self.world.duration(self.states[i], action)
+        self._paths[i] = path = base.path(self.stopped_at[i], goal)
+        return base.path_time(path)
 
 
 def mean_iteration_time(inst: Instance, make_allocator, seeds, iterations: int = 1,
