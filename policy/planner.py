@@ -178,8 +178,15 @@ def _fastest_rows(M, row_state, dur, starts, k) -> np.ndarray | None:
         change = np.max(np.abs(best - t[owners]), initial=0.0)
         t[owners] = best
         if change <= DURATION_TOLERANCE * max(1.0, float(t.max(initial=0.0))):
-            return np.lexsort((dur + M @ t, row_state))[starts]
+            return _argmin_rows(dur + M @ t, starts)
     return None
+
+
+def _argmin_rows(cost: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Per segment of rows (a state's choices), the first row of least cost."""
+    best = np.repeat(np.minimum.reduceat(cost, starts), np.diff(np.r_[starts, cost.size]))
+    index = np.where(cost <= best, np.arange(cost.size), cost.size)
+    return np.minimum.reduceat(index, starts)
 
 
 def _improve(M, row_state, dur, starts, live, k) -> np.ndarray:
@@ -187,7 +194,7 @@ def _improve(M, row_state, dur, starts, live, k) -> np.ndarray:
     policy_rows = _proper_policy(M, row_state, ~live, k)[live]
     for _ in range(MAX_IMPROVEMENTS):
         cost = dur + M @ _times(M, dur, policy_rows, live, k)
-        best_rows = np.lexsort((cost, row_state))[starts]
+        best_rows = _argmin_rows(cost, starts)
         better = cost[policy_rows] > cost[best_rows] + 1e-9 * np.maximum(1.0, np.abs(cost[best_rows]))
         if not better.any():
             break
