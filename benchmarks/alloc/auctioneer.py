@@ -12,7 +12,8 @@ coordinator is re-implemented here.
 Time: the agents are ticked at the shell's step (`TICK`) while anything is in
 flight (messages, a stop being processed); otherwise the simulation jumps to the
 next action end. An option the new allocation takes away is stopped as the runtime
-stops it: the running action is cut short, the robot stays where its model says.
+stops it: the running action is cut short (`Simulation.preempt`). A skill's outcome
+is handed to its executor before the messages of the same instant are handled.
 """
 
 from __future__ import annotations

@@ -13,8 +13,10 @@ MDP's prior is exact). A product taken from a station leaves it busy for the res
 of the iteration. An action whose precondition no longer holds when it ends (another
 robot loaded the product first) fails. The task automaton's `Monitor` reads one
 letter per change of the team's labels and decides when an iteration completes; the
-team then resets its iteration knowledge, as the agents do. Actions are atomic: a
-new allocation takes effect when a robot's current action ends.
+team then resets its iteration knowledge, as the agents do. An allocator may stop
+a robot's action (the runtime stops an option that a new allocation takes away):
+its MDP state stays, and a base that was driving stands where it stopped, its next
+drive planned from there by the same planner, as `MobileBase.goto` does.
 """
 
 from __future__ import annotations
