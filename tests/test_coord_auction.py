@@ -229,3 +229,25 @@ def test_one_observation_may_move_several_components():
     moved = {tuple(i for i in range(2) if q[i] != q0[i]) for c in options for _, q in c.outcomes}
     assert (0, 1) in moved
     assert sum(p for p, _ in options[0].outcomes) == pytest.approx(1.0)
+
+
+def test_a_later_round_prepares_the_next_step_of_a_component_already_given_away():
+    """M1 carries A1's product to F (round 1); round 2 lets M2 prepare what comes after
+    the delivery on the same pattern (go and look at A1 again) instead of idling."""
+    task = check_and_deliver("A1")
+    mdps = {"M1": mobile(("A1",), travel=5).compile(), "M2": mobile(("A1",), travel=6).compile()}
+    models = team(task, mdps)
+    comp = task.automaton().components[0]
+    owed_free = next(s for s in comp.states if comp.state_name(s).endswith("(owed,free,free)"))
+    m1 = mdps["M1"].index({"loc": "A1", "carry": "pA1", "status_A1": "u", "delivered": "none"})
+    starts = {"M1": m1, "M2": mdps["M2"].initial}
+    ctx = Context((owed_free,), {r: models[r].private(s) for r, s in starts.items()},
+                  {"status_A1": "u"})
+    bidders = {r: (lambda c, k, r=r: models[r].bid(c, k, starts[r])[0]) for r in models}
+    a = run_auction(bidders, ctx)
+    r1 = a.awards["M1"]
+    r2 = a.awards["M2"]
+    assert r1.round == 1 and "delivered_F_A1" in r1.option
+    assert r2.round == 2
+    after_delivery = comp.state_name(r1.next_progress[0]).split(":", 1)[1]
+    assert r2.transition.split(": ", 1)[1].startswith(after_delivery)
