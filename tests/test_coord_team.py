@@ -195,3 +195,20 @@ def test_heterogeneous_team_station_observes_needs_and_the_mobile_robot_supplies
         monitor.step(l)
         assert not monitor.violated
     assert monitor.iterations == mobile_agent.monitor.iterations
+
+
+def test_a_long_run_on_a_lossy_bus_keeps_every_agent_on_the_same_progress():
+    clock = SimClock()
+    bus = LossyBus(clock, loss=0.2, duplicate=0.1, delay=(0.0, 0.3), seed=11)
+    task = check_and_deliver("A1", "A2")
+    team, clock, log = make_team(task, {"M1": mobile(("A1", "A2"), travel=5.0),
+                                        "M2": mobile(("A1", "A2"), travel=6.0)},
+                                 bus=bus, clock=clock)
+    run(team, clock, 400)
+    a1, a2 = team.agents
+    assert bus.lost > 0
+    assert a1.monitor.iterations >= 5 and not a1.monitor.violated
+    n = min(len(of(log, "task.letter", "M1")), len(of(log, "task.letter", "M2")))
+    assert n > 20
+    assert [e.data for e in of(log, "task.letter", "M1")][:n] == \
+        [e.data for e in of(log, "task.letter", "M2")][:n]
