@@ -5,7 +5,8 @@ Check and deliver with one station per robot: robot i serves stations i and i+1
 components as the team has robots. Each robot has its own task automaton and its
 own task model, as on separate machines; the auction runs in one process.
 
-Reported per team size: the first selection (cold: every option planned) and a
+Reported per team size: the first selection (cold: every option planned; ``plans``
+counts the policy-layer calls) and a
 re-selection after the progress moved (warm, best of 7: the realistic case during a
 run, options come from the robots' memo and are re-valued). An auction of N robots
 has N rounds with one bid per unassigned robot, N(N+1)/2 bids in all, so each
@@ -52,13 +53,15 @@ def select(models, ctx):
 
 
 def main() -> None:
-    print(f"{'robots':>6} {'bids':>5} {'cold ms':>8} {'warm ms':>8} {'us/bid':>7} {'ratio':>6} {'per robot ms':>12}")
+    print(f"{'robots':>6} {'bids':>5} {'plans':>5} {'cold ms':>8} {'warm ms':>8} {'us/bid':>7} "
+          f"{'ratio':>6} {'per robot ms':>12}")
     base = None
     for n in SIZES:
         models, ctx = build(n)
         t0 = time.perf_counter()
         first = select(models, ctx)
         cold = time.perf_counter() - t0
+        plans = sum(len(m._memo) for m in models.values())
         # the progress moves by the first award's expected outcome: a re-auction
         moved = ctx.after(min(first.awards.values(), key=lambda b: b.round))
         select(models, moved)
@@ -71,7 +74,7 @@ def main() -> None:
         bids = sum(n - k for k in range(len(a.awards) + (0 if len(a.awards) == n else 1)))
         per_bid = w / bids
         base = base or per_bid
-        print(f"{n:>6} {bids:>5} {cold * 1e3:>8.1f} {w * 1e3:>8.2f} {per_bid * 1e6:>7.1f} "
+        print(f"{n:>6} {bids:>5} {plans:>5} {cold * 1e3:>8.1f} {w * 1e3:>8.2f} {per_bid * 1e6:>7.1f} "
               f"{per_bid / base:>6.2f} {w / n * 1e3:>12.3f}")
 
 
