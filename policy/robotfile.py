@@ -78,10 +78,9 @@ def _read(doc: Document, behavior_dirs) -> tuple[RobotModel | None, Problems]:
     if not isinstance(root, dict):
         p.error(("robot",), "expected a mapping with kind, variables, labels and skills")
         return None, p
-    if isinstance(doc.data, dict):
-        for key in doc.data:
-            if key != "robot":
-                p.error((key,), f"unknown top-level key {key!r} (a robot file holds only 'robot')", key=True)
+    for key in doc.data:
+        if key != "robot":
+            p.error((key,), f"unknown top-level key {key!r} (a robot file holds only 'robot')", key=True)
     base = ("robot",)
     _known_keys(p, root, base, ("kind", "description", "components", "variables", "labels", "skills"))
     kind = root.get("kind")

@@ -4,6 +4,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
@@ -341,3 +342,29 @@ def test_tiago_checks_a_station_in_the_simulated_world():
     assert resources["base"].region == "A1"
     actions = [e.data["action"] for e in events if e.kind == "executor.action"]
     assert actions[0] == "goto_A1" and actions[-1] == "check_A1"
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(script=st.dictionaries(st.sampled_from(["direct_B", "detour_B", "direct_C", "detour_C", "recovery"]),
+                              st.lists(st.sampled_from(["ok", "failed", "other", "failed@C"]), max_size=8)),
+       retries=st.integers(0, 2))
+def test_every_option_ends_and_ends_right(tmp_path_factory, script, retries):
+    r = Robot(tmp_path_factory.mktemp("r"), script, retries=retries)
+    result = r.run(limit=5000)
+    assert not r.executor.busy
+    labels = r.mdp.labels(result.state)
+    if result.status == "succeeded":
+        assert "at_B" in labels
+    elif result.status == "violated":
+        assert "at_X" in labels
+    else:
+        assert result.status == "failed" and result.reason
+    # no action is retried more often in a row than allowed
+    run = 0
+    for e in r.events:
+        if e.kind == "executor.retry":
+            run += 1
+            assert run <= retries
+        elif e.kind in ("executor.alternative", "executor.replan") or (
+                e.kind == "executor.action" and e.data["attempt"] == 1):
+            run = 0
