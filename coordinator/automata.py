@@ -313,13 +313,23 @@ class _Component:
 
     def __init__(self, aut: _Base, masks: MaskIndex):
         self.aut = aut
-        self.moves: dict = {}
         self.masks = masks
+        self.moves: dict = {}
+        self.grouped: dict = {}
+        self.bits = 0
+        for p in _props_of(aut):
+            self.bits |= masks.bit(p)
 
     def at(self, q) -> list[tuple[int, int, State]]:
         got = self.moves.get(q)
         if got is None:
             got = self.moves[q] = [(*self.masks.cube(c), t) for g, t in self.aut.edges(q) for c in g]
+        return got
+
+    def by_target(self, q) -> list[tuple[State, list]]:
+        got = self.grouped.get(q)
+        if got is None:
+            got = self.grouped[q] = [(t, [self.masks.cube(c) for c in g]) for g, t in self.aut.edges(q)]
         return got
 
 
@@ -337,6 +347,26 @@ def _joint(components: Sequence[_Component], state: tuple):
         if not partial:
             break
     return partial
+
+
+def _joint_targets(components: Sequence[_Component], state: tuple, later: Sequence[int]) -> set:
+    """The successor tuples of ``state`` (no guards). After component k only the literals
+    over propositions of later components can still clash, so the partial cubes are
+    projected onto ``later[k]`` and deduplicated, which keeps the search small."""
+    partial: dict[tuple, set] = {(): {(0, 0)}}
+    for k, (comp, q) in enumerate(zip(components, state)):
+        keep = later[k]
+        nxt: dict[tuple, set] = {}
+        for ts, cubes in partial.items():
+            for t, tcubes in comp.by_target(q):
+                out = {((p | p2) & keep, (n | n2) & keep) for p, n in cubes for p2, n2 in tcubes
+                       if not (p | p2) & (n | n2)}
+                if out:
+                    nxt.setdefault(ts + (t,), set()).update(out)
+        partial = nxt
+        if not partial:
+            break
+    return set(partial)
 
 
 class _Acceptance:
@@ -494,8 +524,15 @@ class Product(_Base):
             groups: dict[int, list[int]] = {}
             for i in range(len(self.components)):
                 groups.setdefault(find(i), []).append(i)
-            self._clusters = list(groups.values())
+            self._clusters = [sorted(g, key=lambda i: self._search_rank(i, g)) for g in groups.values()]
         return self._clusters
+
+    def _search_rank(self, i: int, group: list[int]) -> tuple:
+        """Exploration order inside a group: the most connected components first and
+        those with many propositions of their own last, so partial guards stay small."""
+        mine = _props_of(self.components[i])
+        others = frozenset().union(*(_props_of(self.components[j]) for j in group if j != i))
+        return (-len(mine & others), len(mine - others), i)
 
     def _cluster_analysis(self) -> list[tuple[list, frozenset]]:
         """Per cluster: its reachable states (tuples over its members) and the live ones."""
@@ -503,13 +540,15 @@ class Product(_Base):
             out = []
             for members in self.clusters():
                 comps = [self._comps[i] for i in members]
+                later = [0] * len(comps)
+                for k in range(len(comps) - 2, -1, -1):
+                    later[k] = later[k + 1] | comps[k + 1].bits
                 sub_edges: dict = {}
 
-                def edges(q, comps=comps, sub_edges=sub_edges):
+                def edges(q, comps=comps, later=later, sub_edges=sub_edges):
                     got = sub_edges.get(q)
                     if got is None:
-                        got = sub_edges[q] = [(TRUE_DNF, t) for t in
-                                              {t for _, _, t in _joint(comps, q)}]
+                        got = sub_edges[q] = [(TRUE_DNF, t) for t in _joint_targets(comps, q, later)]
                     return got
 
                 start = tuple(self.components[i].initial for i in members)

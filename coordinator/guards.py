@@ -63,6 +63,8 @@ def props(dnf: tuple) -> frozenset[str]:
 def simplify(cubes) -> tuple:
     """Drop subsumed cubes and merge pairs that differ in one literal's polarity."""
     work = set(tuple(sorted(c)) for c in cubes)
+    if len(work) <= 1:
+        return tuple(work)
     changed = True
     while changed:
         changed = False
