@@ -4,8 +4,8 @@ The task model is a Semi-MDP over the task automaton's progress states. For prog
 q = (q_1..q_k) and each move (i, g, q_i') of one component, this robot's option is the
 policy of its own skill MDP that reaches a state satisfying g (where the other
 components may move along, but none may be left without a successor) while every
-component keeps its self-loop guard until then (planned by the policy layer). Guards are first evaluated
-partially against the rest of the team: a proposition true for another robot (or
+component keeps its self-loop guard until then (planned by the policy layer). Guards
+are first evaluated partially against the rest of the team: a proposition true for another robot (or
 through team knowledge this robot does not model) is true, one this robot cannot
 make true is false, the rest is left to the planner. A component none of whose
 propositions this robot has is skipped outright, so no robot plans the whole team's
@@ -17,7 +17,7 @@ the expected `ValueTable` value of those states.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.auction import Bid, Context, no_bid

@@ -1,6 +1,5 @@
 """Sequential auctions over planned options: the corner cases of the paper's section 6.2."""
 
-import math
 
 import pytest
 from hypothesis import given, strategies as st
