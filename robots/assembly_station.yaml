@@ -21,7 +21,7 @@ robot:
         check_need:
           params: {station: A1}
           precondition: "need == 'u'"
-          duration: 6
+          duration: 2  # 20 camera frames
           effects:
             # prior of the worker's need (0.3 s1, 0.3 s2, 0.4 none), 3 % unreadable gestures
             - {p: 0.29, outcome: need_s1, set: {need: s1}}

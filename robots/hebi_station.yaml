@@ -23,7 +23,7 @@ robot:
         check_need:
           params: {station: A1}
           precondition: "need == 'u'"
-          duration: 6
+          duration: 2  # 20 camera frames
           effects:
             - {p: 0.29, outcome: need_s1, set: {need: s1}}
             - {p: 0.29, outcome: need_s2, set: {need: s2}}

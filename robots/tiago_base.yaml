@@ -42,7 +42,7 @@ robot:
           for: {s: [A1, A2, A3]}
           params: {station: "{s}"}
           precondition: "loc == '{s}' and status_{s} == 'u'"
-          duration: 8
+          duration: 5  # ten scans 0.5 s apart
           effects:
             - {p: 0.3, outcome: ready, set: {"status_{s}": r}}
             - {p: 0.68, outcome: busy, set: {"status_{s}": b}}
@@ -54,7 +54,7 @@ robot:
           for: {s: [A1, A2, A3]}
           params: {item: "p{s}", station: "{s}"}
           precondition: "loc == '{s}' and carry == 'n' and status_{s} == 'r'"
-          duration: 20
+          duration: 7  # the worker's handover
           effects:
             # the product leaves the station: its status is unknown again
             - {p: 0.98, outcome: loaded, set: {carry: "p{s}", "status_{s}": u}}
@@ -63,7 +63,7 @@ robot:
           for: {k: [1, 2]}
           params: {item: "s{k}", station: "S{k}"}
           precondition: "loc == 'S{k}' and carry == 'n'"
-          duration: 20
+          duration: 7
           effects:
             - {p: 0.98, outcome: loaded, set: {carry: "s{k}"}}
             - {p: 0.02, outcome: failed}
@@ -74,7 +74,7 @@ robot:
           for: {s: [A1, A2, A3]}
           params: {item: "p{s}", station: F}
           precondition: "loc == 'F' and carry == 'p{s}'"
-          duration: 15
+          duration: 7
           effects:
             - {p: 0.98, outcome: unloaded, set: {carry: n, delivered: "F_{s}"}}
             - {p: 0.02, outcome: failed}
@@ -82,7 +82,7 @@ robot:
           for: {s: [A1, A2, A3], k: [1, 2]}
           params: {item: "s{k}", station: "{s}"}
           precondition: "loc == '{s}' and carry == 's{k}'"
-          duration: 15
+          duration: 7
           effects:
             - {p: 0.98, outcome: unloaded, set: {carry: n, delivered: "{s}_s{k}"}}
             - {p: 0.02, outcome: failed}

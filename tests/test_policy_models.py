@@ -57,7 +57,7 @@ def test_check_and_deliver_closed_form(tiago):
     # reach A1, check until it is not a failure: ready with 0.3/0.98, else busy (a dead end)
     p_ready = 0.3 / 0.98
     go = lambda a, b: base.travel_time(a, b) / 0.97
-    want = go("home", "A1") + 8 / 0.98 + p_ready * (20 / 0.98 + go("A1", "F") + 15 / 0.98)
+    want = go("home", "A1") + 5 / 0.98 + p_ready * (7 / 0.98 + go("A1", "F") + 7 / 0.98)
     assert option.success_probability == pytest.approx(p_ready)
     assert option.expected_duration == pytest.approx(want)
     ends = {tiago.state(s)["status_A1"]: p for p, s in option.outcomes}
@@ -79,7 +79,7 @@ def test_supplies_to_a1(tiago):
     assert option.success_probability == pytest.approx(1.0)
     base = Base()
     go = lambda a, b: base.travel_time(a, b) / 0.97
-    assert option.expected_duration == pytest.approx(go("home", "S2") + 20 / 0.98 + go("S2", "A1") + 15 / 0.98)
+    assert option.expected_duration == pytest.approx(go("home", "S2") + 7 / 0.98 + go("S2", "A1") + 7 / 0.98)
 
 
 def test_loading_resets_status(tiago):
@@ -92,7 +92,7 @@ def test_loading_resets_status(tiago):
 def test_assembly_station_need_distribution():
     mdp = load_robot(ROBOTS / "assembly_station.yaml").mdp.compile()
     option = plan(mdp, mdp.initial, cond({"need_unknown": False}), ())
-    assert option.expected_duration == pytest.approx(6 / 0.97)
+    assert option.expected_duration == pytest.approx(2 / 0.97)
     ends = {mdp.state(s)["need"]: p for p, s in option.outcomes}
     assert ends == {"s1": pytest.approx(0.29 / 0.97), "s2": pytest.approx(0.29 / 0.97),
                     "n": pytest.approx(0.39 / 0.97)}
@@ -106,7 +106,7 @@ def test_hebi_assembles_before_the_need_may_be_known(hebi):
     option = plan(hebi, hebi.initial, cond({"need_unknown": False, "assembled_A1": True}), constraint)
     assert hebi.actions[option.action(hebi.initial)].name == "pick"
     assert option.success_probability == pytest.approx(1.0)
-    assert option.expected_duration == pytest.approx(3 / 0.95 + 2 / 0.98 + 3 / 0.99 + 6 / 0.97)
+    assert option.expected_duration == pytest.approx(3 / 0.95 + 2 / 0.98 + 3 / 0.99 + 2 / 0.97)
     # without the constraint the camera looks at once
     free = plan(hebi, hebi.initial, cond({"need_unknown": False}), ())
     assert hebi.actions[free.action(hebi.initial)].name == "check_need"
