@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.alloc.auctioneer import Auction  # noqa: E402
 from benchmarks.alloc.greedy import Greedy  # noqa: E402
 from benchmarks.alloc.joint import TOLERANCE, Optimum, build, solve  # noqa: E402
-from benchmarks.alloc.team import ROOT, experiment1, mean_iteration_time  # noqa: E402
+from benchmarks.alloc.team import ROOT, experiment1, mean_iteration_time, undelivered  # noqa: E402
 
 SEEDS = 200
 HORIZON = 900.0        # s: a run that has not completed its iteration by then is cut off
@@ -98,9 +98,11 @@ def main(seeds: int = SEEDS) -> None:
                        ("greedy", Greedy),
                        ("auction", lambda: Auction(inst, cache))):
         t = time.perf_counter()
-        runs[name] = mean_iteration_time(inst, make, range(seeds), horizon=HORIZON)
-        print(f"  {name:8s} mean iteration time {interval(runs[name])}   "
-              f"({time.perf_counter() - t:.1f} s wall)")
+        kept: list[int] = []
+        runs[name] = mean_iteration_time(inst, make, range(seeds), horizon=HORIZON,
+                                         inspect=lambda sim: kept.append(undelivered(sim)))
+        print(f"  {name:8s} mean iteration time {interval(runs[name])}, products loaded and "
+              f"never delivered {sum(kept)}   ({time.perf_counter() - t:.1f} s wall)")
 
     rng = np.random.default_rng(0)
     auction, optimum, greedy = runs["auction"], runs["optimum"], runs["greedy"]
@@ -125,7 +127,7 @@ def main(seeds: int = SEEDS) -> None:
     loophole = solve(build(two, recheck_taken=True))[0][0]
     print(f"phi1 loophole, stations A1, A2: optimum {intended:.2f} s when every ready product is "
           f"delivered, {loophole:.2f} s when a robot may load a product and re-check the emptied "
-          f"station instead (the shipped templates accept that)")
+          f"station instead (the shipped templates accept that; the optimum above does not use it)")
     print(f"allocation part: {time.perf_counter() - started:.1f} s wall")
     experiment4_speed()
     print(f"total: {time.perf_counter() - started:.1f} s wall")

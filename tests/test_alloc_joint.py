@@ -16,7 +16,7 @@ from scipy.sparse.linalg import spsolve
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.alloc.joint import Optimum, build, solve  # noqa: E402
-from benchmarks.alloc.team import experiment1, mean_iteration_time  # noqa: E402
+from benchmarks.alloc.team import experiment1, mean_iteration_time, undelivered  # noqa: E402
 from alloc_models import write_sure_robot  # noqa: E402
 
 
@@ -97,9 +97,12 @@ def test_policy_value_is_exact_and_no_action_improves_it(one_station):
 
 def test_policy_executed_in_the_simulation_takes_its_expected_time(one_station):
     inst, model, (V, best, _, _) = one_station
-    times = mean_iteration_time(inst, lambda: Optimum(model, best), range(1000, 1400))
+    kept = []
+    times = mean_iteration_time(inst, lambda: Optimum(model, best), range(1000, 1400),
+                                inspect=lambda sim: kept.append(undelivered(sim)))
     se = times.std(ddof=1) / np.sqrt(times.size)
     assert abs(times.mean() - V[0]) < 4 * se
+    assert sum(kept) == 0          # every loaded product is delivered: no re-check loophole
 
 
 def test_two_robots_are_never_slower_than_one():

@@ -10,7 +10,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.alloc.auctioneer import Auction  # noqa: E402
 from benchmarks.alloc.greedy import Greedy  # noqa: E402
-from benchmarks.alloc.team import Deadlock, Simulation, experiment1  # noqa: E402
+from benchmarks.alloc.team import Deadlock, Simulation, experiment1, undelivered  # noqa: E402
 from alloc_models import write_sure_robot  # noqa: E402
 
 from skillweave.coordinator.automata import Monitor  # noqa: E402
@@ -68,7 +68,7 @@ def test_iteration_completes_when_the_task_automaton_says_so(inst, seed):
                 and s.outcome == "ready"}
     delivered = {s.action[len("unload_p"):] for s in sim.trace if s.action.startswith("unload_p")
                  and s.outcome == "unloaded" and s.end <= done}
-    assert products == delivered
+    assert products == delivered and undelivered(sim) == 0
 
 
 def test_knowledge_is_shared_and_a_taken_station_stays_busy(inst):

@@ -418,15 +418,26 @@ class Simulation:
 
 
 def mean_iteration_time(inst: Instance, make_allocator, seeds, iterations: int = 1,
-                        horizon: float = DAY) -> np.ndarray:
+                        horizon: float = DAY, inspect=None) -> np.ndarray:
     """Per seed, the mean time of one task iteration under a fresh allocator
-    (``inf``: the run did not complete its iterations within the horizon)."""
+    (``inf``: the run did not complete its iterations within the horizon);
+    ``inspect(sim)`` sees every finished run."""
     out = []
     for seed in seeds:
+        sim = Simulation(inst, make_allocator(), seed, iterations, horizon)
         try:
-            times = Simulation(inst, make_allocator(), seed, iterations, horizon).run()
+            times = sim.run()
+            out.append(times[-1] / len(times))
         except Horizon:
             out.append(np.inf)
-            continue
-        out.append(times[-1] / len(times))
+        if inspect is not None:
+            inspect(sim)
     return np.array(out)
+
+
+def undelivered(sim: Simulation) -> int:
+    """Products loaded but not unloaded by the last completed iteration."""
+    end = sim.completions[-1] if sim.completions else sim.time
+    done = [s for s in sim.trace if s.end <= end]
+    return (sum(s.outcome == "loaded" and s.action.startswith("load_p") for s in done)
+            - sum(s.outcome == "unloaded" and s.action.startswith("unload_p") for s in done))
