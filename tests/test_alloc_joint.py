@@ -25,6 +25,11 @@ def effect_p(inst, name, outcome):
     return sum(e.probability for e in action.effects if e.outcome == outcome)
 
 
+def fixed(inst, name):
+    """The (whole-second) duration of an action that does not depend on the state."""
+    return inst.mdp.actions[inst.mdp.action_index(name)].duration.value
+
+
 def test_one_robot_one_station_is_the_closed_form():
     inst = experiment1(stations=("A1",), robots=("tiago1",))
     V, best, sweeps, change = solve(build(inst))
@@ -33,8 +38,9 @@ def test_one_robot_one_station_is_the_closed_form():
     ready, busy = effect_p(inst, "check_A1", "ready"), effect_p(inst, "check_A1", "busy")
     load, unload = effect_p(inst, "load_pA1", "loaded"), effect_p(inst, "unload_pA1", "unloaded")
     # every attempt costs the full duration; a failure leaves the state as it was
-    expected = (travel("home", "A1") / nav + 8 / (ready + busy)
-                + ready / (ready + busy) * (20 / load + travel("A1", "F") / nav + 15 / unload))
+    check, loading, unloading = fixed(inst, "check_A1"), fixed(inst, "load_pA1"), fixed(inst, "unload_pA1")
+    expected = (travel("home", "A1") / nav + check / (ready + busy)
+                + ready / (ready + busy) * (loading / load + travel("A1", "F") / nav + unloading / unload))
     assert V[0] == pytest.approx(expected, abs=1e-5)
     assert change < 1e-6
 
@@ -46,7 +52,7 @@ def sure_robot(tmp_path_factory):
 
 def test_deterministic_world_matches_brute_force_over_route_plans(sure_robot):
     """Every station busy, nothing fails: the optimum is the best split of the stations
-    into two routes (each check 8 s), found by trying every split and order."""
+    into two routes, found by trying every split and order."""
     stations = ("A1", "A2", "A3")
     inst = experiment1(stations=stations, robot_file=sure_robot)
     inst = dataclasses.replace(inst, ready={s: 0.0 for s in stations},
@@ -57,7 +63,7 @@ def test_deterministic_world_matches_brute_force_over_route_plans(sure_robot):
     def route(order):
         t, here = 0.0, "home"
         for s in order:
-            t, here = t + travel(here, s) + 8, s
+            t, here = t + travel(here, s) + fixed(inst, f"check_{s}"), s
         return t
 
     best_plan = min(max(route(a), route(b))

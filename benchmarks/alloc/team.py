@@ -21,6 +21,7 @@ drive planned from there by the same planner, as `MobileBase.goto` does.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -30,7 +31,7 @@ import numpy as np
 
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.taskspec import load_task, task_from_data
-from skillweave.policy.mdp import CompiledMDP
+from skillweave.policy.mdp import CompiledMDP, Duration, SkillMDP
 from skillweave.policy.robotfile import load_robot
 from skillweave.robots import component_schema
 from skillweave.robots.gridmap import load_map
@@ -111,6 +112,7 @@ def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start=
                 unit: float = 1.0, robot_file=ROBOT_FILE) -> Instance:
     """Experiment I on the shipped files; ``stations`` picks a subset of phi1's patterns."""
     model = load_robot(robot_file)
+    model = dataclasses.replace(model, mdp=_whole(model.mdp, unit))
     settings = {k: d for k, (_, d) in component_schema(model.kind).items()} | model.components
     navigation = Navigation(load_map(MAP_FILE), settings["radius"])
     base = RoundedTravel(navigation, settings["max_speed"], settings["max_acceleration"], unit)
@@ -133,6 +135,16 @@ def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start=
                     task.automaton(),
                     tuple(stations), ready, failure, unit,
                     f"Experiment I, {len(robots)} TIAGo bases, stations {', '.join(stations)}")
+
+
+def _whole(mdp: SkillMDP, unit: float) -> SkillMDP:
+    """The skill model with its fixed durations rounded to whole time units."""
+    def rounded(d: Duration) -> Duration:
+        if d.value is None:
+            return d
+        return dataclasses.replace(d, value=max(1, round(d.value / unit)) * unit)
+    return dataclasses.replace(mdp, actions=tuple(dataclasses.replace(a, duration=rounded(a.duration))
+                                                  for a in mdp.actions))
 
 
 # --------------------------------------------------------------------------- world
