@@ -55,11 +55,17 @@ class Effect:
 @dataclass(frozen=True)
 class Duration:
     """A fixed duration, or ``role.method(**args)`` of a component, where each argument
-    is a variable name (its value in the state) or a literal."""
+    is a variable name (its value in the state) or a literal; ``plus`` more terms that
+    add up (an arm's move and then its gripper)."""
 
     value: float | None = None
     function: str | None = None  # "base.travel_time"
     args: tuple[tuple[str, str], ...] = ()
+    plus: tuple["Duration", ...] = ()
+
+    def terms(self) -> tuple["Duration", ...]:
+        return (Duration(self.value, self.function, self.args),) + tuple(
+            t for p in self.plus for t in p.terms())
 
 
 @dataclass(frozen=True)
@@ -204,7 +210,7 @@ class CompiledMDP:
         the situation that a failure of the action tells something about."""
         a = self.actions[action]
         names = set(compile_expression(a.precondition).names) if a.precondition else set()
-        names |= {v for _, v in a.duration.args if v in self.variables}
+        names |= {v for term in a.duration.terms() for _, v in term.args if v in self.variables}
         names |= {v for e in a.effects for v, _ in e.assign}
         return tuple(n for n in self._order if n in names)
 
@@ -407,7 +413,7 @@ class _Compiler:
 
     def enabled_durations(self, action: Action, idx: np.ndarray) -> np.ndarray:
         """Duration of ``action`` per row of ``idx``; inf where it is not enabled."""
-        d = self.lookup(self.duration_table(action.duration), idx).astype(float)
+        d = sum(self.lookup(self.duration_table(t), idx).astype(float) for t in action.duration.terms())
         if action.precondition is not None:
             d = np.where(self.lookup(self.expression_table(action.precondition), idx), d, np.inf)
         return d

@@ -426,12 +426,15 @@ def _action(p, name, skill, behavior, spec, variables, classes, kind, info, path
 
 
 def _duration(p, value, variables, classes, kind, path) -> Duration:
+    if isinstance(value, list) and value:  # terms that add up
+        terms = [_duration(p, v, variables, classes, kind, path + (i,)) for i, v in enumerate(value)]
+        return Duration(terms[0].value, terms[0].function, terms[0].args, tuple(terms[1:]))
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         if not math.isfinite(value) or value <= 0:
             p.error(path, "a duration must be a positive number of seconds")
         return Duration(value=float(value))
     if not isinstance(value, dict):
-        p.error(path, "expected seconds, or {of: role.method, args: {...}}")
+        p.error(path, "expected seconds, {of: role.method, args: {...}}, or a list of them (added up)")
         return Duration(value=1.0)
     _known_keys(p, value, path, ("of", "args"))
     of = value.get("of")

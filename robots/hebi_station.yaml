@@ -35,7 +35,7 @@ robot:
         pick:
           params: {step: pick}
           precondition: "phase in ['ready', 'assembled']"
-          duration: {of: arm.move_time, args: {a: home, b: pick}}
+          duration: [{of: arm.move_time, args: {a: home, b: pick}}, {of: gripper.actuation_time}]
           effects:
             # a new routine starts: the need of the next product is not known yet (Exp. III)
             - {p: 0.95, outcome: done, set: {phase: picked, need: u}}
@@ -43,7 +43,7 @@ robot:
         place:
           params: {step: place}
           precondition: "phase == 'picked'"
-          duration: {of: arm.move_time, args: {a: pick, b: place}}
+          duration: [{of: arm.move_time, args: {a: pick, b: place}}, {of: gripper.actuation_time}]
           effects:
             - {p: 0.98, outcome: done, set: {phase: placed}}
             - {p: 0.02, outcome: failed}

@@ -28,6 +28,11 @@ class Arm:
         return self.TIMES[(a, b)]
 
 
+class Gripper:
+    def actuation_time(self):
+        return 0.8
+
+
 def cond(*cubes):
     """One DNF from cubes given as {prop: polarity}."""
     return (tuple(tuple(sorted(c.items())) for c in cubes),)
@@ -40,7 +45,7 @@ def tiago():
 
 @pytest.fixture(scope="module")
 def hebi():
-    return load_robot(ROBOTS / "hebi_station.yaml").mdp.compile({"arm": Arm()})
+    return load_robot(ROBOTS / "hebi_station.yaml").mdp.compile({"arm": Arm(), "gripper": Gripper()})
 
 
 def test_tiago_state_space(tiago):
@@ -106,7 +111,7 @@ def test_hebi_assembles_before_the_need_may_be_known(hebi):
     option = plan(hebi, hebi.initial, cond({"need_unknown": False, "assembled_A1": True}), constraint)
     assert hebi.actions[option.action(hebi.initial)].name == "pick"
     assert option.success_probability == pytest.approx(1.0)
-    assert option.expected_duration == pytest.approx(3 / 0.95 + 2 / 0.98 + 3 / 0.99 + 2 / 0.97)
+    assert option.expected_duration == pytest.approx(3.8 / 0.95 + 2.8 / 0.98 + 3 / 0.99 + 2 / 0.97)
     # without the constraint the camera looks at once
     free = plan(hebi, hebi.initial, cond({"need_unknown": False}), ())
     assert hebi.actions[free.action(hebi.initial)].name == "check_need"

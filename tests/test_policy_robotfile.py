@@ -163,6 +163,8 @@ def test_all_mistakes_reported_with_lines(dirs):
     ("initial: home}", "initial: home, estimate: base.nowhere}", "MobileBase has no attribute 'nowhere'"),
     ("initial: home}", "initial: home, estimate: arm.region}", "robot kind 'tiago_base' has no component 'arm'"),
     ("      behavior: t_go\n", "      behavior: t_go\n      preemptible: sometimes\n", "expected true or false"),
+    ("duration: 5", "duration: [5, {of: base.nowhere}]", "MobileBase.nowhere is not a duration function"),
+    ("duration: 5", "duration: [5, -1]", "a duration must be a positive number"),
     ("  kind: tiago_base\n", "", "kind: expected the robot kind"),
     ("  labels:", "  colour: red\n  labels:", "unknown key 'colour'"),
 ])
@@ -205,6 +207,11 @@ def test_component_durations_are_called_once_per_combination(tmp_path, dirs):
 
     mdp = model.mdp.compile({"base": Base()})
     assert len(calls) == len(set(calls)) <= 9
+    summed = _read(loads(text.replace("duration: 5", "duration: [1.5, {of: base.travel_time, "
+                                      "args: {origin: loc, goal: A1}}]"), "robot.yaml"), dirs)[0]
+    checks = summed.mdp.compile({"base": Base()})
+    at_a1 = checks.index({"loc": "A1", "status_A1": "u", "status_A2": "u"})
+    assert checks.duration(at_a1, checks.action_index("check_A1")) == 1.5 + 12.0
     home = mdp.index({"loc": "home", "status_A1": "u", "status_A2": "u"})
     assert mdp.action_index("goto_A2") not in mdp.enabled(home)  # unreachable: disabled
     assert mdp.duration(home, mdp.action_index("goto_A1")) == 14.0
