@@ -49,6 +49,7 @@ class Settings:
     retry: float = 0.5                # s before a message is re-sent
     retries: int = 8                  # of a request before giving up
     executor_retries: int = 2         # retries of a failed action in the executor
+    switch_cost: float = 10.0         # s a robot saves by keeping its running option
 
     @staticmethod
     def problems(value: Mapping) -> list[tuple[str, str]]:
@@ -311,7 +312,8 @@ class Agent:
             return
         run = self.running
         running = None if run is None else (run.component, run.target, run.name,
-                                            self.clock.now() - self._last_outcome)
+                                            self.clock.now() - self._last_outcome
+                                            + self.settings.switch_cost)
         bid, cand = self.model.bid(a.context, a.round, self.executor.state, running)
         self._offered[a.round] = cand
         if cand is not None:
@@ -337,11 +339,11 @@ class Agent:
         award = a.awards.get(self.name)
         cand = self._offered.get(award.round) if award else None
         run = self.running
-        if run is not None and cand is not None and \
+        if run is not None and cand is not None and not self._stopping and \
                 (run.component, run.target, run.name) == (cand.component, cand.target, cand.name):
             self._next = _KEEP
             return
-        self._next = cand
+        self._next = cand                # (if a stop is under way: start it again after)
         if run is not None and not self._stopping:
             self._stopping = True
             self.executor.stop()         # ends now or once the behaviour was preempted

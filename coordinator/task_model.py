@@ -189,7 +189,8 @@ class TaskModel:
         before those that only enable others (leaving a station, say), so a robot never
         prefers a short pointless move to progress; within each group, lowest value.
         ``running``: ``(component, target, name, seconds)`` of the option the robot is
-        executing, whose value is credited with the seconds already put into it.
+        executing, whose value is credited with ``seconds`` (those already put into its
+        current behaviour, plus what switching would cost), at most its duration.
 
         What the options are depends only on this robot's components of the progress,
         the others' propositions they mention and ``start``; that part is memoized, so
