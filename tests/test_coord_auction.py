@@ -250,3 +250,20 @@ def test_a_later_round_prepares_the_next_step_of_a_component_already_given_away(
     assert r2.round == 2
     after_delivery = comp.state_name(r1.next_progress[0]).split(":", 1)[1]
     assert r2.transition.split(": ", 1)[1].startswith(after_delivery)
+
+
+CD = check_and_deliver("A1").automaton().components[0]
+CD_PROPS = sorted(CD.props)
+
+
+@given(st.frozensets(st.sampled_from(CD_PROPS)),
+       st.lists(st.frozensets(st.sampled_from(CD_PROPS)), max_size=3),
+       st.lists(st.frozensets(st.sampled_from(CD_PROPS)), min_size=1, max_size=3))
+def test_restricting_to_the_producible_propositions_keeps_exactly_their_words(producible, prefix, cycle):
+    """The restricted automaton accepts a lasso word iff the original accepts the word
+    with every proposition the team cannot make true removed (it is false forever)."""
+    from skillweave.coordinator.feasibility import restrict
+
+    restricted = restrict(CD, producible)
+    cut = lambda word: [letter & producible for letter in word]
+    assert restricted.accepts(prefix, cycle) == CD.accepts(cut(prefix), cut(cycle))
