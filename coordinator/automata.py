@@ -184,6 +184,52 @@ class Automaton(_Base):
         return Automaton(len(ids), number[self.initial], edges, acc,
                          [names[k] for k in range(len(ids))])
 
+    def determinized(self) -> "Automaton":
+        """A deterministic equivalent by subset construction, when that is exact: every
+        infinite run accepting (safety: a word is accepted iff it has an infinite run),
+        or accepting cycles only in universal sinks (a word is accepted iff some run
+        reaches one). Otherwise, or if already deterministic, the automaton itself."""
+        if self.is_deterministic:
+            return self
+        succ = lambda q: [t for _, t in self.edges(q)]  # noqa: E731
+        safety, terminal = True, True
+        for comp, cyclic in scc_iter([self.initial], succ):
+            if not cyclic:
+                continue
+            full = all(all(q in acc for acc in self.acceptance) for q in comp)
+            hits = all(any(q in acc for q in comp) for acc in self.acceptance)
+            safety &= full
+            terminal &= not hits or (len(comp) == 1 and self._universal(comp[0]))
+        if not (safety or terminal):
+            return self
+        sinks = {q for q in self.states if self._universal(q)} if terminal and not safety else set()
+        done = ("done",)
+        start = done if self.initial in sinks else frozenset((self.initial,))
+        ids, order, edges = {start: 0}, [start], {}
+        queue = deque([start])
+        while queue:
+            S = queue.popleft()
+            if S == done:
+                edges[ids[S]] = [(TRUE_DNF, ids[S])]
+                continue
+            out = []
+            for guard, T in _subset_moves(self, S):
+                T = done if T & sinks else T
+                if T not in ids:
+                    ids[T] = len(order)
+                    order.append(T)
+                    queue.append(T)
+                out.append((guard, ids[T]))
+            edges[ids[S]] = out
+        accepting = list(range(len(order))) if safety else [ids[done]] if done in ids else []
+        names = ["done" if S == done else "{" + ",".join(self.names[q] for q in sorted(S)) + "}"
+                 for S in order]
+        return Automaton(len(order), 0, edges, [accepting], names).trimmed().reduced()
+
+    def _universal(self, q) -> bool:
+        return (all(q in acc for acc in self.acceptance)
+                and any(t == q and G.canonical(g) == TRUE_DNF for g, t in self.edges(q)))
+
     def trimmed(self) -> "Automaton":
         """The same language without states that cannot reach an accepting cycle."""
         live = self.live_states()
@@ -197,6 +243,30 @@ class Automaton(_Base):
         acc = [[number[q] for q in s if q in number] for s in self.acceptance]
         return Automaton(len(keep), number[self.initial], edges, acc,
                          [self.names[q] for q in keep])
+
+
+def _subset_moves(aut: Automaton, S: frozenset) -> list[tuple[tuple, frozenset]]:
+    """The letters from the subset S grouped by the subset they lead to (symbolically)."""
+    into: dict = {}
+    for q in S:
+        for g, t in aut.edges(q):
+            into.setdefault(t, []).extend(g)
+    targets = [(t, G.simplify(cs)) for t, cs in into.items()]
+    out = []
+
+    def split(k, guard, chosen):
+        if not guard:
+            return
+        if k == len(targets):
+            if chosen:
+                out.append((guard, frozenset(chosen)))
+            return
+        t, g = targets[k]
+        split(k + 1, G.dnf_and(guard, g), chosen + [t])
+        split(k + 1, G.dnf_and(guard, G.dnf_not(g)), chosen)
+
+    split(0, TRUE_DNF, [])
+    return out
 
 
 # ------------------------------------------------------------------------- graphs

@@ -3,9 +3,11 @@
 The formula in negation normal form becomes a very weak alternating automaton whose
 states are its subformulas; its runs become a transition-based generalized Büchi
 automaton over sets of those states (one acceptance set per eventuality, ``U`` or
-``F``), simplified by removing dominated transitions; finally each state records the
+``F``), simplified by removing dominated transitions; each state records the
 acceptance marks of the transition that entered it, which gives our state-based
-acceptance. Guards stay cubes throughout: the alphabet is never enumerated.
+acceptance. Safety and co-safety results are made deterministic by a subset
+construction (exact for them), so the team's monitor can follow them. Guards stay
+DNFs throughout: the alphabet is never enumerated.
 """
 
 from __future__ import annotations
@@ -174,7 +176,8 @@ class _Translation:
             edges[ids[node]] = out
         acceptance = [[ids[n] for n in order[1:] if k in n[1]] for k in range(len(self.finals))]
         names = ["init"] + ["{" + ", ".join(sorted(str(s) for s in S)) + "}" for S, _ in order[1:]]
-        return Automaton(len(order), 0, edges, acceptance, names).trimmed().reduced()
+        nba = Automaton(len(order), 0, edges, acceptance, names).trimmed().reduced()
+        return nba.determinized()
 
 
 def _prune(moves: list) -> list:

@@ -237,3 +237,22 @@ def test_bisimulation_reduction_keeps_the_language_and_shrinks():
     big = translate("G F a & G F b")
     small = big.reduced()
     assert len(small.states) <= len(big.states)
+
+
+@settings(max_examples=300, deadline=None)
+@given(formulas(max_leaves=6), st.lists(lassos(), min_size=3, max_size=3))
+def test_safety_and_cosafety_translations_come_out_deterministic(f, words):
+    from skillweave.coordinator.ltl import nnf
+    aut = translate(f)
+    ops = _temporal_ops(nnf(f))
+    if ops <= {"X", "G", "R", "W"} or ops <= {"X", "F", "U", "M"}:
+        assert aut.is_deterministic, str(f)
+    for word in words:
+        assert aut.accepts(*word) == holds(f, *word)
+
+
+def _temporal_ops(f):
+    out = {f.op} & {"X", "F", "G", "U", "R", "W", "M"}
+    for a in f.args:
+        out |= _temporal_ops(a)
+    return out
