@@ -8,8 +8,10 @@ robot:
   components: {station: A1}
   variables:
     need: {domain: [u, n, s1, s2], initial: u, shared: true, reset: iteration}
-    # progress of the routine; assembled once the arm is home after placing
-    phase: {domain: [ready, picked, placed, assembled], initial: ready}
+    # progress of the routine; assembled once the arm is home after placing. Each task
+    # iteration needs a new assembly (paper Exp. III: the need of the *next* product),
+    # so the team resets the routine with the iteration; the arm is home then.
+    phase: {domain: [ready, picked, placed, assembled], initial: ready, shared: true, reset: iteration}
   labels:
     at_A1: "true"
     need_s1: "need == 's1'"

@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from skillweave.coordinator.feasibility import TaskInfeasible
 from skillweave.userfiles import UserFileError
 
 
@@ -97,6 +98,10 @@ def main(argv: list[str] | None = None) -> int:
     except UserFileError as e:
         for p in e.problems:
             print(p)
+        return 1
+    except TaskInfeasible as e:
+        for line in str(e).splitlines():
+            print(f"{getattr(args, 'scenario', '')}: infeasible task: {line}")
         return 1
 
 

@@ -84,23 +84,27 @@ class Run:
 
 
 def check_trace(task, events: list[Event]) -> dict:
-    """Replay the recorded team labels through the task automaton (independent of the agents):
-    no safety part may break, and each completed iteration is an accepting visit."""
+    """Replay the team's recorded letters through a fresh task automaton: no safety part
+    may break, and each completed iteration is an accepting visit.
+
+    Every agent logs every letter it reads (``task.letter``); they all read the same
+    sequence, so one robot's record is the trace. The replay is independent of the
+    agents' own monitors: it starts from the initial state and reads the log only.
+    """
     from skillweave.coordinator.automata import Monitor
 
     monitor = Monitor(task.automaton())
-    labels: dict[str, frozenset] = {}
+    reader = min((e.source for e in events if e.kind == "task.letter"), default=None)
     letters = 0
     violated_at = None
     for e in events:
-        if e.kind != "labels.changed":
+        if e.kind != "task.letter" or e.source != reader:
             continue
-        labels[e.source] = frozenset(e.data.get("labels", ()))
-        monitor.step(frozenset().union(*labels.values()))
+        monitor.step(frozenset(e.data.get("letter", ())))
         letters += 1
         if monitor.violated and violated_at is None:
             violated_at = e.time
-    return {"holds": violated_at is None, "letters": letters,
+    return {"holds": violated_at is None, "letters": letters, "reader": reader,
             "accepting_visits": monitor.iterations,
             **({"violated_at": violated_at} if violated_at is not None else {})}
 
