@@ -148,3 +148,84 @@ def exactly(p: Formula, n: int) -> Automaton:
         rows += [(i, Not(p), i), (i, p, i + 1)]
     rows.append((n, Not(p), n))
     return _aut(n + 1, rows, [n], [f"seen{i}" for i in range(n + 1)])
+
+
+def initially(p: Formula) -> Automaton:
+    """p (at the first instant)"""
+    return _aut(2, [(0, p, 1), (1, TRUE, 1)], [1], ["start", "ok"])
+
+
+def recognize(f: Formula) -> Automaton | None:
+    """A deterministic automaton for formulas built, by conjunction, from the block
+    shapes above (``G p``, ``F p``, ``G F p``, ``p U q``, ``p W q``, ``G(p -> F q)``,
+    ``G(p -> X q)``, ``G(p <-> X q)``, ``G(p -> G q)``, ``G(p -> (q W r))``,
+    ``G(p -> X(q U r))``, sequences ``F(p1 & F(p2 & ...))`` and their ``G F``), with
+    propositional p, q, r; None for anything else."""
+    from skillweave.coordinator.automata import intersect
+
+    parts = f.args if f.op == "&" else (f,)
+    blocks_ = [_shape(p) for p in parts]
+    if any(b is None for b in blocks_):
+        return None
+    return blocks_[0] if len(blocks_) == 1 else intersect(blocks_)
+
+
+def _prop(f: Formula) -> bool:
+    from skillweave.coordinator.ltl import is_propositional
+
+    return is_propositional(f)
+
+
+def _chain_of(f: Formula) -> list | None:
+    """[p1, ..., pn] when f is F(p1 & F(p2 & ... F pn)), else None."""
+    if f.op != "F":
+        return None
+    inner = f.args[0]
+    if _prop(inner):
+        return [inner]
+    if inner.op == "&":
+        heads = [x for x in inner.args if _prop(x)]
+        tails = [x for x in inner.args if not _prop(x)]
+        rest = _chain_of(tails[0]) if len(tails) == 1 and heads else None
+        return [And(*heads)] + rest if rest else None
+    return None
+
+
+def _shape(f: Formula) -> Automaton | None:
+    op, a = f.op, f.args
+    if _prop(f):
+        return initially(f)
+    if op in ("U", "W") and _prop(a[0]) and _prop(a[1]):
+        return until(a[0], a[1], weak=op == "W")
+    if op == "F":
+        chain = _chain_of(f)
+        if chain:
+            return eventually(chain[0]) if len(chain) == 1 else sequence(chain)
+        return None
+    if op != "G":
+        return None
+    g = a[0]
+    if _prop(g):
+        return always(g)
+    if g.op == "F":
+        chain = _chain_of(g)
+        if chain:
+            return recurrence(chain[0]) if len(chain) == 1 else sequence(chain, repeat=True)
+        return None
+    if g.op == "<->" and _prop(g.args[0]) and g.args[1].op == "X" and _prop(g.args[1].args[0]):
+        return next_iff(g.args[0], g.args[1].args[0])
+    if g.op != "->" or not _prop(g.args[0]):
+        return None
+    p, body = g.args
+    b = body.args
+    if body.op == "F" and _prop(b[0]):
+        return response(p, b[0])
+    if body.op == "G" and _prop(b[0]):
+        return always_after(p, b[0])
+    if body.op == "W" and _prop(b[0]) and _prop(b[1]):
+        return guarded_weak_until(p, b[0], b[1])
+    if body.op == "X" and _prop(b[0]):
+        return next_response(p, b[0])
+    if body.op == "X" and b[0].op in ("U", "W") and all(_prop(x) for x in b[0].args):
+        return trigger_until(p, b[0].args[0], b[0].args[1], weak=b[0].op == "W")
+    return None

@@ -13,8 +13,10 @@ An item is a mapping with exactly one of these keys (docs/specification.md):
   holds, and whenever ``e`` occurs the handler task holds from that instant.
 
 Items built only from patterns, goals and Boolean operators keep a deterministic
-automaton (products and unions of the patterns' automata); ``ltl`` and
-``event_handler`` items go through the general translator.
+automaton (products and unions of the patterns' automata). ``ltl`` and
+``event_handler`` items get one too when their formula is a conjunction of block
+shapes (``blocks.recognize``: ``G F p``, ``G(p -> F q)``, ...); anything else goes
+through the general translator.
 """
 
 from __future__ import annotations
@@ -91,7 +93,7 @@ def _ltl_item(entry, path, problems):
         problems.error(path + ("ltl",), f"LTL syntax error at column {e.column} of the formula: "
                                         f"{e.reason}")
         return None
-    return Compiled(str(formula), formula, lambda: translate(formula))
+    return Compiled(str(formula), formula, lambda: blocks.recognize(formula) or translate(formula))
 
 
 def _sub_items(entry, kind, path, problems, least=1):
@@ -213,7 +215,7 @@ def _event_item(entry, path, problems):
     if default is not None:
         formula = And(default.formula, formula)
     label = f"on {event} do {handler.label}" + (f" else {default.label}" if default else "")
-    return Compiled(label, formula, lambda: translate(formula))
+    return Compiled(label, formula, lambda: blocks.recognize(formula) or translate(formula))
 
 
 _COMPILERS = {

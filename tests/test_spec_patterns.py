@@ -137,3 +137,38 @@ def test_counting_patterns_mean_what_they_say():
 def test_pattern_labels_name_their_parameters():
     assert instantiate("check_and_deliver", station="A1").label == "check_and_deliver(A1, F)"
     assert instantiate("visit", locations=["a", "b"]).label == "visit([a, b])"
+
+
+_SHAPES = ["{p}", "G {p}", "F {p}", "G F {p}", "{p} U {q}", "{p} W {q}", "G ({p} -> F {q})",
+           "G ({p} -> X {q})", "G ({p} <-> X {q})", "G ({p} -> G {q})", "G ({p} -> {q} W {r})",
+           "G ({p} -> X ({q} U {r}))", "G ({p} -> X ({q} W {r}))", "F ({p} & F ({q} & F {r}))",
+           "G F ({p} & F {q})"]
+_PROPS = st.sampled_from(["a", "!a", "b", "(a & !c)", "(b | c)", "true"])
+
+
+@st.composite
+def shaped(draw):
+    from skillweave.coordinator.ltl import parse
+
+    parts = draw(st.lists(st.sampled_from(_SHAPES), min_size=1, max_size=3))
+    text = " & ".join("(" + s.format(p=draw(_PROPS), q=draw(_PROPS), r=draw(_PROPS)) + ")"
+                      for s in parts)
+    return parse(text)
+
+
+@settings(max_examples=400, deadline=None)
+@given(shaped(), lassos(prefix=4, cycle=4))
+def test_recognized_formulas_get_deterministic_automata(f, word):
+    from skillweave.coordinator.blocks import recognize
+
+    aut = recognize(f)
+    assert aut is not None and aut.is_deterministic, str(f)
+    assert aut.accepts(*word) == holds(f, *word), (str(f), word)
+
+
+def test_other_formulas_are_not_recognized():
+    from skillweave.coordinator.blocks import recognize
+    from skillweave.coordinator.ltl import parse
+
+    for text in ["F G a", "G (a -> F G b)", "X a", "G F a | G F b", "(a U b) U c"]:
+        assert recognize(parse(text)) is None
