@@ -137,11 +137,6 @@ def _dnf(f: ltl.Formula) -> tuple:
     return out
 
 
-def to_formula(dnf: tuple) -> ltl.Formula:
-    return ltl.Or(*(ltl.And(*(ltl.prop(p) if v else ltl.Not(ltl.prop(p)) for p, v in c))
-                    for c in dnf))
-
-
 def show(dnf: tuple) -> str:
     if dnf == TRUE_DNF:
         return "true"
