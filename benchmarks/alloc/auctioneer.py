@@ -125,7 +125,19 @@ class Auction:
             sim.preempt(i)
         self.stopped.clear()
         started, self.started = self.started, {}
+        self._check(sim)
         return {i: skill.action for i, skill in started.items()}
+
+    def _check(self, sim: Simulation) -> None:
+        """Each executor must see its robot where the simulation has it (knowledge may lag
+        by a message; transient variables the agent may settle before the next option)."""
+        mdp = self.inst.mdp
+        private = [v.name for v in mdp.variables.values() if not (v.shared or v.transient)]
+        for i, agent in enumerate(self.agents):
+            mine, truth = mdp.state(agent.executor.state), mdp.state(sim.states[i])
+            if any(mine[v] != truth[v] for v in private):
+                raise RuntimeError(f"robot {i} at t={sim.time}: its executor has {mine}, "
+                                   f"the simulation {truth}")
 
     def wakeup(self, sim: Simulation) -> float | None:
         """Tick again soon while anything is in flight; else wait for an action's end."""

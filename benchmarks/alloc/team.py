@@ -42,6 +42,7 @@ ROBOT_FILE = ROOT / "robots" / "tiago_base.yaml"
 MAP_FILE = ROOT / "robots" / "maps" / "lab.yaml"
 TASK_FILE = ROOT / "scenarios" / "tasks" / "phi1.yaml"
 DAY = 24 * 3600.0
+DECIMALS = 6   # simulated times are rounded to a microsecond, so that equal times are equal
 
 
 class RoundedTravel:
@@ -345,7 +346,7 @@ class Simulation:
             if not ends:
                 raise Deadlock(f"{self.allocator.name}: every robot idle at t={self.time:.1f}s, "
                                f"progress {self.monitor.state}")
-            self.time = min(ends)
+            self.time = round(min(ends), DECIMALS)
             if self.time > self.horizon:
                 raise Horizon(f"{self.allocator.name}: {len(self.completions)} of {self.iterations} "
                               f"iterations within {self.horizon:.0f} s")
@@ -412,7 +413,7 @@ class Simulation:
             if self.busy[i] is not None:
                 raise RuntimeError(f"{self.allocator.name} gave robot {i} an action while it is busy")
             d = self._duration(i, action)
-            self.busy[i] = (self.time + d, action)
+            self.busy[i] = (round(self.time + d, DECIMALS), action)
             self._running[i] = len(self.trace)
             self.trace.append(Step(i, self.inst.mdp.actions[action].name, self.time, self.time + d))
 
