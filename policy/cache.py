@@ -27,6 +27,7 @@ MAGIC = b"skillweave-policy 1\n"
 SUFFIX = ".policy"
 INDEX = "index.json"
 _NONE = b"none"  # a cached "no option"
+FLUSH_EVERY = 64  # use-count changes between writes of the index
 
 
 class PolicyCache:
@@ -43,12 +44,17 @@ class PolicyCache:
         self.misses = 0
         self.corrupted = 0
         self._memory: OrderedDict[str, tuple[Option | None, int]] = OrderedDict()
+        self._memory_bytes = 0
         self._uses: dict[str, int] = {}
+        self._disk: OrderedDict[str, int] = OrderedDict()  # key -> file size, oldest first
+        self._unsaved = 0  # use-count changes since the index was last written
         if self.folder is not None:
             self.folder.mkdir(parents=True, exist_ok=True)
             for stale in self.folder.glob(".tmp-*"):  # a write killed before its rename
                 stale.unlink(missing_ok=True)
             self._uses = self._read_index()
+            files = sorted(self.folder.glob("*" + SUFFIX), key=lambda p: p.stat().st_mtime)
+            self._disk.update((p.name[: -len(SUFFIX)], p.stat().st_size) for p in files)
 
     # -- figures ----------------------------------------------------------------
 
@@ -58,10 +64,10 @@ class PolicyCache:
 
     @property
     def bytes(self) -> int:
-        return sum(size for _, size in self._memory.values())
+        return self._memory_bytes
 
     def disk_bytes(self) -> int:
-        return sum(p.stat().st_size for p in self._files()) if self.folder else 0
+        return sum(self._disk.values())
 
     # -- use --------------------------------------------------------------------
 
@@ -83,46 +89,63 @@ class PolicyCache:
         self._uses.setdefault(key, 0)
         self._remember(key, option)
         if self.folder is not None:
-            atomic_write(self.folder / (key + SUFFIX), _frame(_encode(option)))
+            framed = _frame(_encode(option))
+            atomic_write(self.folder / (key + SUFFIX), framed)
+            self._disk.pop(key, None)
+            self._disk[key] = len(framed)
             self._prune_disk()
-            self.flush()
+            self._count_change()
 
     def flush(self) -> None:
-        """Write the use counts (they decide what pruning keeps)."""
+        """Write the use counts (they decide what pruning keeps).
+
+        The entries themselves are durable when ``store`` returns; the counts are
+        written every ``FLUSH_EVERY`` changes and by ``flush``/``close``, so a crash
+        loses at most that many counts, never an entry.
+        """
         if self.folder is not None:
             atomic_write(self.folder / INDEX, json.dumps(self._uses, sort_keys=True))
+            self._unsaved = 0
+
+    close = flush
+
+    def _count_change(self) -> None:
+        self._unsaved += 1
+        if self._unsaved >= FLUSH_EVERY:
+            self.flush()
 
     # -- internals --------------------------------------------------------------
 
     def _hit(self, key, option):
         self.hits += 1
         self._uses[key] = self._uses.get(key, 0) + 1
+        if self.folder is not None:
+            self._count_change()
         return True, option
 
     def _remember(self, key: str, option: Option | None) -> None:
-        self._memory[key] = (option, _size(option))
+        if key in self._memory:
+            self._memory_bytes -= self._memory[key][1]
+        size = _size(option)
+        self._memory[key] = (option, size)
+        self._memory_bytes += size
         self._memory.move_to_end(key)
-        while len(self._memory) > self.capacity or self.bytes > self.max_bytes:
+        while len(self._memory) > self.capacity or self._memory_bytes > self.max_bytes:
             victim = self._least_used(list(self._memory))
             if victim == key and len(self._memory) == 1:
                 break
-            del self._memory[victim]
+            self._memory_bytes -= self._memory.pop(victim)[1]
 
     def _least_used(self, keys: list[str]) -> str:
         # keys come least recent first; min() keeps the first of equal use counts
         return min(keys, key=lambda k: self._uses.get(k, 0))
 
-    def _files(self) -> list[Path]:
-        return sorted(self.folder.glob("*" + SUFFIX))
-
     def _prune_disk(self) -> None:
-        files = {p.name[: -len(SUFFIX)]: p for p in self._files()}
-        sizes = {k: p.stat().st_size for k, p in files.items()}
-        order = sorted(files, key=lambda k: files[k].stat().st_mtime)
-        while order and (len(order) > self.capacity or sum(sizes[k] for k in order) > self.max_bytes):
-            victim = self._least_used(order)
-            order.remove(victim)
-            files[victim].unlink(missing_ok=True)
+        total = sum(self._disk.values())
+        while self._disk and (len(self._disk) > self.capacity or total > self.max_bytes):
+            victim = self._least_used(list(self._disk))
+            total -= self._disk.pop(victim)
+            (self.folder / (victim + SUFFIX)).unlink(missing_ok=True)
             self._uses.pop(victim, None)
 
     def _read(self, key: str) -> bytes | None:
@@ -136,6 +159,7 @@ class PolicyCache:
             return None
         data = _unframe(raw)
         if data is None:
+            self._disk.pop(key, None)
             self.corrupted += 1
             log.warning("policy cache: %s is corrupted or truncated; ignoring and recomputing", path)
             path.unlink(missing_ok=True)

@@ -77,6 +77,7 @@ class Run:
     def policy_stats(self) -> None:
         """One ``run.policies`` event per robot, so a saved log rebuilds the report."""
         for name, cache in self.caches.items():
+            cache.close()
             self.events.emit(Event(self.clock.now(), "run.policies", name, "",
                                    {"planned": cache.misses, "cached": cache.count,
                                     "bytes": cache.bytes, "hits": cache.hits,
