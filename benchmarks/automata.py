@@ -9,7 +9,8 @@ stations) this prints, in one run:
   per-component moves and self-loops are known (best of 5); and the size of the lazy
   product (its reachable states, counted from the groups without building it);
 - *translator*: the general Gastin-Oddoux translation of the same formula, in a child
-  process stopped after a time budget (default 20 s, ``--budget``); the series stops
+  process stopped after a time budget (default 20 s, ``--budget``; its own size limits
+  are lifted, so the figure is the translation itself); the series stops
   translating after the first time-out, as larger k only grow;
 - the ratio translator / compositional, where both finished.
 """
@@ -46,7 +47,7 @@ def ready_for_planning(make) -> tuple[float, object]:
 
 def _translate_child(formula_text, out):
     t0 = time.perf_counter()
-    aut = translate(formula_text)
+    aut = translate(formula_text, max_moves=10**9)  # only the time budget stops it
     out.put((time.perf_counter() - t0, len(aut.states), sum(len(aut.edges(q)) for q in aut.states)))
 
 

@@ -793,8 +793,8 @@ def _is_live(aut, q) -> bool:
     return q in aut.live_states()
 
 
-def translate(formula, max_states: int = 20000) -> Automaton:
+def translate(formula, max_states: int = 20000, max_moves: int = 10000) -> Automaton:
     """Any LTL formula (or its text) to a Büchi automaton; see ``translator.py``."""
     from skillweave.coordinator.translator import translate as _translate
 
-    return _translate(formula, max_states=max_states)
+    return _translate(formula, max_states=max_states, max_moves=max_moves)

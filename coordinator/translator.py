@@ -23,11 +23,15 @@ __all__ = ["translate"]
 _EMPTY: frozenset = frozenset()
 
 
-def translate(formula: Formula | str, max_states: int = 20000) -> Automaton:
-    """A Büchi automaton accepting exactly the words that satisfy ``formula``."""
+def translate(formula: Formula | str, max_states: int = 20000, max_moves: int = 10000) -> Automaton:
+    """A Büchi automaton accepting exactly the words that satisfy ``formula``.
+
+    Raises :class:`TooLarge` beyond ``max_states`` states or when one state's
+    transitions, before simplification, exceed ``max_moves`` (conjoined recurrence
+    obligations grow that way; write such tasks as patterns)."""
     f = ltl.parse(formula) if isinstance(formula, str) else formula
     f = ltl.simplify(_core(ltl.nnf(ltl.simplify(f))))
-    return _Translation(f, max_states).run()
+    return _Translation(f, max_states, max_moves).run()
 
 
 def _core(f: Formula) -> Formula:
@@ -65,11 +69,19 @@ def _product(xs: list, ys: list) -> list:
 
 
 class _Translation:
-    def __init__(self, formula: Formula, max_states: int):
+    def __init__(self, formula: Formula, max_states: int, max_moves: int):
         self.formula = formula
         self.max_states = max_states
+        self.max_moves = max_moves
         self.delta: dict[Formula, list] = {}
         self.finals: list[Formula] = []
+
+    def product(self, xs: list, ys: list) -> list:
+        out = _product(xs, ys)
+        if len(out) > self.max_moves:
+            raise TooLarge(f"the general translator gave up: more than {self.max_moves} "
+                           "transitions from one state")
+        return out
 
     # -- the alternating automaton: delta(psi) is a list of (cube, set of next states)
 
@@ -78,7 +90,7 @@ class _Translation:
         if f.op == "&":
             out = [(_EMPTY, _EMPTY)]
             for a in f.args:
-                out = _product(out, self.bar(a))
+                out = self.product(out, self.bar(a))
             return out
         if f.op == "|":
             return [x for a in f.args for x in self.bar(a)]
@@ -104,7 +116,7 @@ class _Translation:
         elif op == "&":
             got = [(_EMPTY, _EMPTY)]
             for a in f.args:
-                got = _product(got, self.step(a))
+                got = self.product(got, self.step(a))
         elif op == "|":
             got = [x for a in f.args for x in self.step(a)]
         elif op == "X":
@@ -113,15 +125,15 @@ class _Translation:
             got = self.step(f.args[0]) + [(_EMPTY, frozenset((f,)))]
             self.finals.append(f)
         elif op == "G":
-            got = _product(self.step(f.args[0]), [(_EMPTY, frozenset((f,)))])
+            got = self.product(self.step(f.args[0]), [(_EMPTY, frozenset((f,)))])
         elif op == "U":
             a, b = f.args
-            got = self.step(b) + _product(self.step(a), [(_EMPTY, frozenset((f,)))])
+            got = self.step(b) + self.product(self.step(a), [(_EMPTY, frozenset((f,)))])
             self.finals.append(f)
         elif op == "R":
             a, b = f.args
-            got = _product(self.step(a), self.step(b)) + \
-                _product(self.step(b), [(_EMPTY, frozenset((f,)))])
+            got = self.product(self.step(a), self.step(b)) + \
+                self.product(self.step(b), [(_EMPTY, frozenset((f,)))])
         else:  # pragma: no cover - _core removed every other operator
             raise AssertionError(op)
         got = _prune(got)
@@ -133,7 +145,7 @@ class _Translation:
     def moves(self, S: frozenset) -> list:
         out = [(_EMPTY, _EMPTY)]
         for s in sorted(S, key=str):
-            out = _product(out, self.step(s))
+            out = self.product(out, self.step(s))
             if not out:
                 break
         return out

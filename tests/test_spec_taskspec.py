@@ -157,3 +157,10 @@ def test_cli_spec_prints_formula_and_automaton(capsys, tmp_path):
     bad.write_text(BAD)
     assert main(["spec", str(bad)]) == 1
     assert "bad.yaml:2:3: task.nam" in capsys.readouterr().out
+
+
+def test_formulas_too_large_for_the_translator_are_a_problem_not_a_hang():
+    phi1 = load_task(TASKS / "phi1.yaml").formula
+    with pytest.raises(UserFileError) as info:
+        _task({"ltl": str(phi1)})
+    assert "task.patterns: the general translator gave up" in str(info.value)
