@@ -34,11 +34,13 @@ _TASK_KEYS = {"name", "description", "patterns"}
 class Task:
     """A loaded task: its formula, its items and the lazy product automaton."""
 
-    def __init__(self, name: str, items: list[Compiled], description: str = ""):
+    def __init__(self, name: str, items: list[Compiled], description: str = "",
+                 automata: list | None = None):
         self.name = name
         self.description = description
         self.items = items
         self.formula = And(*(i.formula for i in items))
+        self._parts = automata
         self._aut: Product | None = None
 
     @property
@@ -52,7 +54,8 @@ class Task:
     def automaton(self) -> Product:
         """The product of the items' automata, one component (and acceptance set) each."""
         if self._aut is None:
-            self._aut = Product([i.build() for i in self.items], [i.label for i in self.items])
+            parts = self._parts or [i.build() for i in self.items]
+            self._aut = Product(parts, [i.label for i in self.items])
         return self._aut
 
     def empty_groups(self) -> list[list[str]]:
@@ -102,12 +105,16 @@ def _items_of(doc: Document, problems: Problems) -> Task | None:
             items.append(item)
     if len(problems) > before or not isinstance(name, str):
         return None
-    result = Task(name, items, description if isinstance(description, str) else "")
-    try:
-        empty = result.empty_groups()
-    except TooLarge as e:
-        problems.error(("task", "patterns"), str(e))
+    automata = []
+    for i, item in enumerate(items):
+        try:
+            automata.append(item.build())
+        except TooLarge as e:
+            problems.error(("task", "patterns", i), f"{e}; write this part as patterns")
+    if len(problems) > before:
         return None
+    result = Task(name, items, description if isinstance(description, str) else "", automata)
+    empty = result.empty_groups()
     for group in empty:
         which = ", ".join(group)
         problems.error(("task", "patterns"),

@@ -163,4 +163,4 @@ def test_formulas_too_large_for_the_translator_are_a_problem_not_a_hang():
     phi1 = load_task(TASKS / "phi1.yaml").formula
     with pytest.raises(UserFileError) as info:
         _task({"ltl": str(phi1)})
-    assert "task.patterns: the general translator gave up" in str(info.value)
+    assert "task.patterns[0]: the general translator gave up" in str(info.value)
