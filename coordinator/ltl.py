@@ -43,19 +43,6 @@ class Formula:
     def __repr__(self) -> str:
         return f"parse({str(self)!r})"
 
-    # operator overloading keeps pattern templates readable
-    def __and__(self, other: "Formula") -> "Formula":
-        return And(self, other)
-
-    def __or__(self, other: "Formula") -> "Formula":
-        return Or(self, other)
-
-    def __invert__(self) -> "Formula":
-        return Not(self)
-
-    def __rshift__(self, other: "Formula") -> "Formula":
-        return Implies(self, other)
-
 
 TRUE = Formula("true")
 FALSE = Formula("false")
