@@ -12,11 +12,12 @@ same seeds, which also fix the stations' products (common random numbers):
 Prints the mean task-iteration time of each (one iteration from the start, both
 robots at home), the ratios auction/optimum and auction/greedy with paired-bootstrap
 95 % intervals, and then the simulated-to-wall speed of the full Experiment IV run.
-Run: ``.venv/bin/python benchmarks/allocation.py [seeds]``.
+Run: ``.venv/bin/python benchmarks/allocation.py [seeds] [--loophole]``.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import tempfile
 import time
@@ -75,7 +76,7 @@ def experiment4_speed() -> None:
           f"{result.iterations} iterations, task holds: {result.task_holds}")
 
 
-def main(seeds: int = SEEDS) -> None:
+def main(seeds: int = SEEDS, loophole: bool = False) -> None:
     started = time.perf_counter()
     inst = experiment1()
     print(f"{inst.name}; robot MDP {inst.mdp.n_states} states; durations in whole {inst.unit:g} s; "
@@ -122,16 +123,31 @@ def main(seeds: int = SEEDS) -> None:
           f"prepared in parallel), per iteration: greedy {interval(many['greedy'])}, auction "
           f"{interval(many['auction'])} ({time.perf_counter() - t:.1f} s wall)")
 
-    two = experiment1(stations=("A1", "A2"))
-    intended = solve(build(two))[0][0]
-    loophole = solve(build(two, recheck_taken=True))[0][0]
-    print(f"phi1 loophole, stations A1, A2: optimum {intended:.2f} s when every ready product is "
-          f"delivered, {loophole:.2f} s when a robot may load a product and re-check the emptied "
-          f"station instead (the shipped templates accept that; the optimum above does not use it)")
+    if loophole:   # all three stations: about 2 M states, 90 s and 3.3 GB more
+        del model, best
+        exploit = build(inst, recheck_taken=True)
+        V_exploit, best_exploit, _, _ = solve(exploit)
+        shortcut = mean_iteration_time(inst, lambda: Optimum(exploit, best_exploit), range(seeds))
+        print(f"optimum allowed the phi1 loophole (load, then re-check the emptied station): "
+              f"expected {V_exploit[0]:.2f} s, simulated {interval(shortcut)}; "
+              f"auction / it = {ratio(auction, shortcut, rng)}")
+    else:
+        two = experiment1(stations=("A1", "A2"))
+        intended = solve(build(two))[0][0]
+        exploited = solve(build(two, recheck_taken=True))[0][0]
+        print(f"phi1 loophole, stations A1, A2: optimum {intended:.2f} s when every ready product is "
+              f"delivered, {exploited:.2f} s when a robot may load a product and re-check the emptied "
+              f"station instead (the shipped templates accept that; the optimum above does not use "
+              f"it; --loophole: the same for all three stations)")
     print(f"allocation part: {time.perf_counter() - started:.1f} s wall")
     experiment4_speed()
     print(f"total: {time.perf_counter() - started:.1f} s wall")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else SEEDS)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("seeds", nargs="?", type=int, default=SEEDS)
+    parser.add_argument("--loophole", action="store_true",
+                        help="also the optimum that may use the phi1 re-check loophole (3 stations)")
+    args = parser.parse_args()
+    main(args.seeds, args.loophole)

@@ -115,3 +115,10 @@ def test_two_robots_are_never_slower_than_one():
     one = solve(build(experiment1(stations=("A1", "A2"), robots=("tiago1",))))[0][0]
     two = solve(build(experiment1(stations=("A1", "A2"))))[0][0]
     assert two < one
+
+
+def test_every_row_is_a_distribution_over_next_states_and_completion(one_station):
+    inst, model, _ = one_station
+    total = np.asarray(model.P.sum(axis=1)).ravel() + model.done
+    np.testing.assert_allclose(total, 1.0, atol=1e-9)
+    assert model.done.max() > 0 and (model.cost > 0).all()
