@@ -67,8 +67,12 @@ def experiment4_speed() -> None:
         return
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()
-        result = run_scenario(str(ROOT / "scenarios" / "experiment4.yaml"), duration=900, seed=1,
-                              out=out, progress=False)
+        try:
+            result = run_scenario(str(ROOT / "scenarios" / "experiment4.yaml"), duration=900, seed=1,
+                                  out=out, progress=False)
+        except Exception as e:  # the shell's run is not ours to fix here: say what happened
+            print(f"Experiment IV speed: the run failed: {type(e).__name__}: {e}")
+            return
         wall = time.perf_counter() - started
     print(f"Experiment IV, {result.simulated:.0f} simulated s in {wall:.1f} s wall "
           f"(simulation loop {result.wall:.1f} s): {result.simulated / wall:.0f} simulated s per wall s; "
