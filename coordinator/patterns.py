@@ -203,9 +203,9 @@ def _check_and_deliver(station, target, literal, at, unknown, ready, delivered):
         parts += [blocks.always_after(seen_ready, Not(seen_busy)),
                   blocks.always_after(seen_busy, Not(And(at, r)))]
     else:
-        formula = And(live, G(Implies(seen_ready, W(Not(seen_busy), Or(d, u)))),
+        formula = And(live, G(Implies(seen_ready, W(Not(seen_busy), d))),
                       G(Implies(seen_busy, W(Not(seen_ready), u))))
-        parts += [blocks.guarded_weak_until(seen_ready, Not(seen_busy), Or(d, u)),
+        parts += [blocks.guarded_weak_until(seen_ready, Not(seen_busy), d),
                   blocks.guarded_weak_until(seen_busy, Not(seen_ready), u)]
     return formula, parts
 
@@ -232,8 +232,8 @@ def _check_supplies(station, supply, literal, at, need, need_unknown, delivered)
         formula = And(live, G(Implies(seen_need, G(Not(seen_none)))))
         parts.append(blocks.always_after(seen_need, Not(seen_none)))
     else:
-        formula = And(live, G(Implies(seen_need, W(Not(seen_none), Or(d, nu)))))
-        parts.append(blocks.guarded_weak_until(seen_need, Not(seen_none), Or(d, nu)))
+        formula = And(live, G(Implies(seen_need, W(Not(seen_none), d))))
+        parts.append(blocks.guarded_weak_until(seen_need, Not(seen_none), d))
     return formula, parts
 
 

@@ -36,11 +36,11 @@ robot:
       actions:
         pick:
           params: {step: pick}
-          precondition: "phase in ['ready', 'assembled']"
+          # one routine per iteration: the team resets phase (and need) when it completes
+          precondition: "phase == 'ready'"
           duration: [{of: arm.move_time, args: {a: home, b: pick}}, {of: gripper.actuation_time}]
           effects:
-            # a new routine starts: the need of the next product is not known yet (Exp. III)
-            - {p: 0.95, outcome: done, set: {phase: picked, need: u}}
+            - {p: 0.95, outcome: done, set: {phase: picked}}
             - {p: 0.05, outcome: failed}
         place:
           params: {step: place}

@@ -10,7 +10,8 @@ robot:
     loc: {domain: [home, A1, A2, A3, F, S1, S2], initial: home, estimate: base.region}
     carry: {domain: [n, pA1, pA2, pA3, s1, s2], initial: n}
     # what the team knows of each station: unknown, busy, product ready
-    status_{s}: {for: {s: [A1, A2, A3]}, domain: [u, b, r], initial: u, shared: true, reset: iteration}
+    # (l: its product is loaded and on its way to F -- still owed, so nobody re-checks)
+    status_{s}: {for: {s: [A1, A2, A3]}, domain: [u, b, r, l], initial: u, shared: true, reset: iteration}
     # what was unloaded by the last action; cleared by the next successful action
     delivered:
       domain: [none, F_A1, F_A2, F_A3, A1_s1, A1_s2, A2_s1, A2_s2, A3_s1, A3_s2]
@@ -19,7 +20,7 @@ robot:
   labels:
     at_{r}: {for: {r: loc}, when: "loc == '{r}'"}
     "{s}_unknown": {for: {s: [A1, A2, A3]}, when: "status_{s} == 'u'"}
-    "{s}_ready": {for: {s: [A1, A2, A3]}, when: "status_{s} == 'r'"}
+    "{s}_ready": {for: {s: [A1, A2, A3]}, when: "status_{s} in ['r', 'l']"}
     delivered_F_{s}: {for: {s: [A1, A2, A3]}, when: "delivered == 'F_{s}'"}
     delivered_{s}_s{k}: {for: {s: [A1, A2, A3], k: [1, 2]}, when: "delivered == '{s}_s{k}'"}
   skills:
@@ -56,8 +57,8 @@ robot:
           precondition: "loc == '{s}' and carry == 'n' and status_{s} == 'r'"
           duration: 7  # the worker's handover
           effects:
-            # the product leaves the station: its status is unknown again
-            - {p: 0.98, outcome: loaded, set: {carry: "p{s}", "status_{s}": u}}
+            # the product leaves the station on this robot: known, and still owed
+            - {p: 0.98, outcome: loaded, set: {carry: "p{s}", "status_{s}": l}}
             - {p: 0.02, outcome: failed}
         load_s{k}:
           for: {k: [1, 2]}
@@ -76,7 +77,8 @@ robot:
           precondition: "loc == 'F' and carry == 'p{s}'"
           duration: 7
           effects:
-            - {p: 0.98, outcome: unloaded, set: {carry: n, delivered: "F_{s}"}}
+            # delivered: the station's next product is not known yet
+            - {p: 0.98, outcome: unloaded, set: {carry: n, delivered: "F_{s}", "status_{s}": u}}
             - {p: 0.02, outcome: failed}
         unload_s{k}_{s}:
           for: {s: [A1, A2, A3], k: [1, 2]}

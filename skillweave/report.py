@@ -26,8 +26,9 @@ RUNGS = {
 RUNG_NAMES = {1: "state retry", 2: "behaviour recovery branch",
               3: "policy executor (retry, alternative, re-plan)", 4: "team re-auction"}
 
-STATUS_TEXT = {"r": "product ready", "b": "station busy", "u": "unknown"}
-NEED_TEXT = {"s1": "need s1", "s2": "need s2", "n": "no demand", "u": "unknown"}
+# What a check found; other values (unknown after a reset, loaded) are not checks.
+STATUS_TEXT = {"r": "product ready", "b": "station busy"}
+NEED_TEXT = {"s1": "need s1", "s2": "need s2", "n": "no demand"}
 
 
 def clock_text(t: float) -> str:
@@ -112,9 +113,8 @@ def summarize(events: Iterable[Event]) -> Summary:
         elif kind == "knowledge.observed":
             column = _column(str(e.data.get("variable", "")))
             if column:
-                value = str(e.data.get("value"))
-                text = (NEED_TEXT if column == "Supplies" else STATUS_TEXT).get(value, value)
-                if value != "u":
+                text = (NEED_TEXT if column == "Supplies" else STATUS_TEXT).get(str(e.data.get("value")))
+                if text:
                     observations.append((e.time, column, e.source, text))
         elif kind == "labels.changed":
             labels = frozenset(e.data.get("labels", ()))

@@ -52,13 +52,13 @@ def mobile(stations=("A1",), travel=10.0, p_ready=0.3, fail=0.0, start="home",
     locs = ("home", *stations, "F")
     variables = (Variable("loc", locs, start),
                  Variable("carry", ("n",) + tuple(f"p{s}" for s in stations), "n"),
-                 *(Variable(f"status_{s}", ("u", "b", "r"), "u", shared=True, reset="iteration")
+                 *(Variable(f"status_{s}", ("u", "b", "r", "l"), "u", shared=True, reset="iteration")
                    for s in stations),
                  Variable("delivered", ("none",) + tuple(f"F_{s}" for s in stations), "none",
                           transient=True))
     labels = tuple((f"at_{l}", f"loc == '{l}'") for l in locs)
     for s in stations:
-        labels += ((f"{s}_unknown", f"status_{s} == 'u'"), (f"{s}_ready", f"status_{s} == 'r'"),
+        labels += ((f"{s}_unknown", f"status_{s} == 'u'"), (f"{s}_ready", f"status_{s} in ['r', 'l']"),
                    (f"delivered_F_{s}", f"delivered == 'F_{s}'"))
 
     def ok(outcome, assign, p_fail=0.0):
@@ -78,12 +78,12 @@ def mobile(stations=("A1",), travel=10.0, p_ready=0.3, fail=0.0, start="home",
         actions.append(Action(f"load_{s}", "load", "t_load",
                               (("item", f"p{s}"), ("station", s), ("duration", 5.0)),
                               f"loc == '{s}' and carry == 'n' and status_{s} == 'r'",
-                              ok("loaded", (("carry", f"p{s}"), (f"status_{s}", "u"))),
+                              ok("loaded", (("carry", f"p{s}"), (f"status_{s}", "l"))),
                               Duration(5.0)))
         actions.append(Action(f"unload_{s}", "unload", "t_unload",
                               (("item", f"p{s}"), ("station", "F"), ("duration", 5.0)),
                               f"loc == 'F' and carry == 'p{s}'",
-                              ok("unloaded", (("carry", "n"), ("delivered", f"F_{s}"))),
+                              ok("unloaded", (("carry", "n"), ("delivered", f"F_{s}"), (f"status_{s}", "u"))),
                               Duration(5.0)))
     return SkillMDP(variables, labels, tuple(actions))
 

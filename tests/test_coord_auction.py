@@ -237,11 +237,12 @@ def test_a_later_round_prepares_the_next_step_of_a_component_already_given_away(
     mdps = {"M1": mobile(("A1",), travel=5).compile(), "M2": mobile(("A1",), travel=6).compile()}
     models = team(task, mdps)
     comp = task.automaton().components[0]
-    owed_free = next(s for s in comp.states if comp.state_name(s).endswith("(owed,free,free)"))
-    m1 = mdps["M1"].index({"loc": "A1", "carry": "pA1", "status_A1": "u", "delivered": "none"})
+    # A1 was seen ready and its product is loaded: still owed, re-checking it is forbidden
+    owed = next(s for s in comp.states if comp.state_name(s).endswith("(owed,held,free)"))
+    m1 = mdps["M1"].index({"loc": "A1", "carry": "pA1", "status_A1": "l", "delivered": "none"})
     starts = {"M1": m1, "M2": mdps["M2"].initial}
-    ctx = Context((owed_free,), {r: models[r].private(s) for r, s in starts.items()},
-                  {"status_A1": "u"})
+    ctx = Context((owed,), {r: models[r].private(s) for r, s in starts.items()},
+                  {"status_A1": "l"})
     bidders = {r: (lambda c, k, r=r: models[r].bid(c, k, starts[r])[0]) for r in models}
     a = run_auction(bidders, ctx)
     r1 = a.awards["M1"]

@@ -49,8 +49,9 @@ def hebi():
 
 
 def test_tiago_state_space(tiago):
-    # loc x carry x statuses, plus the transient delivered values right after unloading
-    assert tiago.n_states == 7 * 6 * 27 + 27 * 3 + 27 * 6
+    # loc x carry x statuses (u, b, r, l each), plus the transient delivered values
+    # right after unloading (3 products at F, 6 supplies at the stations)
+    assert tiago.n_states == 7 * 6 * 64 + 64 * 3 + 64 * 6
     assert set(tiago.shared_variables) == {"status_A1", "status_A2", "status_A3"}
     home = tiago.labels(tiago.initial)
     assert home == {"at_home", "A1_unknown", "A2_unknown", "A3_unknown"}
@@ -87,11 +88,17 @@ def test_supplies_to_a1(tiago):
     assert option.expected_duration == pytest.approx(go("home", "S2") + 7 / 0.98 + go("S2", "A1") + 7 / 0.98)
 
 
-def test_loading_resets_status(tiago):
+def test_a_loaded_product_stays_owed_until_unloaded(tiago):
     s = tiago.index({"loc": "A3", "carry": "n", "status_A1": "b", "status_A2": "u", "status_A3": "r",
                      "delivered": "none"})
-    after = tiago.state(tiago.successor(s, tiago.action_index("load_pA3"), "loaded"))
-    assert after["carry"] == "pA3" and after["status_A3"] == "u" and after["status_A1"] == "b"
+    loaded = tiago.successor(s, tiago.action_index("load_pA3"), "loaded")
+    after = tiago.state(loaded)
+    assert after["carry"] == "pA3" and after["status_A3"] == "l" and after["status_A1"] == "b"
+    assert {"A3_ready", "at_A3"} <= tiago.labels(loaded) and "A3_unknown" not in tiago.labels(loaded)
+    assert tiago.action_index("check_A3") not in tiago.enabled(loaded)
+    at_f = tiago.index({**after, "loc": "F"})
+    done = tiago.state(tiago.successor(at_f, tiago.action_index("unload_pA3"), "unloaded"))
+    assert done["status_A3"] == "u" and done["delivered"] == "F_A3" and done["carry"] == "n"
 
 
 def test_assembly_station_need_distribution():
@@ -117,12 +124,15 @@ def test_hebi_assembles_before_the_need_may_be_known(hebi):
     assert hebi.actions[free.action(hebi.initial)].name == "check_need"
 
 
-def test_hebi_new_routine_forgets_the_need(hebi):
+def test_hebi_assembles_once_per_iteration(hebi):
+    # a known need belongs to this iteration's product: no new routine may forget it;
+    # the team's iteration reset (phase ready, need unknown) starts the next routine
     s = hebi.index({"need": "s1", "phase": "assembled"})
     assert {"assembled_A1", "need_s1"} <= hebi.labels(s)
-    after = hebi.successor(s, hebi.action_index("pick"), "done")
-    assert hebi.state(after) == {"need": "u", "phase": "picked"}
-    assert "assembled_A1" not in hebi.labels(after)
+    assert hebi.action_index("pick") not in hebi.enabled(s)
+    reset = hebi.index({**hebi.state(s), **hebi.iteration_reset()})
+    assert hebi.state(reset) == {"need": "u", "phase": "ready"}
+    assert hebi.action_index("pick") in hebi.enabled(reset)
 
 
 def test_tiago_with_the_real_navigation_planner():

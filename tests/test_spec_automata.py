@@ -214,7 +214,7 @@ def test_dot_and_summary():
     assert "states" in aut.summary()
     task = Product([instantiate("check_and_deliver", station="A1").automaton(),
                     instantiate("assembly", station="A2").automaton()], ["cd", "as"])
-    assert "2 independent group(s)" in task.summary() and "12 reachable states" in task.summary()
+    assert "2 independent group(s)" in task.summary() and "10 reachable states" in task.summary()  # 5 x 2
     assert task.to_dot().count("subgraph") == 2
 
 

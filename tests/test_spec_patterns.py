@@ -85,6 +85,8 @@ def test_paper_patterns_use_the_shared_proposition_names():
 REPEATED = ([], [{"at_A1"}, {"A1_unknown"}, {"at_A1", "A1_ready"}, {"delivered_F_A1", "A1_unknown"}])
 # Cheating: the product is seen ready, then a re-check reports busy, nothing is delivered.
 RECHECK = ([{"at_A1", "A1_ready"}], [{"at_A1"}])
+# Cheating through a reset: seen ready, loaded (status unknown again), re-checked busy.
+RESET_RECHECK = ([{"at_A1", "A1_ready"}, {"A1_unknown"}], [{"at_A1"}])
 
 
 def test_weak_until_allows_repetition_the_literal_form_forbids():
@@ -93,7 +95,8 @@ def test_weak_until_allows_repetition_the_literal_form_forbids():
     assert ours.automaton().accepts(*REPEATED) and holds(ours.formula, *REPEATED)
     assert not literal.automaton().accepts(*REPEATED) and not holds(literal.formula, *REPEATED)
     for p in (ours, literal):
-        assert not p.automaton().accepts(*RECHECK) and not holds(p.formula, *RECHECK)
+        for word in (RECHECK, RESET_RECHECK):
+            assert not p.automaton().accepts(*word) and not holds(p.formula, *word)
 
 
 def test_check_supplies_repeats_across_iterations():
@@ -101,6 +104,8 @@ def test_check_supplies_repeats_across_iterations():
     ours = instantiate("check_supplies", station="A1", supply="s1")
     literal = instantiate("check_supplies", station="A1", supply="s1", literal=True)
     assert ours.automaton().accepts(*word) and not literal.automaton().accepts(*word)
+    dropped = ([{"at_A1", "need_s1"}, {"need_unknown"}], [{"at_A1"}])  # need reset, then "none"
+    assert not ours.automaton().accepts(*dropped) and not holds(ours.formula, *dropped)
 
 
 @pytest.mark.parametrize("name,params,fragment", [

@@ -152,7 +152,7 @@ def test_cli_spec_prints_formula_and_automaton(capsys, tmp_path):
     assert "need_s1" in capsys.readouterr().out
     assert main(["spec", str(TASKS / "phi1.yaml"), "--automaton", "--dot"]) == 0
     out = capsys.readouterr().out
-    assert "216 reachable states" in out and "digraph" in out
+    assert "125 reachable states" in out and "digraph" in out
     bad = tmp_path / "bad.yaml"
     bad.write_text(BAD)
     assert main(["spec", str(bad)]) == 1
