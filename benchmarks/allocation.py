@@ -12,7 +12,7 @@ same seeds, which also fix the stations' products (common random numbers):
 Prints the mean task-iteration time of each (one iteration from the start, both
 robots at home), the ratios auction/optimum and auction/greedy with paired-bootstrap
 95 % intervals, and then the simulated-to-wall speed of the full Experiment IV run.
-Run: ``.venv/bin/python benchmarks/allocation.py [seeds] [--loophole]``.
+Run: ``.venv/bin/python benchmarks/allocation.py [seeds] [--recheck]``.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def experiment4_speed() -> None:
           f"{result.iterations} iterations, task holds: {result.task_holds}")
 
 
-def main(seeds: int = SEEDS, loophole: bool = False) -> None:
+def main(seeds: int = SEEDS, recheck: bool = False) -> None:
     started = time.perf_counter()
     inst = experiment1()
     print(f"{inst.name}; robot MDP {inst.mdp.n_states} states; durations in whole {inst.unit:g} s; "
@@ -127,22 +127,23 @@ def main(seeds: int = SEEDS, loophole: bool = False) -> None:
           f"prepared in parallel), per iteration: greedy {interval(many['greedy'])}, auction "
           f"{interval(many['auction'])} ({time.perf_counter() - t:.1f} s wall)")
 
-    if loophole:   # all three stations: about 2 M states, 90 s and 3.3 GB more
+    # May a robot re-check a station whose product it took, instead of delivering it?
+    # If the task accepted that, the optimum allowed it would be faster.
+    if recheck:   # all three stations: about 2 M states, 90 s and 3.3 GB more
         del model, best
         exploit = build(inst, recheck_taken=True)
         V_exploit, best_exploit, _, _ = solve(exploit)
         shortcut = mean_iteration_time(inst, lambda: Optimum(exploit, best_exploit), range(seeds))
-        print(f"optimum allowed the phi1 loophole (load, then re-check the emptied station): "
-              f"expected {V_exploit[0]:.2f} s, simulated {interval(shortcut)}; "
+        print(f"optimum allowed to re-check an emptied station: expected {V_exploit[0]:.2f} s "
+              f"(intended {V[0]:.2f} s), simulated {interval(shortcut)}; "
               f"auction / it = {ratio(auction, shortcut, rng)}")
     else:
         two = experiment1(stations=("A1", "A2"))
         intended = solve(build(two))[0][0]
         exploited = solve(build(two, recheck_taken=True))[0][0]
-        print(f"phi1 loophole, stations A1, A2: optimum {intended:.2f} s when every ready product is "
-              f"delivered, {exploited:.2f} s when a robot may load a product and re-check the emptied "
-              f"station instead (the shipped templates accept that; the optimum above does not use "
-              f"it; --loophole: the same for all three stations)")
+        print(f"stations A1, A2: optimum {intended:.2f} s; allowed to re-check an emptied station "
+              f"{exploited:.2f} s ({'a shortcut the task accepts' if exploited < intended - 1e-6 else 'no shortcut'}"
+              f"; --recheck: all three stations)")
     print(f"allocation part: {time.perf_counter() - started:.1f} s wall")
     experiment4_speed()
     print(f"total: {time.perf_counter() - started:.1f} s wall")
@@ -151,7 +152,7 @@ def main(seeds: int = SEEDS, loophole: bool = False) -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("seeds", nargs="?", type=int, default=SEEDS)
-    parser.add_argument("--loophole", action="store_true",
-                        help="also the optimum that may use the phi1 re-check loophole (3 stations)")
+    parser.add_argument("--recheck", action="store_true",
+                        help="also the optimum allowed to re-check an emptied station (3 stations)")
     args = parser.parse_args()
-    main(args.seeds, args.loophole)
+    main(args.seeds, args.recheck)

@@ -107,10 +107,10 @@ def build(inst: Instance, actions: frozenset[int] | None = None,
     """Enumerate the joint model reachable from the instance's start.
 
     ``recheck_taken`` False: no robot checks a station whose product was taken in this
-    iteration. Loading sets the station's status back to unknown, which releases the
-    check-and-deliver obligation of the shipped phi1 templates; a re-check then finds
-    the emptied station busy and completes the pattern without any delivery. The
-    optimum would exploit that loophole; we keep it to the task's intent.
+    iteration (the check would only find it empty). With the phi1 templates as first
+    shipped, loading set the status back to unknown, which released the delivery
+    obligation, and such a re-check completed the pattern without any delivery; kept
+    out, the optimum stays with the task's intent whatever the templates accept.
     """
     mdp, unit = inst.mdp, inst.unit
     actions = useful_actions(inst) if actions is None else actions
