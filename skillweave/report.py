@@ -62,6 +62,7 @@ class Summary:
     verdict: dict = field(default_factory=dict)
     duration: float = 0.0
     robots: list[str] = field(default_factory=list)
+    scenario: str = ""
 
 
 def _column(variable: str) -> str | None:
@@ -128,6 +129,8 @@ def summarize(events: Iterable[Event]) -> Summary:
             s.policies[e.source] = dict(e.data)
         elif kind == "run.verdict":
             s.verdict = dict(e.data)
+        elif kind == "run.started":
+            s.scenario = str(e.data.get("scenario", ""))
     s.iteration_ends.sort()
     s.robots = sorted(robots)
     s.columns = sorted({c for _, c, _, _ in observations} | {c for _, c, _ in deliveries},
@@ -186,9 +189,9 @@ def table1(s: Summary) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render(s: Summary, title: str = "Mission report", timeline: str | None = None) -> str:
+def render(s: Summary, timeline: str | None = None) -> str:
     """The whole report.md."""
-    out = [f"# {title}", ""]
+    out = [f"# Mission report: {s.scenario}" if s.scenario else "# Mission report", ""]
     out.append(f"Simulated time: {clock_text(s.duration)} ({s.duration:.0f} s). "
                f"Iterations completed: **{len(s.iteration_ends)}**"
                + (" at " + ", ".join(clock_text(t) for t in s.iteration_ends) if s.iteration_ends else "") + ".")
@@ -225,7 +228,7 @@ def render(s: Summary, title: str = "Mission report", timeline: str | None = Non
     return "\n".join(out)
 
 
-def write_report(events: list[Event], folder: str, title: str = "Mission report") -> list[str]:
+def write_report(events: list[Event], folder: str) -> list[str]:
     """report.md and timeline.png in ``folder``; returns their paths."""
     from skillweave.timeline import plot_timeline
 
@@ -234,7 +237,7 @@ def write_report(events: list[Event], folder: str, title: str = "Mission report"
     png = os.path.join(folder, "timeline.png")
     plot_timeline(events, s.iteration_ends, png)
     md = os.path.join(folder, "report.md")
-    atomic_write(md, render(s, title, timeline="timeline.png"))
+    atomic_write(md, render(s, timeline="timeline.png"))
     return [md, png]
 
 

@@ -151,7 +151,7 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
         run.world.close()
     wall = time.perf_counter() - started
     events = list(read_jsonl(log_path))
-    report_path, timeline_path = write_report(events, out, title=f"Mission report: {scenario.name}")
+    report_path, timeline_path = write_report(events, out)
     iterations = len({e.data.get("iteration") for e in events if e.kind == "iteration.completed"})
     return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
                      verdict["holds"], run.clock.now(), wall)
