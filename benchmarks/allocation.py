@@ -32,7 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.alloc.auctioneer import Auction  # noqa: E402
 from benchmarks.alloc.greedy import Greedy  # noqa: E402
 from benchmarks.alloc.joint import TOLERANCE, Optimum, build, solve  # noqa: E402
-from benchmarks.alloc.team import ROOT, experiment1, mean_iteration_time, undelivered  # noqa: E402
+from benchmarks.alloc.team import ROOT, effort, experiment1, mean_iteration_time, undelivered  # noqa: E402
 
 SEEDS = 200
 HORIZON = 900.0        # s: a run that has not completed its iteration by then is cut off
@@ -103,11 +103,13 @@ def main(seeds: int = SEEDS, recheck: bool = False) -> None:
                        ("greedy", Greedy),
                        ("auction", lambda: Auction(inst, cache))):
         t = time.perf_counter()
-        kept: list[int] = []
+        kept: list[tuple] = []
         runs[name] = mean_iteration_time(inst, make, range(seeds), horizon=HORIZON,
-                                         inspect=lambda sim: kept.append(undelivered(sim)))
-        print(f"  {name:8s} mean iteration time {interval(runs[name])}, products loaded and "
-              f"never delivered {sum(kept)}   ({time.perf_counter() - t:.1f} s wall)")
+                                         inspect=lambda sim: kept.append((undelivered(sim),) + effort(sim)))
+        lost, drives, idle = np.array(kept, dtype=float).T
+        print(f"  {name:8s} mean iteration time {interval(runs[name])}; per run {drives.mean():.1f} drives, "
+              f"{idle.mean():.1f} robot-s idle; products loaded and never delivered {int(lost.sum())}   "
+              f"({time.perf_counter() - t:.1f} s wall)")
 
     rng = np.random.default_rng(0)
     auction, optimum, greedy = runs["auction"], runs["optimum"], runs["greedy"]
@@ -141,9 +143,9 @@ def main(seeds: int = SEEDS, recheck: bool = False) -> None:
         two = experiment1(stations=("A1", "A2"))
         intended = solve(build(two))[0][0]
         exploited = solve(build(two, recheck_taken=True))[0][0]
+        verdict = "a shortcut the task accepts" if exploited < intended - 1e-6 else "no shortcut"
         print(f"stations A1, A2: optimum {intended:.2f} s; allowed to re-check an emptied station "
-              f"{exploited:.2f} s ({'a shortcut the task accepts' if exploited < intended - 1e-6 else 'no shortcut'}"
-              f"; --recheck: all three stations)")
+              f"{exploited:.2f} s ({verdict}; --recheck: all three stations)")
     print(f"allocation part: {time.perf_counter() - started:.1f} s wall")
     experiment4_speed()
     print(f"total: {time.perf_counter() - started:.1f} s wall")

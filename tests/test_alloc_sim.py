@@ -10,7 +10,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.alloc.auctioneer import Auction  # noqa: E402
 from benchmarks.alloc.greedy import Greedy  # noqa: E402
-from benchmarks.alloc.team import Deadlock, Simulation, experiment1, undelivered  # noqa: E402
+from benchmarks.alloc.team import Deadlock, Simulation, effort, experiment1, undelivered  # noqa: E402
 from alloc_models import write_sure_robot  # noqa: E402
 
 from skillweave.coordinator.automata import Monitor  # noqa: E402
@@ -92,6 +92,10 @@ def test_greedy_takes_the_nearest_free_subtask(sure):
     assert first == {0: f"goto_{nearest}", 1: f"goto_{second}"}
     visited = [s.action for s in sim.trace if s.action.startswith("check_")]
     assert sorted(visited) == sorted(f"check_{s}" for s in sure.stations)
+    drives, idle = effort(sim)
+    (done,) = sim.completions
+    assert drives == len(sure.stations)          # one drive per station, nothing wasted
+    assert idle == pytest.approx(2 * done - sum(s.end - s.start for s in sim.trace))
 
 
 def test_an_allocator_that_gives_nothing_is_a_deadlock(inst):

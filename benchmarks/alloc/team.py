@@ -246,8 +246,9 @@ class Dynamics:
             got = (states, taken)
         else:
             a = mdp.actions[action]
-            if a.behavior == "load_item" and outcome == "loaded" and a.parameters["station"] in self.inst.stations:
-                taken = taken | {a.parameters["station"]}
+            station = a.parameters.get("station")
+            if a.behavior == "load_item" and outcome == "loaded" and station in self.inst.stations:
+                taken = taken | {station}
             out = list(states)
             out[robot] = nxt
             shared = self.shared(nxt)
@@ -454,3 +455,11 @@ def undelivered(sim: Simulation) -> int:
     done = [s for s in sim.trace if s.end <= end]
     return (sum(s.outcome == "loaded" and s.action.startswith("load_p") for s in done)
             - sum(s.outcome == "unloaded" and s.action.startswith("unload_p") for s in done))
+
+
+def effort(sim: Simulation) -> tuple[int, float]:
+    """Drives started, and robot-seconds spent idle, before the last completed iteration."""
+    end = sim.completions[-1] if sim.completions else sim.time
+    steps = [s for s in sim.trace if s.start < end]
+    busy = sum(min(s.end, end) - s.start for s in steps)
+    return sum(s.action.startswith("goto_") for s in steps), len(sim.inst.robots) * end - busy
