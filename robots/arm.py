@@ -15,8 +15,7 @@ from types import MappingProxyType
 
 import numpy as np
 import pinocchio as pin
-import pybullet as p
-import pybullet_data
+from skillweave.robots.physics import pb as p, pybullet_data
 
 from skillweave.robots.kinematics import Kinematics, pose
 from skillweave.robots.trajectory import JointLimits, Motion, plan

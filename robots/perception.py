@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
+from skillweave.robots.physics import pb
 
 from skillweave.robots.gestures import GestureFilter  # noqa: F401  (re-exported)
 from skillweave.robots.worker import FOREARM, UPPER_ARM

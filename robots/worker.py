@@ -13,7 +13,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet as pb
+from skillweave.robots.physics import pb
 
 SHOULDER_HEIGHT = 1.4
 UPPER_ARM, FOREARM = 0.3, 0.3

@@ -22,7 +22,7 @@ import zlib
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
+from skillweave.robots.physics import pb
 
 from skillweave.events import Event
 from skillweave.robots.faults import KINDS as FAULT_KINDS, FaultInjector
