@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 import scipy.sparse as sp
 from scipy.optimize import linprog
 from scipy.sparse.linalg import spsolve
@@ -122,3 +124,24 @@ def test_every_row_is_a_distribution_over_next_states_and_completion(one_station
     total = np.asarray(model.P.sum(axis=1)).ravel() + model.done
     np.testing.assert_allclose(total, 1.0, atol=1e-9)
     assert model.done.max() > 0 and (model.cost > 0).all()
+
+
+@pytest.fixture(scope="module")
+def solo():
+    return {s: experiment1(stations=(s,), robots=("tiago1",), start="F") for s in ("A1", "A3")}
+
+
+@settings(max_examples=25, deadline=None)
+@given(station=st.sampled_from(["A1", "A3"]), ready=st.floats(0.0, 1.0),
+       failure=st.floats(0.0, 0.5))
+def test_one_robot_closed_form_for_any_prior(solo, station, ready, failure):
+    inst = dataclasses.replace(solo[station], ready={station: ready}, check_failure={station: failure})
+    V = solve(build(inst))[0]
+    travel = inst.resources["base"].travel_time
+    nav = effect_p(inst, f"goto_{station}", "arrived")
+    load = effect_p(inst, f"load_p{station}", "loaded")
+    unload = effect_p(inst, f"unload_p{station}", "unloaded")
+    expected = (travel("F", station) / nav + fixed(inst, f"check_{station}") / (1 - failure)
+                + ready * (fixed(inst, f"load_p{station}") / load + travel(station, "F") / nav
+                           + fixed(inst, f"unload_p{station}") / unload))
+    assert V[0] == pytest.approx(expected, rel=1e-6, abs=1e-5)
