@@ -7,21 +7,27 @@ report path, a validation result). Every component imports ``pb`` from here.
 
 from __future__ import annotations
 
+import ctypes
 import os
 import sys
 
 
 def _import_quietly():
     sys.stdout.flush()
-    saved = os.dup(1)
+    sys.stderr.flush()
+    libc = ctypes.CDLL(None)
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
     try:
         with open(os.devnull, "w") as devnull:
-            os.dup2(devnull.fileno(), 1)
+            for fd in saved:
+                os.dup2(devnull.fileno(), fd)
             import pybullet
             import pybullet_data
+            libc.fflush(None)  # the banner may sit in C's stdio buffers: empty them here
     finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+        for fd, copy in saved.items():
+            os.dup2(copy, fd)
+            os.close(copy)
     return pybullet, pybullet_data
 
 

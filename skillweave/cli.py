@@ -6,6 +6,7 @@ User mistakes end as one line per problem and exit code 1, never a traceback.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from skillweave.coordinator.feasibility import TaskInfeasible
@@ -99,6 +100,9 @@ def main(argv: list[str] | None = None) -> int:
         for p in e.problems:
             print(p)
         return 1
+    except BrokenPipeError:  # e.g. `skillweave spec ... --dot | head`: the reader left
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except TaskInfeasible as e:
         for line in str(e).splitlines():
             print(f"{getattr(args, 'scenario', '')}: infeasible task: {line}")

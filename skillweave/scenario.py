@@ -129,7 +129,10 @@ def validate_document(doc: Document, behavior_dirs=()) -> list[Problem]:
     if not os.path.exists(tfile):
         problems.error(("task",), f"no task spec '{data['task']}'")
     else:
-        problems.extend(_validate_other(tfile, "task", behavior_dirs))
+        task_problems = _validate_other(tfile, "task", behavior_dirs)
+        problems.extend(task_problems)
+        if not task_problems:
+            _check_trackable(problems, tfile)
 
     run = data.get("run", {})
     _check_keys(problems, run, ("run",), RUN_KEYS)
@@ -150,6 +153,16 @@ def _validate_world(problems: Problems, doc: Document, world: dict) -> set[str]:
     folder = os.path.dirname(os.path.abspath(doc.file))
     regions = load(resolve_map(world.get("map", DEFAULT_MAP), folder)).data.get("regions", {})
     return set(regions) if isinstance(regions, dict) else set()
+
+
+def _check_trackable(problems: Problems, task_file: str) -> None:
+    """The team follows progress on a deterministic automaton; a nondeterministic one
+    (an ``ltl:`` item such as ``F G p``) is valid as a spec but cannot be run."""
+    from skillweave.coordinator.taskspec import load_task
+
+    if not load_task(task_file).automaton().is_deterministic:
+        problems.error(("task",), "the task's automaton is not deterministic (an ltl: item such as "
+                                  "'F G p'); a team can only run tasks whose progress is deterministic")
 
 
 def _validate_other(path: str, kind: str, behavior_dirs) -> list[Problem]:

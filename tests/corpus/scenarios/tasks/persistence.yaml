@@ -1,0 +1,4 @@
+task:
+  name: persistence
+  patterns:
+    - {ltl: "F G at_A1"}
