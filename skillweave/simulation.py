@@ -24,7 +24,8 @@ class RunResult:
     iterations: int
     task_holds: bool
     simulated: float
-    wall: float
+    wall: float  # the whole command: validation, set-up, loop, report
+    loop: float  # the simulation loop alone
 
 
 class Run:
@@ -137,11 +138,13 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
                                                        "duration": duration}))
     try:
         with display:
+            loop_started = time.perf_counter()
             run.team.start()
             steps = int(round(duration / run.tick))
             for _ in range(steps):
                 run.step()
                 display.update(run.clock.now())
+            loop = time.perf_counter() - loop_started
         run.policy_stats()
         events = list(read_jsonl(log_path))
         verdict = check_trace(run.task, events)
@@ -154,4 +157,4 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     report_path, timeline_path = write_report(events, out)
     iterations = len({e.data.get("iteration") for e in events if e.kind == "iteration.completed"})
     return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
-                     verdict["holds"], run.clock.now(), wall)
+                     verdict["holds"], run.clock.now(), wall, loop)
