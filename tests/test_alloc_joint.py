@@ -145,3 +145,9 @@ def test_one_robot_closed_form_for_any_prior(solo, station, ready, failure):
                 + ready * (fixed(inst, f"load_p{station}") / load + travel(station, "F") / nav
                            + fixed(inst, f"unload_p{station}") / unload))
     assert V[0] == pytest.approx(expected, rel=1e-6, abs=1e-5)
+
+
+def test_leaving_out_supply_and_home_actions_loses_nothing():
+    inst = experiment1(stations=("A1", "A3"), robots=("tiago1",))
+    every = frozenset(range(len(inst.mdp.actions)))
+    assert solve(build(inst, actions=every))[0][0] == pytest.approx(solve(build(inst))[0][0], abs=1e-5)

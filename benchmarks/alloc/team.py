@@ -211,6 +211,7 @@ class Dynamics:
         """
         a = self.mdp.actions[action]
         station = a.parameters.get("station") if a.behavior == "check_station" else None
+        station = station if station in self.inst.stations else None  # others: the MDP's own
         truth = None if hidden is None or station is None else hidden[station]
         key = (state, action, station in taken, truth)
         got = self._outcomes.get(key)
