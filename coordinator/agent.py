@@ -281,13 +281,16 @@ class Agent:
                                               "to": self.automaton.state_name(after),
                                               "letter": sorted(letter),
                                               "iteration": self.monitor.iterations})
+        team = self.model.team
+        stale = {v: team.initial[v] for v, props in team.forget.items() if props & letter}
         if self.monitor.iterations > iterations:
             self._emit("iteration.completed", iteration=self.monitor.iterations)
-            reset = {v: self.model.team.initial[v] for v in self.model.team.reset}
-            if any(self.knowledge.get(v) != x for v, x in reset.items()):
-                self.knowledge.update(reset)
-                self._observe(reset)
-                self._step()             # the team forgot: that is a letter of its own
+            stale.update({v: team.initial[v] for v in team.reset})
+        stale = {v: x for v, x in stale.items() if self.knowledge.get(v) != x}
+        if stale:
+            self.knowledge.update(stale)
+            self._observe(stale)
+            self._step()                 # the team forgot: that is a letter of its own
         return self.monitor.state != before
 
     def _observe(self, values: Mapping[str, str]) -> None:

@@ -15,7 +15,7 @@ unloaded) belong to the letter of the event that made them true only.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Mapping
 
 import numpy as np
@@ -28,6 +28,7 @@ class Profile:
     table: Mapping[str, Mapping[str, frozenset]]
     initial: Mapping[str, str]      # initial value of each shared variable
     reset: frozenset                # variables restored when a task iteration completes
+    forget: Mapping[str, frozenset] = field(default_factory=dict)  # var -> props that make it stale
 
     @property
     def propositions(self) -> frozenset:
@@ -35,18 +36,21 @@ class Profile:
 
     def to_body(self) -> dict:
         return {"table": {v: {x: sorted(ps) for x, ps in vals.items()} for v, vals in self.table.items()},
-                "initial": dict(self.initial), "reset": sorted(self.reset)}
+                "initial": dict(self.initial), "reset": sorted(self.reset),
+                "forget": {v: sorted(ps) for v, ps in self.forget.items()}}
 
     @staticmethod
     def from_body(body: Mapping) -> "Profile":
         return Profile({v: {x: frozenset(ps) for x, ps in vals.items()} for v, vals in body["table"].items()},
-                       dict(body["initial"]), frozenset(body["reset"]))
+                       dict(body["initial"]), frozenset(body["reset"]),
+                       {v: frozenset(ps) for v, ps in body.get("forget", {}).items()})
 
 
 def profile(mdp) -> Profile:
     """The knowledge profile of a compiled skill MDP (see `tables`)."""
     initial = {v: mdp.variables[v].initial for v in mdp.shared_variables}
-    return Profile(tables(mdp, mdp.shared_variables), initial, frozenset(mdp.iteration_reset()))
+    return Profile(tables(mdp, mdp.shared_variables), initial, frozenset(mdp.iteration_reset()),
+                   mdp.forget_triggers())
 
 
 def transient_propositions(mdp) -> frozenset:
@@ -92,12 +96,15 @@ def merge(profiles) -> Profile:
     table: dict = {}
     initial: dict = {}
     reset: set = set()
+    forget: dict = {}
     for p in profiles:
         for var, values in p.table.items():
             table.setdefault(var, values)
             initial.setdefault(var, p.initial[var])
         reset |= p.reset
-    return Profile(table, initial, frozenset(reset))
+        for var, props in p.forget.items():
+            forget[var] = forget.get(var, frozenset()) | props
+    return Profile(table, initial, frozenset(reset), forget)
 
 
 def derived(profile: Profile, knowledge: Mapping[str, str], only=None) -> frozenset:

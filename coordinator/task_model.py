@@ -239,9 +239,13 @@ class TaskModel:
         So do components whose self-loop does not hold in ``start``.
         """
         now = self.mdp.labels(start)
+        comps = self.automaton.components
         loops = {}
         for j in self.relevant:
-            loop = self._partial_loop(j, q[j], others)
+            # a component in an accepting state has been visited this round: it may move
+            # along (a robot leaves the station it checked), it only must not break
+            loop = (self._partial_alive(j, q[j], others) if comps[j].accepting_marks(q[j])
+                    else self._partial_loop(j, q[j], others))
             # a component whose self-loop the present letter breaks moves with the next
             # event anyway: it constrains nothing (as one taken by an earlier round)
             if j not in taken and G.holds(loop, now):
@@ -253,12 +257,14 @@ class TaskModel:
         alive = {j: self._partial_alive(j, q[j], others) for j in self.relevant if j not in taken}
         if any(d == G.FALSE_DNF for d in alive.values()):
             return []
-        comps = self.automaton.components
         out = []
         for i in self.relevant:
             s = q[i]
+            kept = comps[i].accepting_marks(s)
             for g, t in comps[i].edges(s):
-                if t == s:
+                # never a move of its own out of acceptance (leaving a checked station):
+                # staying is as good for the task, and the drive is wasted
+                if t == s or kept - comps[i].accepting_marks(t):
                     continue
                 goal_i = self._partial(g, others)
                 if goal_i == G.FALSE_DNF or goal_i == G.TRUE_DNF:

@@ -40,6 +40,7 @@ class Variable:
     reset: str | None = None  # "iteration": the team resets it when a task iteration completes
     transient: bool = False
     estimate: str | None = None
+    forget_on: tuple[str, ...] = ()  # the team resets it when a letter makes one of these true
 
 
 @dataclass(frozen=True)
@@ -217,6 +218,11 @@ class CompiledMDP:
     def iteration_reset(self) -> dict[str, str]:
         """The shared values the team restores when a task iteration completes."""
         return {v.name: v.initial for v in self.variables.values() if v.reset == "iteration"}
+
+    def forget_triggers(self) -> dict[str, frozenset[str]]:
+        """Per shared variable, the propositions whose truth makes the team's value stale
+        (a delivery of supplies answers the need the team knew of)."""
+        return {v.name: frozenset(v.forget_on) for v in self.variables.values() if v.forget_on}
 
     # -- labels -----------------------------------------------------------------
 

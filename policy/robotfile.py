@@ -283,7 +283,7 @@ def _variables(p, value, path, classes=None, kind=None) -> dict[str, Variable]:
             if not isinstance(spec, dict):
                 p.error(vpath, "expected a mapping with domain and initial")
                 continue
-            _known_keys(p, spec, vpath, ("for", "domain", "initial", "shared", "reset", "transient",
+            _known_keys(p, spec, vpath, ("for", "domain", "initial", "shared", "reset", "forget_on", "transient",
                                          "estimate"))
             domain = spec.get("domain")
             if not isinstance(domain, list) or not domain or not all(isinstance(v, str) for v in domain):
@@ -308,9 +308,15 @@ def _variables(p, value, path, classes=None, kind=None) -> dict[str, Variable]:
                 p.error(vpath + ("reset",), "only shared variables are reset by the team")
             if flags["shared"] is True and flags["transient"] is True:
                 p.error(vpath, "a variable cannot be both shared and transient")
+            forget = spec.get("forget_on", [])
+            if not (isinstance(forget, list) and all(isinstance(x, str) and NAME.match(x) for x in forget)):
+                p.error(vpath + ("forget_on",), "expected a list of proposition names")
+                forget = []
+            elif forget and flags["shared"] is not True:
+                p.error(vpath + ("forget_on",), "only shared variables are reset by the team")
             estimate = _estimate(p, spec.get("estimate"), classes, kind, vpath + ("estimate",))
             out[name] = Variable(name, tuple(domain), initial, flags["shared"] is True, reset,
-                                 flags["transient"] is True, estimate)
+                                 flags["transient"] is True, estimate, tuple(forget))
     return out
 
 

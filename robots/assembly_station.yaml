@@ -8,7 +8,9 @@ robot:
   components: {station: A1}
   variables:
     # the team's knowledge of the worker's need: unknown, none, s1, s2
-    need: {domain: [u, n, s1, s2], initial: u, shared: true, reset: iteration}
+    # supplies delivered answer the need the team knew of: it is unknown again
+    need: {domain: [u, n, s1, s2], initial: u, shared: true, reset: iteration,
+           forget_on: [delivered_A1_s1, delivered_A1_s2]}
   labels:
     at_A1: "true"  # the station agent is always at its station
     need_s1: "need == 's1'"

@@ -7,7 +7,9 @@ robot:
     gesture camera that observes the worker's supply need once the routine is done.
   components: {station: A1}
   variables:
-    need: {domain: [u, n, s1, s2], initial: u, shared: true, reset: iteration}
+    # supplies delivered answer the need the team knew of: it is unknown again
+    need: {domain: [u, n, s1, s2], initial: u, shared: true, reset: iteration,
+           forget_on: [delivered_A1_s1, delivered_A1_s2]}
     # progress of the routine; assembled once the arm is home after placing. Each task
     # iteration needs a new assembly (paper Exp. III: the need of the *next* product),
     # so the team resets the routine with the iteration; the arm is home then.

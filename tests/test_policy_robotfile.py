@@ -158,6 +158,8 @@ def test_all_mistakes_reported_with_lines(dirs):
     ("{p: 0.1, outcome: failed}", "{p: 0.1, outcome: failed, set: {loc: home}}",
      "a failed outcome leaves the state unchanged"),
     ("reset: iteration", "reset: always", "expected 'iteration'"),
+    ("reset: iteration", "reset: iteration, forget_on: delivered", "expected a list of proposition names"),
+    ("initial: home}", "initial: home, forget_on: [at_A1]}", "only shared variables are reset by the team"),
     ("duration: 5", "duration: {of: base.travel_time, args: {origin: loc}}", "arguments do not fit"),
     ("duration: 5", "duration: {of: arm.move_time, args: {a: loc}}", "robot kind 'tiago_base' has no component 'arm'"),
     ("initial: home}", "initial: home, estimate: base.nowhere}", "MobileBase has no attribute 'nowhere'"),

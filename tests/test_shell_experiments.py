@@ -64,3 +64,16 @@ def test_report_from_the_saved_log_is_the_report_of_the_run(tmp_path):
     again = tmp_path / "again"
     assert main(["report", str(tmp_path / "mission.jsonl"), "--out", str(again)]) == 0
     assert (again / "report.md").read_text() == written
+
+
+def test_a_supply_delivery_makes_the_known_need_stale(tmp_path):
+    """forget_on (robots/hebi_station.yaml): right after supplies are delivered the team
+    no longer claims the need it knew of, so stale knowledge opens no new obligation."""
+    result = run_scenario(os.path.join(SCENARIOS, "experiment4.yaml"), duration=900,
+                          out=str(tmp_path), progress=False)
+    letters = [e.data["letter"] for e in read_jsonl(result.log_path)
+               if e.kind == "task.letter" and e.source == "AS"]
+    after = [letters[k + 1] for k, letter in enumerate(letters[:-1])
+             if any(p.startswith("delivered_A1_s") for p in letter)]
+    assert after and all("need_unknown" in letter for letter in after)
+    assert result.task_holds
