@@ -198,7 +198,8 @@ class TaskModel:
         """
         q = context.progress
         here = self.values(q)
-        ranked = [(self._rank(c, q, here, running), c) for c in self._local_options(context, start)]
+        ranked = [(self._rank(c, q, here, running), c) for c in self._local_options(context, start)
+                  if not self._revisit(c)]
         ranked.sort(key=lambda x: x[0])
         return [self._valued(c, q, running) for _, c in ranked]
 
@@ -208,10 +209,20 @@ class TaskModel:
         here = self.values(q)
         best, key = None, None
         for local in self._local_options(context, start):
+            if self._revisit(local):
+                continue
             k = self._rank(local, q, here, running)
             if key is None or k < key:
                 best, key = local, k
         return None if best is None else self._valued(best, q, running)
+
+    def _revisit(self, local: tuple) -> bool:
+        """A move of a component already visited this round back into acceptance (drive
+        to a checked station again): it cannot shorten the iteration, so it is no option."""
+        _, i, _, t = local[:4]
+        pending = self.values.pending
+        return (pending is not None and i not in pending
+                and bool(self.automaton.components[i].accepting_marks(t)))
 
     def _rank(self, local: tuple, q, here: float, running) -> tuple:
         value, expected = self._value_of(local, q, running)
