@@ -13,6 +13,17 @@ DT = 0.1
 LIBRARY = BehaviorLibrary()
 
 
+def drive(runner: Runner, clock: SimClock, world: World, limit: float, dt: float = DT) -> str | None:
+    """Step clock, world and a started runner, like the shell's loop, until the runner
+    is done or ``limit`` simulated seconds have passed; the runner's outcome."""
+    end = clock.now() + limit
+    while not runner.done and clock.now() < end:
+        clock.advance(dt)
+        world.step(dt)
+        runner.tick()
+    return runner.outcome
+
+
 class Sim:
     def __init__(self, seed: int = 1, **world_config):
         self.clock = SimClock()
@@ -36,13 +47,9 @@ class Sim:
         root = LIBRARY.instantiate(behavior, params)
         runner = Runner(root, self.clock, self.events, self.robots[robot], robot=robot, rate=1 / DT)
         runner.start()
-        end = self.clock.now() + limit
-        while not runner.done and self.clock.now() < end:
-            self.clock.advance(DT)
-            self.world.step(DT)
-            runner.tick()
+        outcome = drive(runner, self.clock, self.world, limit)
         self.userdata = runner.userdata
-        return runner.outcome
+        return outcome
 
     def kinds(self, prefix: str = "") -> list[str]:
         return [e.kind for e in self.log if e.kind.startswith(prefix)]

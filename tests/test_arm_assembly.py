@@ -4,6 +4,7 @@ simulated station: each of its outcomes, the grasp retry, and the routine's time
 import pybullet as p
 import pytest
 
+from robots_sim import drive
 from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.behaviors.runner import Runner
 from skillweave.clock import SimClock
@@ -30,12 +31,7 @@ class Station:
         root = self.library.instantiate("assembly_step", {"step": step})
         runner = Runner(root, self.clock, self.events, self.resources, robot="hebi", rate=10.0)
         runner.start()
-        end = self.clock.now() + limit
-        while not runner.done and self.clock.now() < end:
-            self.clock.advance(DT)
-            self.world.step(DT)
-            runner.tick()
-        return runner.outcome
+        return drive(runner, self.clock, self.world, limit, DT)
 
     def messages(self):
         return [e.data.get("message") for e in self.log if e.kind == "log"]

@@ -2,6 +2,7 @@
 
 import pytest
 
+from robots_sim import drive
 from skillweave.behaviors.runner import Runner
 from skillweave.clock import SimClock
 from skillweave.events import EventBus
@@ -30,12 +31,7 @@ class Rig:
         return self.finish(runner, limit)
 
     def finish(self, runner, limit=60.0):
-        end = self.clock.now() + limit
-        while not runner.done and self.clock.now() < end:
-            self.clock.advance(DT)
-            self.world.step(DT)
-            runner.tick()
-        return runner.outcome
+        return drive(runner, self.clock, self.world, limit, DT)
 
 
 @pytest.fixture
