@@ -1,0 +1,11 @@
+"""Test-suite settings: no per-example deadlines (the 2-core machine is often shared,
+and a slow example is not a failure); under CI the examples are derandomized, so a
+landing never depends on the draw, while local runs keep exploring new examples."""
+
+import os
+
+from hypothesis import settings
+
+settings.register_profile("local", deadline=None, print_blob=True)
+settings.register_profile("ci", deadline=None, print_blob=True, derandomize=True)
+settings.load_profile("ci" if os.environ.get("CI") else "local")
