@@ -61,7 +61,6 @@ class Summary:
     policies: dict = field(default_factory=dict)
     verdict: dict = field(default_factory=dict)
     duration: float = 0.0
-    robots: list[str] = field(default_factory=list)
     scenario: str = ""
 
 
@@ -93,11 +92,8 @@ def summarize(events: Iterable[Event]) -> Summary:
     deliveries: list[tuple[float, str, str]] = []  # time, column, robot
     seen_iterations: set[int] = set()
     last_labels: dict[str, frozenset] = {}
-    robots: set[str] = set()
     for e in events:
         s.duration = max(s.duration, e.time)
-        if e.source and not e.source.startswith("("):
-            robots.add(e.source)
         kind = e.kind
         if kind == "auction.bid":
             s.bids[e.source] += 1
@@ -132,7 +128,6 @@ def summarize(events: Iterable[Event]) -> Summary:
         elif kind == "run.started":
             s.scenario = str(e.data.get("scenario", ""))
     s.iteration_ends.sort()
-    s.robots = sorted(robots)
     s.columns = sorted({c for _, c, _, _ in observations} | {c for _, c, _ in deliveries},
                        key=lambda c: (c == "Supplies", c))
     s.rows = _rows(s.iteration_ends, observations, deliveries)

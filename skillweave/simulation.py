@@ -119,6 +119,7 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     from skillweave.report import write_report
     from skillweave.watch import Display
 
+    started = time.perf_counter()
     scenario = load_scenario(path)
     duration = float(duration if duration is not None else scenario.run["duration"])
     seed = int(seed if seed is not None else scenario.run["seed"])
@@ -128,12 +129,12 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
         os.unlink(log_path)
     shutil.rmtree(os.path.join(out, "policies"), ignore_errors=True)
 
-    started = time.perf_counter()
     run = Run(scenario, seed, out)
     sink = JsonlSink(log_path, fsync=False)
     run.events.subscribe(sink)
     display = Display(duration, watch=watch, enabled=progress)
-    run.events.subscribe(display.view)
+    if watch:  # only the live view reads the events; the progress bar needs the clock alone
+        run.events.subscribe(display.view)
     run.events.emit(Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,
                                                        "duration": duration}))
     try:
@@ -147,14 +148,14 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
             loop = time.perf_counter() - loop_started
         run.policy_stats()
         events = list(read_jsonl(log_path))
-        verdict = check_trace(run.task, events)
-        run.events.emit(Event(run.clock.now(), "run.verdict", "", "", verdict))
+        verdict = Event(run.clock.now(), "run.verdict", "", "", check_trace(run.task, events))
+        run.events.emit(verdict)
+        events.append(verdict)  # the log now ends with it: no need to read the file again
     finally:
         sink.close()
         run.world.close()
-    wall = time.perf_counter() - started
-    events = list(read_jsonl(log_path))
     report_path, timeline_path = write_report(events, out)
+    wall = time.perf_counter() - started
     iterations = len({e.data.get("iteration") for e in events if e.kind == "iteration.completed"})
     return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
-                     verdict["holds"], run.clock.now(), wall, loop)
+                     verdict.data["holds"], run.clock.now(), wall, loop)
