@@ -7,10 +7,24 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 
 from skillweave.coordinator.feasibility import TaskInfeasible
+from skillweave.outfolder import Refused
 from skillweave.userfiles import UserFileError
+
+EXIT_CODES = """exit codes:
+  0    done; for run and report: the task holds on the recorded trace
+  1    bad input, a busy or unusable output folder, or a file that cannot be
+       read or written: one line per problem, nothing run
+  2    run, report: the task is violated on the recorded trace
+  3    report: the log is incomplete (interrupted, killed or still running);
+       the report is written and says so
+  130  run: stopped by Ctrl-C (SIGINT); the report says "interrupted at m:ss"
+  143  run: stopped by SIGTERM; the report says "interrupted at m:ss"
+"""
+INCOMPLETE = 3
 
 
 def _cmd_validate(args) -> int:
@@ -39,28 +53,76 @@ def _cmd_spec(args) -> int:
 
 
 def _cmd_run(args) -> int:
+    from skillweave.report import clock_text
     from skillweave.simulation import run_scenario
 
     result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
                           out=args.out, watch=args.watch, progress=not args.quiet)
+    if result.interrupted is not None:
+        print(f"{args.scenario}: interrupted at {clock_text(result.simulated)} by "
+              f"{signal.Signals(result.interrupted).name}; the report says so")
     print(f"report:   {result.report_path}")
     print(f"timeline: {result.timeline_path}")
     print(f"log:      {result.log_path}")
+    if result.interrupted is not None:
+        return 128 + result.interrupted
     return 0 if result.task_holds else 2
 
 
 def _cmd_report(args) -> int:
     from skillweave.report import report_from_log
 
-    paths = report_from_log(args.log, out=args.out)
-    for p in paths:
+    rebuilt = report_from_log(args.log, out=args.out)
+    s = rebuilt.summary
+    if s.torn:
+        print(f"{args.log}: {s.torn} torn line(s) at the end skipped")
+    if s.incomplete():
+        print(f"{args.log}: {s.incomplete()}")
+    for p in rebuilt.paths:
         print(p)
-    return 0
+    if s.incomplete():
+        return INCOMPLETE
+    return 0 if s.verdict.get("holds") else 2
+
+
+def _duration(text: str) -> float:
+    from skillweave.simulation import duration_problem
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = text
+    problem = duration_problem(value)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return value
+
+
+def _seed(text: str) -> int:
+    from skillweave.simulation import seed_problem
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = text
+    problem = seed_problem(value)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    """A mistaken argument is one line and exit code 1, like any other mistake (argparse's
+    own 2 would read as "the task is violated")."""
+
+    def error(self, message: str):
+        self.exit(1, f"{self.prog}: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="skillweave", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = _Parser(prog="skillweave", description=__doc__.splitlines()[0], epilog=EXIT_CODES,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("validate", help="check behaviours, robots, scenarios, task specs, maps")
     p.add_argument("files", nargs="+")
@@ -76,16 +138,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dot", action="store_true", help="with --automaton: print its graph")
     p.set_defaults(func=_cmd_spec)
 
-    p = sub.add_parser("run", help="run a scenario on the simulated clock")
+    p = sub.add_parser("run", help="run a scenario on the simulated clock", epilog=EXIT_CODES,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("scenario")
-    p.add_argument("--duration", type=float, default=None, help="simulated seconds")
-    p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--out", default="out")
+    p.add_argument("--duration", type=_duration, default=None, help="simulated seconds (> 0)")
+    p.add_argument("--seed", type=_seed, default=None, help="0 to 2**64-1")
+    p.add_argument("--out", default="out",
+                   help="output folder, locked while the run writes; the previous run's outputs are removed")
     p.add_argument("--watch", action="store_true", help="live view of the team")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("report", help="Table 1 and the timeline from a saved mission log")
+    p = sub.add_parser("report", help="Table 1 and the timeline from a saved mission log",
+                       epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("log")
     p.add_argument("--out", default=None, help="folder (default: the log's)")
     p.set_defaults(func=_cmd_report)
@@ -93,19 +158,33 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # --help, or a mistaken argument (one line already printed)
+        return e.code
     try:
         return args.func(args)
     except UserFileError as e:
         for p in e.problems:
             print(p)
         return 1
+    except Refused as e:
+        for line in e.lines:
+            print(line)
+        return 1
+    except KeyboardInterrupt:  # a second Ctrl-C, or one outside a run's loop
+        print(f"{parser.prog}: interrupted; a run's log is kept as far as it was written")
+        return 128 + signal.SIGINT
     except BrokenPipeError:  # e.g. `skillweave spec ... --dot | head`: the reader left
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except TaskInfeasible as e:
         for line in str(e).splitlines():
             print(f"{getattr(args, 'scenario', '')}: infeasible task: {line}")
+        return 1
+    except OSError as e:  # a write that failed (disk full, permissions, a folder in the way)
+        print(f"{e.filename}: {e.strerror}" if e.filename else f"{parser.prog}: {e}")
         return 1
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterator
@@ -26,8 +27,7 @@ class Event:
 
     @staticmethod
     def from_json(line: str) -> "Event":
-        d = json.loads(line)
-        return Event(d["time"], d["kind"], d.get("source", ""), d.get("path", ""), d.get("data", {}))
+        return _event(json.loads(line))
 
 
 def _jsonable(value: Any) -> Any:
@@ -59,27 +59,42 @@ class EventBus:
 
 
 class JsonlSink:
-    """Appends each event as one JSON line, flushed and fsynced per event.
+    """Appends each event as one JSON line, flushed (and with ``fsync``, synced) per event.
 
-    A line is written with a single ``os.write`` of the whole line, so a crash leaves
-    either the full line or nothing of it; ``read_jsonl`` skips a torn final line.
+    A line goes out in one ``os.write`` of the whole line, so a crash leaves either the
+    full line or a torn last line that ``read_log`` skips and counts. A failed write (disk
+    full, file too large) raises ``OSError`` naming the log; the lines before it stay.
     """
 
     def __init__(self, path: str | os.PathLike, fsync: bool = True):
         self.path = os.fspath(path)
-        os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-        self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o644)
+        try:
+            os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
+            self._fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_APPEND, 0o666)
+        except OSError as e:
+            raise OSError(e.errno, f"cannot write the log: {e.strerror}", self.path) from None
         self._fsync = fsync
 
     def __call__(self, event: Event) -> None:
-        os.write(self._fd, (event.to_json() + "\n").encode())
-        if self._fsync:
-            os.fsync(self._fd)
+        line = (event.to_json() + "\n").encode()
+        try:
+            while line:  # a short write (the disk filling up) is finished or fails loudly
+                line = line[os.write(self._fd, line):]
+            if self._fsync:
+                os.fsync(self._fd)
+        except OSError as e:
+            raise OSError(e.errno, f"cannot write the log: {e.strerror}", self.path) from None
 
     def close(self) -> None:
+        """Sync what was written and close; a log that cannot be synced is still closed."""
         if self._fd >= 0:
-            os.close(self._fd)
-            self._fd = -1
+            fd, self._fd = self._fd, -1
+            try:
+                os.fsync(fd)
+            except OSError:
+                pass  # the write that failed has been reported already
+            finally:
+                os.close(fd)
 
     def __enter__(self) -> "JsonlSink":
         return self
@@ -88,11 +103,88 @@ class JsonlSink:
         self.close()
 
 
+@dataclass
+class LogContents:
+    """What a mission log holds: its events, how many torn lines were skipped, and every
+    line that is not an event as ``(line, col, key path, message)``, 1-based."""
+
+    events: list[Event] = field(default_factory=list)
+    torn: int = 0
+    problems: list[tuple[int, int, str, str]] = field(default_factory=list)
+
+
+def parse_log(data: bytes) -> LogContents:
+    """Read JSONL bytes strictly: only the last line may be cut short (a write killed
+    half-way); any other line that is not one event is a problem."""
+    out = LogContents()
+    if b"\0" in data[:8192]:
+        out.problems.append((1, 1, "(document)", "binary data, not a mission log"))
+        return out
+    lines = data.split(b"\n")
+    last = len(lines) - 1  # lines[last] is what follows the final newline ("" if none)
+    for number, raw in enumerate(lines, 1):
+        if not raw.strip():
+            continue
+        try:
+            text = raw.decode("utf-8")
+            event = _event(json.loads(text))
+        except UnicodeDecodeError as e:
+            problem = (number, e.start + 1, "(line)", "not UTF-8 text")
+        except json.JSONDecodeError as e:
+            problem = (number, e.colno, "(line)", f"not JSON: {e.msg}")
+        except _NotAnEvent as e:
+            problem = (number, 1, e.key, e.message)
+        else:
+            out.events.append(event)
+            continue
+        if number - 1 == last:  # no newline after it: the torn end of a killed write
+            out.torn += 1
+        else:
+            out.problems.append(problem)
+    return out
+
+
+def read_log(path: str | os.PathLike) -> LogContents:
+    """``parse_log`` of a file; ``OSError`` if it cannot be read."""
+    with open(path, "rb") as f:
+        return parse_log(f.read())
+
+
 def read_jsonl(path: str | os.PathLike) -> Iterator[Event]:
-    """The events of a JSONL log; an incomplete last line (a crash mid-write) is ignored."""
-    with open(path, encoding="utf-8") as f:
-        for line in f:
-            if not line.endswith("\n"):
-                break
-            if line.strip():
-                yield Event.from_json(line)
+    """The events of a JSONL log; a torn last line is skipped, any other bad line is a ``ValueError``."""
+    contents = read_log(path)
+    if contents.problems:
+        line, col, key, message = contents.problems[0]
+        raise ValueError(f"{os.fspath(path)}:{line}:{col}: {key}: {message}")
+    yield from contents.events
+
+
+class _NotAnEvent(ValueError):
+    def __init__(self, key: str, message: str):
+        super().__init__(message)
+        self.key, self.message = key, message
+
+
+def _event(d: Any) -> Event:
+    """An event from one decoded line, or ``_NotAnEvent`` saying which field is wrong."""
+    if not isinstance(d, dict):
+        raise _NotAnEvent("(line)", f"not an event: a JSON {_json_type(d)}, expected an object")
+    time = d.get("time")
+    if "time" not in d:
+        raise _NotAnEvent("time", "missing: every event has a time")
+    if isinstance(time, bool) or not isinstance(time, (int, float)) or not math.isfinite(time):
+        raise _NotAnEvent("time", f"must be a finite number, not {json.dumps(time)}")
+    if not isinstance(d.get("kind"), str) or not d["kind"]:
+        raise _NotAnEvent("kind", "missing: every event has a kind" if "kind" not in d
+                          else f"must be a non-empty text, not {json.dumps(d['kind'])}")
+    for key in ("source", "path"):
+        if not isinstance(d.get(key, ""), str):
+            raise _NotAnEvent(key, f"must be a text, not {json.dumps(d[key])}")
+    if not isinstance(d.get("data", {}), dict):
+        raise _NotAnEvent("data", f"must be an object, not a JSON {_json_type(d['data'])}")
+    return Event(time, d["kind"], d.get("source", ""), d.get("path", ""), d.get("data", {}))
+
+
+def _json_type(value: Any) -> str:
+    return {dict: "object", list: "array", str: "text", bool: "boolean",
+            type(None): "null"}.get(type(value), "number")

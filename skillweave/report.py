@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Iterable
 
 from skillweave.durable import atomic_write
-from skillweave.events import Event, read_jsonl
+from skillweave.events import Event, read_log
 
 # Which event kinds belong to which rung of the recovery ladder (DESIGN.md section 3).
 RUNGS = {
@@ -62,6 +62,22 @@ class Summary:
     verdict: dict = field(default_factory=dict)
     duration: float = 0.0
     scenario: str = ""
+    seed: int | None = None
+    planned: float | None = None  # the duration the run was asked for
+    interrupted: dict = field(default_factory=dict)  # run.interrupted: the signal
+    interrupted_at: float | None = None
+    torn: int = 0  # torn lines skipped when the log was read
+
+    def incomplete(self) -> str | None:
+        """What is missing from the story, or ``None`` for a run that ran to its verdict."""
+        if self.interrupted_at is not None:
+            signal = self.interrupted.get("signal", "a signal")
+            planned = f" of the planned {clock_text(self.planned)}" if self.planned else ""
+            return f"interrupted at {clock_text(self.interrupted_at)}{planned} by {signal}"
+        if not self.verdict:
+            return (f"the log ends at {clock_text(self.duration)} without a verdict: "
+                    "interrupted, or still running")
+        return None
 
 
 def _column(variable: str) -> str | None:
@@ -127,6 +143,9 @@ def summarize(events: Iterable[Event]) -> Summary:
             s.verdict = dict(e.data)
         elif kind == "run.started":
             s.scenario = str(e.data.get("scenario", ""))
+            s.seed, s.planned = e.data.get("seed"), e.data.get("duration")
+        elif kind == "run.interrupted":
+            s.interrupted, s.interrupted_at = dict(e.data), e.time
     s.iteration_ends.sort()
     s.columns = sorted({c for _, c, _, _ in observations} | {c for _, c, _ in deliveries},
                        key=lambda c: (c == "Supplies", c))
@@ -187,6 +206,12 @@ def table1(s: Summary) -> str:
 def render(s: Summary, timeline: str | None = None) -> str:
     """The whole report.md."""
     out = [f"# Mission report: {s.scenario}" if s.scenario else "# Mission report", ""]
+    if s.seed is not None:
+        out += [f"Seed {s.seed}, planned duration {clock_text(s.planned or 0)}.", ""]
+    if s.incomplete():
+        out += [f"**Incomplete:** {s.incomplete()}; this report covers the mission until then.", ""]
+    if s.torn:
+        out += [f"{s.torn} torn line(s) at the end of the log (a write cut short) were skipped.", ""]
     out.append(f"Simulated time: {clock_text(s.duration)} ({s.duration:.0f} s). "
                f"Iterations completed: **{len(s.iteration_ends)}**"
                + (" at " + ", ".join(clock_text(t) for t in s.iteration_ends) if s.iteration_ends else "") + ".")
@@ -223,12 +248,12 @@ def render(s: Summary, timeline: str | None = None) -> str:
     return "\n".join(out)
 
 
-def write_report(events: list[Event], folder: str) -> list[str]:
-    """report.md and timeline.png in ``folder``; returns their paths."""
+def write_report(events: list[Event], folder: str, s: Summary | None = None) -> list[str]:
+    """report.md and timeline.png in ``folder`` (timeline first: the report points at it);
+    returns their paths. ``s`` is the events' summary if it is already made."""
     from skillweave.timeline import plot_timeline
 
-    os.makedirs(folder, exist_ok=True)
-    s = summarize(events)
+    s = s or summarize(events)
     png = os.path.join(folder, "timeline.png")
     plot_timeline(events, s.iteration_ends, png)
     md = os.path.join(folder, "report.md")
@@ -236,11 +261,53 @@ def write_report(events: list[Event], folder: str) -> list[str]:
     return [md, png]
 
 
-def report_from_log(log: str, out: str | None = None) -> list[str]:
-    """``skillweave report LOG``: rebuild report.md and timeline.png from a saved mission log."""
-    if not os.path.exists(log):
-        from skillweave.userfiles import Problem, UserFileError
+@dataclass
+class Rebuilt:
+    """What ``skillweave report`` made of a log: the files written and what the log says."""
 
-        raise UserFileError([Problem(log, 1, 1, "(document)", "no such mission log")])
-    events = list(read_jsonl(log))
-    return write_report(events, out or os.path.dirname(os.path.abspath(log)))
+    paths: list[str]
+    summary: Summary
+
+
+def report_from_log(log: str, out: str | None = None) -> Rebuilt:
+    """``skillweave report LOG``: rebuild report.md and timeline.png from a saved mission log.
+
+    The log is a user file like any other: every line that is not an event is a problem
+    (``UserFileError``) and nothing is written; a torn last line is skipped and counted.
+    """
+    from skillweave.outfolder import OutFolder, Refused, folder_problem, output_problems
+    from skillweave.userfiles import Problem, UserFileError
+
+    def refuse(message: str):
+        return UserFileError([Problem(log, 1, 1, "(document)", message)])
+
+    try:
+        contents = read_log(log)
+    except FileNotFoundError:
+        raise refuse("no such mission log") from None
+    except IsADirectoryError:
+        raise refuse("is a folder, not a mission log") from None
+    except OSError as e:
+        raise refuse(f"cannot read: {e.strerror}") from None
+    shown = contents.problems[:MAX_PROBLEMS]
+    problems = [Problem(log, line, col, key, message) for line, col, key, message in shown]
+    if len(contents.problems) > len(shown):
+        line = contents.problems[len(shown)][0]
+        problems.append(Problem(log, line, 1, "(document)",
+                                f"{len(contents.problems) - len(shown)} more lines that are not events"))
+    if not problems and not contents.events:
+        problems.append(Problem(log, 1, 1, "(document)", "the log holds no event"
+                                + (f" (only {contents.torn} torn line)" if contents.torn else "")))
+    if problems:
+        raise UserFileError(problems)
+    folder = out or os.path.dirname(os.path.abspath(log))
+    refusal = [folder_problem(folder)] if folder_problem(folder) else output_problems(folder, log=False)
+    if refusal:
+        raise Refused(refusal)
+    summary = summarize(contents.events)
+    summary.torn = contents.torn
+    with OutFolder(folder):  # a running run owns its folder: write the report elsewhere
+        return Rebuilt(write_report(contents.events, folder, summary), summary)
+
+
+MAX_PROBLEMS = 20  # lines listed of a log that is not one; a count says how many more

@@ -6,13 +6,18 @@ and log — so two runs can share a process without touching each other.
 
 from __future__ import annotations
 
+import math
 import os
-import shutil
+import signal
+import threading
 from dataclasses import dataclass
 
 from skillweave.clock import SimClock
 from skillweave.events import Event, EventBus, JsonlSink, read_jsonl
+from skillweave.outfolder import OutFolder, Refused, folder_problem, output_problems
 from skillweave.scenario import Scenario, load_scenario
+
+SEED_MAX = 2 ** 64 - 1  # numpy seeds its generators from unsigned 64-bit words
 
 
 @dataclass
@@ -26,6 +31,47 @@ class RunResult:
     simulated: float
     wall: float  # the whole command: validation, set-up, loop, report
     loop: float  # the simulation loop alone
+    interrupted: int | None = None  # the signal that stopped the loop early, if one did
+
+
+def duration_problem(value: float) -> str | None:
+    """Why ``value`` cannot be a run's duration in simulated seconds, or ``None``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        return f"must be a finite number of seconds > 0, not {value!r}"
+    return None
+
+
+def seed_problem(value: int) -> str | None:
+    """Why ``value`` cannot seed a run, or ``None``."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= SEED_MAX:
+        return f"must be an integer from 0 to {SEED_MAX}, not {value!r}"
+    return None
+
+
+class StopSignals:
+    """While entered, SIGINT and SIGTERM ask the loop to stop at its next tick (``signum``
+    says which came first); a second one stops at once. Only the main thread can take
+    signals, so elsewhere this does nothing."""
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self):
+        self.signum: int | None = None
+        self._previous: dict = {}
+
+    def _handle(self, signum, frame) -> None:
+        if self.signum is not None:
+            raise KeyboardInterrupt
+        self.signum = signum
+
+    def __enter__(self) -> "StopSignals":
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {s: signal.signal(s, self._handle) for s in self.SIGNALS}
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
 
 
 class Run:
@@ -113,7 +159,16 @@ def check_trace(task, events: list[Event]) -> dict:
 
 def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
                  out: str = "out", watch: bool = False, progress: bool = True) -> RunResult:
-    """``skillweave run``: validate, build, simulate, then write the log, report and timeline."""
+    """``skillweave run``: validate, build, simulate, then write the log, report and timeline.
+
+    Every check is made before the output folder is touched; the folder is locked for
+    the whole run and cleared of the previous run's outputs (see ``skillweave.outfolder``).
+    """
+    with StopSignals() as stop:
+        return _run(path, duration, seed, out, watch, progress, stop)
+
+
+def _run(path, duration, seed, out, watch, progress, stop: StopSignals) -> RunResult:
     import time
 
     from skillweave.report import write_report
@@ -121,41 +176,50 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
 
     started = time.perf_counter()
     scenario = load_scenario(path)
-    duration = float(duration if duration is not None else scenario.run["duration"])
-    seed = int(seed if seed is not None else scenario.run["seed"])
-    os.makedirs(out, exist_ok=True)
-    log_path = os.path.join(out, "mission.jsonl")
-    if os.path.exists(log_path):
-        os.unlink(log_path)
-    shutil.rmtree(os.path.join(out, "policies"), ignore_errors=True)
-
-    run = Run(scenario, seed, out)
-    sink = JsonlSink(log_path, fsync=False)
-    run.events.subscribe(sink)
-    display = Display(duration, watch=watch, enabled=progress)
-    if watch:  # only the live view reads the events; the progress bar needs the clock alone
-        run.events.subscribe(display.view)
-    run.events.emit(Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,
-                                                       "duration": duration}))
-    try:
-        with display:
-            loop_started = time.perf_counter()
-            run.team.start()
-            steps = int(round(duration / run.tick))
-            for _ in range(steps):
-                run.step()
-                display.update(run.clock.now())
-            loop = time.perf_counter() - loop_started
-        run.policy_stats()
-        events = list(read_jsonl(log_path))
-        verdict = Event(run.clock.now(), "run.verdict", "", "", check_trace(run.task, events))
-        run.events.emit(verdict)
-        events.append(verdict)  # the log now ends with it: no need to read the file again
-    finally:
-        sink.close()
-        run.world.close()
-    report_path, timeline_path = write_report(events, out)
+    duration = duration if duration is not None else scenario.run["duration"]
+    seed = seed if seed is not None else scenario.run["seed"]
+    problems = [f"{path}: run.{key}: {p}" for key, p in (("duration", duration_problem(duration)),
+                                                          ("seed", seed_problem(seed))) if p]
+    problems += [folder_problem(out)] if folder_problem(out) else output_problems(out)
+    if problems:
+        raise Refused(problems)
+    duration, seed = float(duration), int(seed)
+    with OutFolder(out) as folder:
+        first = Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,
+                                                   "duration": duration})
+        log_path = folder.start_log(first.to_json())
+        run = Run(scenario, seed, out)
+        sink = JsonlSink(log_path, fsync=False)
+        display = Display(duration, watch=watch, enabled=progress)
+        if watch:  # only the live view reads the events; the progress bar needs the clock alone
+            run.events.subscribe(display.view)
+        run.events.emit(first)  # already the log's first line: the sink subscribes after it
+        run.events.subscribe(sink)
+        try:
+            with display:
+                loop_started = time.perf_counter()
+                run.team.start()
+                steps = int(round(duration / run.tick))
+                for _ in range(steps):
+                    if stop.signum is not None:
+                        break
+                    run.step()
+                    display.update(run.clock.now())
+                loop = time.perf_counter() - loop_started
+            interrupted = stop.signum
+            if interrupted is not None:
+                run.events.emit(Event(run.clock.now(), "run.interrupted", "", "",
+                                      {"signal": signal.Signals(interrupted).name}))
+            run.policy_stats()
+            events = list(read_jsonl(log_path))
+            verdict = Event(run.clock.now(), "run.verdict", "", "", check_trace(run.task, events))
+            run.events.emit(verdict)
+            events.append(verdict)  # the log now ends with it: no need to read the file again
+        finally:
+            sink.close()
+            run.world.close()
+        report_path, timeline_path = write_report(events, out)
     wall = time.perf_counter() - started
     iterations = len({e.data.get("iteration") for e in events if e.kind == "iteration.completed"})
     return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
-                     verdict.data["holds"], run.clock.now(), wall, loop)
+                     verdict.data["holds"], run.clock.now(), wall, loop, interrupted)

@@ -61,7 +61,7 @@ def test_report_command_rebuilds_from_a_saved_log(tmp_path, capsys):
     with JsonlSink(log) as sink:
         for e in mission():
             sink(e)
-    assert main(["report", str(log)]) == 0
+    assert main(["report", str(log)]) == 3  # the log has no verdict: incomplete
     report = (tmp_path / "report.md").read_text()
     assert "Iterations completed: **1**" in report
     assert "| M1 | 4 | 3 | 1000 | 7 | 4 |" in report
