@@ -1,0 +1,25 @@
+# A text file: twenty lines are listed, then how many more.
+argv: [report, "{corpus}/logs/many_bad.jsonl", --out, "{tmp}/out"]
+exit: 1
+out:
+  - '{corpus}/logs/many_bad.jsonl:1:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:2:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:3:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:4:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:5:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:6:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:7:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:8:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:9:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:10:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:11:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:12:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:13:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:14:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:15:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:16:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:17:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:18:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:19:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:20:1: (line): not JSON: Expecting value'
+  - '{corpus}/logs/many_bad.jsonl:21:1: (document): 5 more lines that are not events'

@@ -1,0 +1,9 @@
+# A folder the user may not write.
+argv: [report, "{corpus}/logs/holds.jsonl", --out, "{tmp}/ro"]
+setup:
+  - {dir: "{tmp}/ro", mode: "555"}
+process:
+  user: nobody
+exit: 1
+out:
+  - '{tmp}/ro: cannot be written: no write permission on {tmp}/ro'

@@ -1,0 +1,6 @@
+# --duration long.
+argv: [run, "{scenario}", --quiet, --out, "{tmp}/out", --duration, "long"]
+exit: 1
+out: []
+err:
+  - 'skillweave run: argument --duration: must be a finite number of seconds > 0, not ''long'''

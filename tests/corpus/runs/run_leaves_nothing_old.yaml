@@ -1,0 +1,13 @@
+# A run into a folder of an earlier run: the old report, timeline and policies are gone before the new log starts.
+argv: [run, "{scenario}", --quiet, --out, "{tmp}/out", --duration, "1"]
+absent: ["{tmp}/out/policies/M9", "{tmp}/out/.tmp-0123-report.md"]
+report: "Seed 3, planned duration 0:01."
+setup:
+  - {file: "{tmp}/out/report.md", text: "old report: holds, 14 iterations"}
+  - {file: "{tmp}/out/policies/M9/stale.bin", text: "old policy"}
+  - {file: "{tmp}/out/.tmp-0123-report.md", text: "a killed atomic write"}
+exit: 0
+out:
+  - 'report:   {tmp}/out/report.md'
+  - 'timeline: {tmp}/out/timeline.png'
+  - 'log:      {tmp}/out/mission.jsonl'
