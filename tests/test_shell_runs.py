@@ -58,8 +58,11 @@ def _fill(text: str, values: dict) -> str:
 
 
 def _pattern(line: str, values: dict) -> re.Pattern:
-    """An expected line as a regular expression: ``{mss}`` stands for any mission time."""
-    return re.compile("^" + re.escape(_fill(line, values)).replace(re.escape("{mss}"), r"\d+:\d\d") + "$")
+    """An expected line as a regular expression: ``{mss}`` stands for any mission time,
+    ``{any}`` for any text (a policy file's hash name)."""
+    pattern = re.escape(_fill(line, values))
+    pattern = pattern.replace(re.escape("{mss}"), r"\d+:\d\d").replace(re.escape("{any}"), ".+")
+    return re.compile("^" + pattern + "$")
 
 
 def _setup(steps: list, values: dict, held: list) -> None:
@@ -303,3 +306,30 @@ def test_a_run_killed_anywhere_leaves_a_log_report_reads_and_nothing_of_an_earli
     print(outcomes)
     assert sum(outcomes.values()) == kills >= 20
     assert outcomes["new log, incomplete"] >= kills // 5 and outcomes["new log, complete"], outcomes
+
+
+def test_the_first_signal_asks_the_loop_to_stop_and_a_second_stops_at_once():
+    from skillweave.simulation import StopSignals
+
+    before = signal.getsignal(signal.SIGTERM)
+    with StopSignals() as stop:
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert stop.signum == signal.SIGTERM
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+    assert signal.getsignal(signal.SIGTERM) is before  # handlers are put back
+
+
+def test_a_strict_reader_refuses_a_corrupt_line_but_skips_a_torn_end():
+    from skillweave.events import parse_log, read_jsonl
+
+    good = b'{"time": 0, "kind": "run.started"}\n'
+    torn = parse_log(good + b'{"time": 1, "ki')
+    assert [e.kind for e in torn.events] == ["run.started"] and torn.torn == 1 and not torn.problems
+    unterminated = parse_log(good + b'{"time": 1, "kind": "x"}')  # a last line without its newline
+    assert len(unterminated.events) == 2 and not unterminated.torn
+    corrupt = parse_log(good + b'{"time": 1, "ki\n' + good)
+    assert corrupt.problems == [(2, 13, "(line)", "not JSON: Unterminated string starting at")]
+    path = CORPUS / "logs" / "corrupt_middle.jsonl"
+    with pytest.raises(ValueError, match=r"corrupt_middle.jsonl:41:10: \(line\): not JSON"):
+        list(read_jsonl(path))
