@@ -75,7 +75,7 @@ def _cmd_report(args) -> int:
     rebuilt = report_from_log(args.log, out=args.out)
     s = rebuilt.summary
     if s.torn:
-        print(f"{args.log}: {s.torn} torn line(s) at the end skipped")
+        print(f"{args.log}: {s.torn} torn line at the end skipped (a write cut short)")
     if s.incomplete():
         print(f"{args.log}: {s.incomplete()}")
     for p in rebuilt.paths:

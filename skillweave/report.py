@@ -211,7 +211,7 @@ def render(s: Summary, timeline: str | None = None) -> str:
     if s.incomplete():
         out += [f"**Incomplete:** {s.incomplete()}; this report covers the mission until then.", ""]
     if s.torn:
-        out += [f"{s.torn} torn line(s) at the end of the log (a write cut short) were skipped.", ""]
+        out += [f"{s.torn} torn line at the end of the log (a write cut short) was skipped.", ""]
     out.append(f"Simulated time: {clock_text(s.duration)} ({s.duration:.0f} s). "
                f"Iterations completed: **{len(s.iteration_ends)}**"
                + (" at " + ", ".join(clock_text(t) for t in s.iteration_ends) if s.iteration_ends else "") + ".")
