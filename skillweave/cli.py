@@ -16,8 +16,9 @@ from skillweave.userfiles import UserFileError
 
 EXIT_CODES = """exit codes:
   0    done; for run and report: the task holds on the recorded trace
-  1    bad input, a busy or unusable output folder, or a file that cannot be
-       read or written: one line per problem, nothing run
+  1    bad input or a busy or unusable output folder (nothing runs), or a file
+       that cannot be read or written (a run's log so far is kept): one line
+       per problem
   2    run, report: the task is violated on the recorded trace
   3    report: the log is incomplete (interrupted, killed or still running);
        the report is written and says so
