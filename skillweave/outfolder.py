@@ -40,9 +40,18 @@ class FolderBusy(Refused):
     """Another process holds the folder's lock."""
 
 
+def refusals(path: str, log: bool = True) -> list[str]:
+    """Why ``path`` cannot take a run's outputs (``log=False``: a report's), one line per
+    reason; checked before anything runs."""
+    problem = folder_problem(path)
+    return [problem] if problem else output_problems(path, log)
+
+
 def folder_problem(path: str) -> str | None:
     """Why ``path`` cannot be an output folder (it is a file, or it cannot be created or
-    written), or ``None``. Checked before anything runs."""
+    written), or ``None``."""
+    if not path:
+        return "the output folder is an empty path"
     if os.path.exists(path) and not os.path.isdir(path):
         return f"{path}: is a file, not a folder"
     existing = os.path.abspath(path)

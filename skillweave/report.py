@@ -261,6 +261,9 @@ def write_report(events: list[Event], folder: str, s: Summary | None = None) -> 
     return [md, png]
 
 
+MAX_PROBLEMS = 20  # lines listed of a log that is not one; a count says how many more
+
+
 @dataclass
 class Rebuilt:
     """What ``skillweave report`` made of a log: the files written and what the log says."""
@@ -275,7 +278,7 @@ def report_from_log(log: str, out: str | None = None) -> Rebuilt:
     The log is a user file like any other: every line that is not an event is a problem
     (``UserFileError``) and nothing is written; a torn last line is skipped and counted.
     """
-    from skillweave.outfolder import OutFolder, Refused, folder_problem, output_problems
+    from skillweave.outfolder import OutFolder, Refused, refusals
     from skillweave.userfiles import Problem, UserFileError
 
     def refuse(message: str):
@@ -301,13 +304,10 @@ def report_from_log(log: str, out: str | None = None) -> Rebuilt:
     if problems:
         raise UserFileError(problems)
     folder = out or os.path.dirname(os.path.abspath(log))
-    refusal = [folder_problem(folder)] if folder_problem(folder) else output_problems(folder, log=False)
-    if refusal:
-        raise Refused(refusal)
+    refused = refusals(folder, log=False)
+    if refused:
+        raise Refused(refused)
     summary = summarize(contents.events)
     summary.torn = contents.torn
     with OutFolder(folder):  # a running run owns its folder: write the report elsewhere
         return Rebuilt(write_report(contents.events, folder, summary), summary)
-
-
-MAX_PROBLEMS = 20  # lines listed of a log that is not one; a count says how many more

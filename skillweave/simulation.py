@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from skillweave.clock import SimClock
 from skillweave.events import Event, EventBus, JsonlSink, read_jsonl
-from skillweave.outfolder import OutFolder, Refused, folder_problem, output_problems
+from skillweave.outfolder import OutFolder, Refused, refusals
 from skillweave.scenario import Scenario, load_scenario
 
 SEED_MAX = 2 ** 64 - 1  # numpy seeds its generators from unsigned 64-bit words
@@ -180,7 +180,7 @@ def _run(path, duration, seed, out, watch, progress, stop: StopSignals) -> RunRe
     seed = seed if seed is not None else scenario.run["seed"]
     problems = [f"{path}: run.{key}: {p}" for key, p in (("duration", duration_problem(duration)),
                                                           ("seed", seed_problem(seed))) if p]
-    problems += [folder_problem(out)] if folder_problem(out) else output_problems(out)
+    problems += refusals(out)
     if problems:
         raise Refused(problems)
     duration, seed = float(duration), int(seed)
@@ -200,13 +200,14 @@ def _run(path, duration, seed, out, watch, progress, stop: StopSignals) -> RunRe
                 loop_started = time.perf_counter()
                 run.team.start()
                 steps = int(round(duration / run.tick))
+                interrupted = None  # a signal after the last tick lets the run finish its outputs
                 for _ in range(steps):
                     if stop.signum is not None:
+                        interrupted = stop.signum
                         break
                     run.step()
                     display.update(run.clock.now())
                 loop = time.perf_counter() - loop_started
-            interrupted = stop.signum
             if interrupted is not None:
                 run.events.emit(Event(run.clock.now(), "run.interrupted", "", "",
                                       {"signal": signal.Signals(interrupted).name}))
