@@ -86,30 +86,20 @@ def _cmd_report(args) -> int:
     return 0 if s.verdict.get("holds") else 2
 
 
-def _duration(text: str) -> float:
-    from skillweave.simulation import duration_problem
+def _checked(convert, name: str):
+    """An argparse type: ``convert`` the text, then ask ``simulation.<name>`` what is wrong."""
+    def parse(text: str):
+        import skillweave.simulation
 
-    try:
-        value = float(text)
-    except ValueError:
-        value = text
-    problem = duration_problem(value)
-    if problem:
-        raise argparse.ArgumentTypeError(problem)
-    return value
-
-
-def _seed(text: str) -> int:
-    from skillweave.simulation import seed_problem
-
-    try:
-        value = int(text)
-    except ValueError:
-        value = text
-    problem = seed_problem(value)
-    if problem:
-        raise argparse.ArgumentTypeError(problem)
-    return value
+        try:
+            value = convert(text)
+        except ValueError:
+            value = text
+        problem = getattr(skillweave.simulation, name)(value)
+        if problem:
+            raise argparse.ArgumentTypeError(problem)
+        return value
+    return parse
 
 
 class _Parser(argparse.ArgumentParser):
@@ -142,8 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("run", help="run a scenario on the simulated clock", epilog=EXIT_CODES,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("scenario")
-    p.add_argument("--duration", type=_duration, default=None, help="simulated seconds (> 0)")
-    p.add_argument("--seed", type=_seed, default=None, help="0 to 2**64-1")
+    p.add_argument("--duration", type=_checked(float, "duration_problem"), default=None,
+                   help="simulated seconds (> 0)")
+    p.add_argument("--seed", type=_checked(int, "seed_problem"), default=None, help="0 to 2**64-1")
     p.add_argument("--out", default="out",
                    help="output folder, locked while the run writes; the previous run's outputs are removed")
     p.add_argument("--watch", action="store_true", help="live view of the team")
