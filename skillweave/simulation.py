@@ -36,7 +36,8 @@ class RunResult:
 
 def duration_problem(value: float) -> str | None:
     """Why ``value`` cannot be a run's duration in simulated seconds, or ``None``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if not number or not math.isfinite(value) or value <= 0:
         return f"must be a finite number of seconds > 0, not {value!r}"
     return None
 

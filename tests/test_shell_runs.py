@@ -305,7 +305,8 @@ def test_a_run_killed_anywhere_leaves_a_log_report_reads_and_nothing_of_an_earli
             assert re.search(r"the log ends at \d+:\d\d without a verdict: interrupted, or still running", printed)
     print(outcomes)
     assert sum(outcomes.values()) == kills >= 20
-    assert outcomes["new log, incomplete"] >= kills // 5 and outcomes["new log, complete"], outcomes
+    assert outcomes["new log, incomplete"] >= kills // 5, outcomes
+    assert outcomes["new log, complete"], outcomes
 
 
 def test_the_first_signal_asks_the_loop_to_stop_and_a_second_stops_at_once():
