@@ -55,10 +55,14 @@ def _cmd_spec(args) -> int:
 
 def _cmd_run(args) -> int:
     from skillweave.report import clock_text
-    from skillweave.simulation import run_scenario
+    from skillweave.simulation import StoppedEarly, run_scenario
 
-    result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
-                          out=args.out, watch=args.watch, progress=not args.quiet)
+    try:
+        result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
+                              out=args.out, watch=args.watch, progress=not args.quiet)
+    except StoppedEarly as e:
+        print(f"{args.scenario}: stopped by {e} before the run started; {args.out} is untouched")
+        return 128 + e.signum
     if result.interrupted is not None:
         print(f"{args.scenario}: interrupted at {clock_text(result.simulated)} by "
               f"{signal.Signals(result.interrupted).name}; the report says so")

@@ -49,6 +49,15 @@ def seed_problem(value: int) -> str | None:
     return None
 
 
+class StoppedEarly(Exception):
+    """A signal came while the scenario was being checked: the run stops before it touches
+    its output folder, so the previous run's outputs stay as they were."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
 class StopSignals:
     """While entered, SIGINT and SIGTERM ask the loop to stop at its next tick (``signum``
     says which came first); a second one stops at once. Only the main thread can take
@@ -184,6 +193,8 @@ def _run(path, duration, seed, out, watch, progress, stop: StopSignals) -> RunRe
     problems += refusals(out)
     if problems:
         raise Refused(problems)
+    if stop.signum is not None:
+        raise StoppedEarly(stop.signum)
     duration, seed = float(duration), int(seed)
     with OutFolder(out) as folder:
         first = Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,

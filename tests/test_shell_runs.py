@@ -334,3 +334,27 @@ def test_a_strict_reader_refuses_a_corrupt_line_but_skips_a_torn_end():
     path = CORPUS / "logs" / "corrupt_middle.jsonl"
     with pytest.raises(ValueError, match=r"corrupt_middle.jsonl:41:10: \(line\): not JSON"):
         list(read_jsonl(path))
+
+
+def test_a_signal_while_the_scenario_is_checked_leaves_the_folder_untouched(tmp_path, capsys, monkeypatch):
+    """Ctrl-C before the run has begun must not cost the user the previous run's outputs.
+    The signal is sent to this process from inside the scenario's loading, as if typed
+    while the files were being read."""
+    import skillweave.simulation as simulation
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "report.md").write_text("the earlier run's report")
+    load = simulation.load_scenario
+
+    def load_and_interrupt(path):
+        scenario = load(path)
+        os.kill(os.getpid(), signal.SIGINT)
+        return scenario
+
+    monkeypatch.setattr(simulation, "load_scenario", load_and_interrupt)
+    assert main(["run", SCENARIO, "--quiet", "--out", str(out)]) == 130
+    assert capsys.readouterr().out == (f"{SCENARIO}: stopped by SIGINT before the run started; "
+                                       f"{out} is untouched\n")
+    assert os.listdir(out) == ["report.md"]
+    assert (out / "report.md").read_text() == "the earlier run's report"
