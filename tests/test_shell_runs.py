@@ -231,12 +231,19 @@ def _child(argv: list[str]) -> None:
     os._exit(main(argv))
 
 
+def _identity(path: Path) -> tuple:
+    """Which write made this file: atomic writes make a new inode, and a reused inode has
+    a later mtime."""
+    st = path.stat()
+    return str(path), st.st_ino, st.st_mtime_ns
+
+
 def _snapshot(out: Path) -> dict:
-    """What the folder holds now: each output's bytes, and the policy files by inode."""
-    snap = {name: (out / name).read_bytes() for name in ("mission.jsonl", "report.md", "timeline.png")
+    """What the folder holds now: each output's identity, and the log's bytes."""
+    snap = {name: _identity(out / name) for name in ("mission.jsonl", "report.md", "timeline.png")
             if (out / name).exists()}
-    snap["policies"] = {(str(p), p.stat().st_ino, p.stat().st_mtime_ns)
-                        for p in (out / "policies").rglob("*") if p.is_file()}
+    snap["log"] = (out / "mission.jsonl").read_bytes()
+    snap["policies"] = {_identity(p) for p in (out / "policies").rglob("*") if p.is_file()}
     return snap
 
 
@@ -280,19 +287,20 @@ def test_a_run_killed_anywhere_leaves_a_log_report_reads_and_nothing_of_an_earli
             time.sleep(rng.uniform(0.0, 0.3))
         child.kill()
         child.join()
-        after = _snapshot(out)
-        log = after["mission.jsonl"]  # a log is always there: it is replaced, never removed
+        after = _snapshot(out)  # a log is always there: it is replaced, never removed
+        log = after["log"]
         if _seed_of(log) != seed:
             outcomes["kept the earlier run"] += 1
-            for name in ("mission.jsonl", "report.md", "timeline.png"):
+            assert log == before["log"]
+            for name in ("mission.jsonl", "report.md", "timeline.png"):  # untouched or removed
                 assert after.get(name, before.get(name)) == before.get(name), name
             assert after["policies"] <= before["policies"]
             continue
         assert not after["policies"] & before["policies"]  # no policy of the earlier run
-        for name in ("report.md", "timeline.png"):
+        for name in ("report.md", "timeline.png"):  # only the new run's, if any
             assert name not in after or after[name] != before.get(name), name
         if "report.md" in after:
-            assert f"Seed {seed},".encode() in after["report.md"]
+            assert f"Seed {seed},".encode() in (out / "report.md").read_bytes()
         code = main(["report", str(out / "mission.jsonl"), "--out", str(tmp_path / "check")])
         printed = capsys.readouterr().out
         assert "Traceback" not in printed
