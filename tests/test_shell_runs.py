@@ -276,7 +276,7 @@ def test_a_run_killed_anywhere_leaves_a_log_report_reads_and_nothing_of_an_earli
         elif phase == 1:  # just after the lock is taken: the old outputs are being removed
             while child.is_alive() and (out / LOCK).read_text().strip() != str(child.pid):
                 time.sleep(0.001)
-            time.sleep(rng.uniform(0.0, 0.005))
+            time.sleep(rng.uniform(0.0, 0.15))
         elif phase == 2:  # the team is running
             while child.is_alive() and _seed_of((out / "mission.jsonl").read_bytes()) != seed:
                 time.sleep(0.005)
