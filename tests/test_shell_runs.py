@@ -180,9 +180,15 @@ def test_a_second_run_is_refused_while_the_first_runs_and_the_first_keeps_its_ow
     first = subprocess.Popen([sys.executable, "-m", "skillweave.cli", "run", SCENARIO, "--quiet",
                               "--duration", "3000", "--out", str(out)], stdout=subprocess.PIPE, text=True)
     _wait_for_loop(str(out / "mission.jsonl"), lambda: first.poll() is None)
+    busy = f"{out}: in use by another run (pid {first.pid}); wait for it to end or choose another --out\n"
     assert main(["run", SCENARIO, "--quiet", "--duration", "5", "--out", str(out)]) == 1
-    assert capsys.readouterr().out == (f"{out}: in use by another run (pid {first.pid}); "
-                                       "wait for it to end or choose another --out\n")
+    assert capsys.readouterr().out == busy
+    log = str(out / "mission.jsonl")
+    assert main(["report", log]) == 1  # its report would go into the running run's folder
+    assert capsys.readouterr().out == busy
+    assert main(["report", log, "--out", str(tmp_path / "peek")]) == 3  # a look at the live log
+    assert re.match(rf"{re.escape(log)}: the log ends at \d+:\d\d without a verdict: interrupted, "
+                    "or still running\n", capsys.readouterr().out)
     first.send_signal(signal.SIGTERM)
     assert first.wait(timeout=120) == 143
     events = read_log(out / "mission.jsonl").events
