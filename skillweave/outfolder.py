@@ -119,8 +119,8 @@ class OutFolder:
         the old one's place with one rename; returns the log's path."""
         for name in FILES:
             _remove(os.path.join(self.path, name))
-        for name in os.listdir(self.path):
-            if name.startswith(".tmp-"):  # an atomic write killed before its rename
+        for name in os.listdir(self.path):  # an atomic write of ours killed before its rename
+            if name.startswith(".tmp-") and name.endswith(FILES + (LOG,)):
                 _remove(os.path.join(self.path, name))
         for name in FOLDERS:
             try:

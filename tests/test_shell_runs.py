@@ -156,6 +156,8 @@ def test_hostile_case_gets_exactly_its_lines_and_exit_code(case, capsys):
             assert any(_pattern(spec["report"], values).match(line) for line in report)
         for path in spec.get("absent", []):
             assert not os.path.lexists(_fill(path, values))
+        for path in spec.get("present", []):
+            assert os.path.lexists(_fill(path, values))
     finally:
         for folder in held:
             folder.close()
