@@ -4,7 +4,8 @@ and a run killed with SIGKILL at random moments.
 Each case in tests/corpus/runs/*.yaml is one thing a hostile but fair user does, with the
 exact lines and exit code it must get. Most run in-process through ``main``: a traceback
 there is an uncaught exception and fails the test. Cases that need a process of their
-own (a signal, a file-size limit standing in for a full disk, an unprivileged user) run
+own (a signal, a file-size limit standing in for a full disk, root without the right to
+write anywhere) run
 ``main`` in a forked child whose stdout and stderr are kept: no traceback may be in them.
 One test runs ``python -m skillweave.cli`` itself, as the user does.
 """
@@ -37,7 +38,22 @@ from skillweave.outfolder import LOCK, OutFolder
 CORPUS = Path(__file__).parent / "corpus" / "runs"
 SCENARIO = str(CORPUS / "team" / "hostile.yaml")
 CASES = sorted(glob.glob(str(CORPUS / "*.yaml")))
-NOBODY = 65534
+CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH = 1, 2
+
+
+def _drop_dac_override() -> None:
+    """Root without the capabilities that override file modes: still the owner of its
+    files (it reads them as an owner), but a folder of mode 555 is read-only to it too."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    header = (ctypes.c_uint32 * 2)(0x20080522, 0)  # _LINUX_CAPABILITY_VERSION_3, this process
+    data = (ctypes.c_uint32 * 6)()  # {effective, permitted, inheritable} x 2 words
+    assert libc.capget(header, data) == 0
+    mask = ~((1 << CAP_DAC_OVERRIDE) | (1 << CAP_DAC_READ_SEARCH)) & 0xFFFFFFFF
+    data[0] &= mask  # effective, first word
+    data[1] &= mask  # permitted
+    assert libc.capset(header, data) == 0, os.strerror(ctypes.get_errno())
 
 
 def test_the_corpus_covers_every_case_of_the_issue():
@@ -92,10 +108,10 @@ def _in_process(argv: list[str], capsys) -> tuple[int, str, str]:
 
 def _as_process(argv: list[str], process: dict, values: dict) -> tuple[int, str, str]:
     """The command in a process of its own, forked from this one (its modules are loaded):
-    with a file-size limit (writes past it fail with EFBIG, as on a full disk), as an
-    unprivileged user (root may write anywhere), or sent a signal once its loop runs."""
+    with a file-size limit (writes past it fail with EFBIG, as on a full disk), without
+    root's right to write anywhere, or sent a signal once its loop runs."""
     fsize = process.get("fsize")
-    nobody = process.get("user") == "nobody" and os.geteuid() == 0
+    root = process.get("user") == "unprivileged" and os.geteuid() == 0
     streams = os.path.join(values["tmp"], ".stdout"), os.path.join(values["tmp"], ".stderr")
 
     def command():
@@ -103,9 +119,8 @@ def _as_process(argv: list[str], process: dict, values: dict) -> tuple[int, str,
         if fsize:
             signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
             resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
-        if nobody:
-            os.setgid(NOBODY)
-            os.setuid(NOBODY)
+        if root:
+            _drop_dac_override()
         code = main(argv)
         sys.stdout.flush()
         os._exit(code)
@@ -133,7 +148,6 @@ def test_hostile_case_gets_exactly_its_lines_and_exit_code(case, capsys):
     spec = yaml.safe_load(Path(case).read_text())
     process = spec.get("process") or {}
     tmp = tempfile.mkdtemp(prefix="skillweave-hostile-")
-    os.chmod(tmp, 0o755)  # an unprivileged user must reach its folders
     values = {"corpus": CORPUS, "tmp": tmp, "scenario": SCENARIO, "pid": os.getpid()}
     held: list = []
     try:

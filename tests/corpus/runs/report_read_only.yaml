@@ -3,7 +3,7 @@ argv: [report, "{corpus}/logs/holds.jsonl", --out, "{tmp}/ro"]
 setup:
   - {dir: "{tmp}/ro", mode: "555"}
 process:
-  user: nobody
+  user: unprivileged
 exit: 1
 out:
   - '{tmp}/ro: cannot be written: no write permission on {tmp}/ro'

@@ -3,7 +3,7 @@ argv: [run, "{scenario}", --quiet, --out, "{tmp}/ro/out"]
 setup:
   - {dir: "{tmp}/ro", mode: "555"}
 process:
-  user: nobody
+  user: unprivileged
 exit: 1
 out:
   - '{tmp}/ro/out: cannot be created: no write permission on {tmp}/ro'
