@@ -121,6 +121,13 @@ class Container(State):
     def __getitem__(self, name: str) -> State:
         return self._children[name].state
 
+    def replace(self, name: str, state: State) -> State:
+        """Put ``state`` where child ``name`` is, keeping its transitions, retry and
+        recovery: how a test substitutes a scripted state (before the run starts)."""
+        state.name = name
+        self._children[name].state = state
+        return state
+
     def children(self) -> Iterator[State]:
         return (c.state for c in self._children.values())
 

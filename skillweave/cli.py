@@ -1,4 +1,4 @@
-"""The ``skillweave`` command line: validate, spec, run, report.
+"""The ``skillweave`` command line: validate, spec, run, report, test.
 
 User mistakes end as one line per problem and exit code 1, never a traceback.
 """
@@ -58,6 +58,12 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_test(args) -> int:
+    from skillweave.testrun import run_paths
+
+    return run_paths(args.paths, junit_file=args.junit, behavior_dirs=args.behaviors)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="skillweave", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -84,6 +90,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--watch", action="store_true", help="live view of the team")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("test", help="run recovery test cases (*.test.yaml files, or folders of them)")
+    p.add_argument("paths", nargs="+", metavar="PATH")
+    p.add_argument("--junit", metavar="FILE", help="also write a JUnit XML report")
+    p.add_argument("--behaviors", action="append", default=[], metavar="DIR",
+                   help="extra folder of behaviours (repeatable)")
+    p.set_defaults(func=_cmd_test)
 
     p = sub.add_parser("report", help="Table 1 and the timeline from a saved mission log")
     p.add_argument("log")
