@@ -61,6 +61,7 @@ class Suite:
     cases: list["Case"] = field(default_factory=list)
     library: Any = None   # the BehaviorLibrary of the file's folders (parsed once)
     models: dict = field(default_factory=dict)   # compiled skill MDPs of policy cases, shared
+    loaded: dict = field(default_factory=dict)   # robot files and scenarios, loaded once per file
 
     @property
     def file(self) -> str:
@@ -465,9 +466,14 @@ def _check_behavior(p: Problems, case: Case, library) -> None:
     except UserFileError as e:
         p.extend(e.problems)
         return
+    except ValueError as e:  # a state's constructor refused a value given here
+        p.error(path + ("parameters",), f"{name}: {e}")
+        return
     _check_userdata(p, case, root.input_keys, root.output_keys)
     _check_outcome(p, case, tuple(root.outcomes) + (PREEMPTED,))
     patterns = spec.get("substitute", {})
+    if not _names(p, path + ("substitute",), patterns, "a state path or glob"):
+        return
     chosen, matched = substitutions(root, patterns)
     paths = [rel for rel, _, _ in state_paths(root)]
     for pat, hits in matched.items():
@@ -507,7 +513,21 @@ def load_case_robot(case: Case):
     from skillweave.policy.robotfile import load_robot
     from skillweave.scenario import robot_file
 
-    return load_robot(robot_file(case.suite.file, case.data["robot"]), case.suite.behavior_dirs)
+    path = robot_file(case.suite.file, case.data["robot"])
+    return _once(case.suite, path, lambda: load_robot(path, case.suite.behavior_dirs))
+
+
+def _once(suite: Suite, path: str, load_it):
+    """A robot file or scenario of the suite, loaded (and validated) once; a failure is kept."""
+    if path not in suite.loaded:
+        try:
+            suite.loaded[path] = load_it()
+        except UserFileError as e:
+            suite.loaded[path] = e
+    found = suite.loaded[path]
+    if isinstance(found, UserFileError):
+        raise found
+    return found
 
 
 def _check_policy(p: Problems, case: Case, library) -> None:
@@ -543,6 +563,8 @@ def _check_policy(p: Problems, case: Case, library) -> None:
                 p.error(path + ("option", key), message)
     actions = {a.name: a for a in mdp.actions}
     estimated = {v.name: v.domain for v in mdp.variables if v.estimate}
+    if not _names(p, path + ("script",), spec.get("script", {}), "an action name or glob"):
+        return
     for pat, value in spec.get("script", {}).items():
         hits = [a for n, a in actions.items() if fnmatch.fnmatchcase(n, pat)]
         if not hits:
@@ -568,6 +590,14 @@ def _check_policy(p: Problems, case: Case, library) -> None:
                 + _suggest(case.expect["status"], STATUSES))
 
 
+def _names(p: Problems, path: tuple, mapping: dict, what: str) -> bool:
+    """Keys that are patterns must be strings (YAML reads ``1:`` as a number)."""
+    bad = [k for k in mapping if not isinstance(k, str)]
+    for k in bad:
+        p.error(path + (k,), f"expected {what} (quote it)", key=True)
+    return not bad
+
+
 def library_outcomes(library, behavior: str) -> tuple[str, ...]:
     return library.outcomes(behavior) if library.interface(behavior) is not None else ()
 
@@ -587,7 +617,8 @@ def _check_assignment(p: Problems, path: tuple, values, variables: dict, what: s
 def load_case_scenario(case: Case):
     from skillweave.scenario import load_scenario
 
-    return load_scenario(case.suite.resolve(case.data["scenario"]), case.suite.behavior_dirs)
+    path = case.suite.resolve(case.data["scenario"])
+    return _once(case.suite, path, lambda: load_scenario(path, case.suite.behavior_dirs))
 
 
 def _check_team(p: Problems, case: Case, library) -> None:
@@ -606,10 +637,12 @@ def _check_team(p: Problems, case: Case, library) -> None:
         p.error(path + ("duration",), "must be positive")
     members = [m.name for m in scenario.team]
     for j, name in enumerate(spec.get("without", [])):
-        if name not in members:
+        if not isinstance(name, str):
+            p.error(path + ("without", j), "expected a robot's name")
+        elif name not in members:
             p.error(path + ("without", j), f"no robot {name!r} in the scenario's team{_suggest(name, members)}; "
                     f"its robots: {', '.join(members)}")
-    if len(set(spec.get("without", []))) >= len(members):
+    if len({n for n in spec.get("without", []) if isinstance(n, str)}) >= len(members):
         p.error(path + ("without",), "the case removes every robot of the team")
     if "world" in spec:
         p.extend(validate_world_config(spec["world"], case.suite.doc, path + ("world",)))

@@ -6,7 +6,7 @@ from typing import Sequence
 
 from skillweave.userfiles import Problem, UserFileError, load
 
-KINDS = ("scenario", "behavior", "robot", "task", "map")  # scenario first: it also has a task key
+KINDS = ("scenario", "behavior", "robot", "task", "map", "test")  # scenario first: it also has a task key
 
 
 def file_kind(data) -> str | None:
@@ -52,6 +52,10 @@ def _validator(kind: str):
         return lambda doc, dirs: validate_document(doc)
     if kind == "scenario":
         from skillweave.scenario import validate_document
+
+        return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
+    if kind == "test":
+        from skillweave.testcases import validate_document
 
         return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
     from skillweave.robots.world import validate_map_document
