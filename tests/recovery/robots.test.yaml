@@ -103,6 +103,17 @@ cases:
         - {kind: executor.action, action: goto_A3, attempt: 1}
       absent: [executor.retry]
 
+  - name: a drive that ends where the option must not go violates it
+    level: policy
+    robot: tiago_base
+    start: {loc: S1}
+    option: {goal: at_A1, constraint: "!at_F"}
+    script: {goto_A1: {outcome: failed, sense: {loc: F}}}
+    expect:
+      status: violated
+      state: {loc: F}
+      absent: [executor.retry, option.failed]
+
   - name: the HEBI station retries a failed pick and completes the assembly
     level: policy
     robot: hebi_station
