@@ -145,14 +145,14 @@ def find(paths: Sequence[str]) -> tuple[list[str], list[Problem]]:
 def load_suite(path: str | os.PathLike) -> Suite:
     """Load and validate a test file; every mistake raises :class:`UserFileError`."""
     doc = load(path)
-    suite, problems = _read(doc)
+    suite, problems = read_suite(doc)
     problems.raise_if_any()
     return suite
 
 
 def validate_document(doc: Document, behavior_dirs: Sequence[str] = ()) -> list[Problem]:
     """All problems of a test file (for ``skillweave validate``)."""
-    return _read(doc, behavior_dirs)[1].items
+    return read_suite(doc, behavior_dirs)[1].items
 
 
 # -- validation ---------------------------------------------------------------------
@@ -189,7 +189,7 @@ def check_keys(p: Problems, node: dict, path: tuple, spec: dict, what: str) -> N
             p.error(path + (key,), f"expected {_type_name(spec[key])}")
 
 
-def _read(doc: Document, extra_dirs: Sequence[str] = ()) -> tuple[Suite, Problems]:
+def read_suite(doc: Document, extra_dirs: Sequence[str] = ()) -> tuple[Suite, Problems]:
     p = Problems(doc)
     data = doc.data
     suite = Suite(doc, "", [])

@@ -23,7 +23,7 @@ import numpy as np
 from skillweave.clock import SimClock
 from skillweave.events import Event, EventBus
 from skillweave.states.base import PREEMPTED, State
-from skillweave.testcases import DEFAULT_TIMEOUT, Case, Step, Suite, find, load_suite, steps_of, substitutions
+from skillweave.testcases import DEFAULT_TIMEOUT, Case, Step, Suite, find, steps_of, substitutions
 from skillweave.userfiles import Problem, UserFileError, format_path
 
 DT = 0.1          # s of simulated time per step, the runner's 10 Hz
@@ -531,14 +531,14 @@ def run_paths(paths: Sequence[str], junit_file: str | None = None, behavior_dirs
     """``skillweave test``: validate every file first, run every case, one line per case;
     0 if all passed, 1 if a file is invalid or a case failed."""
     from skillweave.durable import atomic_write
-    from skillweave.testcases import _read
+    from skillweave.testcases import read_suite
     from skillweave.userfiles import load
 
     files, problems = find(paths)
     suites: list[Suite] = []
     for f in files:
         try:
-            suite, found = _read(load(f), behavior_dirs)
+            suite, found = read_suite(load(f), behavior_dirs)
         except UserFileError as e:
             problems.extend(e.problems)
             continue
@@ -564,5 +564,3 @@ def run_paths(paths: Sequence[str], junit_file: str | None = None, behavior_dirs
         atomic_write(junit_file, junit(results))
     return 1 if failed else 0
 
-
-__all__ = ["Result", "Failure", "run_case", "run_paths", "junit", "matches", "load_suite"]
