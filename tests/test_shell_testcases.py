@@ -390,3 +390,48 @@ def test_the_examples_in_docs_testing_md_are_valid():
         levels |= {c["level"] for c in doc.data["cases"]}
     assert levels == set(testcases.LEVELS)
     assert os.path.isfile(testcases.SCHEMA)
+
+
+# -- the event matcher against a brute-force reference -----------------------------------
+
+def _event(kind, path, n):
+    from skillweave.events import Event
+
+    return Event(float(n), kind, "robot", "/b/" + path if path else "/b", {"attempt": n % 3})
+
+
+patterns = st.lists(st.one_of(st.sampled_from(["state.retry", "state.*", "x.y"]),
+                              st.fixed_dictionaries({"kind": st.sampled_from(["state.retry", "state.exited"])},
+                                                    optional={"path": st.sampled_from(["go", "g*", "/b/go"]),
+                                                              "attempt": st.integers(0, 2)})),
+                    max_size=4)
+event_lists = st.lists(st.tuples(st.sampled_from(["state.retry", "state.exited", "x.y"]),
+                                 st.sampled_from(["go", "back", ""])), max_size=7)
+
+
+@settings(max_examples=200, deadline=None)
+@given(patterns, event_lists)
+def test_ordered_events_hold_iff_some_subsequence_matches(wanted, happened):
+    import itertools
+
+    from skillweave.testcases import Case
+    from skillweave.testrun import Observed, check, matches
+
+    events = [_event(k, p, n) for n, (k, p) in enumerate(happened)]
+    case = Case(None, 0, "x", "behavior", {"expect": {"events": wanted}})
+    holds = not check(case, Observed({}, events, 0.0))
+    reference = any(all(matches(w, events[i]) for w, i in zip(wanted, idx))
+                    for idx in itertools.combinations(range(len(events)), len(wanted)))
+    assert holds == reference
+    # a pattern's own reading, independently: kind and path globs, data equality
+    for w in wanted:
+        for e in events:
+            if isinstance(w, str):
+                want = e.kind == w or (w == "state.*" and e.kind.startswith("state."))
+            else:
+                rel = e.path[len("/b/"):] if e.path.startswith("/b/") else ""
+                path = w.get("path")
+                want = (e.kind == w["kind"] and ("attempt" not in w or e.data["attempt"] == w["attempt"])
+                        and (path is None or (e.path == path if path.startswith("/")
+                                              else rel == path or (path == "g*" and rel.startswith("g")))))
+            assert matches(w, e) == want, (w, e)
