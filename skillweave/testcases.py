@@ -45,7 +45,7 @@ EXPECT_KEYS = {
     "state": {"outcome": str, "userdata": dict, "within": NUMBER, **EVENT_KEYS},
     "behavior": {"outcome": str, "userdata": dict, "within": NUMBER, **EVENT_KEYS},
     "policy": {"status": str, "state": dict, "within": NUMBER, **EVENT_KEYS},
-    "team": {"task_holds": bool, "iterations": int, "reawarded": dict, **EVENT_KEYS},
+    "team": {"task_holds": bool, "iterations": int, "reawarded": dict, "infeasible": bool, **EVENT_KEYS},
 }
 STEP_KEYS = {"outcome": str, "after": NUMBER, "userdata": dict, "sense": dict}
 DEFAULT_TIMEOUT = 600.0

@@ -309,6 +309,7 @@ def _run_policy(case: Case) -> Observed:
 
 
 def _run_team(case: Case) -> Observed:
+    from skillweave.coordinator.feasibility import TaskInfeasible
     from skillweave.simulation import Run, check_trace
     from skillweave.testcases import load_case_scenario
 
@@ -331,13 +332,15 @@ def _run_team(case: Case) -> Observed:
             run.team.start()
             for _ in range(int(round(float(case.data["duration"]) / run.tick))):
                 run.step()
+        except TaskInfeasible as e:   # refused before anything ran
+            return Observed({"infeasible": True, "refused": str(e).replace("\n", "; ")}, events, 0.0)
         finally:
             for cache in run.caches.values():
                 cache.close()
             run.world.close()
     verdict = check_trace(run.task, events)
     values = {"task_holds": verdict["holds"], "iterations": verdict["accepting_visits"],
-              "violated_at": verdict.get("violated_at")}
+              "violated_at": verdict.get("violated_at"), "infeasible": False}
     return Observed(values, events, run.clock.now())
 
 
@@ -417,10 +420,13 @@ def check(case: Case, seen: Observed) -> list[Failure]:
         failures.append(Failure(case.path + base + tuple(key), message,
                                 _before(case, events) if trace is None else trace))
 
-    for key in ("outcome", "status", "task_holds", "iterations"):
+    for key in ("outcome", "status", "task_holds", "iterations", "infeasible"):
         if key not in expect:
             continue
         want, got = expect[key], seen.values.get(key)
+        if "refused" in seen.values and key != "infeasible":
+            fail((key,), f"expected {key} {want!r}; the team refused the task: {seen.values['refused']}")
+            continue
         if key == "iterations":
             if got is None or got < want:
                 fail((key,), f"expected at least {want} completed task iteration(s), happened {got}")

@@ -435,3 +435,21 @@ def test_ordered_events_hold_iff_some_subsequence_matches(wanted, happened):
                         and (path is None or (e.path == path if path.startswith("/")
                                               else rel == path or (path == "g*" and rel.startswith("g")))))
             assert matches(w, e) == want, (w, e)
+
+
+def test_a_refused_task_fails_the_other_expectations_with_the_reason(tmp_path, capsys):
+    path = write(tmp_path, "refused.test.yaml", f"""
+        test: refused
+        cases:
+          - name: the assembly needs the station
+            level: team
+            scenario: {ROOT / "scenarios" / "experiment4.yaml"}
+            duration: 10
+            without: [AS]
+            expect: {{task_holds: true}}
+        """)
+    code, lines = cli(capsys, path)
+    assert code == 1
+    assert lines[1].startswith(f"  {path}:9:26: cases[0].expect.task_holds: expected task_holds True; "
+                               "the team refused the task: ")
+    assert "assembly(A1)" in lines[1]

@@ -65,3 +65,12 @@ cases:
         - state.retry
         - executor.retry
         - option.failed
+
+  - name: without the HEBI station nobody can assemble, and the team refuses the task
+    level: team
+    scenario: ../../scenarios/experiment4.yaml
+    duration: 10
+    without: [AS]
+    expect:
+      infeasible: true
+      absent: [auction.bid, option.started]
