@@ -567,6 +567,10 @@ def run_paths(paths: Sequence[str], junit_file: str | None = None, behavior_dirs
     out(f"{len(results) - failed} passed, {failed} failed ({len(results)} cases in {len(suites)} file(s), "
         f"{time.perf_counter() - started:.2f} s)")
     if junit_file:
-        atomic_write(junit_file, junit(results))
+        try:
+            atomic_write(junit_file, junit(results))
+        except OSError as e:
+            out(f"{junit_file}:1:1: (document): cannot write the JUnit report: {e.strerror or e}")
+            return 1
     return 1 if failed else 0
 

@@ -187,6 +187,18 @@ def test_the_junit_report_is_valid_xml_with_one_testcase_per_case(tmp_path, caps
     assert [p.name for p in report.parent.iterdir()] == ["junit.xml"]  # written atomically
 
 
+def test_a_junit_file_that_cannot_be_written_is_reported(tmp_path, capsys):
+    path = write(tmp_path, "ok.test.yaml", """
+        test: ok
+        cases:
+          - {name: patrol, level: behavior, behavior: sample_patrol, expect: {outcome: done}}
+        """)
+    (tmp_path / "plain").write_text("a file, not a folder")
+    code, lines = cli(capsys, path, "--junit", tmp_path / "plain" / "junit.xml")
+    assert code == 1
+    assert lines[-1].startswith(f"{tmp_path / 'plain' / 'junit.xml'}:1:1: (document): cannot write the JUnit report")
+
+
 def test_an_error_inside_a_run_is_a_failure_not_a_traceback(tmp_path, capsys):
     path = write(tmp_path, "needs.test.yaml", """
         test: needs
