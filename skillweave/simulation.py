@@ -31,7 +31,7 @@ class RunResult:
 class Run:
     """Builds the team of a scenario and steps it; ``events`` sees everything that happens."""
 
-    def __init__(self, scenario: Scenario, seed: int, out: str):
+    def __init__(self, scenario: Scenario, seed: int, out: str, behavior_dirs=()):
         from skillweave.behaviors.library import BehaviorLibrary
         from skillweave.coordinator.agent import Agent, Team
         from skillweave.coordinator.taskspec import load_task
@@ -49,13 +49,13 @@ class Run:
         self.world = World(scenario.map_file, seed=seed, config=scenario.world, events=self.events)
         self.task = load_task(scenario.task_file)
         self.transport = LocalBus()
-        library = BehaviorLibrary()
+        library = BehaviorLibrary(behavior_dirs)
         settings = {"executor_retries": scenario.run["retries"],
                     "failure_penalty": scenario.run["failure_penalty"]}
         agents = []
         self.caches: dict = {}
         for member in scenario.team:
-            model = load_robot(member.robot_file)
+            model = load_robot(member.robot_file, behavior_dirs)
             config = {**model.components, **member.components}
             if member.start and "start" in component_schema(model.kind):
                 config["start"] = member.start

@@ -325,7 +325,7 @@ def _run_team(case: Case) -> Observed:
                                    team=[m for m in scenario.team if m.name not in without])
     seed = int(case.data.get("seed", scenario.run["seed"]))
     with tempfile.TemporaryDirectory(prefix="skillweave-test-") as out:
-        run = Run(scenario, seed, out)
+        run = Run(scenario, seed, out, case.suite.behavior_dirs)
         events: list[Event] = []
         run.events.subscribe(events.append)
         try:

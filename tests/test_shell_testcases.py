@@ -465,3 +465,62 @@ def test_a_refused_task_fails_the_other_expectations_with_the_reason(tmp_path, c
     assert lines[1].startswith(f"  {path}:9:26: cases[0].expect.task_holds: expected task_holds True; "
                                "the team refused the task: ")
     assert "assembly(A1)" in lines[1]
+
+
+def test_a_users_team_with_its_own_robot_file_and_behaviours(tmp_path, capsys):
+    write(tmp_path, "behaviors/hop.yaml", """
+        behavior:
+          parameters: {to: {type: str}}
+          outcomes: [there, lost]
+          initial: go
+          states:
+            go: {type: nav.goto, parameters: {region: $to}, transitions: {arrived: there, blocked: lost, failed: lost}}
+        """)
+    write(tmp_path, "hopper.yaml", """
+        robot:
+          kind: tiago_base
+          variables:
+            loc: {domain: [home, A1, F], initial: home, estimate: base.region}
+          labels:
+            at_{r}: {for: {r: loc}, when: "loc == '{r}'"}
+          skills:
+            hop:
+              behavior: hop
+              actions:
+                hop_{t}:
+                  for: {t: loc}
+                  params: {to: "{t}"}
+                  precondition: "loc != '{t}'"
+                  duration: {of: base.travel_time, args: {origin: loc, goal: "{t}"}}
+                  effects:
+                    - {p: 0.9, outcome: there, set: {loc: "{t}"}}
+                    - {p: 0.1, outcome: lost}
+        """)
+    write(tmp_path, "tasks/rounds.yaml", """
+        task:
+          name: rounds
+          patterns: [{pattern: patrolling, locations: [at_A1, at_F]}]
+        """)
+    write(tmp_path, "rounds.yaml", """
+        scenario: rounds
+        world: {map: lab}
+        team: [{name: H1, robot: hopper.yaml, start: home}]
+        task: tasks/rounds.yaml
+        """)
+    path = write(tmp_path, "rounds.test.yaml", """
+        test: rounds
+        behaviors: behaviors
+        cases:
+          - name: the hopper patrols A1 and F
+            level: team
+            scenario: rounds.yaml
+            duration: 120
+            expect:
+              task_holds: true
+              iterations: 1
+              events:
+                - {kind: executor.action, source: H1, action: "hop_*", behavior: hop}
+                - {kind: state.exited, source: H1, path: /hop/go, outcome: arrived}
+        """)
+    code, lines = cli(capsys, path)
+    assert code == 0, lines
