@@ -373,12 +373,15 @@ def test_every_rung_of_the_ladder_is_expected_by_a_shipped_case():
 
 
 def test_the_pytest_plugin_collects_the_same_cases():
+    # two of the shipped files (validating the others in a new process costs seconds; the
+    # whole folder is collected by the suite's own run, each case once)
+    files = [(p, s) for p, s in zip(SHIPPED, shipped()) if p.stem in ("navigate_to.test", "robots.test")]
     out = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-p", "no:cacheprovider",
-                          "-p", "no:xdist", *map(str, SHIPPED)], capture_output=True, text=True, cwd=ROOT)
+                          "-p", "no:xdist", *(str(p) for p, _ in files)], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stdout + out.stderr
     ids = [line for line in out.stdout.splitlines() if "::" in line]
-    expected = [f"{p.relative_to(ROOT)}::{c.name}" for p, s in zip(SHIPPED, shipped()) for c in s.cases]
-    assert ids == expected
+    assert ids == [f"{p.relative_to(ROOT)}::{c.name}" for p, s in files for c in s.cases]
+    assert len(ids) >= 20
 
 
 def test_the_pytest_plugin_reports_a_failure_at_its_line(tmp_path):
