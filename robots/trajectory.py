@@ -11,6 +11,10 @@ from dataclasses import dataclass
 import numpy as np
 import ruckig
 
+# rad: a joint move this small is no motion. ruckig itself plans such moves as zero
+# time, so the duration the skill MDP is told and the motion executed agree.
+STILL = 1e-12
+
 
 @dataclass(frozen=True)
 class JointLimits:
@@ -68,7 +72,7 @@ def plan(start, goal, limits: JointLimits) -> Motion:
     goal = np.asarray(goal, dtype=float)
     if start.shape != (limits.dof,) or goal.shape != (limits.dof,):
         raise ValueError(f"start and goal need {limits.dof} joint values")
-    if np.array_equal(start, goal):
+    if np.all(np.abs(goal - start) <= STILL):
         return Motion(start, goal, None)
     inp = ruckig.InputParameter(limits.dof)
     inp.current_position = start.tolist()

@@ -8,7 +8,7 @@ import pytest
 import ruckig
 from hypothesis import given, settings, strategies as st
 
-from skillweave.robots.trajectory import JointLimits, plan
+from skillweave.robots.trajectory import STILL, JointLimits, plan
 
 
 def _phase(vp, a, j):
@@ -20,7 +20,7 @@ def _phase(vp, a, j):
 def min_time(d, v, a, j):
     """Closed-form minimal rest-to-rest duration of one joint over distance d."""
     d = abs(d)
-    if d == 0:
+    if d <= STILL:
         return 0.0
     t, s = _phase(v, a, j)
     if 2 * s <= d:
