@@ -284,8 +284,10 @@ def test_a_users_test_beside_the_users_behaviour_folder_runs(tmp_path, capsys):
     assert lines[0].startswith(f"ok   {path}:5: fetch: a failed drive is retried once")
 
 
-def test_a_users_robot_file_and_behaviours_at_the_policy_level(tmp_path, capsys):
-    write(tmp_path, "behaviors/hop.yaml", """
+def write_hopper(folder: Path, duration: str) -> None:
+    """A user's robot file ``hopper.yaml`` (a base hopping between home, A1 and F) and its
+    behaviour ``behaviors/hop.yaml``; ``duration`` is the hops' model duration."""
+    write(folder, "behaviors/hop.yaml", """
         behavior:
           parameters: {to: {type: str}}
           outcomes: [there, lost]
@@ -293,7 +295,7 @@ def test_a_users_robot_file_and_behaviours_at_the_policy_level(tmp_path, capsys)
           states:
             go: {type: nav.goto, parameters: {region: $to}, transitions: {arrived: there, blocked: lost, failed: lost}}
         """)
-    write(tmp_path, "hopper.yaml", """
+    write(folder, "hopper.yaml", """
         robot:
           kind: tiago_base
           variables:
@@ -308,11 +310,15 @@ def test_a_users_robot_file_and_behaviours_at_the_policy_level(tmp_path, capsys)
                   for: {t: loc}
                   params: {to: "{t}"}
                   precondition: "loc != '{t}'"
-                  duration: 10
+                  duration: DURATION
                   effects:
                     - {p: 0.9, outcome: there, set: {loc: "{t}"}}
                     - {p: 0.1, outcome: lost}
-        """)
+        """.replace("DURATION", duration))
+
+
+def test_a_users_robot_file_and_behaviours_at_the_policy_level(tmp_path, capsys):
+    write_hopper(tmp_path, "10")
     path = write(tmp_path, "hopper.test.yaml", """
         test: hopper
         behaviors: [behaviors]
@@ -471,34 +477,7 @@ def test_a_refused_task_fails_the_other_expectations_with_the_reason(tmp_path, c
 
 
 def test_a_users_team_with_its_own_robot_file_and_behaviours(tmp_path, capsys):
-    write(tmp_path, "behaviors/hop.yaml", """
-        behavior:
-          parameters: {to: {type: str}}
-          outcomes: [there, lost]
-          initial: go
-          states:
-            go: {type: nav.goto, parameters: {region: $to}, transitions: {arrived: there, blocked: lost, failed: lost}}
-        """)
-    write(tmp_path, "hopper.yaml", """
-        robot:
-          kind: tiago_base
-          variables:
-            loc: {domain: [home, A1, F], initial: home, estimate: base.region}
-          labels:
-            at_{r}: {for: {r: loc}, when: "loc == '{r}'"}
-          skills:
-            hop:
-              behavior: hop
-              actions:
-                hop_{t}:
-                  for: {t: loc}
-                  params: {to: "{t}"}
-                  precondition: "loc != '{t}'"
-                  duration: {of: base.travel_time, args: {origin: loc, goal: "{t}"}}
-                  effects:
-                    - {p: 0.9, outcome: there, set: {loc: "{t}"}}
-                    - {p: 0.1, outcome: lost}
-        """)
+    write_hopper(tmp_path, '{of: base.travel_time, args: {origin: loc, goal: "{t}"}}')
     write(tmp_path, "tasks/rounds.yaml", """
         task:
           name: rounds
