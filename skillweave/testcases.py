@@ -24,7 +24,6 @@ SCHEMA = Path(__file__).with_name("testcase.schema.json")
 LEVELS = ("state", "behavior", "policy", "team")
 STATUSES = ("succeeded", "violated", "failed", "stopped")
 NUMBER = (int, float)
-FAULTS = ("navigation_blocked", "grasp_failed", "missed_detection")
 
 TOP_KEYS = {"test": str, "description": str, "behaviors": (str, list), "cases": list}
 COMMON_KEYS = {"name": str, "level": str, "description": str, "seed": int, "expect": dict}
@@ -278,6 +277,7 @@ def _check_pattern(p: Problems, path: tuple, pattern) -> None:
 def _check_components(p: Problems, case: Case) -> None:
     """``kind``, ``components``, ``world`` and forced ``faults`` of state and behaviour cases."""
     from skillweave.robots import KINDS, check_settings
+    from skillweave.robots.faults import KINDS as FAULTS
     from skillweave.robots.world import validate_world_config
 
     spec, path = case.data, case.path
