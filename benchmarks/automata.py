@@ -1,18 +1,21 @@
-"""Build time and size of the task automaton: compositional product against the translator.
+"""Task automata: ready for planning, the full reachable product, and the translator.
 
 For the paper's tasks phi1..phi4 and a scaling series (check and deliver at k = 1..20
 stations) this prints, in one run:
 
-- *compositional*: the time until the task is ready for planning, i.e. the YAML is
-  validated, every pattern's deterministic automaton is built, the task's emptiness is
-  decided exactly (per group of proposition-sharing patterns) and the initial state's
-  per-component moves and self-loops are known (best of 5); and the size of the lazy
-  product (its reachable states, counted from the groups without building it);
-- *translator*: the general Gastin-Oddoux translation of the same formula, in a child
-  process stopped after a time budget (default 20 s, ``--budget``; its own size limits
-  are lifted, so the figure is the translation itself); the series stops
-  translating after the first time-out, as larger k only grow;
-- the ratio translator / compositional, where both finished.
+- *ready for planning*: the YAML validated, every pattern's deterministic automaton
+  built, the task's emptiness decided exactly (per group of proposition-sharing
+  patterns) and the initial state's per-component moves and self-loops known (best of
+  5), and the lazy product's reachable states (counted from the groups);
+- *full product*: every reachable state of the task's product and every edge (one per
+  source and target, its guard the BDD disjunction), explored breadth-first over
+  ``Product.guard_edges`` (up to k = ``--full`` in the series);
+- *translator*: the general translator on the task's literal formula (monolithic), in
+  a child process stopped after ``--budget`` seconds (its own size limits lifted);
+  the series stops translating after ``--full`` or the first time-out;
+- the ratios full product / ready for planning and translator / ready for planning
+  (same run), and the issue's Spot figures where it gives them (the anchors: Spot
+  is not installed here, so they are quoted from issue 16, not measured).
 """
 
 from __future__ import annotations
@@ -28,6 +31,10 @@ from skillweave.coordinator.taskspec import load_task, task_from_data
 HERE = os.path.dirname(os.path.abspath(__file__))
 TASKS = os.path.join(HERE, "..", "scenarios", "tasks")
 REPEAT = 5
+# issue 16's measurements of Spot 2.12 (not ours): by parts the product, monolithic ltl2tgba
+ANCHORS = {"phi4": ("0.13 s by parts (576 st., 102 487 edges)", "> 300 s"),
+           "phi1": ("", "0.19 s (64 st.)"),
+           "check_and_deliver x4": ("", "4.7 s (256 st.)")}
 
 
 def ready_for_planning(make) -> tuple[float, object]:
@@ -45,14 +52,33 @@ def ready_for_planning(make) -> tuple[float, object]:
     return best, task
 
 
+def full_product(task) -> tuple[float, int, int]:
+    """(seconds, states, edges) of exploring a fresh product of ``task`` completely."""
+    aut = task.automaton()
+    t0 = time.perf_counter()
+    seen = {aut.initial}
+    todo = [aut.initial]
+    n_edges = 0
+    while todo:
+        edges = aut.guard_edges(todo.pop())
+        n_edges += len(edges)
+        for _, t in edges:
+            if t not in seen:
+                seen.add(t)
+                todo.append(t)
+    return time.perf_counter() - t0, len(seen), n_edges
+
+
 def _translate_child(formula_text, out):
     t0 = time.perf_counter()
-    aut = translate(formula_text, max_moves=10**9)  # only the time budget stops it
-    out.put((time.perf_counter() - t0, len(aut.states), sum(len(aut.edges(q)) for q in aut.states)))
+    aut = translate(formula_text, max_states=10**9, max_moves=10**9)  # only the budget stops it
+    seconds = time.perf_counter() - t0
+    out.put((seconds, len(aut.states), sum(len(aut.guard_edges(q)) for q in aut.states),
+             aut.is_deterministic))
 
 
 def translated(formula, budget: float):
-    """(seconds, states, edges) of the general translation, or None after ``budget`` s."""
+    """(seconds, states, edges, deterministic) of the translation, or None after ``budget`` s."""
     out = mp.get_context("fork").Queue()
     child = mp.get_context("fork").Process(target=_translate_child, args=(str(formula), out))
     child.start()
@@ -64,22 +90,30 @@ def translated(formula, budget: float):
     return out.get()
 
 
-def row(name, make, budget, translate_it=True):
+def _time(seconds: float) -> str:
+    return f"{seconds * 1e3:.1f} ms" if seconds < 1 else f"{seconds:.2f} s"
+
+
+def row(name, make, budget, full=True, translate_it=True):
     seconds, task = ready_for_planning(make)
     aut = task.automaton()
     counts = [len(c.states) for c in aut.components]
     sizes = (f"{counts[0]} x{len(counts)}" if len(set(counts)) == 1 and len(counts) > 3
              else "+".join(map(str, counts)))
-    reach = aut.n_reachable
+    cells = [str(len(aut.components)), _time(seconds), sizes, str(aut.n_reachable)]
+    if full:
+        fs, n, e = full_product(task)
+        cells += [_time(fs), str(n), str(e), f"{fs / seconds:.0f}"]
+    else:
+        cells += ["(not run)", "", "", ""]
     result = translated(task.formula, budget) if translate_it else None
     if result is None:
-        tr = f"> {budget:.0f} s" if translate_it else "skipped"
-        cells = [tr, "-", "-", "-"]
+        cells += [f"> {budget:.0f} s" if translate_it else "(not run)", "", "", ""]
     else:
-        ts, n, e = result
-        cells = [f"{ts * 1e3:.1f} ms", str(n), str(e), f"{ts / seconds:.0f}"]
-    print(f"| {name} | {len(aut.components)} | {seconds * 1e3:.2f} ms | {sizes} | {reach} | "
-          + " | ".join(cells) + " |", flush=True)
+        ts, n, e, det = result
+        cells += [_time(ts), f"{n}{'' if det else ' (nondet.)'}", str(e), f"{ts / seconds:.0f}"]
+    by_parts, mono = ANCHORS.get(name, ("", ""))
+    print(f"| {name} | " + " | ".join(cells) + f" | {by_parts} | {mono} |", flush=True)
     return result is not None
 
 
@@ -90,18 +124,23 @@ def cd_task(k):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--budget", type=float, default=20.0, help="translator time budget (s)")
+    parser.add_argument("--budget", type=float, default=300.0, help="translator time budget (s)")
+    parser.add_argument("--full", type=int, default=4,
+                        help="series: full product and translator up to this many stations")
     args = parser.parse_args()
-    print("| task | patterns | compositional: ready for planning | component states | "
-          "product states (lazy) | translator | translator states | translator edges | "
-          "translator / compositional |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| task | patterns | ready for planning | component states | product states | "
+          "full product | full states | full edges | full / ready | translator | "
+          "translator states | translator edges | translator / ready | "
+          "Spot, by parts (issue) | Spot ltl2tgba, monolithic (issue) |")
+    print("|" + "---|" * 15)
     for k in range(1, 5):
         path = os.path.join(TASKS, f"phi{k}.yaml")
         row(f"phi{k}", lambda path=path: load_task(path), args.budget)
     go_on = True
     for k in range(1, 21):
-        go_on = row(f"check_and_deliver x{k}", cd_task(k), args.budget, translate_it=go_on)
+        small = k <= args.full
+        go_on = row(f"check_and_deliver x{k}", cd_task(k), args.budget, full=small,
+                    translate_it=go_on and small) and go_on
 
 
 if __name__ == "__main__":

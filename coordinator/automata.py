@@ -5,19 +5,25 @@ and a run is accepting iff it visits every set infinitely often. Every automaton
 at least one set (a safety automaton has one set holding all its states), so a product
 keeps exactly one set per conjunct and an *iteration* of a task is a round in which
 every set was visited. Missing edges mean rejection: there is no explicit sink.
+
+Guards are BDDs of the automaton's own :class:`~guards.Space` (``guard_edges``, one
+edge per target, the guard the disjunction); ``edges`` is their cached DNF view, which
+is what planning reads.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
+import operator
 from collections import deque
 from typing import Callable, Hashable, Iterable, Sequence
 
 from skillweave.coordinator import guards as G
-from skillweave.coordinator.guards import TRUE_DNF, MaskIndex
+from skillweave.coordinator.guards import Space
 
 __all__ = ["Automaton", "Product", "Monitor", "TooLarge", "intersect", "union", "complete",
-           "starting_with", "translate", "scc_iter"]
+           "starting_with", "explicit", "translate", "scc_iter"]
 
 State = Hashable
 
@@ -32,8 +38,14 @@ class _Base:
     initial: State
     acceptance: list
 
-    def edges(self, q) -> list[tuple[tuple, State]]:  # pragma: no cover - abstract
+    space: Space
+
+    def guard_edges(self, q) -> list[tuple[object, State]]:  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def edges(self, q) -> list[tuple[tuple, State]]:
+        """The edges of ``q`` with DNF guards (the planning interface)."""
+        return [(self.space.dnf(g), t) for g, t in self.guard_edges(q)]
 
     def successors(self, q, true_props) -> list[State]:
         return [t for g, t in self.edges(q) if G.holds(g, true_props)]
@@ -68,9 +80,20 @@ class _Base:
     def summary(self) -> str:
         det = "deterministic" if self.is_deterministic else "nondeterministic"
         states = self.states
-        n_edges = sum(len(self.edges(q)) for q in states)
+        n_edges = sum(len(self.guard_edges(q)) for q in states)
         return (f"{type(self).__name__.lower()}: {len(states)} states, {n_edges} edges, "
                 f"{len(self.acceptance)} acceptance set(s), {det}")
+
+    def listing(self, indent: str = "  ") -> str:
+        """One line per edge, ``source -> target: guard`` with the guard a short DNF;
+        accepting states carry their set numbers."""
+        lines = []
+        for q in self.states:
+            marks = sorted(self.accepting_marks(q))
+            name = self.state_name(q) + (" {" + ",".join(map(str, marks)) + "}" if marks else "")
+            lines += [f"{indent}{name} -> {self.state_name(t)}: {G.show(g)}"
+                      for g, t in self.edges(q)] or [f"{indent}{name}: no edge"]
+        return "\n".join(lines)
 
     def to_dot(self) -> str:
         """Graphviz text of the reachable part; accepting states carry the set numbers."""
@@ -96,29 +119,49 @@ class _Base:
 
 
 class Automaton(_Base):
-    """An explicit automaton: states are ``0..n-1``, edges merged per target."""
+    """An explicit automaton: states are ``0..n-1``, one edge per target.
+
+    ``edges`` maps a state to ``(guard, target)`` pairs, guards either DNF tuples or BDDs
+    of ``space`` (then the automaton shares that space)."""
 
     def __init__(self, n_states: int, initial: int, edges: dict, acceptance: list,
-                 names: Sequence[str] | None = None):
+                 names: Sequence[str] | None = None, space: Space | None = None):
         self.states = list(range(n_states))
         self.initial = initial
+        self.space = S = space or Space()
+        false = S.false
         merged: dict[int, list] = {}
         for q in self.states:
-            by_target: dict[int, list] = {}
+            by_target: dict[int, object] = {}
             for g, t in edges.get(q, ()):
-                by_target.setdefault(t, []).extend(g)
-            merged[q] = [(G.simplify(cs), t) for t, cs in sorted(by_target.items())
-                         if G.simplify(cs)]
-        self._edges = merged
+                u = S.of_dnf(g) if isinstance(g, tuple) else g
+                by_target[t] = by_target[t] | u if t in by_target else u
+            merged[q] = [(u, t) for t, u in sorted(by_target.items()) if u != false]
+        self._guards = merged
+        self._dnf_edges: dict[int, list] = {}
         self.acceptance = [frozenset(s) for s in acceptance] or [frozenset(self.states)]
         self.names = list(names) if names else [str(q) for q in self.states]
-        self.props = frozenset(p for es in merged.values() for g, _ in es for p in G.props(g))
+        self._props: frozenset | None = None
         self._det: bool | None = None
         self._live: frozenset | None = None
         self._dist: dict | None = None
 
+    def guard_edges(self, q) -> list[tuple[object, int]]:
+        return self._guards[q]
+
     def edges(self, q) -> list[tuple[tuple, int]]:
-        return self._edges[q]
+        got = self._dnf_edges.get(q)
+        if got is None:
+            got = self._dnf_edges[q] = [(self.space.dnf(u), t) for u, t in self._guards[q]]
+        return got
+
+    @property
+    def props(self) -> frozenset[str]:
+        """The propositions some guard depends on."""
+        if self._props is None:
+            self._props = frozenset().union(*(self.space.props(u) for es in self._guards.values()
+                                              for u, _ in es))
+        return self._props
 
     def state_name(self, q) -> str:
         return self.names[q]
@@ -126,15 +169,14 @@ class Automaton(_Base):
     @property
     def is_deterministic(self) -> bool:
         if self._det is None:
-            self._det = all(G.disjoint(g1, g2)
-                            for q in self.states
-                            for (g1, _), (g2, _) in itertools.combinations(self._edges[q], 2))
+            self._det = all(_disjoint(self.space, [u for u, _ in self._guards[q]])
+                            for q in self.states)
         return self._det
 
     def live_states(self) -> frozenset:
         """States from which some accepting run exists (reachable or not)."""
         if self._live is None:
-            self._live = _live(self.states, self.edges, self.acceptance)
+            self._live = _live(self.states, self.guard_edges, self.acceptance)
         return self._live
 
     def is_empty(self) -> bool:
@@ -146,43 +188,45 @@ class Automaton(_Base):
         if self._dist is None:
             self._dist = {}
             for i, acc in enumerate(self.acceptance):
-                self._dist[i] = _distances_to(self.states, self.edges, acc)
+                self._dist[i] = _distances_to(self.states, self.guard_edges, acc)
         return max((self._dist[i].get(q, float("inf")) for i in self._dist), default=0)
 
     def reduced(self) -> "Automaton":
         """The quotient by bisimulation (states with the same acceptance marks that move,
-        letter by letter, into equivalent states are merged): same language, fewer states."""
-        block = {q: self.accepting_marks(q) for q in self.states}
+        letter by letter, into equivalent states are merged): same language, fewer states.
+        BDDs are canonical, so a guard is its own signature."""
+        marks = {}
+        block = {q: marks.setdefault(self.accepting_marks(q), len(marks)) for q in self.states}
+        n_blocks = len(marks)
         while True:
-            sig = {}
+            ids: dict = {}
+            new = {}
             for q in self.states:
                 by_block: dict = {}
-                for g, t in self.edges(q):
-                    by_block.setdefault(block[t], []).extend(g)
-                sig[q] = (block[q], frozenset((b, G.canonical(tuple(cs)))
-                                              for b, cs in by_block.items()))
-            ids: dict = {}
-            new = {q: ids.setdefault(sig[q], len(ids)) for q in self.states}
-            if len(ids) == len(set(block.values())):
-                break
+                for u, t in self._guards[q]:
+                    b = block[t]
+                    by_block[b] = by_block[b] | u if b in by_block else u
+                new[q] = ids.setdefault((block[q], frozenset(by_block.items())), len(ids))
             block = new
-        ids = {}
-        number = {q: ids.setdefault(block[q], len(ids)) for q in self.states}
-        if len(ids) == len(self.states):
+            if len(ids) == n_blocks:
+                break
+            n_blocks = len(ids)
+        if n_blocks == len(self.states):
             return self
+        number = {}
+        for q in self.states:
+            number.setdefault(block[q], len(number))
+        number = {q: number[block[q]] for q in self.states}
         edges: dict[int, list] = {}
-        done: set = set()
         names: dict[int, str] = {}
         for q in self.states:
             k = number[q]
-            names.setdefault(k, self.names[q])
-            if k in done:
-                continue
-            done.add(k)
-            edges[k] = [(g, number[t]) for g, t in self.edges(q)]
+            if k not in edges:
+                names[k] = self.names[q]
+                edges[k] = [(u, number[t]) for u, t in self._guards[q]]
         acc = [{number[q] for q in s} for s in self.acceptance]
-        return Automaton(len(ids), number[self.initial], edges, acc,
-                         [names[k] for k in range(len(ids))])
+        return Automaton(len(edges), number[self.initial], edges, acc,
+                         [names[k] for k in range(len(edges))], self.space)
 
     def determinized(self) -> "Automaton":
         """A deterministic equivalent by subset construction, when that is exact: every
@@ -191,7 +235,7 @@ class Automaton(_Base):
         reaches one). Otherwise, or if already deterministic, the automaton itself."""
         if self.is_deterministic:
             return self
-        succ = lambda q: [t for _, t in self.edges(q)]  # noqa: E731
+        succ = lambda q: [t for _, t in self._guards[q]]  # noqa: E731
         safety, terminal = True, True
         for comp, cyclic in scc_iter([self.initial], succ):
             if not cyclic:
@@ -210,7 +254,7 @@ class Automaton(_Base):
         while queue:
             S = queue.popleft()
             if S == done:
-                edges[ids[S]] = [(TRUE_DNF, ids[S])]
+                edges[ids[S]] = [(self.space.true, ids[S])]
                 continue
             out = []
             for guard, T in _subset_moves(self, S):
@@ -224,49 +268,50 @@ class Automaton(_Base):
         accepting = list(range(len(order))) if safety else [ids[done]] if done in ids else []
         names = ["done" if S == done else "{" + ",".join(self.names[q] for q in sorted(S)) + "}"
                  for S in order]
-        return Automaton(len(order), 0, edges, [accepting], names).trimmed().reduced()
+        return Automaton(len(order), 0, edges, [accepting], names, self.space).trimmed().reduced()
 
     def _universal(self, q) -> bool:
         return (all(q in acc for acc in self.acceptance)
-                and any(t == q and G.canonical(g) == TRUE_DNF for g, t in self.edges(q)))
+                and any(t == q and u == self.space.true for u, t in self._guards[q]))
 
     def trimmed(self) -> "Automaton":
         """The same language without states that cannot reach an accepting cycle."""
         live = self.live_states()
-        keep = [q for q in _reachable(self.initial, lambda q: [t for _, t in self.edges(q)])
+        keep = [q for q in _reachable(self.initial, lambda q: [t for _, t in self._guards[q]])
                 if q in live]
         if self.initial not in live:
             keep = [self.initial]
+        if len(keep) == len(self.states):
+            return self
         number = {q: k for k, q in enumerate(keep)}
-        edges = {number[q]: [(g, number[t]) for g, t in self.edges(q) if t in number]
+        edges = {number[q]: [(u, number[t]) for u, t in self._guards[q] if t in number]
                  for q in keep}
         acc = [[number[q] for q in s if q in number] for s in self.acceptance]
         return Automaton(len(keep), number[self.initial], edges, acc,
-                         [self.names[q] for q in keep])
+                         [self.names[q] for q in keep], self.space)
 
 
-def _subset_moves(aut: Automaton, S: frozenset) -> list[tuple[tuple, frozenset]]:
+def _disjoint(space: Space, guards: list) -> bool:
+    seen = space.false
+    for u in guards:
+        if (seen & u) != space.false:
+            return False
+        seen |= u
+    return True
+
+
+def _subset_moves(aut: Automaton, S: frozenset) -> list[tuple[object, frozenset]]:
     """The letters from the subset S grouped by the subset they lead to (symbolically)."""
+    space = aut.space
     into: dict = {}
     for q in S:
-        for g, t in aut.edges(q):
-            into.setdefault(t, []).extend(g)
-    targets = [(t, G.simplify(cs)) for t, cs in into.items()]
-    out = []
-
-    def split(k, guard, chosen):
-        if not guard:
-            return
-        if k == len(targets):
-            if chosen:
-                out.append((guard, frozenset(chosen)))
-            return
-        t, g = targets[k]
-        split(k + 1, G.dnf_and(guard, g), chosen + [t])
-        split(k + 1, G.dnf_and(guard, G.dnf_not(g)), chosen)
-
-    split(0, TRUE_DNF, [])
-    return out
+        for u, t in aut.guard_edges(q):
+            into[t] = into[t] | u if t in into else u
+    cells = [(space.true, ())]  # the letters split by which targets they reach
+    for t, g in into.items():
+        cells = [(u, ts) for c, ts in cells
+                 for u, ts in ((c & g, ts + (t,)), (c & ~g, ts)) if u != space.false]
+    return [(u, frozenset(ts)) for u, ts in cells if ts]
 
 
 # ------------------------------------------------------------------------- graphs
@@ -379,64 +424,22 @@ def _distances_to(states, edges, targets) -> dict:
 # ------------------------------------------------------------------------ products
 
 class _Component:
-    """A component's edges as bit-mask cubes over the product's proposition index."""
+    """A component's edges with its guards copied into the product's space."""
 
-    def __init__(self, aut: _Base, masks: MaskIndex):
+    def __init__(self, aut: _Base, space: Space):
         self.aut = aut
-        self.masks = masks
+        self.space = space
         self.moves: dict = {}
-        self.grouped: dict = {}
-        self.bits = 0
-        for p in _props_of(aut):
-            self.bits |= masks.bit(p)
 
-    def at(self, q) -> list[tuple[int, int, State]]:
+    def at(self, q) -> list[tuple[object, State]]:
         got = self.moves.get(q)
         if got is None:
-            got = self.moves[q] = [(*self.masks.cube(c), t) for g, t in self.aut.edges(q) for c in g]
+            if self.aut.space is self.space:
+                got = self.aut.guard_edges(q)
+            else:
+                got = [(self.space.of_dnf(g), t) for g, t in self.aut.edges(q)]
+            self.moves[q] = got
         return got
-
-    def by_target(self, q) -> list[tuple[State, list]]:
-        got = self.grouped.get(q)
-        if got is None:
-            got = self.grouped[q] = [(t, [self.masks.cube(c) for c in g]) for g, t in self.aut.edges(q)]
-        return got
-
-
-def _joint(components: Sequence[_Component], state: tuple):
-    """Every satisfiable combination of one cube per component: ``(pos, neg, target)``."""
-    partial = [(0, 0, ())]
-    for comp, q in zip(components, state):
-        nxt = []
-        for pos, neg, ts in partial:
-            for p2, n2, t in comp.at(q):
-                p, n = pos | p2, neg | n2
-                if not p & n:
-                    nxt.append((p, n, ts + (t,)))
-        partial = nxt
-        if not partial:
-            break
-    return partial
-
-
-def _joint_targets(components: Sequence[_Component], state: tuple, later: Sequence[int]) -> set:
-    """The successor tuples of ``state`` (no guards). After component k only the literals
-    over propositions of later components can still clash, so the partial cubes are
-    projected onto ``later[k]`` and deduplicated, which keeps the search small."""
-    partial: dict[tuple, set] = {(): {(0, 0)}}
-    for k, (comp, q) in enumerate(zip(components, state)):
-        keep = later[k]
-        nxt: dict[tuple, set] = {}
-        for ts, cubes in partial.items():
-            for t, tcubes in comp.by_target(q):
-                out = {((p | p2) & keep, (n | n2) & keep) for p, n in cubes for p2, n2 in tcubes
-                       if not (p | p2) & (n | n2)}
-                if out:
-                    nxt.setdefault(ts + (t,), set()).update(out)
-        partial = nxt
-        if not partial:
-            break
-    return set(partial)
 
 
 class _Acceptance:
@@ -456,7 +459,8 @@ class Product(_Base):
     States are tuples of component states. Acceptance keeps every set of every
     component (one per conjunct for pattern automata). ``component_edges`` lists
     the moves of one component while the others stay, which is what the task model
-    turns into options; ``edges`` gives the full product edges of one state.
+    turns into options; ``guard_edges`` gives the full product edges of one state,
+    one per target, in the product's own BDD space (one space per task).
     """
 
     def __init__(self, components: Sequence[_Base], labels: Sequence[str] | None = None):
@@ -468,9 +472,11 @@ class Product(_Base):
         self.acceptance = [_Acceptance(i, s) for i, c in enumerate(self.components)
                            for s in c.acceptance]
         self.owner = [i for i, c in enumerate(self.components) for _ in c.acceptance]
-        self._masks = MaskIndex()
-        self._comps = [_Component(c, self._masks) for c in self.components]
+        self.space = Space()
+        self._comps = [_Component(c, self.space) for c in self.components]
         self._edges: dict = {}
+        self._sub_edges: list | None = None
+        self._order: Callable | None = None
         self._seen: dict = {self.initial: None}
         self._clusters: list | None = None
         self._cluster_live: list | None = None
@@ -506,6 +512,11 @@ class Product(_Base):
                 f"{len(self.clusters())} independent group(s); built lazily, "
                 f"{self.discovered} state(s) discovered so far")
 
+    def listing(self, indent: str = "  ") -> str:
+        """Every component's edges under its label: the product is never listed in full."""
+        return "\n".join(f"{label}:\n" + c.listing(indent * 2)
+                         for c, label in zip(self.components, self.labels))
+
     def to_dot(self) -> str:
         """One subgraph per component: the product itself is never drawn in full."""
         lines = ["digraph task {", "  rankdir=LR;"]
@@ -525,15 +536,46 @@ class Product(_Base):
     def is_deterministic(self) -> bool:
         return all(c.is_deterministic for c in self.components)
 
-    def edges(self, q) -> list[tuple[tuple, tuple]]:
+    def guard_edges(self, q) -> list[tuple[object, tuple]]:
+        """Every edge of ``q``: the groups' edges combined (groups share no proposition,
+        so their guards' conjunctions are never false and need no test)."""
         got = self._edges.get(q)
         if got is None:
-            by_target: dict = {}
-            for pos, neg, t in _joint(self._comps, q):
-                by_target.setdefault(t, []).append(self._masks.unmask(pos, neg))
-            got = self._edges[q] = [(G.simplify(cs), t) for t, cs in by_target.items()]
+            clusters = self.clusters()
+            if self._order is None:
+                flat = [i for members in clusters for i in members]
+                pos = [flat.index(i) for i in range(len(flat))]
+                self._order = (operator.itemgetter(*pos) if len(pos) > 1
+                               else operator.itemgetter(slice(None)))
+            order = self._order
+            lists = [self._cluster_edges(k, tuple(q[i] for i in members))
+                     for k, members in enumerate(clusters)]
+            got = lists[0]
+            for more in lists[1:-1]:
+                got = [(g & h, ts + t) for g, ts in got for h, t in more]
+            got = ([(g & h, order(ts + t)) for g, ts in got for h, t in lists[-1]]
+                   if len(lists) > 1 else [(g, order(ts)) for g, ts in got])
+            self._edges[q] = got
+            seen = self._seen
             for _, t in got:
-                self._seen.setdefault(t, None)
+                if t not in seen:
+                    seen[t] = None
+        return got
+
+    def _cluster_edges(self, k: int, sub: tuple) -> list[tuple[object, tuple]]:
+        """The joint edges of group k's members in their states ``sub`` (cached)."""
+        if self._sub_edges is None:
+            self._sub_edges = [{} for _ in self.clusters()]
+        got = self._sub_edges[k].get(sub)
+        if got is None:
+            false = self.space.false
+            got = [(self.space.true, ())]
+            for i, s in zip(self.clusters()[k], sub):
+                got = [(u, ts + (t,)) for g, ts in got for h, t in self._comps[i].at(s)
+                       if (u := g & h) != false]
+                if not got:
+                    break
+            self._sub_edges[k][sub] = got
         return got
 
     def successors(self, q, true_props) -> list[tuple]:
@@ -608,22 +650,11 @@ class Product(_Base):
         """Per cluster: its reachable states (tuples over its members) and the live ones."""
         if self._cluster_live is None:
             out = []
-            for members in self.clusters():
-                comps = [self._comps[i] for i in members]
-                later = [0] * len(comps)
-                for k in range(len(comps) - 2, -1, -1):
-                    later[k] = later[k + 1] | comps[k + 1].bits
-                sub_edges: dict = {}
-
-                def edges(q, comps=comps, later=later, sub_edges=sub_edges):
-                    got = sub_edges.get(q)
-                    if got is None:
-                        got = sub_edges[q] = [(TRUE_DNF, t) for t in _joint_targets(comps, q, later)]
-                    return got
-
+            for k, members in enumerate(self.clusters()):
+                edges = functools.partial(self._cluster_edges, k)
                 start = tuple(self.components[i].initial for i in members)
                 states = _reachable(start, lambda q: [t for _, t in edges(q)])
-                acceptance = [_Acceptance(k, s) for k, i in enumerate(members)
+                acceptance = [_Acceptance(j, s) for j, i in enumerate(members)
                               for s in self.components[i].acceptance]
                 out.append((states, _live(states, edges, acceptance)))
             self._cluster_live = out
@@ -647,21 +678,39 @@ def _props_of(aut) -> frozenset:
     return getattr(aut, "props", frozenset())
 
 
+def explicit(prod: Product, max_states: int | None = None) -> tuple[list, dict, dict]:
+    """The reachable states of ``prod`` in breadth-first order, their numbers and their
+    numbered edges (guards in ``prod.space``); TooLarge beyond ``max_states``."""
+    number = {prod.initial: 0}
+    states = [prod.initial]
+    edges: dict[int, list] = {}
+    for q in states:  # grows while it is walked: breadth-first
+        out = []
+        for g, t in prod.guard_edges(q):
+            k = number.get(t)
+            if k is None:
+                if max_states is not None and len(states) >= max_states:
+                    raise TooLarge(f"the product has more than {max_states} states")
+                k = number[t] = len(states)
+                states.append(t)
+            out.append((g, k))
+        edges[number[q]] = out
+    return states, number, edges
+
+
 def intersect(parts: Sequence[_Base], names: Sequence[str] | None = None) -> Automaton:
     """The explicit, trimmed product of small automata, degeneralized to one set.
 
     Pattern templates are conjunctions of small building blocks; this turns them into
     one deterministic Büchi automaton (when the blocks are deterministic)."""
     prod = Product(parts)
-    states = prod.states
-    number = {q: k for k, q in enumerate(states)}
+    states, number, edges = explicit(prod)
     sets = [a for a in prod.acceptance
             if not all(q in a for q in states)]
-    edges = {number[q]: [(g, number[t]) for g, t in prod.edges(q)] for q in states}
     names = [prod.state_name(q) for q in states]
     if len(sets) <= 1:
         acc = [[number[q] for q in states if not sets or q in sets[0]]]
-        return Automaton(len(states), number[prod.initial], edges, acc, names).trimmed().reduced()
+        return Automaton(len(states), 0, edges, acc, names, prod.space).trimmed().reduced()
     return _degeneralize(states, number, prod, sets, names).trimmed().reduced()
 
 
@@ -683,7 +732,7 @@ def _degeneralize(states, number, prod, sets, names) -> Automaton:
     while queue:
         q, j = queue.popleft()
         out = []
-        for g, t in prod.edges(q):
+        for g, t in prod.guard_edges(q):
             node = (t, advance(t, j))
             if node not in ids:
                 ids[node] = len(order)
@@ -693,24 +742,25 @@ def _degeneralize(states, number, prod, sets, names) -> Automaton:
         edges[ids[(q, j)]] = out
     acc = [ids[n] for n in order if n[1] == k]
     return Automaton(len(order), 0, edges, [acc],
-                     [f"{names[number[q]]}/{j}" for q, j in order])
+                     [f"{names[number[q]]}/{j}" for q, j in order], prod.space)
 
 
 def complete(aut: Automaton) -> Automaton:
     """The same language with a rejecting sink taking every letter that had no edge."""
     n = len(aut.states)
-    edges = {q: list(aut.edges(q)) for q in aut.states}
+    space = aut.space
+    edges = {q: list(aut.guard_edges(q)) for q in aut.states}
     needs_sink = False
     for q in aut.states:
-        rest = G.dnf_not(G.dnf_or(*(g for g, _ in aut.edges(q))))
-        if rest:
+        rest = ~functools.reduce(operator.or_, (u for u, _ in edges[q]), space.false)
+        if rest != space.false:
             edges[q].append((rest, n))
             needs_sink = True
     if not needs_sink:
         return aut
-    edges[n] = [(TRUE_DNF, n)]
+    edges[n] = [(space.true, n)]
     return Automaton(n + 1, aut.initial, edges, [set(s) for s in aut.acceptance],
-                     [aut.state_name(q) for q in aut.states] + ["sink"])
+                     [aut.state_name(q) for q in aut.states] + ["sink"], space)
 
 
 def union(parts: Sequence[Automaton]) -> Automaton:
@@ -722,21 +772,21 @@ def union(parts: Sequence[Automaton]) -> Automaton:
         if len(a.acceptance) != 1:
             raise ValueError("union needs automata with one acceptance set each")
     prod = Product([complete(a) for a in parts])
-    states = prod.states
-    number = {q: k for k, q in enumerate(states)}
-    edges = {number[q]: [(g, number[t]) for g, t in prod.edges(q)] for q in states}
+    states, number, edges = explicit(prod)
     accepting = [number[q] for q in states if prod.accepting_marks(q)]
-    return Automaton(len(states), number[prod.initial], edges, [accepting],
-                     [prod.state_name(q) for q in states]).trimmed().reduced()
+    return Automaton(len(states), 0, edges, [accepting],
+                     [prod.state_name(q) for q in states], prod.space).trimmed().reduced()
 
 
 def starting_with(aut: Automaton, guard: tuple) -> Automaton:
     """The words of ``aut`` whose first letter satisfies ``guard`` (a fresh initial state)."""
     n = len(aut.states)
-    edges = {q: list(aut.edges(q)) for q in aut.states}
-    edges[n] = [(g2, t) for g, t in aut.edges(aut.initial) if (g2 := G.dnf_and(g, guard))]
+    space = aut.space
+    first = space.of_dnf(guard)
+    edges = {q: list(aut.guard_edges(q)) for q in aut.states}
+    edges[n] = [(u & first, t) for u, t in aut.guard_edges(aut.initial)]
     return Automaton(n + 1, n, edges, [set(s) for s in aut.acceptance],
-                     [aut.state_name(q) for q in aut.states] + ["start"]).trimmed()
+                     [aut.state_name(q) for q in aut.states] + ["start"], space).trimmed()
 
 
 # ------------------------------------------------------------------------- monitor

@@ -1,12 +1,28 @@
-"""Symbolic transition guards: DNFs over propositions, never the 2^|AP| alphabet.
+"""Symbolic transition guards: BDDs inside automata, DNFs at the planning interface.
 
-A cube is a sorted tuple of ``(proposition, polarity)``; a DNF is a tuple of cubes,
-``()`` is false and ``((),)`` is true (docs/interfaces.md). Internally a cube is also
-handled as a pair of bit masks over a proposition index, which makes conjunction and
-conflict tests one integer operation each.
+Automata, products and the translator keep guards as binary decision diagrams of a
+:class:`Space` (one BDD manager each; none is global, so two tasks live side by side).
+Planning and the task model read guards as DNFs: a cube is a sorted tuple of
+``(proposition, polarity)``, a DNF a tuple of cubes, ``()`` false and ``((),)`` true
+(docs/interfaces.md). ``Space.dnf`` gives that view as an irredundant sum of prime
+implicants (Minato–Morreale), cached per BDD node, so it is also the short formula
+``spec --automaton`` prints. The alphabet 2^|AP| is never enumerated.
 """
 
 from __future__ import annotations
+
+try:  # the wheel ships CUDD; the pure-Python package is the fallback
+    from dd import cudd as _dd
+
+    def _manager():
+        # CUDD sizes its tables from these (they grow on demand): the defaults would
+        # cost 12 ms and 6 MB per manager, and every automaton has one
+        return _dd.BDD(memory_estimate=2 ** 23, initial_cache_size=2 ** 12)
+except ImportError:  # pragma: no cover - depends on the installed wheel
+    from dd import autoref as _dd
+
+    def _manager():
+        return _dd.BDD()
 
 from skillweave.coordinator import ltl
 
@@ -52,10 +68,6 @@ def holds(dnf: tuple, true_props) -> bool:
     return any(all((p in true_props) == v for p, v in cube) for cube in dnf)
 
 
-def disjoint(a: tuple, b: tuple) -> bool:
-    return all(cube_and(x, y) is None for x in a for y in b)
-
-
 def props(dnf: tuple) -> frozenset[str]:
     return frozenset(p for cube in dnf for p, _ in cube)
 
@@ -87,29 +99,6 @@ def simplify(cubes) -> tuple:
         if not any(set(k) <= s for k in kept):
             kept.append(c)
     return tuple(sorted(kept))
-
-
-def canonical(dnf: tuple) -> tuple:
-    """The Blake canonical form (all prime implicants): equal functions, equal tuples."""
-    cubes = {frozenset(c) for c in dnf}
-    cubes = {c for c in cubes if not any(d < c for d in cubes)}
-    changed = True
-    while changed:
-        changed = False
-        for x, y in [(x, y) for x in cubes for y in cubes if x != y]:
-            clash = [p for p, v in x if (p, not v) in y]
-            if len(clash) != 1:
-                continue
-            p = clash[0]
-            merged = {l for l in x | y if l[0] != p}
-            if any((q, not v) in merged for q, v in merged):
-                continue
-            new = frozenset(merged)
-            if not any(c <= new for c in cubes):
-                cubes = {c for c in cubes if not new <= c} | {new}
-                changed = True
-                break
-    return tuple(sorted(tuple(sorted(c)) for c in cubes))
 
 
 def of_formula(f: ltl.Formula) -> tuple:
@@ -145,38 +134,67 @@ def show(dnf: tuple) -> str:
     return " | ".join(" & ".join(("" if v else "!") + p for p, v in c) or "true" for c in dnf)
 
 
-class MaskIndex:
-    """Numbers propositions so that cubes become ``(pos_mask, neg_mask)`` integer pairs."""
+class Space:
+    """A BDD manager and its propositions: the guards of one task, product or translation."""
 
     def __init__(self):
-        self.index: dict[str, int] = {}
-        self.names: list[str] = []
+        self.bdd = _manager()
+        self.true = self.bdd.true
+        self.false = self.bdd.false
+        self._of_dnf: dict = {}
+        self._dnf: dict = {}
 
-    def bit(self, p: str) -> int:
-        i = self.index.get(p)
-        if i is None:
-            i = self.index[p] = len(self.names)
-            self.names.append(p)
-        return 1 << i
+    def var(self, p: str):
+        if p not in self.bdd.vars:
+            self.bdd.declare(p)
+        return self.bdd.var(p)
 
-    def cube(self, cube: tuple) -> tuple[int, int]:
-        pos = neg = 0
-        for p, v in cube:
-            if v:
-                pos |= self.bit(p)
-            else:
-                neg |= self.bit(p)
-        return pos, neg
+    def of_dnf(self, dnf: tuple):
+        got = self._of_dnf.get(dnf)
+        if got is None:
+            got = self.false
+            for cube in dnf:
+                c = self.true
+                for p, v in cube:
+                    c &= self.var(p) if v else ~self.var(p)
+                got |= c
+            self._of_dnf[dnf] = got
+        return got
 
-    def unmask(self, pos: int, neg: int) -> tuple:
-        lits = []
-        i = 0
-        while pos or neg:
-            if pos & 1:
-                lits.append((self.names[i], True))
-            elif neg & 1:
-                lits.append((self.names[i], False))
-            pos >>= 1
-            neg >>= 1
-            i += 1
-        return tuple(sorted(lits))
+    def of_formula(self, f: ltl.Formula):
+        return self.of_dnf(of_formula(f))
+
+    def dnf(self, u) -> tuple:
+        """The DNF view of ``u``: an irredundant cover by prime implicants, sorted."""
+        got = self._dnf.get(u)
+        if got is None:
+            cubes = self._isop(u, u, {})[0]
+            got = self._dnf[u] = tuple(sorted(tuple(sorted(c)) for c in cubes))
+        return got
+
+    def show(self, u) -> str:
+        return show(self.dnf(u))
+
+    def props(self, u) -> frozenset[str]:
+        return frozenset(self.bdd.support(u))
+
+    def _isop(self, lower, upper, memo) -> tuple[list, object]:
+        """Minato–Morreale: a cover c with lower <= c <= upper and its BDD."""
+        if lower == self.false:
+            return [], self.false
+        if upper == self.true:
+            return [()], self.true
+        key = (lower, upper)
+        got = memo.get(key)
+        if got is not None:
+            return got
+        x = min((f for f in (lower, upper) if f.var is not None), key=lambda f: f.level).var
+        let, v = self.bdd.let, self.bdd.var(x)
+        l0, l1 = let({x: False}, lower), let({x: True}, lower)
+        u0, u1 = let({x: False}, upper), let({x: True}, upper)
+        c0, r0 = self._isop(l0 & ~u1, u0, memo)
+        c1, r1 = self._isop(l1 & ~u0, u1, memo)
+        cs, rs = self._isop((l0 & ~r0) | (l1 & ~r1), u0 & u1, memo)
+        cover = ([c + ((x, False),) for c in c0] + [c + ((x, True),) for c in c1] + cs)
+        got = memo[key] = (cover, (~v & r0) | (v & r1) | rs)
+        return got

@@ -31,8 +31,7 @@ def _cmd_spec(args) -> int:
     if args.automaton:
         aut = task.automaton()
         print(aut.summary())
-        if args.dot:
-            print(aut.to_dot())
+        print(aut.to_dot() if args.dot else aut.listing())
     else:
         print(task.formula)
     return 0

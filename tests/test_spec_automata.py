@@ -173,7 +173,8 @@ def test_component_edges_and_self_loops():
     for i, guard, q in moves:
         assert q[1 - i] == q0[1 - i] and q[i] != q0[i]
         stay = task.self_loop(q0, i)
-        assert guards.disjoint(guard, stay)
+        space = task.space
+        assert space.of_dnf(guard) & space.of_dnf(stay) == space.false
     assert task.self_loop(q0, 0) == guards.of_formula(parse("A1_unknown | !at_A1"))
     assert task.discovered >= 1 + len(moves)
     assert task.moves_to_accept(q0) == 2
@@ -224,10 +225,8 @@ _cubes = st.lists(st.lists(st.tuples(st.sampled_from("abc"), st.booleans()), max
 
 @settings(max_examples=300, deadline=None)
 @given(_cubes, _cubes)
-def test_canonical_guards_are_equal_exactly_for_equal_functions(x, y):
+def test_simplified_dnfs_keep_their_function(x, y):
     assignments = [frozenset(s) for r in range(4) for s in itertools.combinations("abc", r)]
-    same = all(guards.holds(x, v) == guards.holds(y, v) for v in assignments)
-    assert (guards.canonical(x) == guards.canonical(y)) == same
     assert all(guards.holds(guards.simplify(x), v) == guards.holds(x, v) for v in assignments)
 
 
@@ -256,3 +255,83 @@ def _temporal_ops(f):
     for a in f.args:
         out |= _temporal_ops(a)
     return out
+
+
+# -- issue 16: BDD guards, the split translation, recurrences of co-safety formulas
+
+def _cosafety():
+    """Random formulas over X, F, U, M only (with &, | and literals): co-safety."""
+    from skillweave.coordinator.ltl import Formula, Not, prop
+    leaves = st.sampled_from([prop(p) for p in "abc"] + [Not(prop(p)) for p in "abc"])
+    return st.recursive(leaves, lambda ch: st.one_of(
+        st.tuples(st.sampled_from(("X", "F")), ch).map(lambda t: Formula(t[0], (t[1],))),
+        st.tuples(st.sampled_from(("U", "M")), ch, ch).map(lambda t: Formula(t[0], t[1:])),
+        st.lists(ch, min_size=2, max_size=3).map(lambda xs: And(*xs)),
+        st.lists(ch, min_size=2, max_size=3).map(lambda xs: Or(*xs))), max_leaves=6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(_cosafety(), st.lists(lassos(prefix=5, cycle=5), min_size=3, max_size=3))
+def test_recurrence_of_a_cosafety_formula_is_deterministic_and_exact(psi, words):
+    from skillweave.coordinator.ltl import F, G
+    f = G(F(psi))
+    aut = translate(f)
+    assert aut.is_deterministic, str(f)
+    for word in words:
+        assert aut.accepts(*word) == holds(f, *word), (str(f), word)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(formulas(max_leaves=5), min_size=2, max_size=4),
+       st.lists(lassos(), min_size=3, max_size=3))
+def test_conjunctions_translated_by_parts_agree_with_the_evaluator(parts, words):
+    from skillweave.coordinator.ltl import G
+    f = And(*[G(p) if k % 2 else p for k, p in enumerate(parts)])
+    aut = translate(f)
+    for word in words:
+        assert aut.accepts(*word) == holds(f, *word), (str(f), word)
+    if any(holds(f, *w) for w in words):
+        assert not aut.is_empty()
+
+
+def _assignments(props):
+    return [frozenset(s) for r in range(len(props) + 1) for s in itertools.combinations(props, r)]
+
+
+@settings(max_examples=150, deadline=None)
+@given(_cubes, _cubes)
+def test_bdd_guards_and_their_dnf_view_are_the_same_function(x, y):
+    x, y = tuple(x), tuple(y)
+    space, other = guards.Space(), guards.Space()  # two managers side by side
+    u, v = space.of_dnf(x), other.of_dnf(y)
+    for letter in _assignments("abc"):
+        assert guards.holds(space.dnf(u), letter) == guards.holds(x, letter)
+        assert guards.holds(other.dnf(v), letter) == guards.holds(y, letter)
+    # canonical: equal functions are the same node, and the DNF view is irredundant
+    same = all(guards.holds(x, w) == guards.holds(y, w) for w in _assignments("abc"))
+    assert (space.of_dnf(y) == u) == same
+    view = space.dnf(u)
+    for k in range(len(view)):
+        assert space.of_dnf(view[:k] + view[k + 1:]) != u
+
+
+@pytest.mark.parametrize("spec", PAIRS, ids=lambda s: "+".join(n for n, _ in s))
+def test_full_product_edges_are_one_per_target_and_exact(spec):
+    patterns = [instantiate(n, **p) for n, p in spec]
+    product = Product([p.automaton() for p in patterns])
+    props = sorted(set().union(*(p.propositions for p in patterns)))
+    g, _ = _brute(product, set(props))
+    letters = _assignments(props)
+    for q in list(g.nodes)[:12]:
+        edges = product.guard_edges(q)
+        assert len({t for _, t in edges}) == len(edges)
+        for u, t in edges:
+            assert u != product.space.false
+            by_guard = {w for w in letters if guards.holds(product.space.dnf(u), w)}
+            assert by_guard == {w for w in letters if t in product.successors(q, w)}
+
+
+def test_listing_prints_short_guards():
+    aut = instantiate("check_and_deliver", station="A1").automaton()
+    text = Product([aut], ["cd"]).listing()
+    assert text.startswith("cd:") and ": A1_unknown | !at_A1" in text

@@ -160,7 +160,8 @@ def test_cli_spec_prints_formula_and_automaton(capsys, tmp_path):
 
 
 def test_formulas_too_large_for_the_translator_are_a_problem_not_a_hang():
-    phi1 = load_task(TASKS / "phi1.yaml").formula
+    # 15 persistence obligations: a nondeterministic product of 2^15 states
+    persistent = " & ".join(f"F G p{i}" for i in range(15))
     with pytest.raises(UserFileError) as info:
-        _task({"ltl": str(phi1)})
+        _task({"ltl": persistent})
     assert "task.patterns[0]: the general translator gave up" in str(info.value)
