@@ -26,6 +26,7 @@ import os
 import time
 
 from skillweave.coordinator.automata import translate
+from skillweave.coordinator.ltl import parse
 from skillweave.coordinator.taskspec import load_task, task_from_data
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -103,7 +104,7 @@ def row(name, make, budget, full=True, translate_it=True):
     cells = [str(len(aut.components)), _time(seconds), sizes, str(aut.n_reachable)]
     if full:
         fs, n, e = full_product(task)
-        cells += [_time(fs), str(n), str(e), f"{fs / seconds:.0f}"]
+        cells += [_time(fs), str(n), str(e), f"{fs / seconds:.1f}"]
     else:
         cells += ["(not run)", "", "", ""]
     result = translated(task.formula, budget) if translate_it else None
@@ -111,7 +112,7 @@ def row(name, make, budget, full=True, translate_it=True):
         cells += [f"> {budget:.0f} s" if translate_it else "(not run)", "", "", ""]
     else:
         ts, n, e, det = result
-        cells += [_time(ts), f"{n}{'' if det else ' (nondet.)'}", str(e), f"{ts / seconds:.0f}"]
+        cells += [_time(ts), f"{n}{'' if det else ' (nondet.)'}", str(e), f"{ts / seconds:.1f}"]
     by_parts, mono = ANCHORS.get(name, ("", ""))
     print(f"| {name} | " + " | ".join(cells) + f" | {by_parts} | {mono} |", flush=True)
     return result is not None
@@ -128,6 +129,7 @@ def main():
     parser.add_argument("--full", type=int, default=4,
                         help="series: full product and translator up to this many stations")
     args = parser.parse_args()
+    parse("a")  # the LTL parser is built once, before the translator's children fork
     print("| task | patterns | ready for planning | component states | product states | "
           "full product | full states | full edges | full / ready | translator | "
           "translator states | translator edges | translator / ready | "

@@ -17,7 +17,7 @@ try:  # the wheel ships CUDD; the pure-Python package is the fallback
     def _manager():
         # CUDD sizes its tables from these (they grow on demand): the defaults would
         # cost 12 ms and 6 MB per manager, and every automaton has one
-        return _dd.BDD(memory_estimate=2 ** 23, initial_cache_size=2 ** 12)
+        return _dd.BDD(memory_estimate=2 ** 20, initial_cache_size=2 ** 8)
 except ImportError:  # pragma: no cover - depends on the installed wheel
     from dd import autoref as _dd
 
