@@ -84,15 +84,21 @@ class _Base:
         return (f"{type(self).__name__.lower()}: {len(states)} states, {n_edges} edges, "
                 f"{len(self.acceptance)} acceptance set(s), {det}")
 
-    def listing(self, indent: str = "  ") -> str:
-        """One line per edge, ``source -> target: guard`` with the guard a short DNF;
-        accepting states carry their set numbers."""
+    def listing(self, indent: str = "  ", limit: int = 200) -> str:
+        """One line per edge, ``source -> target: guard`` with the guard a short DNF,
+        the first ``limit`` edges; accepting states carry their set numbers."""
         lines = []
+        n_edges = 0
         for q in self.states:
+            n_edges += len(self.guard_edges(q))
+            if len(lines) >= limit:
+                continue
             marks = sorted(self.accepting_marks(q))
             name = self.state_name(q) + (" {" + ",".join(map(str, marks)) + "}" if marks else "")
             lines += [f"{indent}{name} -> {self.state_name(t)}: {G.show(g)}"
                       for g, t in self.edges(q)] or [f"{indent}{name}: no edge"]
+        if n_edges > len(lines):
+            lines.append(f"{indent}... {n_edges} edges in all")
         return "\n".join(lines)
 
     def to_dot(self) -> str:
