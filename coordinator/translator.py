@@ -17,7 +17,9 @@ the same target and promises are merged (their guards disjoined), and a move is
 dropped when another has a weaker guard, fewer obligations and fewer promises. Our
 automata are state-based: a state records the promises of the move that entered it.
 Safety and co-safety results are made deterministic by a subset construction (exact
-for them), so the team's monitor can follow them.
+for them), and a conjunct ``G F psi`` with a co-safety ``psi`` gets a deterministic
+automaton by restarting that of ``F psi`` after each success, so the team's monitor
+can follow conjunctions of such formulas (every paper task).
 """
 
 from __future__ import annotations
