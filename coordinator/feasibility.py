@@ -33,21 +33,25 @@ def restrict(aut: Automaton, producible: frozenset) -> Automaton:
                      [aut.state_name(q) for q in aut.states])
 
 
-def check(product: Product, producible: frozenset) -> None:
-    """Raise `TaskInfeasible` unless the team (making ``producible`` true) can do the task."""
+def problems(product: Product, producible: frozenset) -> list[tuple[int, str]]:
+    """``(component, message)`` for every pattern the team (making ``producible`` true) cannot do."""
     restricted = Product([restrict(c, producible) for c in product.components], product.labels)
-    bad = restricted.empty_clusters()
-    if not bad:
-        return
-    lines = []
-    for members in bad:
+    found = []
+    for members in restricted.empty_clusters():
         for i in members:
             missing = sorted(product.components[i].props - producible)
             if missing:
-                lines.append(f"task infeasible: pattern {product.labels[i]} needs "
-                             + ", ".join(f"proposition {p}" for p in missing)
-                             + ", which no robot of the team can make true")
+                found.append((i, f"pattern {product.labels[i]} needs "
+                              + ", ".join(f"proposition {p}" for p in missing)
+                              + ", which no robot of the team can make true"))
         if not any(product.components[i].props - producible for i in members):
             names = ", ".join(product.labels[i] for i in members)
-            lines.append(f"task infeasible: the patterns {names} contradict each other")
-    raise TaskInfeasible("\n".join(lines))
+            found.append((min(members), f"the patterns {names} contradict each other"))
+    return found
+
+
+def check(product: Product, producible: frozenset) -> None:
+    """Raise `TaskInfeasible` unless the team (making ``producible`` true) can do the task."""
+    found = problems(product, producible)
+    if found:
+        raise TaskInfeasible("\n".join(message for _, message in found))

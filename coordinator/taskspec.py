@@ -51,6 +51,15 @@ class Task:
     def propositions(self) -> frozenset[str]:
         return props(self.formula)
 
+    def stations(self) -> list[str]:
+        """The stations the task's patterns name, in order (the report's columns)."""
+        out: list[str] = []
+        for pattern in self.patterns:
+            station = pattern.params.get("station")
+            if isinstance(station, str) and station not in out:
+                out.append(station)
+        return out
+
     def automaton(self) -> Product:
         """The product of the items' automata, one component (and acceptance set) each."""
         if self._aut is None:

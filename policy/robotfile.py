@@ -5,6 +5,12 @@ a skill's ``actions`` may be a *family*: with ``for: {p: [v1, v2]}`` (or ``for: 
 for the domain of a variable) the entry is repeated for each value, with ``{p}`` replaced
 in its key and in every string inside it. Validation reports every mistake of a file as
 one located line and never raises for a user mistake.
+
+A robot file is written for any world: ``$regions``, ``$stations``, ``$targets`` and
+``$supplies`` stand for the lists of the scenario it runs in (:class:`WorldNames`). A
+family over a mapping (``$supplies``: supply -> pick-up region) binds ``{k}`` to the key
+and ``{k.value}`` to its value; a domain lists values or families of them
+(``{for: {s: $stations}, value: "p{s}"}``).
 """
 
 from __future__ import annotations
@@ -22,10 +28,43 @@ from skillweave.states.base import REQUIRED, check_value
 from skillweave.userfiles import Document, Problem, Problems, UserFileError, load
 
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-PLACEHOLDER = re.compile(r"\{(\w*)\}")
+PLACEHOLDER = re.compile(r"\{(\w*(?:\.value)?)\}")
 QUOTED = re.compile(r"""'((?:[^'\\]|\\.)*)'|"((?:[^"\\]|\\.)*)\"""")
 FAILED = "failed"
 PROBABILITY_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class WorldNames:
+    """The names of the world a robot file is read for: the scenario's map and task.
+
+    ``regions``: every region of the map; ``stations``: its product and assembly stations;
+    ``targets``: where the task delivers products; ``supplies``: supply -> pick-up region.
+    """
+
+    regions: tuple[str, ...]
+    stations: tuple[str, ...] = ()
+    targets: tuple[str, ...] = ()
+    supplies: tuple[tuple[str, str], ...] = ()
+
+    def lists(self) -> dict:
+        return {"regions": list(self.regions), "stations": list(self.stations),
+                "targets": list(self.targets), "supplies": dict(self.supplies)}
+
+
+# Read on its own, a robot file is checked against a world of made-up names that has
+# one of everything, so a file written for any world validates by itself.
+STAND_IN = WorldNames(("station1", "station2", "target1", "pickup1", "region1"),
+                      ("station1", "station2"), ("target1",), (("supply1", "pickup1"),))
+REGION_PARAMS = ("region", "station")  # behaviour parameters that name a region of the map
+
+
+class _WorldList(list):
+    """A list that came from the world: it may be empty."""
+
+
+class _WorldMap(dict):
+    """A mapping that came from the world (``$supplies``)."""
 
 
 @dataclass(frozen=True)
@@ -49,17 +88,19 @@ class RobotModel:
     skills: tuple[Skill, ...]
 
 
-def load_robot(path: str | os.PathLike, behavior_dirs: Sequence[str] = ()) -> RobotModel:
-    """Load and validate a robot file; raises ``UserFileError`` listing every problem."""
+def load_robot(path: str | os.PathLike, behavior_dirs: Sequence[str] = (),
+               world: WorldNames | None = None) -> RobotModel:
+    """Load and validate a robot file for ``world``; raises ``UserFileError`` listing every problem."""
     doc = load(path)
-    model, problems = _read(doc, behavior_dirs)
+    model, problems = _read(doc, behavior_dirs, world)
     problems.raise_if_any()
     return model
 
 
-def validate_document(doc: Document, behavior_dirs: Sequence[str] = ()) -> list[Problem]:
-    """All problems of a robot file (empty if it is valid)."""
-    return _read(doc, behavior_dirs)[1].items
+def validate_document(doc: Document, behavior_dirs: Sequence[str] = (),
+                      world: WorldNames | None = None) -> list[Problem]:
+    """All problems of a robot file read for ``world`` (on its own: :data:`STAND_IN`)."""
+    return _read(doc, behavior_dirs, world)[1].items
 
 
 class _Problems(Problems):
@@ -72,12 +113,14 @@ class _Problems(Problems):
             self.items.pop()
 
 
-def _read(doc: Document, behavior_dirs) -> tuple[RobotModel | None, Problems]:
+def _read(doc: Document, behavior_dirs, world: WorldNames | None = None
+          ) -> tuple[RobotModel | None, Problems]:
     p = _Problems(doc)
     root = doc.data.get("robot") if isinstance(doc.data, dict) else None
     if not isinstance(root, dict):
         p.error(("robot",), "expected a mapping with kind, variables, labels and skills")
         return None, p
+    root = _world_lists(p, root, (world or STAND_IN).lists(), ("robot",))
     for key in doc.data:
         if key != "robot":
             p.error((key,), f"unknown top-level key {key!r} (a robot file holds only 'robot')", key=True)
@@ -96,6 +139,8 @@ def _read(doc: Document, behavior_dirs) -> tuple[RobotModel | None, Problems]:
     labels = _labels(p, root.get("labels", {}), variables, base + ("labels",))
     skills, actions = _skills(p, root.get("skills"), variables, classes, kind, behavior_dirs,
                               base + ("skills",))
+    if world is not None:
+        _check_regions(p, root, variables, actions, world, base)
     if p:
         return None, p
     mdp = SkillMDP(tuple(variables.values()), tuple(labels), tuple(actions))
@@ -104,10 +149,59 @@ def _read(doc: Document, behavior_dirs) -> tuple[RobotModel | None, Problems]:
 
 # -- helpers --------------------------------------------------------------------------
 
+def _world_lists(p, value, lists: dict, path):
+    """``value`` with every ``$name`` replaced by that list of the world."""
+    if isinstance(value, str) and value.startswith("$"):
+        name = value[1:]
+        if name not in lists:
+            p.error(path, f"unknown world list {value!r}{_suggest(name, lists, '$')}; "
+                    f"known: {', '.join('$' + k for k in lists)}")
+            return value
+        found = lists[name]
+        return _WorldMap(found) if isinstance(found, dict) else _WorldList(found)
+    if isinstance(value, dict):
+        return {k: _world_lists(p, v, lists, path + (k,)) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_world_lists(p, v, lists, path + (i,)) for i, v in enumerate(value)]
+    return value
+
+
+def _suggest(name: str, options, prefix: str = "") -> str:
+    from difflib import get_close_matches
+
+    close = get_close_matches(str(name), [str(o) for o in options], n=1)
+    return f" (did you mean '{prefix}{close[0]}'?)" if close else ""
+
+
+def _check_regions(p, root: dict, variables: dict, actions, world: WorldNames, base) -> None:
+    """Every region the file names must be a region of the scenario's map."""
+    regions = set(world.regions)
+    known = ", ".join(world.regions)
+    for key, body in (root.get("variables") or {}).items():
+        if not isinstance(body, dict) or not str(body.get("estimate", "")).endswith(".region"):
+            continue
+        for name, var in variables.items():
+            if var.estimate == body["estimate"]:
+                for value in var.domain:
+                    if value not in regions:
+                        p.error(base + ("variables", key, "domain"),
+                                f"{name}: {value!r} is not a region of the map (regions: {known})")
+    for key, skill in (root.get("skills") or {}).items():
+        for akey, abody in ((skill or {}).get("actions") or {}).items() if isinstance(skill, dict) else ():
+            names = {a.name: a for a in actions if a.skill == str(key)}
+            for name, _, apath in _family(_Problems(None), akey, abody, base + ("skills", key, "actions", akey),
+                                          variables):
+                action = names.get(str(name))
+                for param, value in (action.params if action else ()):
+                    if param in REGION_PARAMS and isinstance(value, str) and value not in regions:
+                        p.error(apath + ("params", param),
+                                f"{param} {value!r} is not a region of the map (regions: {known})")
+
 def _known_keys(p, mapping: dict, path, allowed) -> None:
     for key in mapping:
         if key not in allowed:
-            p.error(path + (key,), f"unknown key {key!r}; expected one of: {', '.join(allowed)}", key=True)
+            p.error(path + (key,), f"unknown key {key!r}{_suggest(key, allowed)}; expected one of: "
+                    f"{', '.join(allowed)}", key=True)
 
 
 def _mapping(p, value, path, what) -> dict:
@@ -125,7 +219,7 @@ def _substitute(value, params: dict, p, path):
     if isinstance(value, str):
         def repl(m):
             if m.group(1) not in params:
-                known = ", ".join(params) or "none"
+                known = ", ".join(k for k in params if "." not in k) or "none"
                 p.error(path, f"unknown family parameter {{{m.group(1)}}} (parameters: {known})")
                 return m.group(0)
             return str(params[m.group(1)])
@@ -154,11 +248,18 @@ def _family(p, key, value, path, variables: dict | None):
         if not isinstance(param, str) or not NAME.match(param):
             p.error(fpath + (param,), "a family parameter must be a name", key=True)
             return []
-        if isinstance(values, str) and variables is not None:
+        if isinstance(values, str) and variables is not None and not values.startswith("$"):
             if values not in variables:
-                p.error(fpath + (param,), f"unknown variable {values!r} (expected a list or a variable name)")
+                p.error(fpath + (param,), f"unknown variable {values!r}{_suggest(values, variables)} "
+                        "(expected a list or a variable name)")
                 return []
             values = list(variables[values].domain)
+        if isinstance(values, _WorldMap):
+            axes.append((param, list(values.items())))
+            continue
+        if isinstance(values, _WorldList) and all(isinstance(v, str) for v in values):
+            axes.append((param, values))
+            continue
         if not isinstance(values, list) or not values or \
                 not all(isinstance(v, (str, int)) and not isinstance(v, bool) for v in values):
             p.error(fpath + (param,), "expected a non-empty list of names"
@@ -168,7 +269,12 @@ def _family(p, key, value, path, variables: dict | None):
     body = {k: v for k, v in value.items() if k != "for"}
     members = []
     for combo in itertools.product(*(vals for _, vals in axes)):
-        params = {name: v for (name, _), v in zip(axes, combo)}
+        params = {}
+        for (name, _), v in zip(axes, combo):
+            if isinstance(v, tuple):  # a mapping's (key, value)
+                params[name], params[name + ".value"] = v
+            else:
+                params[name] = v
         name = _substitute(key, params, p, path) if isinstance(key, str) else key
         members.append((name, _substitute(body, params, p, path), path))
     return members
@@ -285,14 +391,14 @@ def _variables(p, value, path, classes=None, kind=None) -> dict[str, Variable]:
                 continue
             _known_keys(p, spec, vpath, ("for", "domain", "initial", "shared", "reset", "forget_on", "transient",
                                          "estimate"))
-            domain = spec.get("domain")
+            domain = _domain(p, spec.get("domain"), vpath + ("domain",))
             if not isinstance(domain, list) or not domain or not all(isinstance(v, str) for v in domain):
                 p.error(vpath + ("domain",), "expected a non-empty list of value names (quote numbers)")
                 continue
             if len(set(domain)) != len(domain):
                 p.error(vpath + ("domain",), "domain values must be distinct")
                 continue
-            initial = spec.get("initial")
+            initial = spec.get("initial", domain[0])
             if initial not in domain:  # reported; the variable is kept so its uses are checked
                 p.error(vpath + ("initial",), f"initial value {initial!r} is not in the domain {domain}")
                 initial = domain[0]
@@ -317,6 +423,20 @@ def _variables(p, value, path, classes=None, kind=None) -> dict[str, Variable]:
             estimate = _estimate(p, spec.get("estimate"), classes, kind, vpath + ("estimate",))
             out[name] = Variable(name, tuple(domain), initial, flags["shared"] is True, reset,
                                  flags["transient"] is True, estimate, tuple(forget))
+    return out
+
+
+def _domain(p, value, path):
+    """A domain's values: items are names or families ``{for: {...}, value: "p{s}"}``."""
+    if not isinstance(value, list):
+        return value
+    out = []
+    for i, item in enumerate(value):
+        if isinstance(item, dict) and "for" in item:
+            _known_keys(p, item, path + (i,), ("for", "value"))
+            out.extend(body.get("value") for _, body, _ in _family(p, None, item, path + (i,), None))
+        else:
+            out.append(item)
     return out
 
 

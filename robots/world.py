@@ -179,7 +179,7 @@ class World:
                                                          physicsClientId=self.physics)
                 self._indicators[(region.name, supply)] = pb.createMultiBody(
                     0, shape, basePosition=pos, physicsClientId=self.physics)
-        self.supplies = dict(config.get("supplies", {k.lower(): k for k in self.regions if k in ("S1", "S2")}))
+        self.supplies = dict(config.get("supplies", {}))
         products = config.get("products")
         if products is None:
             products = {name: {} for name, r in self.regions.items() if r.scan is not None}
@@ -283,6 +283,15 @@ def _disconnect(client: int) -> None:
 WORLD_KEYS = ("map", "products", "needs", "supplies", "handover", "blockage", "faults")
 
 
+def world_stations(config: dict, regions: dict) -> list[str]:
+    """The stations of a world: its product stations (by default every region of the map
+    with a scan area, as ``World`` makes them), then its assembly stations."""
+    products = config.get("products")
+    names = list(products) if products is not None else [
+        name for name, spec in regions.items() if isinstance(spec, dict) and "scan" in spec]
+    return names + [name for name in config.get("needs", {}) if name not in names]
+
+
 def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
     """Every problem of a scenario's ``world:`` section; ``path`` is where it sits in ``doc``."""
     from skillweave.userfiles import Problems, UserFileError, load
@@ -334,7 +343,7 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
                 problems.error(p + (k,), "unknown key (expected " + ", ".join(keys) + ")", key=True)
         return value
 
-    supplies = config.get("supplies", {"s1": "S1", "s2": "S2"})
+    supplies = config.get("supplies", {})
     for supply, pickup in mapping(path + ("supplies",), supplies).items():
         region(path + ("supplies", supply), pickup)
     for station, spec in mapping(path + ("products",), config.get("products", {})).items():

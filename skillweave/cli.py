@@ -42,7 +42,8 @@ def _cmd_run(args) -> int:
     from skillweave.simulation import run_scenario
 
     result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
-                          out=args.out, watch=args.watch, progress=not args.quiet)
+                          out=args.out, watch=args.watch, progress=not args.quiet,
+                          behavior_dirs=args.behaviors)
     print(f"report:   {result.report_path}")
     print(f"timeline: {result.timeline_path}")
     print(f"log:      {result.log_path}")
@@ -83,6 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out")
     p.add_argument("--watch", action="store_true", help="live view of the team")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--behaviors", action="append", default=[], metavar="DIR",
+                   help="extra folder of behaviours, after the scenario's own (repeatable)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("report", help="Table 1 and the timeline from a saved mission log")
@@ -105,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except TaskInfeasible as e:
         for line in str(e).splitlines():
-            print(f"{getattr(args, 'scenario', '')}: infeasible task: {line}")
+            print(f"{getattr(args, 'scenario', '')}: the task is infeasible: {line}")
         return 1
 
 

@@ -72,17 +72,19 @@ def _column(variable: str) -> str | None:
     return None
 
 
-def _delivery(prop: str) -> str | None:
-    """The Table-1 column a delivery proposition belongs to (delivered_F_A1, delivered_A1_s2)."""
+def _delivery(prop: str, stations) -> str | None:
+    """The Table-1 column a delivery proposition belongs to: ``delivered_<target>_<station>``
+    is a product of that station, ``delivered_<station>_<supply>`` a supply to it."""
     if not prop.startswith("delivered_"):
         return None
-    parts = prop.split("_")
-    if len(parts) != 3:
-        return None
-    _, place, what = parts
-    if what.startswith("A"):
-        return "Product at " + what
-    return "Supplies"
+    rest = prop[len("delivered_"):]
+    for station in sorted(stations, key=len, reverse=True):
+        if rest.endswith("_" + station):
+            return "Product at " + station
+    for station in stations:
+        if rest.startswith(station + "_"):
+            return "Supplies"
+    return None
 
 
 def summarize(events: Iterable[Event]) -> Summary:
@@ -92,6 +94,7 @@ def summarize(events: Iterable[Event]) -> Summary:
     deliveries: list[tuple[float, str, str]] = []  # time, column, robot
     seen_iterations: set[int] = set()
     last_labels: dict[str, frozenset] = {}
+    stations: list[str] = []  # the task's, from run.started; an older log: the status variables'
     for e in events:
         s.duration = max(s.duration, e.time)
         kind = e.kind
@@ -108,7 +111,10 @@ def summarize(events: Iterable[Event]) -> Summary:
                 seen_iterations.add(n)
                 s.iteration_ends.append(e.time)
         elif kind == "knowledge.observed":
-            column = _column(str(e.data.get("variable", "")))
+            variable = str(e.data.get("variable", ""))
+            if variable.startswith("status_") and variable[len("status_"):] not in stations:
+                stations.append(variable[len("status_"):])
+            column = _column(variable)
             if column:
                 text = (NEED_TEXT if column == "Supplies" else STATUS_TEXT).get(str(e.data.get("value")))
                 if text:
@@ -118,7 +124,7 @@ def summarize(events: Iterable[Event]) -> Summary:
             new = labels - last_labels.get(e.source, frozenset())
             last_labels[e.source] = labels
             for prop in sorted(new):
-                column = _delivery(prop)
+                column = _delivery(prop, stations)
                 if column:
                     deliveries.append((e.time, column, e.source))
         elif kind == "run.policies":
@@ -127,6 +133,7 @@ def summarize(events: Iterable[Event]) -> Summary:
             s.verdict = dict(e.data)
         elif kind == "run.started":
             s.scenario = str(e.data.get("scenario", ""))
+            stations.extend(str(x) for x in e.data.get("stations", ()) if str(x) not in stations)
     s.iteration_ends.sort()
     s.columns = sorted({c for _, c, _, _ in observations} | {c for _, c, _ in deliveries},
                        key=lambda c: (c == "Supplies", c))

@@ -9,8 +9,11 @@ world:
 team:
   - {name: M1, robot: tiago_base, start: home}
 task: tasks/phi1.yaml       # relative to this file
+behaviors: behaviors        # optional: folder(s) of the user's behaviours, relative to this file
 run: {duration: 900, seed: 1, tick: 0.1}
 ```
+
+The format is documented in docs/scenarios.md.
 """
 
 from __future__ import annotations
@@ -23,7 +26,8 @@ from skillweave.userfiles import Document, Problem, Problems, UserFileError, loa
 
 PACKAGE_ROBOTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "robots")
 
-TOP_KEYS = {"scenario": str, "description": str, "world": dict, "team": list, "task": str, "run": dict}
+TOP_KEYS = {"scenario": str, "description": str, "world": dict, "team": list, "task": str, "run": dict,
+            "behaviors": (str, list)}
 REQUIRED = ("scenario", "world", "team", "task")
 MEMBER_KEYS = {"name": str, "robot": str, "start": str, "components": dict}
 RUN_KEYS = {"duration": (int, float), "seed": int, "tick": (int, float), "retries": int,
@@ -49,18 +53,26 @@ class Scenario:
     team: list[Member]
     task_file: str
     run: dict[str, Any]
+    behavior_dirs: tuple[str, ...] = ()  # the scenario's folders, then the command line's
+    names: Any = None  # policy.robotfile.WorldNames: what the robot files are read for
 
 
 def _type_name(t) -> str:
-    if isinstance(t, tuple):
+    if t == (int, float):
         return "a number"
+    if isinstance(t, tuple):
+        return " or ".join(_type_name(x) for x in t)
     return {str: "a string", dict: "a mapping", list: "a list", int: "an integer"}[t]
 
 
 def _check_keys(problems: Problems, data: dict, path: tuple, spec: dict) -> None:
+    from difflib import get_close_matches
+
     for key, value in data.items():
         if key not in spec:
-            problems.error(path + (key,), f"unknown key (expected one of {', '.join(spec)})", key=True)
+            close = get_close_matches(str(key), list(spec), n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            problems.error(path + (key,), f"unknown key{hint} (expected one of {', '.join(spec)})", key=True)
         elif not isinstance(value, spec[key]) or isinstance(value, bool):
             problems.error(path + (key,), f"expected {_type_name(spec[key])}, got {type(value).__name__}")
 
@@ -83,21 +95,39 @@ def robot_file(doc_file: str, ref: str) -> str:
 
 def validate_document(doc: Document, behavior_dirs=()) -> list[Problem]:
     """All problems of a scenario and of the files it names (robots, task, map)."""
+    return _read(doc, behavior_dirs)[1]
+
+
+def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]:
     problems = Problems(doc)
     data = doc.data
     if not isinstance(data, dict):
         problems.error((), "a scenario must be a mapping")
-        return problems.items
+        return None, problems.items
     _check_keys(problems, data, (), TOP_KEYS)
     for key in REQUIRED:
         if key not in data:
             problems.error((), f"missing required key '{key}'")
     if problems:
-        return problems.items
+        return None, problems.items
 
+    dirs = _behavior_dirs(problems, doc, data.get("behaviors", [])) + tuple(extra_dirs)
     regions = _validate_world(problems, doc, data["world"])
 
-    names: dict[str, int] = {}
+    task = None
+    tfile = resolve(doc.file, data["task"])
+    if not os.path.exists(tfile):
+        problems.error(("task",), f"no task spec '{data['task']}'")
+    else:
+        task_problems = _validate_other(tfile, "task")
+        problems.extend(task_problems)
+        if not task_problems:
+            task = _check_trackable(problems, tfile)
+    names = world_names(data["world"], regions, task) if regions and task else None
+
+    team: list[Member] = []
+    seen: dict[str, int] = {}
+    checked: dict[str, bool] = {}  # robot file -> valid (each file checked once)
     for i, member in enumerate(data["team"]):
         path = ("team", i)
         if not isinstance(member, dict):
@@ -109,88 +139,160 @@ def validate_document(doc: Document, behavior_dirs=()) -> list[Problem]:
                 problems.error(path, f"missing required key '{key}'")
         name = member.get("name")
         if isinstance(name, str):
-            if name in names:
-                problems.error(path + ("name",), f"duplicate robot name '{name}' (first at team[{names[name]}])")
-            names.setdefault(name, i)
+            if name in seen:
+                problems.error(path + ("name",), f"duplicate robot name '{name}' (first at team[{seen[name]}])")
+            seen.setdefault(name, i)
         start = member.get("start")
         if isinstance(start, str) and regions and start not in regions:
-            problems.error(path + ("start",), f"unknown region '{start}' (map has {', '.join(sorted(regions))})")
+            problems.error(path + ("start",), f"unknown region '{start}' (map has {', '.join(map(str, regions))})")
         ref = member.get("robot")
         if isinstance(ref, str):
             rfile = robot_file(doc.file, ref)
             if not os.path.exists(rfile):
                 problems.error(path + ("robot",), f"no robot description '{ref}'")
-            else:
-                problems.extend(_validate_other(rfile, "robot", behavior_dirs))
+            elif names is not None and rfile not in checked:
+                found = _validate_other(rfile, "robot", dirs, names)
+                problems.extend(found)
+                checked[rfile] = not found
+            if checked.get(rfile) and isinstance(name, str):
+                team.append(Member(name, rfile, start if isinstance(start, str) else None,
+                                   member.get("components", {})))
     if not data["team"]:
         problems.error(("team",), "the team has no robot")
-
-    tfile = resolve(doc.file, data["task"])
-    if not os.path.exists(tfile):
-        problems.error(("task",), f"no task spec '{data['task']}'")
-    else:
-        task_problems = _validate_other(tfile, "task", behavior_dirs)
-        problems.extend(task_problems)
-        if not task_problems:
-            _check_trackable(problems, tfile)
 
     run = data.get("run", {})
     _check_keys(problems, run, ("run",), RUN_KEYS)
     for key in ("duration", "tick"):
         if isinstance(run.get(key), (int, float)) and run[key] <= 0:
             problems.error(("run", key), "must be positive")
+    if problems:
+        return None, problems.items
+    from skillweave.robots.world import DEFAULT_MAP, resolve_map
+
+    map_path = resolve_map(data["world"].get("map", DEFAULT_MAP), os.path.dirname(os.path.abspath(doc.file)))
+    scenario = Scenario(data["scenario"], data.get("description", ""), doc.file, map_path,
+                        dict(data["world"]), team, tfile, {**RUN_DEFAULTS, **run}, dirs, names)
+    problems.extend(_check_team(scenario, doc, task))
+    return (None if problems else scenario), problems.items
+
+
+def _behavior_dirs(problems: Problems, doc: Document, value) -> tuple[str, ...]:
+    """The scenario's behaviour folders, relative to its file; each must exist."""
+    folders = [value] if isinstance(value, str) else value
+    out = []
+    for i, folder in enumerate(folders):
+        path = ("behaviors",) if isinstance(value, str) else ("behaviors", i)
+        if not isinstance(folder, str):
+            problems.error(path, "expected a folder of behaviour files")
+            continue
+        full = os.path.join(os.path.dirname(os.path.abspath(doc.file)), folder)
+        if not os.path.isdir(full):
+            problems.error(path, f"no folder '{folder}' beside the scenario")
+        out.append(full)
+    return tuple(out)
+
+
+def world_names(world: dict, regions: dict, task):
+    """What the robot files of a scenario are read for: its map's regions, its stations,
+    the task's delivery targets and the supplies with their pick-up regions."""
+    from skillweave.policy.robotfile import WorldNames
+    from skillweave.robots.world import world_stations
+
+    targets = []
+    for pattern in task.patterns:
+        target = pattern.params.get("target")
+        if isinstance(target, str) and target in regions and target not in targets:
+            targets.append(target)
+    supplies = world.get("supplies", {})
+    return WorldNames(tuple(map(str, regions)), tuple(world_stations(world, regions)), tuple(targets),
+                      tuple(supplies.items()))
+
+
+class _AnyDuration(dict):
+    """Components for compiling a model whose durations do not matter: which states are
+    reachable (and so which propositions a robot can make true) does not depend on them."""
+
+    def __contains__(self, role) -> bool:
+        return True
+
+    def __bool__(self) -> bool:
+        return True
+
+    def __missing__(self, role):
+        return _OneSecond()
+
+
+class _OneSecond:
+    def __getattr__(self, method):
+        return lambda **args: 1.0
+
+
+def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
+    """The task must be feasible for the team: reported at the task item it concerns."""
+    from skillweave.coordinator import feasibility
+    from skillweave.policy.robotfile import load_robot
+
+    producible: set[str] = set()
+    for member in scenario.team:
+        model = load_robot(member.robot_file, scenario.behavior_dirs, scenario.names)
+        initial = {"loc": member.start} if member.start and "loc" in {v.name for v in model.mdp.variables} else None
+        compiled = model.mdp.compile(_AnyDuration(), initial)
+        producible |= {p for p, on in zip(compiled.propositions, compiled.label_matrix.any(axis=0)) if on}
+    task_doc = load(scenario.task_file)
+    problems = Problems(task_doc)
+    for item, message in feasibility.problems(task.automaton(), frozenset(producible)):
+        problems.error(("task", "patterns", item), f"infeasible for the team of {doc.file}: {message}")
     return problems.items
 
 
-def _validate_world(problems: Problems, doc: Document, world: dict) -> set[str]:
+def _validate_world(problems: Problems, doc: Document, world: dict) -> dict:
     """The world section is the components layer's to check; the regions are ours to use."""
     from skillweave.robots.world import DEFAULT_MAP, resolve_map, validate_world_config
 
     world_problems = validate_world_config(world, doc, ("world",))
     problems.extend(world_problems)
     if world_problems or not isinstance(world, dict):
-        return set()
+        return {}
     folder = os.path.dirname(os.path.abspath(doc.file))
     regions = load(resolve_map(world.get("map", DEFAULT_MAP), folder)).data.get("regions", {})
-    return set(regions) if isinstance(regions, dict) else set()
+    return dict(regions) if isinstance(regions, dict) else {}
 
 
-def _check_trackable(problems: Problems, task_file: str) -> None:
+def _check_trackable(problems: Problems, task_file: str):
     """The team follows progress on a deterministic automaton; a nondeterministic one
     (an ``ltl:`` item such as ``F G p``) is valid as a spec but cannot be run."""
     from skillweave.coordinator.taskspec import load_task
 
-    if not load_task(task_file).automaton().is_deterministic:
+    task = load_task(task_file)
+    if not task.automaton().is_deterministic:
         problems.error(("task",), "the task's automaton is not deterministic (an ltl: item such as "
                                   "'F G p'); a team can only run tasks whose progress is deterministic")
+        return None
+    return task
 
 
-def _validate_other(path: str, kind: str, behavior_dirs) -> list[Problem]:
-    from skillweave.validate import file_kind, validate_paths
+def _validate_other(path: str, kind: str, behavior_dirs=(), names=None) -> list[Problem]:
+    from skillweave.validate import file_kind
 
     try:
-        found = file_kind(load(path).data)
+        doc = load(path)
     except UserFileError as e:
         return e.problems
+    found = file_kind(doc.data)
     if found != kind:
         return [Problem(path, 1, 1, "(document)", f"expected a {kind} file, found {found or 'no known kind'}")]
-    return validate_paths([path], behavior_dirs)
+    if kind == "robot":
+        from skillweave.policy.robotfile import validate_document as robot
+
+        return robot(doc, behavior_dirs, world=names)
+    from skillweave.coordinator.taskspec import validate_document as task
+
+    return task(doc)
 
 
 def load_scenario(path: str, behavior_dirs=()) -> Scenario:
     """Validate a scenario and everything it names; raise UserFileError with all problems."""
-    doc = load(path)
-    problems = validate_document(doc, behavior_dirs)
+    scenario, problems = _read(load(path), behavior_dirs)
     if problems:
         raise UserFileError(problems)
-    from skillweave.robots.world import DEFAULT_MAP, resolve_map
-
-    data = doc.data
-    world = dict(data["world"])
-    map_path = resolve_map(world.get("map", DEFAULT_MAP), os.path.dirname(os.path.abspath(doc.file)))
-    run = {**RUN_DEFAULTS, **data.get("run", {})}
-    team = [Member(m["name"], robot_file(doc.file, m["robot"]), m.get("start"), m.get("components", {}))
-            for m in data["team"]]
-    return Scenario(data["scenario"], data.get("description", ""), doc.file,
-                    map_path, world, team,
-                    resolve(doc.file, data["task"]), run)
+    return scenario

@@ -49,13 +49,13 @@ class Run:
         self.world = World(scenario.map_file, seed=seed, config=scenario.world, events=self.events)
         self.task = load_task(scenario.task_file)
         self.transport = LocalBus()
-        library = BehaviorLibrary()
+        library = BehaviorLibrary(search_dirs=scenario.behavior_dirs)
         settings = {"executor_retries": scenario.run["retries"],
                     "failure_penalty": scenario.run["failure_penalty"]}
         agents = []
         self.caches: dict = {}
         for member in scenario.team:
-            model = load_robot(member.robot_file)
+            model = load_robot(member.robot_file, scenario.behavior_dirs, scenario.names)
             config = {**model.components, **member.components}
             if member.start and "start" in component_schema(model.kind):
                 config["start"] = member.start
@@ -112,7 +112,8 @@ def check_trace(task, events: list[Event]) -> dict:
 
 
 def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
-                 out: str = "out", watch: bool = False, progress: bool = True) -> RunResult:
+                 out: str = "out", watch: bool = False, progress: bool = True,
+                 behavior_dirs=()) -> RunResult:
     """``skillweave run``: validate, build, simulate, then write the log, report and timeline."""
     import time
 
@@ -120,7 +121,7 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     from skillweave.watch import Display
 
     started = time.perf_counter()
-    scenario = load_scenario(path)
+    scenario = load_scenario(path, behavior_dirs)
     duration = float(duration if duration is not None else scenario.run["duration"])
     seed = int(seed if seed is not None else scenario.run["seed"])
     os.makedirs(out, exist_ok=True)
@@ -136,7 +137,8 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     if watch:  # only the live view reads the events; the progress bar needs the clock alone
         run.events.subscribe(display.view)
     run.events.emit(Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,
-                                                       "duration": duration}))
+                                                       "duration": duration,
+                                                       "stations": run.task.stations()}))
     try:
         with display:
             loop_started = time.perf_counter()

@@ -34,7 +34,7 @@ def validate_paths(paths: Sequence[str], behavior_dirs: Sequence[str] = ()) -> l
                                     + ", ".join(KINDS)))
             continue
         problems.extend(_validator(kind)(doc, behavior_dirs))
-    return problems
+    return list(dict.fromkeys(problems))  # a file named twice (a robot and its scenario): once
 
 
 def _validator(kind: str):

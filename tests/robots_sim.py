@@ -30,6 +30,7 @@ class Sim:
         self.events = EventBus()
         self.log = []
         self.events.subscribe(self.log.append)
+        world_config.setdefault("supplies", {"s1": "S1", "s2": "S2"})  # the lab's pick-up regions
         self.world = World(seed=seed, config=world_config, events=self.events, clock=self.clock)
         self.robots: dict[str, dict] = {}
 

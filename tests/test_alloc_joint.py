@@ -38,9 +38,9 @@ def test_one_robot_one_station_is_the_closed_form():
     travel = inst.resources["base"].travel_time
     nav = effect_p(inst, "goto_A1", "arrived")
     ready, busy = effect_p(inst, "check_A1", "ready"), effect_p(inst, "check_A1", "busy")
-    load, unload = effect_p(inst, "load_pA1", "loaded"), effect_p(inst, "unload_pA1", "unloaded")
+    load, unload = effect_p(inst, "load_pA1", "loaded"), effect_p(inst, "unload_pA1_F", "unloaded")
     # every attempt costs the full duration; a failure leaves the state as it was
-    check, loading, unloading = fixed(inst, "check_A1"), fixed(inst, "load_pA1"), fixed(inst, "unload_pA1")
+    check, loading, unloading = fixed(inst, "check_A1"), fixed(inst, "load_pA1"), fixed(inst, "unload_pA1_F")
     expected = (travel("home", "A1") / nav + check / (ready + busy)
                 + ready / (ready + busy) * (loading / load + travel("A1", "F") / nav + unloading / unload))
     assert V[0] == pytest.approx(expected, abs=1e-5)
@@ -140,10 +140,10 @@ def test_one_robot_closed_form_for_any_prior(solo, station, ready, failure):
     travel = inst.resources["base"].travel_time
     nav = effect_p(inst, f"goto_{station}", "arrived")
     load = effect_p(inst, f"load_p{station}", "loaded")
-    unload = effect_p(inst, f"unload_p{station}", "unloaded")
+    unload = effect_p(inst, f"unload_p{station}_F", "unloaded")
     expected = (travel("F", station) / nav + fixed(inst, f"check_{station}") / (1 - failure)
                 + ready * (fixed(inst, f"load_p{station}") / load + travel(station, "F") / nav
-                           + fixed(inst, f"unload_p{station}") / unload))
+                           + fixed(inst, f"unload_p{station}_F") / unload))
     assert V[0] == pytest.approx(expected, rel=1e-6, abs=1e-5)
 
 

@@ -66,7 +66,7 @@ def test_iteration_completes_when_the_task_automaton_says_so(inst, seed):
     assert replay(inst, sim) == done
     products = {s.action[len("check_"):] for s in sim.trace if s.action.startswith("check_")
                 and s.outcome == "ready"}
-    delivered = {s.action[len("unload_p"):] for s in sim.trace if s.action.startswith("unload_p")
+    delivered = {s.action[len("unload_p"):].removesuffix("_F") for s in sim.trace if s.action.startswith("unload_p")
                  and s.outcome == "unloaded" and s.end <= done}
     assert products == delivered and undelivered(sim) == 0
 

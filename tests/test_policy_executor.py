@@ -1,6 +1,7 @@
 """The executor and the recovery ladder: each injected fault is absorbed at its rung."""
 
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from skillweave.events import EventBus
 from skillweave.policy.executor import PolicyExecutor
 from skillweave.policy.planner import plan
 from skillweave.policy.robotfile import load_robot
+from skillweave.scenario import load_scenario
 from skillweave.states.base import State, register
 
 
@@ -325,7 +327,8 @@ def test_tiago_checks_a_station_in_the_simulated_world():
     bus.subscribe(events.append)
     world = World(str(folder / "maps" / "lab.yaml"), 3, {}, events=bus)
     resources = build_components("tiago_base", "m1", world, {})
-    mdp = load_robot(folder / "tiago_base.yaml").mdp.compile(resources)
+    lab = load_scenario(Path(__file__).parents[1] / "scenarios" / "experiment4.yaml").names
+    mdp = load_robot(folder / "tiago_base.yaml", world=lab).mdp.compile(resources, {"loc": "home"})
     executor = PolicyExecutor(mdp, BehaviorLibrary(), resources, clock, bus, "m1",
                               rng=np.random.default_rng(0))
     results = []

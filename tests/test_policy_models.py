@@ -9,8 +9,12 @@ import skillweave.robots
 
 from skillweave.policy.planner import plan
 from skillweave.policy.robotfile import load_robot
+from skillweave.scenario import load_scenario
 
 ROBOTS = Path(skillweave.robots.__file__).parent
+# the lab's regions, stations, targets and supplies, which the shipped robot files are read for
+LAB = load_scenario(Path(__file__).parents[1] / "scenarios" / "experiment4.yaml").names
+HOME = {"loc": "home"}
 REGIONS = {"home": (14, 3.5), "A1": (2.5, 3), "A2": (8.5, 3), "A3": (26, 3), "F": (14, 17),
            "S1": (2, 13), "S2": (2, 17.5)}
 
@@ -40,7 +44,7 @@ def cond(*cubes):
 
 @pytest.fixture(scope="module")
 def tiago():
-    return load_robot(ROBOTS / "tiago_base.yaml").mdp.compile({"base": Base()})
+    return load_robot(ROBOTS / "tiago_base.yaml", world=LAB).mdp.compile({"base": Base()}, HOME)
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +77,7 @@ def test_check_and_deliver_closed_form(tiago):
 def test_delivery_label_holds_only_right_after_unloading(tiago):
     s = tiago.index({"loc": "F", "carry": "pA2", "status_A1": "u", "status_A2": "u", "status_A3": "u",
                      "delivered": "none"})
-    after = tiago.successor(s, tiago.action_index("unload_pA2"), "unloaded")
+    after = tiago.successor(s, tiago.action_index("unload_pA2_F"), "unloaded")
     assert "delivered_F_A2" in tiago.labels(after)
     moved = tiago.successor(after, tiago.action_index("goto_home"), "arrived")
     assert not any(p.startswith("delivered") for p in tiago.labels(moved))
@@ -97,7 +101,7 @@ def test_a_loaded_product_stays_owed_until_unloaded(tiago):
     assert {"A3_ready", "at_A3"} <= tiago.labels(loaded) and "A3_unknown" not in tiago.labels(loaded)
     assert tiago.action_index("check_A3") not in tiago.enabled(loaded)
     at_f = tiago.index({**after, "loc": "F"})
-    done = tiago.state(tiago.successor(at_f, tiago.action_index("unload_pA3"), "unloaded"))
+    done = tiago.state(tiago.successor(at_f, tiago.action_index("unload_pA3_F"), "unloaded"))
     assert done["status_A3"] == "u" and done["delivered"] == "F_A3" and done["carry"] == "n"
 
 
@@ -141,7 +145,7 @@ def test_tiago_with_the_real_navigation_planner():
 
     world = World(str(ROBOTS / "maps" / "lab.yaml"), 1, {})
     resources = build_components("tiago_base", "m1", world, {})
-    mdp = load_robot(ROBOTS / "tiago_base.yaml").mdp.compile(resources)
+    mdp = load_robot(ROBOTS / "tiago_base.yaml", world=LAB).mdp.compile(resources, HOME)
     option = plan(mdp, mdp.initial, cond({"at_A3": True}), ())
     assert option.expected_duration == pytest.approx(resources["base"].travel_time("home", "A3") / 0.97)
     # A3 lies behind the divider: further by path than by line of sight

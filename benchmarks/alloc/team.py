@@ -35,6 +35,7 @@ from skillweave.policy.mdp import CompiledMDP, Duration, SkillMDP
 from skillweave.policy.robotfile import load_robot
 from skillweave.robots import component_schema
 from skillweave.robots.gridmap import load_map
+from skillweave.scenario import load_scenario
 from skillweave.robots.navigation import Navigation, Trajectory
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -112,7 +113,7 @@ class Instance:
 def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start="home",
                 unit: float = 1.0, robot_file=ROBOT_FILE) -> Instance:
     """Experiment I on the shipped files; ``stations`` picks a subset of phi1's patterns."""
-    model = load_robot(robot_file)
+    model = load_robot(robot_file, world=load_scenario(ROOT / "scenarios" / "experiment4.yaml").names)
     model = dataclasses.replace(model, mdp=_whole(model.mdp, unit))
     settings = {k: d for k, (_, d) in component_schema(model.kind).items()} | model.components
     navigation = Navigation(load_map(MAP_FILE), settings["radius"])
