@@ -177,6 +177,7 @@ def _check_regions(p, root: dict, variables: dict, actions, world: WorldNames, b
     """Every region the file names must be a region of the scenario's map."""
     regions = set(world.regions)
     known = ", ".join(world.regions)
+    reported = set()  # a value reported in a domain is not reported again in each use
     for key, body in (root.get("variables") or {}).items():
         if not isinstance(body, dict) or not str(body.get("estimate", "")).endswith(".region"):
             continue
@@ -184,6 +185,7 @@ def _check_regions(p, root: dict, variables: dict, actions, world: WorldNames, b
             if var.estimate == body["estimate"]:
                 for value in var.domain:
                     if value not in regions:
+                        reported.add(value)
                         p.error(base + ("variables", key, "domain"),
                                 f"{name}: {value!r} is not a region of the map (regions: {known})")
     for key, skill in (root.get("skills") or {}).items():
@@ -193,7 +195,7 @@ def _check_regions(p, root: dict, variables: dict, actions, world: WorldNames, b
                                           variables):
                 action = names.get(str(name))
                 for param, value in (action.params if action else ()):
-                    if param in REGION_PARAMS and isinstance(value, str) and value not in regions:
+                    if param in REGION_PARAMS and isinstance(value, str) and value not in regions | reported:
                         p.error(apath + ("params", param),
                                 f"{param} {value!r} is not a region of the map (regions: {known})")
 
