@@ -334,28 +334,20 @@ def _components(p, value, kind, path) -> dict:
     if kind is None or not value:
         return dict(value)
     try:
-        from skillweave.robots import component_schema
+        from skillweave.robots import check_settings, component_schema
         schema = dict(component_schema(kind))
     except ImportError:
         p.error(path, f"cannot check the components of {kind!r}: robots.component_schema is missing")
         return dict(value)
     except (KeyError, ValueError, LookupError):
         return dict(value)  # the kind itself is reported as unknown
-    for key, setting in value.items():
-        if key not in schema:
-            p.error(path + (key,), f"unknown component setting {key!r}; known: {', '.join(sorted(schema))}",
-                    key=True)
-            continue
-        message = check_value(setting, schema[key][0])
-        if message is not None:
-            p.error(path + (key,), message)
-    from skillweave.robots import ARM_KINDS
-
-    if kind in ARM_KINDS:  # shapes, ranges and reachability of the arm's configurations
-        from skillweave.robots.arm import check_arm_settings
-
-        for key_path, message in check_arm_settings(kind, value):
-            p.error(path + tuple(key_path), message)
+    for key_path, message in check_settings(kind, value):  # types and ranges, the arm's reach
+        if len(key_path) == 1 and key_path[0] not in schema:
+            p.error(path + tuple(key_path), f"unknown component setting {key_path[0]!r}"
+                    f"{_suggest(key_path[0], schema)}; known: {', '.join(sorted(schema))}", key=True)
+        else:
+            p.error(path + tuple(key_path), check_value(value.get(key_path[0]), schema[key_path[0]][0])
+                    or message if key_path[0] in schema else message)
     return dict(value)
 
 

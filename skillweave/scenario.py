@@ -79,7 +79,7 @@ def _check_keys(problems: Problems, data: dict, path: tuple, spec: dict) -> None
 
 def resolve(base_file: str, ref: str, package_dir: str | None = None, suffix: str = ".yaml") -> str:
     """A file named in a user file: relative to that file, else a name in the package folder."""
-    here = os.path.join(os.path.dirname(os.path.abspath(base_file)), ref)
+    here = os.path.normpath(os.path.join(os.path.dirname(base_file), ref))  # as the user would write it
     if os.path.exists(here):
         return here
     if package_dir:
@@ -154,6 +154,8 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
                 found = _validate_other(rfile, "robot", dirs, names)
                 problems.extend(found)
                 checked[rfile] = not found
+            if checked.get(rfile) and isinstance(member.get("components"), dict):
+                _check_components(problems, path + ("components",), rfile, member["components"])
             if checked.get(rfile) and isinstance(name, str):
                 team.append(Member(name, rfile, start if isinstance(start, str) else None,
                                    member.get("components", {})))
@@ -174,6 +176,14 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
                         dict(data["world"]), team, tfile, {**RUN_DEFAULTS, **run}, dirs, names)
     problems.extend(_check_team(scenario, doc, task))
     return (None if problems else scenario), problems.items
+
+
+def _check_components(problems: Problems, path: tuple, rfile: str, settings: dict) -> None:
+    """A member's own component settings: the same checks as the robot file's (ranges too)."""
+    from skillweave.robots import check_settings
+
+    for key_path, message in check_settings(load(rfile).data["robot"]["kind"], settings):
+        problems.error(path + tuple(key_path), message, key=message.startswith("unknown"))
 
 
 def _behavior_dirs(problems: Problems, doc: Document, value) -> tuple[str, ...]:

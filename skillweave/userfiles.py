@@ -12,6 +12,9 @@ from dataclasses import dataclass
 from typing import Any, Iterable
 
 import yaml
+import yaml.composer
+import yaml.constructor
+import yaml.resolver
 
 Path = tuple  # of str keys and int indices
 
@@ -106,34 +109,86 @@ class Problems:
             raise UserFileError(self.items)
 
 
-class _Loader(yaml.SafeLoader):
+# Limits that keep any file answered quickly and in little memory (docs/scenarios.md).
+MAX_BYTES = 16 * 2**20     # a user file is text written by hand: 16 MB is far beyond any
+MAX_DEPTH = 64             # nesting of mappings and lists
+ALIAS_BUDGET = 100_000     # values that aliases may add on top of those written out
+
+try:  # libyaml scans and parses; the composing stays ours, so the limits hold either way
+    from yaml._yaml import CParser as _Parser
+except ImportError:  # pragma: no cover - PyYAML without libyaml: its own scanner and parser
+    class _Parser(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser):  # type: ignore[no-redef]
+        def __init__(self, stream):
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
+
+
+class _Limit(Exception):
+    def __init__(self, mark, message: str):
+        self.mark, self.message = mark, message
+
+
+class _Loader(yaml.composer.Composer, _Parser, yaml.resolver.Resolver):
     """Safe loading with YAML 1.2 booleans: only true/false, so ``on:``, ``yes`` and ``no``
-    stay strings (``retry: {on: [failed]}`` must not become ``{True: [...]}``)."""
+    stay strings (``retry: {on: [failed]}`` must not become ``{True: [...]}``); nesting
+    deeper than MAX_DEPTH is refused while composing, before it can exhaust the stack."""
+
+    def __init__(self, text: str):
+        _Parser.__init__(self, text)
+        yaml.composer.Composer.__init__(self)
+        yaml.resolver.Resolver.__init__(self)
+        self.depth = 0
+        self.aliases: dict[tuple[int, Any], tuple[int, int]] = {}  # (parent, index) -> where
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            mark = self.peek_event().start_mark
+            self.aliases[(id(parent), index if isinstance(index, int) else id(index))] = (
+                mark.line + 1, mark.column + 1)
+        self.depth += 1
+        try:
+            if self.depth > MAX_DEPTH:
+                raise _Limit(self.peek_event().start_mark, f"nested more than {MAX_DEPTH} levels deep")
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
 
 
 _Loader.yaml_implicit_resolvers = {
     first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    for first, resolvers in yaml.resolver.Resolver.yaml_implicit_resolvers.items()
 }
 _Loader.add_implicit_resolver("tag:yaml.org,2002:bool",
                               re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
                               list("tTfF"))
+_SCALARS = yaml.SafeLoader.yaml_constructors
+_CONSTRUCTOR = yaml.constructor.SafeConstructor()
+_MAP, _SEQ = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
 
 
 def loads(text: str, file: str = "<string>") -> Document:
-    """Parse YAML text safely; syntax errors and duplicate keys raise :class:`UserFileError`."""
+    """Parse YAML text safely; syntax errors, duplicate keys and files beyond the limits
+    (size, nesting, alias expansion) raise :class:`UserFileError`, located."""
+    if len(text) > MAX_BYTES:
+        raise UserFileError([Problem(file, 1, 1, "(document)",
+                                     f"the file is larger than {MAX_BYTES // 2**20} MB")])
     loader = _Loader(text)
     try:
         node = loader.get_single_node()
         if node is None:
             raise UserFileError([Problem(file, 1, 1, "(document)", "the file is empty")])
-        problems: list[Problem] = []
-        value_pos: dict = {}
-        key_pos: dict = {}
-        _index(node, (), value_pos, key_pos, problems, file)
-        if problems:
-            raise UserFileError(problems)
-        data = loader.construct_document(node)
+        reader = _Reader(file, loader.aliases)
+        data = reader.value(node, ())
+        if reader.size > reader.distinct + ALIAS_BUDGET:
+            line, col = min(loader.aliases.values(), default=(1, 1))
+            raise UserFileError([Problem(file, line, col, "(document)",
+                                         f"aliases expand the file to {reader.size} values; at most "
+                                         f"{ALIAS_BUDGET} may come from aliases (write the values out)")])
+        if reader.problems:
+            raise UserFileError(reader.problems)
+    except _Limit as e:
+        raise UserFileError([Problem(file, e.mark.line + 1, e.mark.column + 1, "(document)", e.message)]) from None
     except yaml.MarkedYAMLError as e:
         mark = e.problem_mark or e.context_mark
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
@@ -143,7 +198,7 @@ def loads(text: str, file: str = "<string>") -> Document:
         raise UserFileError([Problem(file, 1, 1, "(document)", f"YAML error: {e}")]) from None
     finally:
         loader.dispose()
-    return Document(file, data, value_pos, key_pos)
+    return Document(file, data, reader.value_pos, reader.key_pos)
 
 
 def load(path: str | os.PathLike) -> Document:
@@ -163,14 +218,60 @@ def _pos(node) -> tuple[int, int]:
     return node.start_mark.line + 1, node.start_mark.column + 1
 
 
-def _index(node, path, value_pos, key_pos, problems, file) -> None:
-    value_pos[path] = _pos(node)
-    if isinstance(node, yaml.MappingNode):
+class _Reader:
+    """Turns composed nodes into plain values in one walk, keeping the position of every
+    value and key. A node reached again through an alias is the same value (not walked
+    again), and ``size`` counts what the aliases would expand to."""
+
+    def __init__(self, file: str, aliases: dict):
+        self.file = file
+        self.aliases = aliases
+        self.value_pos: dict = {}
+        self.key_pos: dict = {}
+        self.problems: list[Problem] = []
+        self.done: dict[int, tuple[Any, int]] = {}  # id(node) -> (value, expanded size)
+        self.size = 0
+        self.distinct = 0
+
+    def value(self, node, path):
+        self.value_pos[path] = _pos(node)
+        value, size = self._value(node, path)
+        self.size = size
+        return value
+
+    def _value(self, node, path) -> tuple[Any, int]:
+        if id(node) in self.done:
+            return self.done[id(node)]
+        self.distinct += 1
+        if isinstance(node, yaml.ScalarNode):
+            make = _SCALARS.get(node.tag)
+            if make is None:
+                self._problem(node, path, f"unsupported tag {node.tag}")
+                return None, 1
+            result = (make(_CONSTRUCTOR, node) if node.tag != "tag:yaml.org,2002:str" else node.value), 1
+        elif isinstance(node, yaml.SequenceNode):
+            out: list = []
+            size = 1
+            for i, item in enumerate(node.value):
+                self.value_pos[path + (i,)] = self.aliases.get((id(node), i)) or _pos(item)
+                value, n = self._value(item, path + (i,))
+                out.append(value)
+                size += n
+            result = out, size
+        else:
+            result = self._mapping(node, path)
+        if node.tag not in (_MAP, _SEQ) and not isinstance(node, yaml.ScalarNode):
+            self._problem(node, path, f"unsupported tag {node.tag}")
+        self.done[id(node)] = result
+        return result
+
+    def _mapping(self, node, path) -> tuple[dict, int]:
+        out: dict = {}
         seen: dict = {}
+        size = 1
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
-                line, col = _pos(key_node)
-                problems.append(Problem(file, line, col, format_path(path), "keys must be plain scalars"))
+                self._problem(key_node, path, "keys must be plain scalars")
                 continue
             key = key_node.value
             if key_node.tag == "tag:yaml.org,2002:int":
@@ -179,13 +280,16 @@ def _index(node, path, value_pos, key_pos, problems, file) -> None:
                 except ValueError:
                     pass
             if key in seen:
-                line, col = _pos(key_node)
-                problems.append(Problem(file, line, col, format_path(path + (key,)),
-                                        f"duplicate key (first at line {seen[key]})"))
+                self._problem(key_node, path + (key,), f"duplicate key (first at line {seen[key]})")
                 continue
             seen[key] = key_node.start_mark.line + 1
-            key_pos[path + (key,)] = _pos(key_node)
-            _index(value_node, path + (key,), value_pos, key_pos, problems, file)
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _index(item, path + (i,), value_pos, key_pos, problems, file)
+            self.key_pos[path + (key,)] = _pos(key_node)
+            self.value_pos[path + (key,)] = self.aliases.get((id(node), id(key_node))) or _pos(value_node)
+            value, n = self._value(value_node, path + (key,))
+            out[key] = value
+            size += n
+        return out, size
+
+    def _problem(self, node, path, message) -> None:
+        line, col = _pos(node)
+        self.problems.append(Problem(self.file, line, col, format_path(path), message))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Sequence
 
 from skillweave.userfiles import Problem, UserFileError, load
@@ -34,7 +35,19 @@ def validate_paths(paths: Sequence[str], behavior_dirs: Sequence[str] = ()) -> l
                                     + ", ".join(KINDS)))
             continue
         problems.extend(_validator(kind)(doc, behavior_dirs))
-    return list(dict.fromkeys(problems))  # a file named twice (a robot and its scenario): once
+    return _once(problems)
+
+
+def _once(problems: list[Problem]) -> list[Problem]:
+    """Each problem once, however often its file was reached (a robot and its scenario)."""
+    seen: set = set()
+    out = []
+    for p in problems:
+        key = (os.path.abspath(p.file), p.line, p.col, p.path, p.message)
+        if key not in seen:
+            seen.add(key)
+            out.append(p)
+    return out
 
 
 def _validator(kind: str):

@@ -189,3 +189,17 @@ def test_an_infeasible_task_is_reported_at_its_item(tmp_path, capsys):
     assert capsys.readouterr().out.splitlines() == [
         f"{task}:8:7: task.patterns[4]: infeasible for the team of {scenario}: pattern visit([at_nowhere]) "
         "needs proposition at_nowhere, which no robot of the team can make true"]
+
+
+def test_component_ranges_are_checked_at_validation_in_robot_and_scenario(tmp_path, capsys):
+    scenario = own_world(tmp_path)
+    carrier = tmp_path / "carrier.yaml"
+    carrier.write_text(carrier.read_text().replace("max_speed: 0.8", "max_speed: 0"))
+    text = (tmp_path / "hall_scenario.yaml").read_text()
+    (tmp_path / "hall_scenario.yaml").write_text(
+        text.replace("start: dock}", "start: dock, components: {scan_dropout: 1.5}}"))
+    behaviors = str(tmp_path / "behaviors")
+    assert main(["validate", scenario, str(carrier), "--behaviors", behaviors]) == 1  # its line once
+    assert capsys.readouterr().out.splitlines() == [
+        f"{scenario}:8:75: team[0].components.scan_dropout: expected a probability, at least 0 and below 1",
+        f"{carrier}:4:27: robot.components.max_speed: expected a positive number"]

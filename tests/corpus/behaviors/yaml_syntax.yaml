@@ -1,4 +1,4 @@
-# expect: 4:10: (document): YAML syntax error: expected ',' or ']', but got ':'
+# expect: 4:10: (document): YAML syntax error: did not find expected ',' or ']'
 behavior:
   outcomes: [done
   initial: a
