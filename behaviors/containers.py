@@ -36,9 +36,38 @@ def autonomy_level(level: int | str) -> int:
 
 # -- the lifecycle of one state, as its container drives it ----------------------------
 
-def enter(state: State, view: Userdata) -> None:
+def enter(state: State, view: Userdata) -> bool:
+    """Enter a state; False if its ``on_enter`` raised (reported by :func:`guarded`)."""
     state.context.run.emit("state.entered", state.path, {})
-    state.on_enter(view)
+    return guarded(state, "on_enter", state.on_enter, view) is not FAILED_RUN
+
+
+def execute(state: State, view: Userdata) -> str | None:
+    """One tick of a state; an exception in it becomes its ``failed`` outcome."""
+    outcome = guarded(state, "execute", state.execute, view)
+    return FAILED if outcome is FAILED_RUN else outcome
+
+
+FAILED = "failed"
+FAILED_RUN = object()  # what guarded() returns when the call raised
+
+
+def guarded(state: State, stage: str, call, view):
+    """FlexBE's policy for runtime errors: an exception inside a state (not a container,
+    whose children are guarded themselves) is a ``state.error`` event and the state's
+    ``failed`` outcome, so the recovery ladder handles it and the mission goes on. A
+    state without a ``failed`` outcome has nowhere to go, and a behaviour that misuses
+    its userdata is wrong as written: those errors propagate."""
+    if isinstance(state, Container) or FAILED not in state.outcomes:
+        return call(view)
+    try:
+        return call(view)
+    except (UserdataError, BehaviorError):
+        raise
+    except Exception as e:  # noqa: BLE001 - any error of user or component code
+        state.context.run.emit("state.error", state.path,
+                               {"stage": stage, "error": f"{type(e).__name__}: {e}"})
+        return FAILED_RUN
 
 
 def leave(state: State, view: Userdata, outcome: str) -> None:
@@ -69,22 +98,40 @@ def active(state: State, view: Userdata) -> Iterator[tuple[State, Userdata]]:
 class _Child:
     """A state as a container holds it: its transitions, remapping, retry and autonomy."""
 
-    __slots__ = ("name", "state", "transitions", "remap", "retry_times", "retry_on",
-                 "recovery", "autonomy", "view", "tries", "pending")
+    __slots__ = ("name", "state", "transitions", "remap", "retry_times", "retry_on", "retry_delay",
+                 "recovery", "autonomy", "view", "tries", "pending", "broken", "wait_until")
 
     def __init__(self, name, state, transitions, remap, retry, recovery, autonomy):
         self.name = name
         self.state = state
         self.transitions = dict(transitions or {})
         self.remap = dict(remap or {})
-        times, on = retry if retry else (0, ())
+        times, on, *delay = retry if retry else (0, ())
         self.retry_times = int(times)
         self.retry_on = frozenset(on) - {PREEMPTED}
+        self.retry_delay = float(delay[0]) if delay else 0.0  # seconds before each retry
         self.recovery = recovery
         self.autonomy = {k: autonomy_level(v) for k, v in (autonomy or {}).items()}
         self.view: Userdata | None = None
         self.tries = 0
         self.pending: str | None = None
+        self.broken = False  # its on_enter raised: its first tick is its failed outcome
+        self.wait_until: float | None = None  # a retry waiting for its delay
+
+    def enter(self) -> None:
+        self.broken = not enter(self.state, self.view)
+
+    def tick(self) -> str | None:
+        """The child's outcome this tick, or None while it runs (or waits to retry)."""
+        if self.wait_until is not None:
+            if self.state.context.run.clock.now() + 1e-9 < self.wait_until:
+                return None
+            self.wait_until = None
+            self.enter()
+        if self.broken:
+            self.broken = False
+            return FAILED
+        return execute(self.state, self.view)
 
 
 class Container(State):
@@ -163,8 +210,12 @@ class Container(State):
             leave(c.state, c.view, outcome)
             c.tries += 1
             self.context.run.emit("state.retry", c.state.path,
-                                  {"outcome": outcome, "attempt": c.tries, "times": c.retry_times})
-            enter(c.state, c.view)
+                                  {"outcome": outcome, "attempt": c.tries, "times": c.retry_times,
+                                   "delay": c.retry_delay})
+            if c.retry_delay > 0:
+                c.wait_until = self.context.run.clock.now() + c.retry_delay
+            else:
+                c.enter()
             return True
         return False
 
@@ -221,14 +272,15 @@ class StateMachine(Container):
     def _activate(self, c: _Child) -> None:
         c.tries = 0
         c.pending = None
+        c.wait_until = None
         self._current = c
-        enter(c.state, c.view)
+        c.enter()
 
     def execute(self, userdata: Userdata) -> str | None:
         c = self._current
         if c.pending is not None:
             return self._follow(c, c.pending)
-        outcome = c.state.execute(c.view)
+        outcome = c.tick()
         if outcome is None:
             return None
         return self._handle(c, outcome)
@@ -332,7 +384,8 @@ class Concurrency(Container):
         self._running = tuple(self._children.values())
         for c in self._running:
             c.tries = 0
-            enter(c.state, c.view)
+            c.wait_until = None
+            c.enter()
 
     def on_exit(self, userdata: Userdata) -> None:
         self._running = ()
@@ -346,7 +399,7 @@ class Concurrency(Container):
         for c in self._running:
             if c.name in self._held:
                 continue
-            outcome = c.state.execute(c.view)
+            outcome = c.tick()
             if outcome is not None:
                 result = self._ended(c, outcome)
                 if result is not None:

@@ -331,9 +331,12 @@ class _Validator:
         if "retry" in spec:
             retry = spec["retry"]
             if not isinstance(retry, dict):
-                self.error(spath + ("retry",), "expected {times: N, on: [outcomes]}")
+                self.error(spath + ("retry",), "expected {times: N, on: [outcomes], delay: seconds}")
             else:
-                self.unknown_keys(retry, spath + ("retry",), ("times", "on"), "retry")
+                self.unknown_keys(retry, spath + ("retry",), ("times", "on", "delay"), "retry")
+                delay = retry.get("delay", 0)
+                if not isinstance(delay, (int, float)) or isinstance(delay, bool) or not 0 <= delay < float("inf"):
+                    self.error(spath + ("retry", "delay"), "expected seconds to wait before each retry (>= 0)")
                 times = retry.get("times")
                 if not isinstance(times, int) or isinstance(times, bool) or times < 0:
                     self.error(spath + ("retry", "times"), "expected a whole number of retries >= 0")
@@ -654,7 +657,7 @@ def _fill(container, states: dict, values, library) -> None:
         state = _state(spec, values, library)
         retry = spec.get("retry")
         kw = dict(remap=spec.get("remap"), autonomy=spec.get("autonomy"),
-                  retry=(retry["times"], retry["on"]) if retry else None)
+                  retry=(retry["times"], retry["on"], retry.get("delay", 0)) if retry else None)
         if isinstance(container, Concurrency):
             container.add(sname, state, None, **kw)
         else:
