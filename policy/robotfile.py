@@ -296,7 +296,7 @@ def _expression(p, text, variables: dict, path, what):
         return None
     unknown = sorted(set(expr.names) - set(variables))
     for name in unknown:
-        p.error(path, f"{what}: unknown variable {name!r}")
+        p.error(path, f"{what}: unknown variable {name!r}{_suggest(name, variables)}")
     if unknown or not isinstance(text, str):
         return expr
     values = {v for name in expr.names for v in variables[name].domain}
@@ -625,7 +625,7 @@ def _effects(p, value, variables, info, path) -> tuple[Effect, ...]:
             p.error(epath + ("set",), "a failed outcome leaves the state unchanged; remove set")
         for var, val in assign.items():  # keys may be expanded family names: locate the mapping
             if var not in variables:
-                p.error(epath + ("set",), f"unknown variable {var!r}")
+                p.error(epath + ("set",), f"unknown variable {var!r}{_suggest(var, variables)}")
             elif val not in variables[var].domain:
                 p.error(epath + ("set",), f"{var}: {val!r} is not in the domain {list(variables[var].domain)}")
         out.append(Effect(float(prob), outcome, tuple(sorted((str(k), str(v)) for k, v in assign.items()))))
