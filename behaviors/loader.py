@@ -9,7 +9,6 @@ are parsed by :mod:`skillweave.states.expressions`. docs/behaviors.md has the fo
 
 from __future__ import annotations
 
-import difflib
 import itertools
 import os
 from dataclasses import dataclass, field
@@ -17,7 +16,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 from skillweave.behaviors.containers import AUTONOMY, Concurrency, Priority, StateMachine
 from skillweave.states.base import PREEMPTED, REQUIRED, ParameterError, State, check_value, describe_type, registry
-from skillweave.userfiles import Document, Problem, Problems, UserFileError
+from skillweave.userfiles import Document, Problem, Problems, UserFileError, suggest
 
 if TYPE_CHECKING:
     from skillweave.behaviors.library import BehaviorLibrary
@@ -99,9 +98,6 @@ def _stem(file: str) -> str:
     return os.path.splitext(os.path.basename(file))[0]
 
 
-def _suggest(name: str, options) -> str:
-    close = difflib.get_close_matches(name, list(options), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 # -- validation ------------------------------------------------------------------------
@@ -153,10 +149,7 @@ class _Validator:
         self.p.error(path, message, key=key)
 
     def unknown_keys(self, node: dict, path: tuple, allowed, what: str) -> None:
-        for k in node:
-            if k not in allowed:
-                self.error(path + (k,), f"unknown key{_suggest(str(k), allowed)} in {what}; "
-                           f"expected {', '.join(allowed)}", key=True)
+        self.p.unknown_keys(node, path, allowed, what)
 
     def run(self) -> list[Problem]:
         data = self.doc.data
@@ -245,7 +238,7 @@ class _Validator:
                        + ", ".join(map(str, states)))
         elif not isinstance(initial, str) or initial not in states:
             self.error(path + ("initial",), f"initial state {initial!r} is not one of the states"
-                       f"{_suggest(str(initial), map(str, states))}")
+                       f"{suggest(str(initial), map(str, states))}")
             initial = None
         graph: dict[str, set[str]] = {s: set() for s in states}
         for sname, spec in states.items():
@@ -267,7 +260,7 @@ class _Validator:
                     continue
                 if outcome not in state_outcomes and outcome != PREEMPTED:
                     self.error(tpath, f"state {sname!r} has no outcome {outcome!r}"
-                               f"{_suggest(str(outcome), state_outcomes)}; its outcomes are "
+                               f"{suggest(str(outcome), state_outcomes)}; its outcomes are "
                                + ", ".join(state_outcomes), key=True)
                 if not isinstance(target, str):
                     self.error(tpath, "expected the name of a state or an outcome of the container" + _hint(target))
@@ -275,7 +268,7 @@ class _Validator:
                     graph[sname].add(target)
                 elif target not in outcomes and target != PREEMPTED:
                     self.error(tpath, f"transition to a missing state {target!r}"
-                               f"{_suggest(target, list(map(str, states)) + list(outcomes))}: "
+                               f"{suggest(target, list(map(str, states)) + list(outcomes))}: "
                                "not a state here nor an outcome of the container")
             for outcome in state_outcomes:
                 if outcome in transitions or outcome in outcomes:
@@ -357,7 +350,7 @@ class _Validator:
                 return retry_on, None
             if not isinstance(recovery, str) or recovery not in siblings:
                 self.error(spath + ("recovery",), f"recovery state {recovery!r} is not a state here"
-                           f"{_suggest(str(recovery), map(str, siblings))}")
+                           f"{suggest(str(recovery), map(str, siblings))}")
                 return retry_on, None
             if not retry_on:
                 self.error(spath + ("recovery",), "recovery needs 'retry: {times, on}' to say "
@@ -427,7 +420,7 @@ class _Validator:
             for sname, outs in when.items():
                 wpath = ipath + (modes[0], sname)
                 if sname not in states:
-                    self.error(wpath, f"no state {sname!r} in this concurrency{_suggest(str(sname), map(str, states))}",
+                    self.error(wpath, f"no state {sname!r} in this concurrency{suggest(str(sname), map(str, states))}",
                                key=True)
                     ok = False
                     continue
@@ -489,7 +482,7 @@ class _Validator:
         cls = registry.get(t) if isinstance(t, str) else None
         if cls is None:
             self.error(spath + ("type",), f"unknown state type {t!r}"
-                       f"{_suggest(str(t), list(registry.names()) + list(CONTAINERS))}")
+                       f"{suggest(str(t), list(registry.names()) + list(CONTAINERS))}")
             return None
         values = self.check_arguments(spec, spath, cls.parameters(), f"state type {t!r}")
         instance = None
@@ -520,7 +513,7 @@ class _Validator:
         info = self.library.interface(name) if isinstance(name, str) else None
         if info is None:
             self.error(spath + ("behavior",), f"unknown behaviour {name!r}"
-                       f"{_suggest(str(name), self.library.names())}")
+                       f"{suggest(str(name), self.library.names())}")
             return None
         self.check_arguments(spec, spath, info.parameters, f"behaviour {name!r}")
         self.use_keys(spec, spath, scope, info.input_keys, info.output_keys)
@@ -547,7 +540,7 @@ class _Validator:
         for pname, value in given.items():
             if pname not in declared:
                 self.error(ppath + (pname,), f"unknown parameter {pname!r} of {what}"
-                           f"{_suggest(str(pname), declared)}; its parameters are "
+                           f"{suggest(str(pname), declared)}; its parameters are "
                            + (", ".join(declared) or "none"), key=True)
                 concrete = False
                 continue
@@ -574,7 +567,7 @@ class _Validator:
             ref = value[1:]
             if ref not in self.params:
                 self.error(vpath, f"{value!r} refers to an unknown behaviour parameter"
-                           f"{_suggest(ref, self.params)}")
+                           f"{suggest(ref, self.params)}")
                 return _UNKNOWN
             ptype, default = self.params[ref]
             sample = default if default is not REQUIRED else _SAMPLES.get(ptype, _UNKNOWN)

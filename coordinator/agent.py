@@ -54,13 +54,15 @@ class Settings:
     @staticmethod
     def problems(value: Mapping) -> list[tuple[str, str]]:
         """``(key, message)`` for every mistake in a settings mapping (for validators)."""
+        from skillweave.userfiles import unknown_key
+
         if not isinstance(value, Mapping):
             return [("", "expected a mapping of coordination settings")]
         known = {f.name: f.type for f in fields(Settings)}
         out = []
         for key, v in value.items():
             if key not in known:
-                out.append((key, f"unknown setting (known: {', '.join(sorted(known))})"))
+                out.append((key, unknown_key(key, sorted(known), noun="setting")))
             elif isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0 \
                     or (known[key] == "int" and not isinstance(v, int)):
                 out.append((key, f"expected a non-negative {'whole number' if known[key] == 'int' else 'number'}"))

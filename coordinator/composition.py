@@ -29,7 +29,7 @@ from skillweave.coordinator.automata import Automaton, intersect, starting_with,
 from skillweave.coordinator.ltl import (TRUE, And, Formula, Implies, LTLSyntaxError, Not, Or, G,
                                         is_propositional, parse)
 from skillweave.coordinator.patterns import PatternError, chain, catalog, instantiate
-from skillweave.userfiles import Problems
+from skillweave.userfiles import Problems, unknown_key
 
 __all__ = ["Compiled", "compile_item", "KINDS"]
 
@@ -169,7 +169,7 @@ def _mapping(entry, kind, path, problems, required, optional=()):
         return None
     for k in body:
         if k not in required and k not in optional:
-            problems.error(path + (kind, k), f"unknown key (expected: {', '.join(required + optional)})",
+            problems.error(path + (kind, k), unknown_key(k, required + optional),
                            key=True)
     missing = [k for k in required if k not in body]
     for k in missing:

@@ -92,10 +92,7 @@ def _items_of(doc: Document, problems: Problems) -> Task | None:
     if not isinstance(task, dict):
         problems.error(("task",), "expected a mapping with 'patterns'")
         return None
-    for key in task:
-        if key not in _TASK_KEYS:
-            problems.error(("task", key), f"unknown key (expected one of: {', '.join(sorted(_TASK_KEYS))})",
-                           key=True)
+    problems.unknown_keys(task, ("task",), sorted(_TASK_KEYS))
     name = task.get("name", os.path.splitext(os.path.basename(doc.file))[0])
     if not isinstance(name, str):
         problems.error(("task", "name"), "expected text")

@@ -25,7 +25,7 @@ from typing import Sequence
 
 from skillweave.policy.mdp import Action, Duration, Effect, SkillMDP, Variable
 from skillweave.states.base import REQUIRED, check_value
-from skillweave.userfiles import Document, Problem, Problems, UserFileError, load
+from skillweave.userfiles import Document, Problem, Problems, UserFileError, load, suggest
 
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 PLACEHOLDER = re.compile(r"\{(\w*(?:\.value)?)\}")
@@ -104,13 +104,31 @@ def validate_document(doc: Document, behavior_dirs: Sequence[str] = (),
 
 
 class _Problems(Problems):
-    """Problems without repeats: a family's mistake is reported once, not per member."""
+    """Problems without repeats: a family's mistake is reported once, at the template, by
+    its first member; later members add only mistakes at places the first had none."""
+
+    def __init__(self, doc):
+        super().__init__(doc)
+        self.repeat = False  # checking a family's second or later member
+        self.spots: set = set()
+        self.broken: set = set()  # variables reported as invalid: their uses say nothing more
 
     def error(self, path, message, key=False, at=None) -> None:
         before = len(self.items)
         super().error(path, message, key=key, at=at)
-        if self.items[-1] in self.items[:before]:
+        last = self.items[-1]
+        spot = (last.line, last.col, last.path)
+        if last in self.items[:before] or (self.repeat and spot in self.spots):
             self.items.pop()
+        self.spots.add(spot)
+
+
+def _members(p, members):
+    """A family's members, with ``p.repeat`` set from the second on."""
+    for i, member in enumerate(members):
+        p.repeat = i > 0
+        yield member
+    p.repeat = False
 
 
 def _read(doc: Document, behavior_dirs, world: WorldNames | None = None
@@ -154,7 +172,7 @@ def _world_lists(p, value, lists: dict, path):
     if isinstance(value, str) and value.startswith("$"):
         name = value[1:]
         if name not in lists:
-            p.error(path, f"unknown world list {value!r}{_suggest(name, lists, '$')}; "
+            p.error(path, f"unknown world list {value!r}{suggest(value, ['$' + k for k in lists])}; "
                     f"known: {', '.join('$' + k for k in lists)}")
             return value
         found = lists[name]
@@ -164,13 +182,6 @@ def _world_lists(p, value, lists: dict, path):
     if isinstance(value, list):
         return [_world_lists(p, v, lists, path + (i,)) for i, v in enumerate(value)]
     return value
-
-
-def _suggest(name: str, options, prefix: str = "") -> str:
-    from difflib import get_close_matches
-
-    close = get_close_matches(str(name), [str(o) for o in options], n=1)
-    return f" (did you mean '{prefix}{close[0]}'?)" if close else ""
 
 
 def _check_regions(p, root: dict, variables: dict, actions, world: WorldNames, base) -> None:
@@ -200,10 +211,7 @@ def _check_regions(p, root: dict, variables: dict, actions, world: WorldNames, b
                                 f"{param} {value!r} is not a region of the map (regions: {known})")
 
 def _known_keys(p, mapping: dict, path, allowed) -> None:
-    for key in mapping:
-        if key not in allowed:
-            p.error(path + (key,), f"unknown key {key!r}{_suggest(key, allowed)}; expected one of: "
-                    f"{', '.join(allowed)}", key=True)
+    p.unknown_keys(mapping, path, allowed)
 
 
 def _mapping(p, value, path, what) -> dict:
@@ -239,6 +247,7 @@ def _family(p, key, value, path, variables: dict | None):
     if not isinstance(value, dict) or "for" not in value:
         if isinstance(key, str) and PLACEHOLDER.search(key):
             p.error(path, f"{key!r} has a {{parameter}} but no 'for:'", key=True)
+            return []
         return [(key, value, path)]
     spec = value["for"]
     fpath = path + ("for",)
@@ -251,8 +260,10 @@ def _family(p, key, value, path, variables: dict | None):
             p.error(fpath + (param,), "a family parameter must be a name", key=True)
             return []
         if isinstance(values, str) and variables is not None and not values.startswith("$"):
+            if values in p.broken:
+                return []
             if values not in variables:
-                p.error(fpath + (param,), f"unknown variable {values!r}{_suggest(values, variables)} "
+                p.error(fpath + (param,), f"unknown variable {values!r}{suggest(values, variables)} "
                         "(expected a list or a variable name)")
                 return []
             values = list(variables[values].domain)
@@ -295,8 +306,8 @@ def _expression(p, text, variables: dict, path, what):
         p.error(path, f"{what}: {e}")
         return None
     unknown = sorted(set(expr.names) - set(variables))
-    for name in unknown:
-        p.error(path, f"{what}: unknown variable {name!r}{_suggest(name, variables)}")
+    for name in (n for n in unknown if n not in p.broken):
+        p.error(path, f"{what}: unknown variable {name!r}{suggest(name, variables)}")
     if unknown or not isinstance(text, str):
         return expr
     values = {v for name in expr.names for v in variables[name].domain}
@@ -344,7 +355,7 @@ def _components(p, value, kind, path) -> dict:
     for key_path, message in check_settings(kind, value):  # types and ranges, the arm's reach
         if len(key_path) == 1 and key_path[0] not in schema:
             p.error(path + tuple(key_path), f"unknown component setting {key_path[0]!r}"
-                    f"{_suggest(key_path[0], schema)}; known: {', '.join(sorted(schema))}", key=True)
+                    f"{suggest(key_path[0], schema)}; known: {', '.join(sorted(schema))}", key=True)
         else:
             p.error(path + tuple(key_path), check_value(value.get(key_path[0]), schema[key_path[0]][0])
                     or message if key_path[0] in schema else message)
@@ -373,7 +384,7 @@ def _estimate(p, value, classes, kind, path) -> str | None:
 def _variables(p, value, path, classes=None, kind=None) -> dict[str, Variable]:
     out: dict[str, Variable] = {}
     for key, body in _mapping(p, value, path, "variable -> {domain, initial}").items():
-        for name, spec, vpath in _family(p, key, body, path + (key,), None):
+        for name, spec, vpath in _members(p, _family(p, key, body, path + (key,), None)):
             if not isinstance(name, str) or not NAME.match(name):
                 p.error(vpath, f"variable name {name!r} is not a name", key=True)
                 continue
@@ -387,7 +398,9 @@ def _variables(p, value, path, classes=None, kind=None) -> dict[str, Variable]:
                                          "estimate"))
             domain = _domain(p, spec.get("domain"), vpath + ("domain",))
             if not isinstance(domain, list) or not domain or not all(isinstance(v, str) for v in domain):
-                p.error(vpath + ("domain",), "expected a non-empty list of value names (quote numbers)")
+                if not (isinstance(domain, str) and domain.startswith("$")):  # else: reported as unknown
+                    p.error(vpath + ("domain",), "expected a non-empty list of value names (quote numbers)")
+                p.broken.add(name)
                 continue
             if len(set(domain)) != len(domain):
                 p.error(vpath + ("domain",), "domain values must be distinct")
@@ -440,7 +453,7 @@ def _labels(p, value, variables, path) -> list[tuple[str, str]]:
         p.error(path, "expected a mapping of proposition -> expression")
         return []
     for key, body in value.items():
-        for name, spec, lpath in _family(p, key, body, path + (key,), variables):
+        for name, spec, lpath in _members(p, _family(p, key, body, path + (key,), variables)):
             if isinstance(spec, dict):
                 _known_keys(p, spec, lpath, ("for", "when"))
                 spec = spec.get("when")
@@ -481,7 +494,7 @@ def _skills(p, value, variables, classes, kind, behavior_dirs, path):
                 info = (set(library.outcomes(behavior)), dict(library.parameters(behavior)))
         mine = []
         for key, abody in _mapping(p, body.get("actions"), spath + ("actions",), "action -> {...}").items():
-            for name, spec, apath in _family(p, key, abody, spath + ("actions", key), variables):
+            for name, spec, apath in _members(p, _family(p, key, abody, spath + ("actions", key), variables)):
                 action = _action(p, str(name), skill, behavior, spec, variables, classes, kind, info, apath,
                                  preemptible is not False)
                 if action is None:
@@ -625,7 +638,7 @@ def _effects(p, value, variables, info, path) -> tuple[Effect, ...]:
             p.error(epath + ("set",), "a failed outcome leaves the state unchanged; remove set")
         for var, val in assign.items():  # keys may be expanded family names: locate the mapping
             if var not in variables:
-                p.error(epath + ("set",), f"unknown variable {var!r}{_suggest(var, variables)}")
+                p.error(epath + ("set",), f"unknown variable {var!r}{suggest(var, variables)}")
             elif val not in variables[var].domain:
                 p.error(epath + ("set",), f"{var}: {val!r} is not in the domain {list(variables[var].domain)}")
         out.append(Effect(float(prob), outcome, tuple(sorted((str(k), str(v)) for k, v in assign.items()))))

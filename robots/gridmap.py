@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.path import Path as Polygon
 
+from skillweave.userfiles import unknown_key
+
 
 @dataclass(frozen=True)
 class GridMap:
@@ -170,6 +172,7 @@ class FactoryMap:
     path: str = ""
 
 
+
 MAP_KEYS = {"image", "resolution", "origin", "occupied_thresh", "free_thresh", "negate"}
 REGION_KEYS = {"center", "size", "scan", "worker", "indicators"}
 
@@ -190,7 +193,7 @@ def validate_map_document(doc) -> list:
     data = doc.data if isinstance(doc.data, dict) else {}
     for key in data:
         if key not in ("map", "regions", "virtual_obstacles"):
-            problems.error((key,), "unknown key (expected map, regions, virtual_obstacles)", key=True)
+            problems.error((key,), unknown_key(key, ("map", "regions", "virtual_obstacles")), key=True)
     header = data.get("map")
     grey = None
     if not isinstance(header, dict):
@@ -200,7 +203,7 @@ def validate_map_document(doc) -> list:
     else:
         for key in header:
             if key not in MAP_KEYS:
-                problems.error(("map", key), "unknown key (expected " + ", ".join(sorted(MAP_KEYS)) + ")",
+                problems.error(("map", key), unknown_key(key, sorted(MAP_KEYS)),
                                key=True)
         for key in sorted(MAP_KEYS - set(header)):
             problems.error(("map",), f"missing key '{key}'")
@@ -265,7 +268,7 @@ def _check_regions(value, problems) -> dict:
         before = len(problems)
         for key in spec:
             if key not in REGION_KEYS:
-                problems.error(path + (key,), "unknown key (expected " + ", ".join(sorted(REGION_KEYS)) + ")",
+                problems.error(path + (key,), unknown_key(key, sorted(REGION_KEYS)),
                                key=True)
         if not _vector(spec.get("center"), 2):
             problems.error(path + ("center",), "expected [x, y]")

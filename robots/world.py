@@ -294,7 +294,7 @@ def world_stations(config: dict, regions: dict) -> list[str]:
 
 def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
     """Every problem of a scenario's ``world:`` section; ``path`` is where it sits in ``doc``."""
-    from skillweave.userfiles import Problems, UserFileError, load
+    from skillweave.userfiles import Problems, UserFileError, load, unknown_key
 
     problems = Problems(doc)
     path = tuple(path)
@@ -305,7 +305,7 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
         return problems.items
     for key in config:
         if key not in WORLD_KEYS:
-            problems.error(path + (key,), "unknown key (expected " + ", ".join(WORLD_KEYS) + ")", key=True)
+            problems.error(path + (key,), unknown_key(key, WORLD_KEYS), key=True)
     regions = None
     name = config.get("map", DEFAULT_MAP)
     if not isinstance(name, str) or not name:
@@ -340,7 +340,7 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
             return {}
         for k in value:
             if keys is not None and k not in keys:
-                problems.error(p + (k,), "unknown key (expected " + ", ".join(keys) + ")", key=True)
+                problems.error(p + (k,), unknown_key(k, keys), key=True)
         return value
 
     supplies = config.get("supplies", {})

@@ -66,15 +66,10 @@ def _type_name(t) -> str:
 
 
 def _check_keys(problems: Problems, data: dict, path: tuple, spec: dict) -> None:
-    from difflib import get_close_matches
-
+    problems.unknown_keys(data, path, spec)
     for key, value in data.items():
-        if key not in spec:
-            close = get_close_matches(str(key), list(spec), n=1)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            problems.error(path + (key,), f"unknown key{hint} (expected one of {', '.join(spec)})", key=True)
-        elif not isinstance(value, spec[key]) or isinstance(value, bool):
-            problems.error(path + (key,), f"expected {_type_name(spec[key])}, got {type(value).__name__}")
+        if key in spec:
+            problems.expect(path + (key,), value, spec[key], _type_name(spec[key]))
 
 
 def resolve(base_file: str, ref: str, package_dir: str | None = None, suffix: str = ".yaml") -> str:

@@ -98,6 +98,39 @@ class Problems:
     def extend(self, problems: Iterable[Problem]) -> None:
         self.items.extend(problems)
 
+    # -- the checks every format shares ------------------------------------------------
+
+    def unknown_keys(self, mapping: dict, path: Path, allowed, what: str = "") -> None:
+        """One line per key of ``mapping`` not in ``allowed``, at the key, with a suggestion."""
+        for key in mapping:
+            if key not in allowed:
+                self.error(tuple(path) + (key,), unknown_key(key, allowed, what), key=True)
+
+    def expect(self, path: Path, value: Any, types, what: str) -> bool:
+        """``value`` is one of ``types`` (a bool is not a number); else one line 'expected what'."""
+        if isinstance(value, types) and not (isinstance(value, bool) and bool not in _tuple(types)):
+            return True
+        self.error(path, f"expected {what}, got {describe(value)}")
+        return False
+
+    def in_range(self, path: Path, value: Any, low: float | None = None, high: float | None = None,
+                 what: str = "a number", low_open: bool = False) -> bool:
+        """A number within [low, high] (``low_open``: above low); else one line saying so."""
+        if not self.expect(path, value, (int, float), what):
+            return False
+        ok = (low is None or (value > low if low_open else value >= low)) and (high is None or value <= high)
+        if not ok:
+            self.error(path, f"expected {what}, got {value!r}")
+        return ok
+
+    def reference(self, path: Path, name: Any, known, what: str, key: bool = False) -> bool:
+        """``name`` is one of ``known`` (a region, a state, a behaviour); else a line with a suggestion."""
+        if name in known:
+            return True
+        listed = ", ".join(map(str, known)) or "none"
+        self.error(path, f"unknown {what} {name!r}{suggest(name, known)} (known: {listed})", key=key)
+        return False
+
     def __bool__(self) -> bool:
         return bool(self.items)
 
@@ -122,6 +155,33 @@ except ImportError:  # pragma: no cover - PyYAML without libyaml: its own scanne
             yaml.reader.Reader.__init__(self, stream)
             yaml.scanner.Scanner.__init__(self)
             yaml.parser.Parser.__init__(self)
+
+
+def suggest(name: Any, options) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``options``, or nothing."""
+    from difflib import get_close_matches
+
+    close = get_close_matches(str(name), [str(o) for o in options], n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def unknown_key(key: Any, allowed, what: str = "", noun: str = "key") -> str:
+    """The message for a key that is not one of ``allowed`` (the line's path names the key)."""
+    where = f" in {what}" if what else ""
+    return f"unknown {noun}{where}{suggest(key, allowed)}; expected one of: {', '.join(map(str, allowed))}"
+
+
+def describe(value: Any) -> str:
+    """How a value reads in a message: its YAML kind and, briefly, itself."""
+    if value is None:
+        return "null"
+    kind = {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
+            list: "a list", dict: "a mapping"}.get(type(value), type(value).__name__)
+    return kind if isinstance(value, (list, dict)) else f"{kind} ({value!r})"[:60]
+
+
+def _tuple(types) -> tuple:
+    return types if isinstance(types, tuple) else (types,)
 
 
 class _Limit(Exception):

@@ -127,8 +127,7 @@ def test_all_mistakes_reported_with_lines(dirs):
     assert found == [
         "robot.yaml:5:44: robot.variables.loc.initial: initial value 'office' is not in the domain "
         "['home', 'A1', 'A2']",
-        "robot.yaml:9:45: robot.labels.{s}_ready.when: label A1_ready: unknown variable 'state_A1'",
-        "robot.yaml:9:45: robot.labels.{s}_ready.when: label A2_ready: unknown variable 'state_A2'",
+        "robot.yaml:9:45: robot.labels.{s}_ready.when: label A1_ready: unknown variable 'state_A1' (did you mean 'status_A1'?)",
         "robot.yaml:18:21: robot.skills.navigate.actions.goto_{target}.duration: "
         "a duration must be a positive number of seconds",
         "robot.yaml:20:13: robot.skills.navigate.actions.goto_{target}.effects: "
@@ -136,9 +135,7 @@ def test_all_mistakes_reported_with_lines(dirs):
         "robot.yaml:23:17: robot.skills.check.behavior: unknown behaviour 't_inspect'",
         "robot.yaml:32:44: robot.skills.check.actions.check_{s}.effects[1].set: "
         "status_A1: 'x' is not in the domain ['u', 'b', 'r']",
-        "robot.yaml:32:44: robot.skills.check.actions.check_{s}.effects[1].set: "
-        "status_A2: 'x' is not in the domain ['u', 'b', 'r']",
-    ]
+    ]  # a mistake in a family's template is reported once, by its first member
 
 
 @pytest.mark.parametrize("old,new,message", [
@@ -168,7 +165,7 @@ def test_all_mistakes_reported_with_lines(dirs):
     ("duration: 5", "duration: [5, {of: base.nowhere}]", "MobileBase.nowhere is not a duration function"),
     ("duration: 5", "duration: [5, -1]", "a duration must be a positive number"),
     ("  kind: tiago_base\n", "", "kind: expected the robot kind"),
-    ("  labels:", "  colour: red\n  labels:", "unknown key 'colour'"),
+    ("  labels:", "  colour: red\n  labels:", "colour: unknown key;"),
 ])
 def test_each_mistake_is_named(dirs, old, new, message):
     text = ROBOT.replace(old, new, 1)

@@ -1,4 +1,4 @@
-# expect: 5:3: behavior.transitons: unknown key in a behaviour; expected name, description, parameters, input_keys, output_keys, userdata, outcomes, initial, states
+# expect: 5:3: behavior.transitons: unknown key in a behaviour; expected one of: name, description, parameters, input_keys, output_keys, userdata, outcomes, initial, states
 behavior:
   outcomes: [done]
   initial: a

@@ -1,4 +1,4 @@
-# expect: 10:7: behavior.states.a.timeout: unknown key in a state; expected type, parameters, description, transitions, remap, retry, recovery, autonomy
+# expect: 10:7: behavior.states.a.timeout: unknown key in a state; expected one of: type, parameters, description, transitions, remap, retry, recovery, autonomy
 behavior:
   outcomes: [done]
   initial: a

@@ -1,4 +1,4 @@
-# expect: 7:1: extras: unknown key in a behaviour file; expected behavior
+# expect: 7:1: extras: unknown key in a behaviour file; expected one of: behavior
 behavior:
   outcomes: [done]
   initial: a

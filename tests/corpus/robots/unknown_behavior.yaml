@@ -1,0 +1,19 @@
+# expect: 10:17: robot.skills.navigate.behavior: unknown behaviour 'navigate_too'
+robot:
+  kind: tiago_base
+  variables:
+    loc: {domain: $regions, estimate: base.region}
+  labels:
+    at_{r}: {for: {r: loc}, when: "loc == '{r}'"}
+  skills:
+    navigate:
+      behavior: navigate_too
+      actions:
+        goto_{r}:
+          for: {r: loc}
+          params: {region: "{r}"}
+          precondition: "loc != '{r}'"
+          duration: {of: base.travel_time, args: {origin: loc, goal: "{r}"}}
+          effects:
+            - {p: 0.9, outcome: arrived, set: {loc: "{r}"}}
+            - {p: 0.1, outcome: failed}

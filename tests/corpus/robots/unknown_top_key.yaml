@@ -1,0 +1,20 @@
+# expect: 20:1: extra: unknown top-level key 'extra' (a robot file holds only 'robot')
+robot:
+  kind: tiago_base
+  variables:
+    loc: {domain: $regions, estimate: base.region}
+  labels:
+    at_{r}: {for: {r: loc}, when: "loc == '{r}'"}
+  skills:
+    navigate:
+      behavior: navigate_to
+      actions:
+        goto_{r}:
+          for: {r: loc}
+          params: {region: "{r}"}
+          precondition: "loc != '{r}'"
+          duration: {of: base.travel_time, args: {origin: loc, goal: "{r}"}}
+          effects:
+            - {p: 0.9, outcome: arrived, set: {loc: "{r}"}}
+            - {p: 0.1, outcome: failed}
+extra: 1
