@@ -138,8 +138,8 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
                 problems.error(path + ("name",), f"duplicate robot name '{name}' (first at team[{seen[name]}])")
             seen.setdefault(name, i)
         start = member.get("start")
-        if isinstance(start, str) and regions and start not in regions:
-            problems.error(path + ("start",), f"unknown region '{start}' (map has {', '.join(map(str, regions))})")
+        if isinstance(start, str) and regions:
+            problems.reference(path + ("start",), start, list(regions), "region")
         ref = member.get("robot")
         if isinstance(ref, str):
             rfile = robot_file(doc.file, ref)
@@ -160,8 +160,8 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
     run = data.get("run", {})
     _check_keys(problems, run, ("run",), RUN_KEYS)
     for key in ("duration", "tick"):
-        if isinstance(run.get(key), (int, float)) and run[key] <= 0:
-            problems.error(("run", key), "must be positive")
+        if isinstance(run.get(key), (int, float)) and not isinstance(run[key], bool):
+            problems.in_range(("run", key), run[key], 0, what="a positive number of seconds", low_open=True)
     if problems:
         return None, problems.items
     from skillweave.robots.world import DEFAULT_MAP, resolve_map

@@ -1,4 +1,4 @@
-# expect: 6:17: run.duration: must be positive
+# expect: 6:17: run.duration: expected a positive number of seconds, got -5
 scenario: broken
 world: {map: lab}
 team: [{name: M1, robot: tiago_base}]

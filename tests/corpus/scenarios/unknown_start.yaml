@@ -1,4 +1,4 @@
-# expect: 5:42: team[0].start: unknown region 'A9' (map has A1, A2, A3, F, S1, S2, home)
+# expect: 5:42: team[0].start: unknown region 'A9' (known: A1, A2, A3, F, S1, S2, home)
 scenario: broken
 world: {map: lab}
 team:
