@@ -10,7 +10,9 @@ import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from skillweave.behaviors.loader import Interface, build, check_given, interface, validate_document
+from skillweave.behaviors.building import build
+from skillweave.behaviors.loader import check_given, validate_document
+from skillweave.behaviors.reading import Interface, interface
 from skillweave.states.base import REQUIRED, State
 from skillweave.userfiles import Document, Problem, UserFileError, load
 

@@ -1,4 +1,5 @@
-"""The YAML behaviour format: validation (every mistake of a file, located) and building.
+"""The YAML behaviour format: validation, every mistake of a file located
+(behaviors/reading.py reads interfaces leniently, behaviors/building.py builds).
 
 A behaviour file has one top-level key, ``behavior:``, holding a state machine whose
 states name registered state types (``type: utility.wait``), other behaviours
@@ -10,20 +11,17 @@ are parsed by :mod:`skillweave.states.expressions`. docs/behaviors.md has the fo
 from __future__ import annotations
 
 import itertools
-import os
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping
 
-from skillweave.behaviors.containers import AUTONOMY, Concurrency, Priority, StateMachine
-from skillweave.states.base import PREEMPTED, REQUIRED, ParameterError, State, check_value, describe_type, registry
+from skillweave.behaviors.building import CONTAINERS, build
+from skillweave.behaviors.containers import AUTONOMY, StateMachine
+from skillweave.behaviors.reading import PARAM_TYPES, interface, stem, strings
+from skillweave.states.base import PREEMPTED, REQUIRED, ParameterError, check_value, describe_type, registry
 from skillweave.userfiles import Document, Problem, Problems, UserFileError, suggest
 
 if TYPE_CHECKING:
     from skillweave.behaviors.library import BehaviorLibrary
 
-CONTAINERS = {"statemachine": StateMachine, "concurrency": Concurrency, "priority": Priority}
-PARAM_TYPES: dict[str, Any] = {"str": str, "int": int, "float": float, "bool": bool,
-                               "list": list, "dict": dict, "any": Any}
 _SAMPLES = {str: "x", int: 1, float: 1.5, bool: True, list: [], dict: {}}
 
 BEHAVIOR_KEYS = ("name", "description", "parameters", "input_keys", "output_keys",
@@ -35,19 +33,6 @@ MACHINE_KEYS = ("type", "outcomes", "initial", "states") + COMMON_KEYS
 CONCURRENCY_KEYS = ("type", "outcomes", "states", "conditions") + COMMON_KEYS
 PARAM_KEYS = ("type", "default", "description")
 MAX_COMBINATIONS = 4096
-
-
-@dataclass
-class Interface:
-    """What a behaviour shows to those who embed or run it."""
-
-    name: str
-    file: str
-    outcomes: tuple[str, ...] = ()
-    parameters: dict[str, tuple[Any, Any]] = field(default_factory=dict)
-    input_keys: tuple[str, ...] = ()
-    output_keys: tuple[str, ...] = ()
-    embeds: frozenset[str] = frozenset()
 
 
 _BOOLEAN_HINT = " (unquoted true and false are booleans: quote the name)"
@@ -62,41 +47,6 @@ def _hint(value) -> str:
     if isinstance(value, list):
         return _BOOLEAN_HINT if any(_hint(v) for v in value) else ""
     return ""
-
-
-def _strings(value) -> tuple[str, ...]:
-    return tuple(v for v in value if isinstance(v, str)) if isinstance(value, list) else ()
-
-
-def interface(doc: Document) -> Interface:
-    """The interface of a behaviour document, read leniently (no validation)."""
-    b = doc.data.get("behavior") if isinstance(doc.data, dict) else None
-    b = b if isinstance(b, dict) else {}
-    name = b.get("name") if isinstance(b.get("name"), str) else _stem(doc.file)
-    params: dict[str, tuple[Any, Any]] = {}
-    if isinstance(b.get("parameters"), dict):
-        for pname, spec in b["parameters"].items():
-            spec = spec if isinstance(spec, dict) else {}
-            params[str(pname)] = (PARAM_TYPES.get(spec.get("type"), Any), spec.get("default", REQUIRED))
-    return Interface(name, doc.file, _strings(b.get("outcomes")), params,
-                     _strings(b.get("input_keys")), _strings(b.get("output_keys")),
-                     frozenset(_embedded(b.get("states"))))
-
-
-def _embedded(states) -> set[str]:
-    out: set[str] = set()
-    if isinstance(states, dict):
-        for spec in states.values():
-            if isinstance(spec, dict):
-                if isinstance(spec.get("behavior"), str):
-                    out.add(spec["behavior"])
-                out |= _embedded(spec.get("states"))
-    return out
-
-
-def _stem(file: str) -> str:
-    return os.path.splitext(os.path.basename(file))[0]
-
 
 
 
@@ -163,10 +113,10 @@ class _Validator:
             self.error(root, "expected a mapping with outcomes, initial and states")
             return self.p.items
         self.unknown_keys(b, root, BEHAVIOR_KEYS, "a behaviour")
-        name = b.get("name", _stem(self.doc.file))
+        name = b.get("name", stem(self.doc.file))
         if not isinstance(name, str) or not name.replace("_", "a").replace("-", "a").isalnum():
             self.error(root + ("name",), "expected a name of letters, digits, '_' and '-'")
-            name = _stem(self.doc.file)
+            name = stem(self.doc.file)
         self.name = name
         if "description" in b and not isinstance(b["description"], str):
             self.error(root + ("description",), "expected a string")
@@ -194,7 +144,7 @@ class _Validator:
         value = node.get(key, [])
         if not isinstance(value, list) or not all(isinstance(v, str) and v.isidentifier() for v in value):
             self.error(path + (key,), "expected a list of userdata key names")
-            return _strings(value)
+            return strings(value)
         return tuple(value)
 
     # -- behaviour parameters
@@ -300,7 +250,7 @@ class _Validator:
         if (not isinstance(outcomes, list) or not outcomes
                 or not all(isinstance(o, str) and o.isidentifier() for o in outcomes)):
             self.error(path + ("outcomes",), "expected a non-empty list of outcome names" + _hint(outcomes))
-            return _strings(outcomes)
+            return strings(outcomes)
         if PREEMPTED in outcomes:
             self.error(path + ("outcomes",), f"'{PREEMPTED}' is implicit; do not declare it")
         return tuple(outcomes)
@@ -613,66 +563,6 @@ _UNKNOWN = _Unknown()
 
 def _unescape(value):
     return value[1:] if isinstance(value, str) and value.startswith("$$") else value
-
-
-# -- building ---------------------------------------------------------------------------
-
-def build(doc: Document, params: Mapping[str, Any], library: "BehaviorLibrary") -> StateMachine:
-    """The state machine of a valid behaviour document, with ``params`` over the defaults."""
-    b = doc.data["behavior"]
-    values = {}
-    for pname, spec in (b.get("parameters") or {}).items():
-        if pname in params:
-            values[pname] = params[pname]
-        elif "default" in spec:
-            values[pname] = spec["default"]
-    name = b.get("name", _stem(doc.file))
-    machine = StateMachine(b["outcomes"], initial=b["initial"], input_keys=b.get("input_keys", ()),
-                           output_keys=b.get("output_keys", ()), userdata=b.get("userdata"))
-    machine.behavior_name = name
-    machine.name = name
-    _fill(machine, b["states"], values, library)
-    return machine
-
-
-def _substitute(value, values: Mapping[str, Any]):
-    if isinstance(value, str) and value.startswith("$"):
-        return value[1:] if value.startswith("$$") else values[value[1:]]
-    if isinstance(value, list):
-        return [_substitute(v, values) for v in value]
-    if isinstance(value, dict):
-        return {k: _substitute(v, values) for k, v in value.items()}
-    return value
-
-
-def _fill(container, states: dict, values, library) -> None:
-    for sname, spec in states.items():
-        state = _state(spec, values, library)
-        retry = spec.get("retry")
-        kw = dict(remap=spec.get("remap"), autonomy=spec.get("autonomy"),
-                  retry=(retry["times"], retry["on"], retry.get("delay", 0)) if retry else None)
-        if isinstance(container, Concurrency):
-            container.add(sname, state, None, **kw)
-        else:
-            container.add(sname, state, spec.get("transitions"), recovery=spec.get("recovery"), **kw)
-
-
-def _state(spec: dict, values, library) -> State:
-    params = _substitute(spec.get("parameters") or {}, values)
-    if "behavior" in spec:
-        return library.instantiate(spec["behavior"], params)
-    t = spec["type"]
-    if t in ("statemachine", "priority"):
-        machine = CONTAINERS[t](spec["outcomes"], initial=spec["initial"], scoped=False)
-        _fill(machine, spec["states"], values, library)
-        return machine
-    if t == "concurrency":
-        conditions = [(c["outcome"], "all" if "all" in c else "any", c.get("all", c.get("any")))
-                      for c in spec["conditions"]]
-        conc = Concurrency(spec["outcomes"], conditions, scoped=False)
-        _fill(conc, spec["states"], values, library)
-        return conc
-    return registry[t](**params)
 
 
 def load_behavior(path, params: Mapping[str, Any] | None = None, library: "BehaviorLibrary | None" = None,
