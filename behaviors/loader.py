@@ -1,4 +1,5 @@
-"""The YAML behaviour format: validation (every mistake of a file, located) and building.
+"""The YAML behaviour format: validation, every mistake of a file located
+(behaviors/reading.py reads interfaces leniently, behaviors/building.py builds).
 
 A behaviour file has one top-level key, ``behavior:``, holding a state machine whose
 states name registered state types (``type: utility.wait``), other behaviours
@@ -9,22 +10,18 @@ are parsed by :mod:`skillweave.states.expressions`. docs/behaviors.md has the fo
 
 from __future__ import annotations
 
-import difflib
 import itertools
-import os
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Mapping
 
-from skillweave.behaviors.containers import AUTONOMY, Concurrency, Priority, StateMachine
-from skillweave.states.base import PREEMPTED, REQUIRED, ParameterError, State, check_value, describe_type, registry
-from skillweave.userfiles import Document, Problem, Problems, UserFileError
+from skillweave.behaviors.building import CONTAINERS, build
+from skillweave.behaviors.containers import AUTONOMY, StateMachine
+from skillweave.behaviors.reading import PARAM_TYPES, interface, stem, strings
+from skillweave.states.base import PREEMPTED, REQUIRED, ParameterError, check_value, describe_type, registry
+from skillweave.userfiles import Document, Problem, Problems, UserFileError, suggest
 
 if TYPE_CHECKING:
     from skillweave.behaviors.library import BehaviorLibrary
 
-CONTAINERS = {"statemachine": StateMachine, "concurrency": Concurrency, "priority": Priority}
-PARAM_TYPES: dict[str, Any] = {"str": str, "int": int, "float": float, "bool": bool,
-                               "list": list, "dict": dict, "any": Any}
 _SAMPLES = {str: "x", int: 1, float: 1.5, bool: True, list: [], dict: {}}
 
 BEHAVIOR_KEYS = ("name", "description", "parameters", "input_keys", "output_keys",
@@ -36,19 +33,6 @@ MACHINE_KEYS = ("type", "outcomes", "initial", "states") + COMMON_KEYS
 CONCURRENCY_KEYS = ("type", "outcomes", "states", "conditions") + COMMON_KEYS
 PARAM_KEYS = ("type", "default", "description")
 MAX_COMBINATIONS = 4096
-
-
-@dataclass
-class Interface:
-    """What a behaviour shows to those who embed or run it."""
-
-    name: str
-    file: str
-    outcomes: tuple[str, ...] = ()
-    parameters: dict[str, tuple[Any, Any]] = field(default_factory=dict)
-    input_keys: tuple[str, ...] = ()
-    output_keys: tuple[str, ...] = ()
-    embeds: frozenset[str] = frozenset()
 
 
 _BOOLEAN_HINT = " (unquoted true and false are booleans: quote the name)"
@@ -64,44 +48,6 @@ def _hint(value) -> str:
         return _BOOLEAN_HINT if any(_hint(v) for v in value) else ""
     return ""
 
-
-def _strings(value) -> tuple[str, ...]:
-    return tuple(v for v in value if isinstance(v, str)) if isinstance(value, list) else ()
-
-
-def interface(doc: Document) -> Interface:
-    """The interface of a behaviour document, read leniently (no validation)."""
-    b = doc.data.get("behavior") if isinstance(doc.data, dict) else None
-    b = b if isinstance(b, dict) else {}
-    name = b.get("name") if isinstance(b.get("name"), str) else _stem(doc.file)
-    params: dict[str, tuple[Any, Any]] = {}
-    if isinstance(b.get("parameters"), dict):
-        for pname, spec in b["parameters"].items():
-            spec = spec if isinstance(spec, dict) else {}
-            params[str(pname)] = (PARAM_TYPES.get(spec.get("type"), Any), spec.get("default", REQUIRED))
-    return Interface(name, doc.file, _strings(b.get("outcomes")), params,
-                     _strings(b.get("input_keys")), _strings(b.get("output_keys")),
-                     frozenset(_embedded(b.get("states"))))
-
-
-def _embedded(states) -> set[str]:
-    out: set[str] = set()
-    if isinstance(states, dict):
-        for spec in states.values():
-            if isinstance(spec, dict):
-                if isinstance(spec.get("behavior"), str):
-                    out.add(spec["behavior"])
-                out |= _embedded(spec.get("states"))
-    return out
-
-
-def _stem(file: str) -> str:
-    return os.path.splitext(os.path.basename(file))[0]
-
-
-def _suggest(name: str, options) -> str:
-    close = difflib.get_close_matches(name, list(options), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 # -- validation ------------------------------------------------------------------------
@@ -153,10 +99,7 @@ class _Validator:
         self.p.error(path, message, key=key)
 
     def unknown_keys(self, node: dict, path: tuple, allowed, what: str) -> None:
-        for k in node:
-            if k not in allowed:
-                self.error(path + (k,), f"unknown key{_suggest(str(k), allowed)} in {what}; "
-                           f"expected {', '.join(allowed)}", key=True)
+        self.p.unknown_keys(node, path, allowed, what)
 
     def run(self) -> list[Problem]:
         data = self.doc.data
@@ -170,10 +113,10 @@ class _Validator:
             self.error(root, "expected a mapping with outcomes, initial and states")
             return self.p.items
         self.unknown_keys(b, root, BEHAVIOR_KEYS, "a behaviour")
-        name = b.get("name", _stem(self.doc.file))
+        name = b.get("name", stem(self.doc.file))
         if not isinstance(name, str) or not name.replace("_", "a").replace("-", "a").isalnum():
             self.error(root + ("name",), "expected a name of letters, digits, '_' and '-'")
-            name = _stem(self.doc.file)
+            name = stem(self.doc.file)
         self.name = name
         if "description" in b and not isinstance(b["description"], str):
             self.error(root + ("description",), "expected a string")
@@ -201,7 +144,7 @@ class _Validator:
         value = node.get(key, [])
         if not isinstance(value, list) or not all(isinstance(v, str) and v.isidentifier() for v in value):
             self.error(path + (key,), "expected a list of userdata key names")
-            return _strings(value)
+            return strings(value)
         return tuple(value)
 
     # -- behaviour parameters
@@ -245,7 +188,7 @@ class _Validator:
                        + ", ".join(map(str, states)))
         elif not isinstance(initial, str) or initial not in states:
             self.error(path + ("initial",), f"initial state {initial!r} is not one of the states"
-                       f"{_suggest(str(initial), map(str, states))}")
+                       f"{suggest(str(initial), map(str, states))}")
             initial = None
         graph: dict[str, set[str]] = {s: set() for s in states}
         for sname, spec in states.items():
@@ -267,7 +210,7 @@ class _Validator:
                     continue
                 if outcome not in state_outcomes and outcome != PREEMPTED:
                     self.error(tpath, f"state {sname!r} has no outcome {outcome!r}"
-                               f"{_suggest(str(outcome), state_outcomes)}; its outcomes are "
+                               f"{suggest(str(outcome), state_outcomes)}; its outcomes are "
                                + ", ".join(state_outcomes), key=True)
                 if not isinstance(target, str):
                     self.error(tpath, "expected the name of a state or an outcome of the container" + _hint(target))
@@ -275,7 +218,7 @@ class _Validator:
                     graph[sname].add(target)
                 elif target not in outcomes and target != PREEMPTED:
                     self.error(tpath, f"transition to a missing state {target!r}"
-                               f"{_suggest(target, list(map(str, states)) + list(outcomes))}: "
+                               f"{suggest(target, list(map(str, states)) + list(outcomes))}: "
                                "not a state here nor an outcome of the container")
             for outcome in state_outcomes:
                 if outcome in transitions or outcome in outcomes:
@@ -307,7 +250,7 @@ class _Validator:
         if (not isinstance(outcomes, list) or not outcomes
                 or not all(isinstance(o, str) and o.isidentifier() for o in outcomes)):
             self.error(path + ("outcomes",), "expected a non-empty list of outcome names" + _hint(outcomes))
-            return _strings(outcomes)
+            return strings(outcomes)
         if PREEMPTED in outcomes:
             self.error(path + ("outcomes",), f"'{PREEMPTED}' is implicit; do not declare it")
         return tuple(outcomes)
@@ -331,9 +274,12 @@ class _Validator:
         if "retry" in spec:
             retry = spec["retry"]
             if not isinstance(retry, dict):
-                self.error(spath + ("retry",), "expected {times: N, on: [outcomes]}")
+                self.error(spath + ("retry",), "expected {times: N, on: [outcomes], delay: seconds}")
             else:
-                self.unknown_keys(retry, spath + ("retry",), ("times", "on"), "retry")
+                self.unknown_keys(retry, spath + ("retry",), ("times", "on", "delay"), "retry")
+                delay = retry.get("delay", 0)
+                if not isinstance(delay, (int, float)) or isinstance(delay, bool) or not 0 <= delay < float("inf"):
+                    self.error(spath + ("retry", "delay"), "expected seconds to wait before each retry (>= 0)")
                 times = retry.get("times")
                 if not isinstance(times, int) or isinstance(times, bool) or times < 0:
                     self.error(spath + ("retry", "times"), "expected a whole number of retries >= 0")
@@ -354,7 +300,7 @@ class _Validator:
                 return retry_on, None
             if not isinstance(recovery, str) or recovery not in siblings:
                 self.error(spath + ("recovery",), f"recovery state {recovery!r} is not a state here"
-                           f"{_suggest(str(recovery), map(str, siblings))}")
+                           f"{suggest(str(recovery), map(str, siblings))}")
                 return retry_on, None
             if not retry_on:
                 self.error(spath + ("recovery",), "recovery needs 'retry: {times, on}' to say "
@@ -424,7 +370,7 @@ class _Validator:
             for sname, outs in when.items():
                 wpath = ipath + (modes[0], sname)
                 if sname not in states:
-                    self.error(wpath, f"no state {sname!r} in this concurrency{_suggest(str(sname), map(str, states))}",
+                    self.error(wpath, f"no state {sname!r} in this concurrency{suggest(str(sname), map(str, states))}",
                                key=True)
                     ok = False
                     continue
@@ -486,7 +432,7 @@ class _Validator:
         cls = registry.get(t) if isinstance(t, str) else None
         if cls is None:
             self.error(spath + ("type",), f"unknown state type {t!r}"
-                       f"{_suggest(str(t), list(registry.names()) + list(CONTAINERS))}")
+                       f"{suggest(str(t), list(registry.names()) + list(CONTAINERS))}")
             return None
         values = self.check_arguments(spec, spath, cls.parameters(), f"state type {t!r}")
         instance = None
@@ -517,7 +463,7 @@ class _Validator:
         info = self.library.interface(name) if isinstance(name, str) else None
         if info is None:
             self.error(spath + ("behavior",), f"unknown behaviour {name!r}"
-                       f"{_suggest(str(name), self.library.names())}")
+                       f"{suggest(str(name), self.library.names())}")
             return None
         self.check_arguments(spec, spath, info.parameters, f"behaviour {name!r}")
         self.use_keys(spec, spath, scope, info.input_keys, info.output_keys)
@@ -544,7 +490,7 @@ class _Validator:
         for pname, value in given.items():
             if pname not in declared:
                 self.error(ppath + (pname,), f"unknown parameter {pname!r} of {what}"
-                           f"{_suggest(str(pname), declared)}; its parameters are "
+                           f"{suggest(str(pname), declared)}; its parameters are "
                            + (", ".join(declared) or "none"), key=True)
                 concrete = False
                 continue
@@ -571,7 +517,7 @@ class _Validator:
             ref = value[1:]
             if ref not in self.params:
                 self.error(vpath, f"{value!r} refers to an unknown behaviour parameter"
-                           f"{_suggest(ref, self.params)}")
+                           f"{suggest(ref, self.params)}")
                 return _UNKNOWN
             ptype, default = self.params[ref]
             sample = default if default is not REQUIRED else _SAMPLES.get(ptype, _UNKNOWN)
@@ -617,66 +563,6 @@ _UNKNOWN = _Unknown()
 
 def _unescape(value):
     return value[1:] if isinstance(value, str) and value.startswith("$$") else value
-
-
-# -- building ---------------------------------------------------------------------------
-
-def build(doc: Document, params: Mapping[str, Any], library: "BehaviorLibrary") -> StateMachine:
-    """The state machine of a valid behaviour document, with ``params`` over the defaults."""
-    b = doc.data["behavior"]
-    values = {}
-    for pname, spec in (b.get("parameters") or {}).items():
-        if pname in params:
-            values[pname] = params[pname]
-        elif "default" in spec:
-            values[pname] = spec["default"]
-    name = b.get("name", _stem(doc.file))
-    machine = StateMachine(b["outcomes"], initial=b["initial"], input_keys=b.get("input_keys", ()),
-                           output_keys=b.get("output_keys", ()), userdata=b.get("userdata"))
-    machine.behavior_name = name
-    machine.name = name
-    _fill(machine, b["states"], values, library)
-    return machine
-
-
-def _substitute(value, values: Mapping[str, Any]):
-    if isinstance(value, str) and value.startswith("$"):
-        return value[1:] if value.startswith("$$") else values[value[1:]]
-    if isinstance(value, list):
-        return [_substitute(v, values) for v in value]
-    if isinstance(value, dict):
-        return {k: _substitute(v, values) for k, v in value.items()}
-    return value
-
-
-def _fill(container, states: dict, values, library) -> None:
-    for sname, spec in states.items():
-        state = _state(spec, values, library)
-        retry = spec.get("retry")
-        kw = dict(remap=spec.get("remap"), autonomy=spec.get("autonomy"),
-                  retry=(retry["times"], retry["on"]) if retry else None)
-        if isinstance(container, Concurrency):
-            container.add(sname, state, None, **kw)
-        else:
-            container.add(sname, state, spec.get("transitions"), recovery=spec.get("recovery"), **kw)
-
-
-def _state(spec: dict, values, library) -> State:
-    params = _substitute(spec.get("parameters") or {}, values)
-    if "behavior" in spec:
-        return library.instantiate(spec["behavior"], params)
-    t = spec["type"]
-    if t in ("statemachine", "priority"):
-        machine = CONTAINERS[t](spec["outcomes"], initial=spec["initial"], scoped=False)
-        _fill(machine, spec["states"], values, library)
-        return machine
-    if t == "concurrency":
-        conditions = [(c["outcome"], "all" if "all" in c else "any", c.get("all", c.get("any")))
-                      for c in spec["conditions"]]
-        conc = Concurrency(spec["outcomes"], conditions, scoped=False)
-        _fill(conc, spec["states"], values, library)
-        return conc
-    return registry[t](**params)
 
 
 def load_behavior(path, params: Mapping[str, Any] | None = None, library: "BehaviorLibrary | None" = None,

@@ -51,6 +51,15 @@ class Task:
     def propositions(self) -> frozenset[str]:
         return props(self.formula)
 
+    def stations(self) -> list[str]:
+        """The stations the task's patterns name, in order (the report's columns)."""
+        out: list[str] = []
+        for pattern in self.patterns:
+            station = pattern.params.get("station")
+            if isinstance(station, str) and station not in out:
+                out.append(station)
+        return out
+
     def automaton(self) -> Product:
         """The product of the items' automata, one component (and acceptance set) each."""
         if self._aut is None:
@@ -83,10 +92,7 @@ def _items_of(doc: Document, problems: Problems) -> Task | None:
     if not isinstance(task, dict):
         problems.error(("task",), "expected a mapping with 'patterns'")
         return None
-    for key in task:
-        if key not in _TASK_KEYS:
-            problems.error(("task", key), f"unknown key (expected one of: {', '.join(sorted(_TASK_KEYS))})",
-                           key=True)
+    problems.unknown_keys(task, ("task",), sorted(_TASK_KEYS))
     name = task.get("name", os.path.splitext(os.path.basename(doc.file))[0])
     if not isinstance(name, str):
         problems.error(("task", "name"), "expected text")

@@ -58,7 +58,8 @@ def _cmd_run(args) -> int:
 
     try:
         result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
-                              out=args.out, watch=args.watch, progress=not args.quiet)
+                              out=args.out, watch=args.watch, progress=not args.quiet,
+                              behavior_dirs=args.behaviors)
     except StoppedEarly as e:
         print(f"{args.scenario}: stopped by {e} before the run started; {args.out} is untouched")
         return 128 + e.signum
@@ -148,6 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder, locked while the run writes; the previous run's outputs are removed")
     p.add_argument("--watch", action="store_true", help="live view of the team")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--behaviors", action="append", default=[], metavar="DIR",
+                   help="extra folder of behaviours, after the scenario's own (repeatable)")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("test", help="run recovery test cases (*.test.yaml files, or folders of them)")
@@ -189,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except TaskInfeasible as e:
         for line in str(e).splitlines():
-            print(f"{getattr(args, 'scenario', '')}: infeasible task: {line}")
+            print(f"{getattr(args, 'scenario', '')}: the task is infeasible: {line}")
         return 1
     except OSError as e:  # a write that failed (disk full, permissions, a folder in the way)
         print(f"{e.filename}: {e.strerror}" if e.filename else f"{parser.prog}: {e}")

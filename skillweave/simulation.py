@@ -105,13 +105,14 @@ class Run:
         self.world = World(scenario.map_file, seed=seed, config=scenario.world, events=self.events)
         self.task = load_task(scenario.task_file)
         self.transport = LocalBus()
-        library = BehaviorLibrary(behavior_dirs)
+        dirs = (*scenario.behavior_dirs, *behavior_dirs)  # the scenario's, then the caller's
+        library = BehaviorLibrary(search_dirs=dirs)
         settings = {"executor_retries": scenario.run["retries"],
                     "failure_penalty": scenario.run["failure_penalty"]}
         agents = []
         self.caches: dict = {}
         for member in scenario.team:
-            model = load_robot(member.robot_file, behavior_dirs)
+            model = load_robot(member.robot_file, dirs, scenario.names)
             config = {**model.components, **member.components}
             if member.start and "start" in component_schema(model.kind):
                 config["start"] = member.start
@@ -168,24 +169,25 @@ def check_trace(task, events: list[Event]) -> dict:
 
 
 def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
-                 out: str = "out", watch: bool = False, progress: bool = True) -> RunResult:
+                 out: str = "out", watch: bool = False, progress: bool = True,
+                 behavior_dirs=()) -> RunResult:
     """``skillweave run``: validate, build, simulate, then write the log, report and timeline.
 
     Every check is made before the output folder is touched; the folder is locked for
     the whole run and cleared of the previous run's outputs (see ``skillweave.outfolder``).
     """
     with StopSignals() as stop:
-        return _run(path, duration, seed, out, watch, progress, stop)
+        return _run(path, duration, seed, out, watch, progress, behavior_dirs, stop)
 
 
-def _run(path, duration, seed, out, watch, progress, stop: StopSignals) -> RunResult:
+def _run(path, duration, seed, out, watch, progress, behavior_dirs, stop: StopSignals) -> RunResult:
     import time
 
     from skillweave.report import write_report
     from skillweave.watch import Display
 
     started = time.perf_counter()
-    scenario = load_scenario(path)
+    scenario = load_scenario(path, behavior_dirs)
     duration = duration if duration is not None else scenario.run["duration"]
     seed = seed if seed is not None else scenario.run["seed"]
     problems = [f"{path}: run.{key}: {p}" for key, p in (("duration", duration_problem(duration)),
@@ -198,7 +200,8 @@ def _run(path, duration, seed, out, watch, progress, stop: StopSignals) -> RunRe
     duration, seed = float(duration), int(seed)
     with OutFolder(out) as folder:
         first = Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,
-                                                   "duration": duration})
+                                                   "duration": duration,
+                                                   "stations": list(scenario.stations)})
         log_path = folder.start_log(first.to_json())
         run = Run(scenario, seed, out)
         sink = JsonlSink(log_path, fsync=False)
