@@ -32,8 +32,9 @@ LEVEL_KEYS = {
     "state": {"state": str, "parameters": dict, "userdata": dict, "timeout": NUMBER, **COMPONENT_KEYS},
     "behavior": {"behavior": str, "parameters": dict, "userdata": dict, "substitute": dict,
                  "timeout": NUMBER, **COMPONENT_KEYS},
-    "policy": {"robot": str, "start": dict, "option": dict, "script": dict, "observe": list,
-               "retries": int, "timeout": NUMBER, "components": dict, "world": dict},
+    "policy": {"robot": str, "scenario": str, "start": dict, "option": dict, "script": dict,
+               "observe": list, "retries": int, "timeout": NUMBER, "components": dict,
+               "world": dict},
     "team": {"scenario": str, "duration": NUMBER, "without": list, "world": dict, "faults": dict,
              "run": dict},
 }
@@ -509,12 +510,23 @@ def _condition_problem(text, propositions) -> str | None:
 
 
 def load_case_robot(case: Case):
-    """The robot model of a policy case (a robot file relative to the test file, or shipped)."""
+    """The robot model of a policy case (a robot file relative to the test file, or shipped),
+    read for the world of the case's ``scenario`` when it names one (its map's regions, its
+    stations, the task's delivery targets and supplies)."""
     from skillweave.policy.robotfile import load_robot
-    from skillweave.scenario import robot_file
+    from skillweave.scenario import load_scenario, robot_file
 
     path = robot_file(case.suite.file, case.data["robot"])
-    return _once(case.suite, path, lambda: load_robot(path, case.suite.behavior_dirs))
+    names = None
+    if "scenario" in case.data:
+        where = _beside(case.suite.file, case.data["scenario"])
+        names = _once(case.suite, where, lambda: load_scenario(where, case.suite.behavior_dirs)).names
+    return _once(case.suite, (path, names),
+                 lambda: load_robot(path, case.suite.behavior_dirs, names))
+
+
+def _beside(test_file: str, name: str) -> str:
+    return os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(test_file)), name))
 
 
 def _once(suite: Suite, path: str, load_it):
@@ -539,6 +551,9 @@ def _check_policy(p: Problems, case: Case, library) -> None:
     if not os.path.exists(robot_file(case.suite.file, spec["robot"])):
         p.error(path + ("robot",), f"no robot file {spec['robot']!r} (relative to this file, or a "
                 "shipped robot such as tiago_base)")
+        return
+    if "scenario" in spec and not os.path.isfile(_beside(case.suite.file, spec["scenario"])):
+        p.error(path + ("scenario",), f"no scenario file {spec['scenario']!r} (relative to this file)")
         return
     try:
         robot = load_case_robot(case)

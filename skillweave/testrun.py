@@ -242,7 +242,7 @@ def _compiled(case: Case):
     from skillweave.testcases import load_case_robot
 
     spec = case.data
-    key = json.dumps([spec["robot"], spec.get("components"), spec.get("start"), spec.get("world"),
+    key = json.dumps([spec["robot"], spec.get("scenario"), spec.get("components"), spec.get("start"), spec.get("world"),
                       case.seed], sort_keys=True)
     if key not in case.suite.models:
         robot = load_case_robot(case)

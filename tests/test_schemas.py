@@ -15,8 +15,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMAS = {kind: os.path.join(ROOT, "skillweave", "schemas", f"{kind}.schema.json")
            for kind in ("scenario", "robot", "task", "map")}
 SCHEMAS["behavior"] = os.path.join(ROOT, "behaviors", "schema.json")
+SCHEMAS["test"] = os.path.join(ROOT, "skillweave", "testcase.schema.json")
 SHIPPED = sorted(glob.glob(os.path.join(ROOT, pattern)) for pattern in (
-    "scenarios/*.yaml", "scenarios/tasks/*.yaml", "robots/*.yaml", "robots/maps/*.yaml", "behaviors/*.yaml"))
+    "scenarios/*.yaml", "scenarios/tasks/*.yaml", "robots/*.yaml", "robots/maps/*.yaml", "behaviors/*.yaml",
+    "tests/recovery/*.test.yaml"))
 SHIPPED = [p for group in SHIPPED for p in group]
 CORPUS = sorted(glob.glob(os.path.join(ROOT, "tests", "corpus", "**", "*.yaml"), recursive=True))
 SHAPE = ("unknown key", "missing required key")

@@ -377,8 +377,8 @@ def test_a_signal_while_the_scenario_is_checked_leaves_the_folder_untouched(tmp_
     (out / "report.md").write_text("the earlier run's report")
     load = simulation.load_scenario
 
-    def load_and_interrupt(path):
-        scenario = load(path)
+    def load_and_interrupt(path, *dirs):
+        scenario = load(path, *dirs)
         os.kill(os.getpid(), signal.SIGINT)
         return scenario
 

@@ -199,7 +199,7 @@ def test_a_junit_file_that_cannot_be_written_is_reported(tmp_path, capsys):
     assert lines[-1].startswith(f"{tmp_path / 'plain' / 'junit.xml'}:1:1: (document): cannot write the JUnit report")
 
 
-def test_an_error_inside_a_run_is_a_failure_not_a_traceback(tmp_path, capsys):
+def test_an_error_inside_a_state_is_its_failed_outcome_not_a_traceback(tmp_path, capsys):
     path = write(tmp_path, "needs.test.yaml", """
         test: needs
         cases:
@@ -211,7 +211,8 @@ def test_an_error_inside_a_run_is_a_failure_not_a_traceback(tmp_path, capsys):
         """)
     code, lines = cli(capsys, path)
     assert code == 1
-    assert lines[1] == f"  {path}:4:5: cases[0]: the run stopped with KeyError: 'base'"
+    assert lines[1] == f"  {path}:8:23: cases[0].expect.outcome: expected outcome 'ready', happened 'failed'"
+    assert any("state.error" in line and "KeyError: 'base'" in line for line in lines[2:])
 
 
 def test_runs_are_deterministic_on_simulated_time(tmp_path):

@@ -7,6 +7,8 @@ cases:
   - name: tiago reaches A1 when nothing fails
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
+    start: {loc: home}
     option: {goal: at_A1}
     expect:
       status: succeeded
@@ -17,6 +19,8 @@ cases:
   - name: tiago retries a drive that failed once
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
+    start: {loc: home}
     option: {goal: at_A1}
     script: {goto_A1: [failed, arrived]}
     expect:
@@ -31,6 +35,8 @@ cases:
   - name: tiago drives around a drive that keeps failing, through another region
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
+    start: {loc: home}
     option: {goal: at_A1}
     script: {goto_A1: [failed, failed, failed, arrived]}   # fails from home, not from elsewhere
     expect:
@@ -45,6 +51,8 @@ cases:
   - name: tiago's option fails to the task layer when every way to A1 fails
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
+    start: {loc: home}
     option: {goal: at_A1}
     script: {goto_*: failed}
     retries: 1
@@ -58,6 +66,8 @@ cases:
   - name: tiago delivers a product of A1 with a retried load
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
+    start: {loc: home}
     option: {goal: delivered_F_A1}
     script: {check_A1: ready, load_pA1: [failed, loaded]}
     expect:
@@ -65,12 +75,14 @@ cases:
       events:
         - {kind: executor.action, action: check_A1}
         - {kind: executor.retry, action: load_pA1}
-        - {kind: executor.action, action: unload_pA1}
+        - {kind: executor.action, action: unload_pA1_F}
       within: 120
 
   - name: a busy station ends the delivery option as a dead end
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
+    start: {loc: home}
     option: {goal: delivered_F_A1}
     script: {check_A1: busy}
     expect:
@@ -82,6 +94,8 @@ cases:
   - name: the team learns A1 is busy while tiago drives there, and the option is re-planned
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
+    start: {loc: home}
     option: {goal: delivered_F_A1}
     observe: [{at: 3, values: {status_A1: b}}]
     expect:
@@ -94,6 +108,8 @@ cases:
   - name: a drive cut short in another region is decided afresh from there
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
+    start: {loc: home}
     option: {goal: at_A3}
     script: {goto_A3: [{outcome: failed, sense: {loc: A2}}, arrived]}
     expect:
@@ -106,6 +122,7 @@ cases:
   - name: a drive that ends where the option must not go violates it
     level: policy
     robot: tiago_base
+    scenario: ../../scenarios/experiment4.yaml
     start: {loc: S1}
     option: {goal: at_A1, constraint: "!at_F"}
     script: {goto_A1: {outcome: failed, sense: {loc: F}}}
@@ -117,6 +134,7 @@ cases:
   - name: the HEBI station retries a failed pick and completes the assembly
     level: policy
     robot: hebi_station
+    scenario: ../../scenarios/experiment4.yaml
     option: {goal: assembled_A1}
     script: {pick: [failed, done]}
     expect:
@@ -130,6 +148,7 @@ cases:
   - name: a pick that keeps failing has no alternative and fails the option
     level: policy
     robot: hebi_station
+    scenario: ../../scenarios/experiment4.yaml
     option: {goal: assembled_A1}
     script: {pick: failed}
     expect:
@@ -144,6 +163,7 @@ cases:
   - name: the assembly station retries an unreadable need
     level: policy
     robot: assembly_station
+    scenario: ../../scenarios/experiment4.yaml
     option: {goal: "!need_unknown"}
     script: {check_need: [failed, need_s1]}
     expect:

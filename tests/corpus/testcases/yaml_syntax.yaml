@@ -1,4 +1,4 @@
-# expect: 5:1: (document): YAML syntax error: expected ',' or ']', but got '<stream end>'
+# expect: 5:1: (document): YAML syntax error: did not find expected ',' or ']'
 test: broken
 cases:
   - name: [unclosed
