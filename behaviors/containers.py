@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from typing import Iterable, Iterator, Mapping, Sequence
 
+from skillweave.events import STATE_ENTERED, STATE_EXITED, STATE_RECOVERY, STATE_RETRY
 from skillweave.states.base import PREEMPTED, State
 from skillweave.states.userdata import Userdata, UserdataError
 
@@ -37,13 +38,13 @@ def autonomy_level(level: int | str) -> int:
 # -- the lifecycle of one state, as its container drives it ----------------------------
 
 def enter(state: State, view: Userdata) -> None:
-    state.context.run.emit("state.entered", state.path, {})
+    state.context.run.emit(STATE_ENTERED, state.path, {})
     state.on_enter(view)
 
 
 def leave(state: State, view: Userdata, outcome: str) -> None:
     state.on_exit(view)
-    state.context.run.emit("state.exited", state.path, {"outcome": outcome})
+    state.context.run.emit(STATE_EXITED, state.path, {"outcome": outcome})
 
 
 def stop(state: State, view: Userdata) -> None:
@@ -162,7 +163,7 @@ class Container(State):
         if outcome in c.retry_on and c.tries < c.retry_times:
             leave(c.state, c.view, outcome)
             c.tries += 1
-            self.context.run.emit("state.retry", c.state.path,
+            self.context.run.emit(STATE_RETRY, c.state.path,
                                   {"outcome": outcome, "attempt": c.tries, "times": c.retry_times})
             enter(c.state, c.view)
             return True
@@ -248,7 +249,7 @@ class StateMachine(Container):
             return None
         if outcome in c.retry_on and c.recovery is not None:
             leave(c.state, c.view, outcome)
-            self.context.run.emit("state.recovery", c.state.path,
+            self.context.run.emit(STATE_RECOVERY, c.state.path,
                                   {"outcome": outcome, "recovery": c.recovery, "attempts": c.tries})
             self._activate(self._children[c.recovery])
             return None

@@ -16,7 +16,8 @@ import numpy as np
 
 from skillweave.behaviors.containers import (BehaviorError, Container, active, autonomy_level,
                                              enter, leave, stop, walk)
-from skillweave.events import Event, EventBus
+from skillweave.events import (BEHAVIOR_FINISHED, BEHAVIOR_STARTED, Event, EventBus, LOG,
+                               OPERATOR_REQUEST)
 from skillweave.states.base import NOTHING, PREEMPTED, State
 from skillweave.states.userdata import Userdata
 
@@ -62,7 +63,7 @@ class Run:
     # -- autonomy
     def request_approval(self, path: str, outcome: str, target: str, required: int) -> None:
         self.approvals[path] = Approval(path, outcome, target, required)
-        self.emit("operator.request", path, {"request": "approval", "outcome": outcome,
+        self.emit(OPERATOR_REQUEST, path, {"request": "approval", "outcome": outcome,
                                              "target": target, "required": required,
                                              "autonomy": self.autonomy})
 
@@ -84,7 +85,7 @@ class Run:
     def request_input(self, path: str, prompt: str, choices: Sequence = ()) -> None:
         self.inputs[path] = InputRequest(path, prompt, tuple(choices))
         self._given.pop(path, None)
-        self.emit("operator.request", path, {"request": "input", "prompt": prompt,
+        self.emit(OPERATOR_REQUEST, path, {"request": "input", "prompt": prompt,
                                              "choices": list(choices)})
 
     def give_input(self, path: str, value: Any) -> None:
@@ -143,7 +144,7 @@ class Runner:
         self.run.priority.clear()
         for s in self._states.values():
             s.on_start()
-        self.run.emit("behavior.started", path, {"behavior": name})
+        self.run.emit(BEHAVIOR_STARTED, path, {"behavior": name})
         enter(root, self._view)
         self._next = self.clock.now()
 
@@ -204,7 +205,7 @@ class Runner:
         self.run.priority.clear()
         self.run.approvals.clear()
         self.run.inputs.clear()
-        self.run.emit("behavior.finished", self.root.path, {"behavior": self.root.name, "outcome": outcome})
+        self.run.emit(BEHAVIOR_FINISHED, self.root.path, {"behavior": self.root.name, "outcome": outcome})
         return outcome
 
     # -- control
@@ -250,7 +251,7 @@ class Runner:
         self.paused = True
         self.root.pause_active()
         self.root.on_pause()
-        self.run.emit("log", self.root.path, {"level": "info", "message": "paused"})
+        self.run.emit(LOG, self.root.path, {"level": "info", "message": "paused"})
 
     def resume(self) -> None:
         if not self.paused or self.done:
@@ -258,7 +259,7 @@ class Runner:
         self.paused = False
         self.root.on_resume(self._view)
         self.root.resume_active()
-        self.run.emit("log", self.root.path, {"level": "info", "message": "resumed"})
+        self.run.emit(LOG, self.root.path, {"level": "info", "message": "resumed"})
 
     def active_path(self) -> str:
         """The running leaf (comma-separated when a concurrency runs several)."""

@@ -32,7 +32,9 @@ from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.knowledge import Profile, derived, merge
 from skillweave.coordinator.task_model import Candidate, TaskModel, ValueTable
 from skillweave.coordinator.transport import Bus, Endpoint, Message
-from skillweave.events import Event, EventBus
+from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, EventBus, ITERATION_COMPLETED,
+                               KNOWLEDGE_OBSERVED, LABELS_CHANGED, LOG, OPTION_FAILED,
+                               OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, TASK_LETTER)
 from skillweave.policy.executor import PolicyExecutor
 
 TOPIC = "team"
@@ -193,10 +195,10 @@ class Agent:
         observed = {v: assignment[v] for v in self._shared if assignment[v] != self._shared[v]}
         for v, x in observed.items():
             self._shared[v] = x
-            self._emit("knowledge.observed", variable=v, value=x)
+            self._emit(KNOWLEDGE_OBSERVED, variable=v, value=x)
         if labels != self._own_labels:
             self._own_labels = labels
-            self._emit("labels.changed", labels=sorted(labels))
+            self._emit(LABELS_CHANGED, labels=sorted(labels))
         private = sorted(self.model.private(state))
         if observed or private != self._private_sent:
             report = self._report or {"observed": {}}
@@ -208,9 +210,9 @@ class Agent:
         cand, self.running = self.running, None
         stopping, self._stopping = self._stopping, False
         duration = self.clock.now() - self._started_at
-        self._emit("option.finished", option=cand.name, status=result.status, duration=duration)
+        self._emit(OPTION_FINISHED, option=cand.name, status=result.status, duration=duration)
         if result.status == "failed":   # "violated" is an outcome: progress went elsewhere
-            self._emit("option.failed", option=cand.name, reason=result.reason)
+            self._emit(OPTION_FAILED, option=cand.name, reason=result.reason)
             self.model.penalize(cand)
         if not (stopping and result.status == "stopped"):   # a stop we asked for is no news
             report = self._report or {"observed": {}}
@@ -268,23 +270,23 @@ class Agent:
         letter = self.letter
         before, iterations = self.monitor.state, self.monitor.iterations
         after = self.monitor.step(letter)
-        self._emit("task.letter", letter=sorted(letter), progress=self.automaton.state_name(after),
+        self._emit(TASK_LETTER, letter=sorted(letter), progress=self.automaton.state_name(after),
                    iteration=self.monitor.iterations)
         for robot in self.labels:  # they belonged to this letter only
             self.labels[robot] -= self.transients
         self.values.set_pending(self.automaton.owner[k] for k in self.monitor.pending)
         if self.monitor.violated:
-            self._emit("log", level="error", message=f"the task is violated at {sorted(letter)}")
+            self._emit(LOG, level="error", message=f"the task is violated at {sorted(letter)}")
         if after != before:
             self.model.forgive(before, after)
-            self._emit("progress.changed", **{"from": self.automaton.state_name(before),
+            self._emit(PROGRESS_CHANGED, **{"from": self.automaton.state_name(before),
                                               "to": self.automaton.state_name(after),
                                               "letter": sorted(letter),
                                               "iteration": self.monitor.iterations})
         team = self.model.team
         stale = {v: team.initial[v] for v, props in team.forget.items() if props & letter}
         if self.monitor.iterations > iterations:
-            self._emit("iteration.completed", iteration=self.monitor.iterations)
+            self._emit(ITERATION_COMPLETED, iteration=self.monitor.iterations)
             stale.update({v: team.initial[v] for v in team.reset})
         stale = {v: x for v, x in stale.items() if self.knowledge.get(v) != x}
         if stale:
@@ -320,7 +322,7 @@ class Agent:
         bid, cand = self.model.bid(a.context, a.round, self.executor.state, running)
         self._offered[a.round] = cand
         if cand is not None:
-            self._emit("auction.bid", round=a.round, option=bid.option, transition=bid.transition,
+            self._emit(AUCTION_BID, round=a.round, option=bid.option, transition=bid.transition,
                        expected_duration=bid.expected_duration, value=bid.value)
         self.endpoint.publish(TOPIC, {"type": "bid", "epoch": a.epoch, **bid.to_body()})
 
@@ -330,7 +332,7 @@ class Agent:
             return
         winner = a.offer(Bid.from_body(body))
         if winner is not None and winner.robot == self.name:
-            self._emit("auction.award", round=winner.round, winner=winner.robot,
+            self._emit(AUCTION_AWARD, round=winner.round, winner=winner.robot,
                        option=winner.option, transition=winner.transition, value=winner.value)
         if a.done:
             self._take(a)
@@ -369,7 +371,7 @@ class Agent:
         self._started_progress = self.monitor.state
         self._started_iteration = self.monitor.iterations
         self._started_pending = self.values.pending
-        self._emit("option.started", option=cand.name, transition=cand.transition)
+        self._emit(OPTION_STARTED, option=cand.name, transition=cand.transition)
         self.executor.start(cand.option, self._on_done)
 
     def _emit(self, kind: str, **data) -> None:

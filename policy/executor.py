@@ -28,7 +28,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from skillweave.behaviors.runner import Runner
-from skillweave.events import Event, EventBus
+from skillweave.events import (EXECUTOR_ACTION, EXECUTOR_ALTERNATIVE, EXECUTOR_REPLAN,
+                               EXECUTOR_RETRY, Event, EventBus)
 from skillweave.policy.mdp import CompiledMDP
 from skillweave.policy.planner import Option, plan
 
@@ -153,7 +154,7 @@ class PolicyExecutor:
             return
         action = option.action(s)
         if action < 0 or action not in self.mdp.enabled(s):
-            self._emit("executor.replan", state=s, reason="state not covered by the policy",
+            self._emit(EXECUTOR_REPLAN, state=s, reason="state not covered by the policy",
                        labels=sorted(self.mdp.labels(s)))
             replanned = self._plan(s)
             if replanned is None:
@@ -172,7 +173,7 @@ class PolicyExecutor:
     def _run(self, action: int) -> None:
         a = self.mdp.actions[action]
         self._action, self._action_state = action, self.state
-        self._emit("executor.action", action=a.name, skill=a.skill, behavior=a.behavior,
+        self._emit(EXECUTOR_ACTION, action=a.name, skill=a.skill, behavior=a.behavior,
                    params=a.parameters, state=self.state, attempt=self._failures + 1)
         root = self.library.instantiate(a.behavior, a.parameters)
         self._runner = Runner(root, self.clock, self.events, self.resources, robot=self.robot,
@@ -222,7 +223,7 @@ class PolicyExecutor:
         name = self.mdp.actions[action].name
         self._failures += 1
         if self._failures <= self.retries:
-            self._emit("executor.retry", action=name, outcome=outcome, attempt=self._failures,
+            self._emit(EXECUTOR_RETRY, action=name, outcome=outcome, attempt=self._failures,
                        retries=self.retries, state=s)
             self._run(action)
             return
@@ -235,7 +236,7 @@ class PolicyExecutor:
                          f"other action can still reach the goal")
             return
         self.option = alternative
-        self._emit("executor.alternative", failed=name, outcome=outcome, state=s,
+        self._emit(EXECUTOR_ALTERNATIVE, failed=name, outcome=outcome, state=s,
                    action=self.mdp.actions[alternative.action(s)].name,
                    success_probability=alternative.success_probability,
                    expected_duration=alternative.expected_duration)

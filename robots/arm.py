@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 from skillweave.robots.physics import pb as p, pybullet_data
 
+from skillweave.events import WORLD_PART_ASSEMBLED
 from skillweave.robots.kinematics import Kinematics, pose
 from skillweave.robots.trajectory import JointLimits, Motion, plan
 
@@ -145,7 +146,7 @@ class Workcell:
             self.completed += 1
             self._place(body, self.tray, self.part_yaw["tray"])
             if self.emit is not None:
-                self.emit("part_assembled", robot=self.robot, completed=self.completed)
+                self.emit(WORLD_PART_ASSEMBLED, robot=self.robot, completed=self.completed)
             return True
         resting = (position[0], position[1], self.base.translation[2] + PART_SIZE[2] / 2)
         yaw = p.getEulerFromQuaternion(orientation)[2]

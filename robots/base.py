@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from skillweave.events import WORLD_BASE_STOPPED
 from skillweave.robots.navigation import Trajectory
 from skillweave.robots.worker import Handover
 
@@ -153,7 +154,7 @@ class MobileBase:
                 command()
             else:
                 self.status = self._stop_status
-                self.world.emit("base_stopped", robot=self.name, status=self.status,
+                self.world.emit(WORLD_BASE_STOPPED, robot=self.name, status=self.status,
                                 x=round(self.position[0], 2), y=round(self.position[1], 2))
 
     def _obstacle_ahead(self) -> float:

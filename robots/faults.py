@@ -11,6 +11,8 @@ from typing import Callable
 
 import numpy as np
 
+from skillweave.events import WORLD_FAULT
+
 KINDS = ("navigation_blocked", "grasp_failed", "missed_detection")
 
 
@@ -45,7 +47,7 @@ class FaultInjector:
             fail = rate > 0 and bool(self._rng(key).random() < rate)
         if fail:
             if self._emit:
-                self._emit("fault", robot=robot, fault=kind)
+                self._emit(WORLD_FAULT, robot=robot, fault=kind)
         return fail
 
     def _rng(self, key: tuple[str, str]) -> np.random.Generator:

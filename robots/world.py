@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from skillweave.robots.physics import pb
 
-from skillweave.events import Event
+from skillweave.events import (Event, WORLD_BLOCKED, WORLD_DELIVERED, WORLD_NEED, WORLD_NEED_MET,
+                               WORLD_PRODUCT_READY, WORLD_PRODUCT_TAKEN, WORLD_SUPPLY_TAKEN)
 from skillweave.robots.faults import KINDS as FAULT_KINDS, FaultInjector
 from skillweave.robots.gridmap import load_map, validate_map_document  # noqa: F401  (the map validator)
 from skillweave.robots.navigation import Navigation
@@ -87,7 +88,7 @@ class ProductStation:
                                        physicsClientId=self.world.physics)
         self.ready = True
         self.next_at = math.inf
-        self.world.emit("product_ready", station=self.region.name)
+        self.world.emit(WORLD_PRODUCT_READY, station=self.region.name)
 
     def step(self) -> None:
         if not self.ready and self.world.time >= self.next_at:
@@ -99,7 +100,7 @@ class ProductStation:
         pb.removeBody(self.body, physicsClientId=self.world.physics)
         self.ready, self.body = False, -1
         self._schedule()
-        self.world.emit("product_taken", station=self.region.name, robot=robot)
+        self.world.emit(WORLD_PRODUCT_TAKEN, station=self.region.name, robot=robot)
         return ("product", self.region.name)
 
 
@@ -122,7 +123,7 @@ class SupplyNeed:
     def _ask(self, supply: str) -> None:
         self.need, self.next_at = supply, math.inf
         self.worker.point_at(supply)
-        self.world.emit("need", station=self.worker.region.name, supply=supply)
+        self.world.emit(WORLD_NEED, station=self.worker.region.name, supply=supply)
 
     def step(self) -> None:
         if self.need is None and self.world.time >= self.next_at:
@@ -134,7 +135,7 @@ class SupplyNeed:
         self.need = None
         self.worker.point_at(None)
         self._schedule()
-        self.world.emit("need_met", station=self.worker.region.name, supply=supply)
+        self.world.emit(WORLD_NEED_MET, station=self.worker.region.name, supply=supply)
         return True
 
 
@@ -218,14 +219,14 @@ class World:
     def emit(self, kind: str, **data) -> None:
         if self.events is not None:
             now = self.clock.now() if self.clock is not None else self.time
-            self.events.emit(Event(now, "world." + kind, "world", "", data))
+            self.events.emit(Event(now, kind, "world", "", data))
 
     def block(self, x: float, y: float, robot: str = "") -> Blockage:
         """Put something on the floor at (x, y) for a random while."""
         until = self.time + self.rng("blockages").uniform(*self.blockage_duration)
         b = Blockage(x, y, self.blockage_radius, until, robot)
         self.blockages.append(b)
-        self.emit("blocked", robot=robot, x=round(x, 2), y=round(y, 2), until=round(until, 2))
+        self.emit(WORLD_BLOCKED, robot=robot, x=round(x, 2), y=round(y, 2), until=round(until, 2))
         return b
 
     # --- handovers (called by the workers) -------------------------------------------
@@ -239,13 +240,13 @@ class World:
             return self.stations[region].take(robot)
         for supply, pickup in self.supplies.items():
             if pickup == region:
-                self.emit("supply_taken", supply=supply, region=region, robot=robot)
+                self.emit(WORLD_SUPPLY_TAKEN, supply=supply, region=region, robot=robot)
                 return ("supply", supply)
         return None
 
     def deliver(self, region: str, cargo, robot: str) -> None:
         """A worker took ``cargo`` off a robot at ``region``."""
-        self.emit("delivered", region=region, cargo=list(cargo) if cargo else None, robot=robot)
+        self.emit(WORLD_DELIVERED, region=region, cargo=list(cargo) if cargo else None, robot=robot)
         if cargo and cargo[0] == "supply" and region in self.needs:
             self.needs[region].deliver(cargo[1])
 

@@ -8,6 +8,99 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Iterator
 
 
+# -- The catalogue of event kinds ------------------------------------------------------
+# Every layer emits these names and nothing else; the report, ``--watch`` and the monitor
+# read them. ``source`` is the robot (``world`` for the world, empty for the run), ``path``
+# the state's path where a behaviour emitted it. The text says what ``data`` holds.
+
+RUN_STARTED = "run.started"
+RUN_POLICIES = "run.policies"
+RUN_VERDICT = "run.verdict"
+RUN_POSES = "run.poses"
+BEHAVIOR_STARTED = "behavior.started"
+BEHAVIOR_FINISHED = "behavior.finished"
+STATE_ENTERED = "state.entered"
+STATE_EXITED = "state.exited"
+STATE_RETRY = "state.retry"
+STATE_RECOVERY = "state.recovery"
+STATE_FEEDBACK = "state.feedback"
+LOG = "log"
+OPERATOR_REQUEST = "operator.request"
+OPERATOR_COMMAND = "operator.command"
+EXECUTOR_ACTION = "executor.action"
+EXECUTOR_RETRY = "executor.retry"
+EXECUTOR_ALTERNATIVE = "executor.alternative"
+EXECUTOR_REPLAN = "executor.replan"
+OPTION_STARTED = "option.started"
+OPTION_FINISHED = "option.finished"
+OPTION_FAILED = "option.failed"
+AUCTION_BID = "auction.bid"
+AUCTION_AWARD = "auction.award"
+TASK_LETTER = "task.letter"
+PROGRESS_CHANGED = "progress.changed"
+ITERATION_COMPLETED = "iteration.completed"
+KNOWLEDGE_OBSERVED = "knowledge.observed"
+LABELS_CHANGED = "labels.changed"
+WORLD_PRODUCT_READY = "world.product_ready"
+WORLD_PRODUCT_TAKEN = "world.product_taken"
+WORLD_NEED = "world.need"
+WORLD_NEED_MET = "world.need_met"
+WORLD_SUPPLY_TAKEN = "world.supply_taken"
+WORLD_DELIVERED = "world.delivered"
+WORLD_BLOCKED = "world.blocked"
+WORLD_BASE_STOPPED = "world.base_stopped"
+WORLD_PART_ASSEMBLED = "world.part_assembled"
+WORLD_FAULT = "world.fault"
+
+CATALOGUE: dict[str, str] = {
+    RUN_STARTED: "the run began: scenario, seed, duration (simulated s)",
+    RUN_POLICIES: "per robot at the end: policies planned, cached, bytes, hits, misses",
+    RUN_VERDICT: "the trace check at the end: holds, letters, reader, accepting_visits[, violated_at]",
+    RUN_POSES: "robots' positions, sampled by the run: poses {robot: [x, y]} (only those that moved)",
+    BEHAVIOR_STARTED: "a runner started a behaviour: behavior (its name); path is its root",
+    BEHAVIOR_FINISHED: "a runner's behaviour ended: behavior, outcome",
+    STATE_ENTERED: "a state became active (path)",
+    STATE_EXITED: "a state left with outcome (also preempted)",
+    STATE_RETRY: "recovery rung 1: a state re-entered after outcome; attempt, times",
+    STATE_RECOVERY: "recovery rung 2: a state's retries ran out, recovery (sibling) runs; outcome, attempts",
+    STATE_FEEDBACK: "an active state's short feedback message changed: message",
+    LOG: "a message from a state or a layer: level (info, warning, error), message",
+    OPERATOR_REQUEST: "a behaviour waits for the operator: request (approval: outcome, target, required, "
+                      "autonomy; input: prompt, choices)",
+    OPERATOR_COMMAND: "an operator's command and its answer: command, robot, by (who sent it), ok, "
+                      "error when refused, and the command's own fields (path, level, ...)",
+    EXECUTOR_ACTION: "the policy executor started an action's behaviour: action, skill, behavior, params, "
+                     "state, attempt",
+    EXECUTOR_RETRY: "recovery rung 3: a failed action is tried again: action, outcome, attempt",
+    EXECUTOR_ALTERNATIVE: "recovery rung 3: another action replaces a failed one: failed, outcome, state",
+    EXECUTOR_REPLAN: "recovery rung 3: the executor re-plans from a state its policy does not cover",
+    OPTION_STARTED: "a robot began an awarded option: option, transition",
+    OPTION_FINISHED: "an option ended: option, status (succeeded, violated, failed, stopped), duration",
+    OPTION_FAILED: "recovery rung 4: an option failed and goes back to the team's auction: option, reason",
+    AUCTION_BID: "a robot's bid: round, option, transition, expected_duration, value",
+    AUCTION_AWARD: "a robot won a round: round, winner, option, transition, value",
+    TASK_LETTER: "the team's letter a robot fed to its task monitor: letter, progress, iteration",
+    PROGRESS_CHANGED: "the task automaton moved: from, to, letter, iteration",
+    ITERATION_COMPLETED: "a task iteration completed (an accepting visit): iteration",
+    KNOWLEDGE_OBSERVED: "a robot observed a shared variable: variable, value",
+    LABELS_CHANGED: "a robot's own labels changed: labels",
+    WORLD_PRODUCT_READY: "a station's product is ready: station",
+    WORLD_PRODUCT_TAKEN: "a robot took a station's product: station, robot",
+    WORLD_NEED: "a station's worker needs a supply: station, supply",
+    WORLD_NEED_MET: "a station's need was met: station, supply",
+    WORLD_SUPPLY_TAKEN: "a robot picked up a supply: supply, region, robot",
+    WORLD_DELIVERED: "a robot delivered cargo: region, cargo, robot",
+    WORLD_BLOCKED: "something blocks the floor: robot, x, y, until",
+    WORLD_BASE_STOPPED: "a mobile base stopped before its goal: robot, status, x, y",
+    WORLD_PART_ASSEMBLED: "an arm assembled a part: robot, completed",
+    WORLD_FAULT: "an injected fault: robot, fault",
+}
+
+# Which kinds belong to which rung of the recovery ladder (DESIGN.md section 3).
+RUNGS = {STATE_RETRY: 1, STATE_RECOVERY: 2, EXECUTOR_RETRY: 3, EXECUTOR_ALTERNATIVE: 3,
+         EXECUTOR_REPLAN: 3, OPTION_FAILED: 4}
+
+
 @dataclass(frozen=True)
 class Event:
     """One thing that happened. ``kind`` is a dotted name such as ``state.entered`` or ``auction.award``."""

@@ -12,17 +12,10 @@ from dataclasses import dataclass, field
 from typing import Iterable
 
 from skillweave.durable import atomic_write
-from skillweave.events import Event, read_jsonl
+from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, ITERATION_COMPLETED,
+                               KNOWLEDGE_OBSERVED, LABELS_CHANGED, RUN_POLICIES, RUN_STARTED,
+                               RUN_VERDICT, RUNGS, read_jsonl)
 
-# Which event kinds belong to which rung of the recovery ladder (DESIGN.md section 3).
-RUNGS = {
-    "state.retry": 1,
-    "state.recovery": 2,
-    "executor.retry": 3,
-    "executor.alternative": 3,
-    "executor.replan": 3,
-    "option.failed": 4,
-}
 RUNG_NAMES = {1: "state retry", 2: "behaviour recovery branch",
               3: "policy executor (retry, alternative, re-plan)", 4: "team re-auction"}
 
@@ -95,25 +88,25 @@ def summarize(events: Iterable[Event]) -> Summary:
     for e in events:
         s.duration = max(s.duration, e.time)
         kind = e.kind
-        if kind == "auction.bid":
+        if kind == AUCTION_BID:
             s.bids[e.source] += 1
-        elif kind == "auction.award":
+        elif kind == AUCTION_AWARD:
             if e.data.get("winner", e.source) == e.source:  # every agent logs the award; count it once
                 s.awards[e.source] += 1
         elif kind in RUNGS:
             s.rungs[RUNGS[kind]] += 1
-        elif kind == "iteration.completed":
+        elif kind == ITERATION_COMPLETED:
             n = int(e.data.get("iteration", len(seen_iterations) + 1))
             if n not in seen_iterations:
                 seen_iterations.add(n)
                 s.iteration_ends.append(e.time)
-        elif kind == "knowledge.observed":
+        elif kind == KNOWLEDGE_OBSERVED:
             column = _column(str(e.data.get("variable", "")))
             if column:
                 text = (NEED_TEXT if column == "Supplies" else STATUS_TEXT).get(str(e.data.get("value")))
                 if text:
                     observations.append((e.time, column, e.source, text))
-        elif kind == "labels.changed":
+        elif kind == LABELS_CHANGED:
             labels = frozenset(e.data.get("labels", ()))
             new = labels - last_labels.get(e.source, frozenset())
             last_labels[e.source] = labels
@@ -121,11 +114,11 @@ def summarize(events: Iterable[Event]) -> Summary:
                 column = _delivery(prop)
                 if column:
                     deliveries.append((e.time, column, e.source))
-        elif kind == "run.policies":
+        elif kind == RUN_POLICIES:
             s.policies[e.source] = dict(e.data)
-        elif kind == "run.verdict":
+        elif kind == RUN_VERDICT:
             s.verdict = dict(e.data)
-        elif kind == "run.started":
+        elif kind == RUN_STARTED:
             s.scenario = str(e.data.get("scenario", ""))
     s.iteration_ends.sort()
     s.columns = sorted({c for _, c, _, _ in observations} | {c for _, c, _ in deliveries},

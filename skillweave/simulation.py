@@ -11,7 +11,8 @@ import shutil
 from dataclasses import dataclass
 
 from skillweave.clock import SimClock
-from skillweave.events import Event, EventBus, JsonlSink, read_jsonl
+from skillweave.events import (Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_POLICIES,
+                               RUN_STARTED, RUN_VERDICT, TASK_LETTER, read_jsonl)
 from skillweave.scenario import Scenario, load_scenario
 
 
@@ -79,7 +80,7 @@ class Run:
         """One ``run.policies`` event per robot, so a saved log rebuilds the report."""
         for name, cache in self.caches.items():
             cache.close()
-            self.events.emit(Event(self.clock.now(), "run.policies", name, "",
+            self.events.emit(Event(self.clock.now(), RUN_POLICIES, name, "",
                                    {"planned": cache.misses, "cached": cache.count,
                                     "bytes": cache.bytes, "hits": cache.hits,
                                     "misses": cache.misses}))
@@ -96,11 +97,11 @@ def check_trace(task, events: list[Event]) -> dict:
     from skillweave.coordinator.automata import Monitor
 
     monitor = Monitor(task.automaton())
-    reader = min((e.source for e in events if e.kind == "task.letter"), default=None)
+    reader = min((e.source for e in events if e.kind == TASK_LETTER), default=None)
     letters = 0
     violated_at = None
     for e in events:
-        if e.kind != "task.letter" or e.source != reader:
+        if e.kind != TASK_LETTER or e.source != reader:
             continue
         monitor.step(frozenset(e.data.get("letter", ())))
         letters += 1
@@ -135,7 +136,7 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     display = Display(duration, watch=watch, enabled=progress)
     if watch:  # only the live view reads the events; the progress bar needs the clock alone
         run.events.subscribe(display.view)
-    run.events.emit(Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,
+    run.events.emit(Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
                                                        "duration": duration}))
     try:
         with display:
@@ -148,7 +149,7 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
             loop = time.perf_counter() - loop_started
         run.policy_stats()
         events = list(read_jsonl(log_path))
-        verdict = Event(run.clock.now(), "run.verdict", "", "", check_trace(run.task, events))
+        verdict = Event(run.clock.now(), RUN_VERDICT, "", "", check_trace(run.task, events))
         run.events.emit(verdict)
         events.append(verdict)  # the log now ends with it: no need to read the file again
     finally:
@@ -156,6 +157,6 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
         run.world.close()
     report_path, timeline_path = write_report(events, out)
     wall = time.perf_counter() - started
-    iterations = len({e.data.get("iteration") for e in events if e.kind == "iteration.completed"})
+    iterations = len({e.data.get("iteration") for e in events if e.kind == ITERATION_COMPLETED})
     return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
                      verdict.data["holds"], run.clock.now(), wall, loop)

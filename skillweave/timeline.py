@@ -7,7 +7,7 @@ import io
 from typing import Iterable
 
 from skillweave.durable import atomic_write
-from skillweave.events import Event
+from skillweave.events import BEHAVIOR_FINISHED, BEHAVIOR_STARTED, Event
 
 
 def skill_bars(events: Iterable[Event]) -> dict[str, list[tuple[float, float, str]]]:
@@ -17,13 +17,13 @@ def skill_bars(events: Iterable[Event]) -> dict[str, list[tuple[float, float, st
     end_time = 0.0
     for e in events:
         end_time = max(end_time, e.time)
-        if e.kind not in ("behavior.started", "behavior.finished") or not e.source:
+        if e.kind not in (BEHAVIOR_STARTED, BEHAVIOR_FINISHED) or not e.source:
             continue
         depth = e.path.strip("/").count("/")
         if depth:  # an embedded behaviour: part of its parent's bar
             continue
         name = e.data.get("behavior") or e.path.strip("/")
-        if e.kind == "behavior.started":
+        if e.kind == BEHAVIOR_STARTED:
             open_[e.source] = (e.time, name, e.path)
         elif e.source in open_:
             start, name, _ = open_.pop(e.source)

@@ -10,7 +10,8 @@ from rich.live import Live
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from skillweave.events import Event
+from skillweave.events import (AUCTION_AWARD, Event, ITERATION_COMPLETED, OPTION_FAILED,
+                               OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, STATE_ENTERED)
 from skillweave.report import clock_text
 
 
@@ -27,17 +28,17 @@ class TeamView:
 
     def __call__(self, e: Event) -> None:
         self.time = e.time
-        if e.kind == "state.entered" and e.source:
+        if e.kind == STATE_ENTERED and e.source:
             self.paths[e.source] = e.path
-        elif e.kind == "option.started":
+        elif e.kind == OPTION_STARTED:
             self.options[e.source] = str(e.data.get("option", ""))
-        elif e.kind in ("option.finished", "option.failed"):
+        elif e.kind in (OPTION_FINISHED, OPTION_FAILED):
             self.options[e.source] = f"({e.kind.split('.')[1]}) {e.data.get('option', '')}"
-        elif e.kind == "progress.changed":
+        elif e.kind == PROGRESS_CHANGED:
             self.progress = str(e.data.get("to", ""))
-        elif e.kind == "iteration.completed":
+        elif e.kind == ITERATION_COMPLETED:
             self.iterations = max(self.iterations, int(e.data.get("iteration", 0)))
-        elif e.kind == "auction.award":
+        elif e.kind == AUCTION_AWARD:
             self.last_auction = (f"{clock_text(e.time)} round {e.data.get('round', '?')}: "
                                  f"{e.data.get('winner', e.source)} ← {e.data.get('option', '')}")
 

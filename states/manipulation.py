@@ -6,6 +6,7 @@ step failed."""
 
 from __future__ import annotations
 
+from skillweave.events import LOG
 from skillweave.states.base import ParameterError, State, register
 
 
@@ -43,16 +44,16 @@ class _Component(State):
     def execute(self, userdata) -> str | None:
         component = self.component
         if self._refused is not None:
-            self.context.emit("log", level="warning", message=self._refused)
+            self.context.emit(LOG, level="warning", message=self._refused)
             return "failed"
         if component.status in self.busy:
             if self.context.clock.now() >= self._deadline:
-                self.context.emit("log", level="warning", message=f"{self.role} timed out after {self.timeout:g} s")
+                self.context.emit(LOG, level="warning", message=f"{self.role} timed out after {self.timeout:g} s")
                 return "failed"
             return None
         result = self.outcome(component)
         if component.error:
-            self.context.emit("log", level="warning", message=f"{self.role}: {component.error}")
+            self.context.emit(LOG, level="warning", message=f"{self.role}: {component.error}")
         return result
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from skillweave.events import LOG
 from skillweave.robots.navigation import Unreachable
 from skillweave.states.base import ParameterError, State, register
 
@@ -38,16 +39,16 @@ class GoTo(State):
     def execute(self, userdata) -> str | None:
         base = self.context.resources["base"]
         if self._refused is not None:
-            self.context.emit("log", level="warning", message=self._refused)
+            self.context.emit(LOG, level="warning", message=self._refused)
             return "failed"
         if base.status == "moving":
             if self.context.clock.now() < self._deadline:
                 return None
             base.stop()
-            self.context.emit("log", level="warning", message=f"navigation timed out after {self.timeout:g} s")
+            self.context.emit(LOG, level="warning", message=f"navigation timed out after {self.timeout:g} s")
             return "failed"
         if base.status == "blocked":
-            self.context.emit("log", level="warning", message=f"path to {self.region} blocked")
+            self.context.emit(LOG, level="warning", message=f"path to {self.region} blocked")
         return {"arrived": "arrived", "blocked": "blocked"}.get(base.status, "failed")
 
     def on_exit(self, userdata) -> None:

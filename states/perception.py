@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from skillweave.events import LOG
 from skillweave.robots.gestures import GestureFilter
 from skillweave.states.base import ParameterError, State, register
 
@@ -41,7 +42,7 @@ class RegionScan(State):
 
     def execute(self, userdata) -> str | None:
         if self._refused is not None:
-            self.context.emit("log", level="warning", message=self._refused)
+            self.context.emit(LOG, level="warning", message=self._refused)
             return "failed"
         now = self.context.clock.now()
         if now < self._next - 1e-9:
@@ -93,7 +94,7 @@ class Gesture(State):
 
     def execute(self, userdata) -> str | None:
         if self._refused is not None:
-            self.context.emit("log", level="warning", message=self._refused)
+            self.context.emit(LOG, level="warning", message=self._refused)
             return "failed"
         camera = self.context.resources["camera"]
         frame = camera.frame()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from skillweave.events import LOG
 from skillweave.states.base import NOTHING, ParameterError, State, register
 from skillweave.states.expressions import ExpressionError, compile_expression
 
@@ -46,7 +47,7 @@ class Log(State):
         text = self.message
         for key in self.input_keys:
             text = text.replace("{" + key + "}", str(userdata[key]))
-        self.context.emit("log", level=self.level, message=text)
+        self.context.emit(LOG, level=self.level, message=text)
         return "done"
 
 

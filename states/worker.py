@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from skillweave.events import LOG
 from skillweave.states.base import ParameterError, State, register
 
 
@@ -21,17 +22,17 @@ class _Handover(State):
         base = self.context.resources["base"]
         self._deadline = self.context.clock.now() + self.timeout
         self._handover = base.handover(self.kind, self.item, self.station)
-        self.context.emit("log", message=f"waiting for the worker to {self.kind} {self.item} at {self.station}")
+        self.context.emit(LOG, message=f"waiting for the worker to {self.kind} {self.item} at {self.station}")
 
     def execute(self, userdata) -> str | None:
         h = self._handover
         if h.status == "done":
             return self.done
         if h.status == "refused":
-            self.context.emit("log", level="warning", message=h.reason)
+            self.context.emit(LOG, level="warning", message=h.reason)
             return "failed"
         if self.context.clock.now() >= self._deadline:
-            self.context.emit("log", level="warning",
+            self.context.emit(LOG, level="warning",
                               message=f"no worker came to {self.kind} {self.item} within {self.timeout:g} s")
             return "timeout"
         return None

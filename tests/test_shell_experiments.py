@@ -9,7 +9,7 @@ from collections import Counter
 import pytest
 
 from skillweave.cli import main
-from skillweave.events import read_jsonl
+from skillweave.events import CATALOGUE, read_jsonl
 from skillweave.report import RUNGS
 from skillweave.simulation import run_scenario
 
@@ -30,6 +30,7 @@ def test_experiment_completes_an_iteration_and_the_task_holds(name, duration, tm
     for kind in ("auction.bid", "auction.award", "option.started", "behavior.started",
                  "state.entered", "task.letter", "iteration.completed", "run.verdict"):
         assert kinds[kind] > 0, kind
+    assert set(kinds) <= set(CATALOGUE)
 
 
 def test_same_seed_same_log_across_processes(tmp_path):
