@@ -67,6 +67,22 @@ def active(state: State, view: Userdata) -> Iterator[tuple[State, Userdata]]:
         yield from active(child, child_view)
 
 
+def structure(state: State) -> dict:
+    """The shape of a behaviour for an operator's view, sent once (as FlexBE does): each
+    state's name, type and outcomes; each container's kind, initial state and children
+    with their transitions, recovery sibling and the autonomy their outcomes need."""
+    node = {"name": state.name, "type": state.type_name or type(state).__name__,
+            "outcomes": list(state.all_outcomes())}
+    if isinstance(state, Container):
+        node["kind"] = type(state).__name__
+        node["behavior"] = getattr(state, "behavior_name", "")
+        node["initial"] = getattr(state, "initial", None) or next(iter(state._children), None)
+        node["children"] = [{**structure(c.state), "transitions": dict(c.transitions),
+                             "recovery": c.recovery, "autonomy": dict(c.autonomy)}
+                            for c in state._children.values()]
+    return node
+
+
 class _Child:
     """A state as a container holds it: its transitions, remapping, retry and autonomy."""
 
@@ -259,6 +275,11 @@ class StateMachine(Container):
         need = c.autonomy.get(outcome, 0)
         run = self.context.run
         if need > run.autonomy and outcome != PREEMPTED and not run.take_approval(c.state.path, outcome):
+            if run.take_denial(c.state.path):   # the operator said no: the state runs again
+                c.pending = None
+                leave(c.state, c.view, outcome)
+                enter(c.state, c.view)
+                return None
             if c.pending is None:
                 c.pending = outcome
                 run.request_approval(c.state.path, outcome, c.transitions.get(outcome, outcome), need)

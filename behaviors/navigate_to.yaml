@@ -15,6 +15,7 @@ behavior:
       retry: {times: 0, on: [blocked]}
       recovery: back_off
       transitions: {arrived: arrived, blocked: failed, failed: failed}
+      autonomy: {arrived: low}   # an operator at autonomy "off" confirms each arrival
     back_off:
       type: nav.recovery_waypoint
       parameters: {distance: 1.0, wait: 10.0}
@@ -23,3 +24,4 @@ behavior:
       type: nav.goto
       parameters: {region: $region}
       transitions: {arrived: arrived, blocked: failed, failed: failed}
+      autonomy: {arrived: low}

@@ -54,6 +54,7 @@ class Run:
         self.priority: list[str] = []
         self.approvals: dict[str, Approval] = {}
         self._approved: dict[str, str] = {}
+        self._denied: set[str] = set()
         self.inputs: dict[str, InputRequest] = {}
         self._given: dict[str, Any] = {}
 
@@ -77,9 +78,20 @@ class Run:
     def approve(self, path: str, outcome: str) -> None:
         self._approved[path] = outcome
 
+    def deny(self, path: str) -> None:
+        self._denied.add(path)
+
+    def take_denial(self, path: str) -> bool:
+        if path in self._denied:
+            self._denied.discard(path)
+            self.approvals.pop(path, None)
+            return True
+        return False
+
     def drop_approval(self, path: str) -> None:
         self.approvals.pop(path, None)
         self._approved.pop(path, None)
+        self._denied.discard(path)
 
     # -- operator input
     def request_input(self, path: str, prompt: str, choices: Sequence = ()) -> None:
@@ -291,6 +303,12 @@ class Runner:
         if approval is None:
             raise KeyError(f"no transition waits for approval at {path!r}")
         self.run.approve(path, approval.outcome)
+
+    def deny(self, path: str) -> None:
+        """Refuse the transition waiting at ``path``: the state runs again from its start."""
+        if path not in self.run.approvals:
+            raise KeyError(f"no transition waits for approval at {path!r}")
+        self.run.deny(path)
 
     def pending_inputs(self) -> list[InputRequest]:
         return list(self.run.inputs.values())

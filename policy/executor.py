@@ -27,6 +27,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from skillweave.behaviors.containers import autonomy_level
 from skillweave.behaviors.runner import Runner
 from skillweave.events import (EXECUTOR_ACTION, EXECUTOR_ALTERNATIVE, EXECUTOR_REPLAN,
                                EXECUTOR_RETRY, Event, EventBus)
@@ -74,6 +75,8 @@ class PolicyExecutor:
         self._stopping = False
         self._listeners: list[Callable[[int], None]] = []
         self._estimated = [v for v in mdp.variables.values() if v.estimate]
+        self._autonomy: int | str = "full"
+        self.paused = False
 
     # -- public -----------------------------------------------------------------
 
@@ -85,6 +88,33 @@ class PolicyExecutor:
     def action(self) -> str | None:
         """The name of the action whose behaviour is running, if any."""
         return self.mdp.actions[self._action].name if self._runner is not None else None
+
+    @property
+    def runner(self) -> Runner | None:
+        """The behaviour running now, if any: the operator's approvals and preempts go to it."""
+        return self._runner
+
+    @property
+    def autonomy(self) -> int:
+        """The operator's autonomy level for this robot, given to every behaviour it runs."""
+        return autonomy_level(self._autonomy)
+
+    @autonomy.setter
+    def autonomy(self, level: int | str) -> None:
+        self._autonomy = autonomy_level(level)
+        if self._runner is not None:
+            self._runner.autonomy = self._autonomy
+
+    def pause(self) -> None:
+        """Hold the robot: its behaviour pauses, and so does every behaviour it starts until ``resume``."""
+        self.paused = True
+        if self._runner is not None:
+            self._runner.pause()
+
+    def resume(self) -> None:
+        self.paused = False
+        if self._runner is not None:
+            self._runner.resume()
 
     def on_state(self, callback: Callable[[int], None]) -> Callable[[], None]:
         """Call ``callback(state)`` after every skill outcome; returns an unsubscribe."""
@@ -176,9 +206,12 @@ class PolicyExecutor:
         self._emit(EXECUTOR_ACTION, action=a.name, skill=a.skill, behavior=a.behavior,
                    params=a.parameters, state=self.state, attempt=self._failures + 1)
         root = self.library.instantiate(a.behavior, a.parameters)
-        self._runner = Runner(root, self.clock, self.events, self.resources, robot=self.robot,
-                              rate=self.rate, rng=self.rng)
-        self._runner.start()
+        self._runner = runner = Runner(root, self.clock, self.events, self.resources, robot=self.robot,
+                                       rate=self.rate, rng=self.rng)
+        runner.autonomy = self._autonomy
+        runner.start()
+        if self.paused:
+            runner.pause()
 
     def _sense(self) -> bool:
         """Overwrite estimated variables with the components' readings; True if the state

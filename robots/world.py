@@ -213,6 +213,11 @@ class World:
         """Register a component whose ``step(dt)`` the world calls every step."""
         self._bodies.append(component)
 
+    def poses(self) -> dict[str, tuple[float, float]]:
+        """Where each mobile robot stands now (metres): for views of the run."""
+        return {b.name: (float(b.position[0]), float(b.position[1]))
+                for b in self._bodies if hasattr(b, "position") and hasattr(b, "name")}
+
     def indicator(self, station: str, supply: str) -> int:
         return self._indicators[(station, supply)]
 

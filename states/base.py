@@ -18,6 +18,8 @@ import typing
 from importlib import metadata
 from typing import Any, Callable, Iterator, Mapping
 
+from skillweave.events import STATE_FEEDBACK
+
 PREEMPTED = "preempted"
 
 
@@ -102,6 +104,7 @@ class State:
     context: StateContext | None = None
     name: str = ""
     path: str = ""
+    feedback_message: str = ""   # what the state is doing now, in a few words (see ``feedback``)
 
     def on_start(self) -> None: ...
 
@@ -117,6 +120,13 @@ class State:
     def on_resume(self, userdata) -> None: ...
 
     def on_stop(self) -> None: ...
+
+    def feedback(self, message: str) -> None:
+        """Tell the operator what this state is doing now (a short text, as py_trees'
+        ``feedback_message``); an event only when the text changes."""
+        if message != self.feedback_message:
+            self.feedback_message = message
+            self.context.emit(STATE_FEEDBACK, message=message)
 
     # -- engine hooks (containers override them) -----------------------------------
 

@@ -14,6 +14,7 @@ class _Component(State):
     """A command to one component, finished when its status leaves the busy ones."""
 
     role = ""
+    doing = ""                    # the command in words, for the operator
     busy: tuple[str, ...] = ()
 
     def __init__(self, timeout: float = 60.0):
@@ -33,6 +34,7 @@ class _Component(State):
     def on_enter(self, userdata) -> None:
         self._deadline = self.context.clock.now() + self.timeout
         self._refused = None
+        self.feedback(f"{self.role}: {self.doing}")
         try:
             self.command(self.component)
         except KeyError as exc:
@@ -71,6 +73,10 @@ class MoveTo(_Component):
             raise ParameterError("configuration", "names one of the arm's configurations")
         self.configuration = configuration
 
+    @property
+    def doing(self) -> str:
+        return f"moving to {self.configuration}"
+
     def command(self, arm) -> None:
         arm.move_to(self.configuration)
 
@@ -89,6 +95,7 @@ class Grasp(_Component):
 
     outcomes = ("grasped", "failed")
     role = "gripper"
+    doing = "closing on the part"
     busy = ("closing",)
 
     def command(self, gripper) -> None:
@@ -104,6 +111,7 @@ class Release(_Component):
 
     outcomes = ("released", "failed")
     role = "gripper"
+    doing = "opening"
     busy = ("opening",)
 
     def command(self, gripper) -> None:

@@ -26,11 +26,13 @@ class GoTo(State):
         self.region = region
         self.timeout = _positive("timeout", timeout)
         self._deadline = 0.0
+        self._paused_at = 0.0
         self._refused: str | None = None
 
     def on_enter(self, userdata) -> None:
         self._deadline = self.context.clock.now() + self.timeout
         self._refused = None
+        self.feedback(f"driving to {self.region}")
         try:
             self.context.resources["base"].goto(self.region)
         except (KeyError, Unreachable) as exc:
@@ -50,6 +52,20 @@ class GoTo(State):
         if base.status == "blocked":
             self.context.emit(LOG, level="warning", message=f"path to {self.region} blocked")
         return {"arrived": "arrived", "blocked": "blocked"}.get(base.status, "failed")
+
+    def on_pause(self) -> None:
+        """The operator holds the robot: brake; the time paused does not count."""
+        self._paused_at = self.context.clock.now()
+        base = self.context.resources["base"]
+        if base.status == "moving":
+            base.stop()
+        self.feedback(f"paused on the way to {self.region}")
+
+    def on_resume(self, userdata) -> None:
+        self._deadline += self.context.clock.now() - self._paused_at
+        if self._refused is None and self.context.resources["base"].status != "arrived":
+            self.context.resources["base"].goto(self.region)
+        self.feedback(f"driving to {self.region}")
 
     def on_exit(self, userdata) -> None:
         base = self.context.resources["base"]
@@ -76,6 +92,7 @@ class RecoveryWaypoint(State):
     def on_enter(self, userdata) -> None:
         self._deadline = self.context.clock.now() + self.timeout
         self._until = None
+        self.feedback(f"backing off {self.distance:g} m")
         self.context.resources["base"].back_off(self.distance)
 
     def execute(self, userdata) -> str | None:
@@ -91,6 +108,7 @@ class RecoveryWaypoint(State):
         if base.status != "arrived":
             return "failed"
         self._until = now + self.wait
+        self.feedback(f"waiting {self.wait:g} s for the way to clear")
         return None if self.wait > 0 else "done"
 
     def on_exit(self, userdata) -> None:

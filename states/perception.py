@@ -35,6 +35,7 @@ class RegionScan(State):
         if base.region != self.station:
             self._refused = f"cannot scan {self.station} from {base.region or 'outside any region'}"
             return
+        self.feedback(f"scanning {self.station} ({self.scans} scans)")
         try:
             self.context.resources["scanner"].start(self.station)
         except ValueError as exc:
@@ -90,6 +91,7 @@ class Gesture(State):
         camera = self.context.resources["camera"]
         self._refused = None if camera.station == self.station else (
             f"this camera watches {camera.station}, not {self.station}")
+        self.feedback(f"watching the worker at {self.station}")
         camera.start()
 
     def execute(self, userdata) -> str | None:

@@ -22,7 +22,7 @@ class _Handover(State):
         base = self.context.resources["base"]
         self._deadline = self.context.clock.now() + self.timeout
         self._handover = base.handover(self.kind, self.item, self.station)
-        self.context.emit(LOG, message=f"waiting for the worker to {self.kind} {self.item} at {self.station}")
+        self.feedback(f"waiting for the worker to {self.kind} {self.item} at {self.station}")
 
     def execute(self, userdata) -> str | None:
         h = self._handover
