@@ -1,4 +1,4 @@
-"""The ``skillweave`` command line: validate, spec, run, report.
+"""The ``skillweave`` command line: validate, spec, run, monitor, graph, report.
 
 User mistakes end as one line per problem and exit code 1, never a traceback.
 """
@@ -30,9 +30,7 @@ def _cmd_spec(args) -> int:
     task = load_task(args.file)
     if args.automaton:
         aut = task.automaton()
-        print(aut.summary())
-        if args.dot:
-            print(aut.to_dot())
+        print(aut.to_dot() if args.dot else aut.summary())  # the graph alone, so graphviz reads it
     else:
         print(task.formula)
     return 0
@@ -41,12 +39,66 @@ def _cmd_spec(args) -> int:
 def _cmd_run(args) -> int:
     from skillweave.simulation import run_scenario
 
+    if args.monitor is not None:
+        from skillweave.monitor.server import parse_address
+
+        try:
+            parse_address(args.monitor)
+        except ValueError as e:
+            print(f"--monitor: {e}")
+            return 1
+    if args.realtime is not None and not args.realtime > 0:
+        print(f"--realtime: expected a positive factor, got {args.realtime:g}")
+        return 1
     result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
-                          out=args.out, watch=args.watch, progress=not args.quiet)
+                          out=args.out, watch=args.watch, progress=not args.quiet,
+                          monitor=args.monitor, realtime=args.realtime)
     print(f"report:   {result.report_path}")
     print(f"timeline: {result.timeline_path}")
     print(f"log:      {result.log_path}")
     return 0 if result.task_holds else 2
+
+
+def _cmd_monitor(args) -> int:
+    import time
+
+    from skillweave.monitor.live import serve_log
+    from skillweave.monitor.server import parse_address
+
+    if not os.path.isfile(args.log):
+        print(f"{args.log}: no such mission log")
+        return 1
+    try:
+        host, port = parse_address(args.port)
+    except ValueError as e:
+        print(f"--port: {e}")
+        return 1
+    server = serve_log(args.log, host, port, ready=lambda url: print(f"monitor:  {url}  (Ctrl-C ends it)"))
+    try:
+        while True:
+            time.sleep(1)
+    except KeyboardInterrupt:
+        return 0
+    finally:
+        server.stop()
+
+
+def _cmd_graph(args) -> int:
+    from skillweave.graph import graph_of
+
+    dot = graph_of(args.file)
+    if not args.svg:
+        print(dot)
+        return 0
+    import shutil
+    import subprocess
+
+    if shutil.which("dot") is None:
+        print("--svg needs graphviz's `dot` on the PATH (apt-get install graphviz); --dot prints its input")
+        return 1
+    sys.stdout.write(subprocess.run(["dot", "-Tsvg"], input=dot, capture_output=True, text=True,
+                                    check=True).stdout)
+    return 0
 
 
 def _cmd_report(args) -> int:
@@ -83,7 +135,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out")
     p.add_argument("--watch", action="store_true", help="live view of the team")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--monitor", metavar="[HOST:]PORT", default=None,
+                   help="serve the live monitor page (127.0.0.1 unless a host is given)")
+    p.add_argument("--realtime", metavar="FACTOR", type=float, nargs="?", const=1.0, default=None,
+                   help="pace simulated time at FACTOR x wall time (default 1; without: full speed)")
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("monitor", help="replay a saved mission log in the monitor page")
+    p.add_argument("log")
+    p.add_argument("--port", metavar="[HOST:]PORT", default="8765")
+    p.set_defaults(func=_cmd_monitor)
+
+    p = sub.add_parser("graph", help="draw a behaviour or a task automaton (graphviz)")
+    p.add_argument("file", help="a behaviour or a task spec file")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--dot", action="store_true", help="print the graph in dot (default)")
+    g.add_argument("--svg", action="store_true", help="render it with graphviz's dot to SVG")
+    p.set_defaults(func=_cmd_graph)
 
     p = sub.add_parser("report", help="Table 1 and the timeline from a saved mission log")
     p.add_argument("log")

@@ -12,8 +12,10 @@ from dataclasses import dataclass
 
 from skillweave.clock import SimClock
 from skillweave.events import (Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_POLICIES,
-                               RUN_STARTED, RUN_VERDICT, TASK_LETTER, read_jsonl)
+                               RUN_POSES, RUN_STARTED, RUN_VERDICT, TASK_LETTER, read_jsonl)
 from skillweave.scenario import Scenario, load_scenario
+
+POSE_PERIOD = 0.5  # simulated seconds between samples of the robots' positions
 
 
 @dataclass
@@ -50,7 +52,7 @@ class Run:
         self.world = World(scenario.map_file, seed=seed, config=scenario.world, events=self.events)
         self.task = load_task(scenario.task_file)
         self.transport = LocalBus()
-        library = BehaviorLibrary()
+        self.library = library = BehaviorLibrary()
         settings = {"executor_retries": scenario.run["retries"],
                     "failure_penalty": scenario.run["failure_penalty"]}
         agents = []
@@ -70,11 +72,26 @@ class Run:
                                 initial=initial, rng=self.world.rng("robots/" + member.name)))
         self.agents = agents
         self.team = Team(agents, self.transport)
+        self._poses: dict[str, list[float]] = {}
+        self._next_poses = 0.0
 
     def step(self) -> None:
         self.clock.advance(self.tick)
         self.world.step(self.tick)
         self.team.tick()
+        if self.clock.now() >= self._next_poses - 1e-9:
+            self._next_poses += POSE_PERIOD
+            self._emit_poses()
+
+    def _emit_poses(self) -> None:
+        """Where the robots stand, for views and replays: those that moved since the last."""
+        moved = {}
+        for name, (x, y) in self.world.poses().items():
+            pose = [round(x, 2), round(y, 2)]
+            if self._poses.get(name) != pose:
+                self._poses[name] = moved[name] = pose
+        if moved:
+            self.events.emit(Event(self.clock.now(), RUN_POSES, "", "", {"poses": moved}))
 
     def policy_stats(self) -> None:
         """One ``run.policies`` event per robot, so a saved log rebuilds the report."""
@@ -113,8 +130,17 @@ def check_trace(task, events: list[Event]) -> dict:
 
 
 def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
-                 out: str = "out", watch: bool = False, progress: bool = True) -> RunResult:
-    """``skillweave run``: validate, build, simulate, then write the log, report and timeline."""
+                 out: str = "out", watch: bool = False, progress: bool = True,
+                 monitor: str | None = None, realtime: float | None = None,
+                 announce=None) -> RunResult:
+    """``skillweave run``: validate, build, simulate, then write the log, report and timeline.
+
+    ``monitor`` ([HOST:]PORT) serves the live page while the team runs; ``announce(url)``
+    is told where (default: printed on stderr). ``realtime`` paces the simulated clock at
+    that many simulated seconds per wall second (default: as fast as it can).
+    """
+    import contextlib
+    import sys
     import time
 
     from skillweave.report import write_report
@@ -136,16 +162,31 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     display = Display(duration, watch=watch, enabled=progress)
     if watch:  # only the live view reads the events; the progress bar needs the clock alone
         run.events.subscribe(display.view)
+    live = contextlib.nullcontext()
+    if monitor is not None:
+        from skillweave.monitor.live import LiveMonitor
+        from skillweave.monitor.server import parse_address
+
+        live = LiveMonitor(run, *parse_address(monitor))
     run.events.emit(Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
-                                                       "duration": duration}))
+                                                       "duration": duration,
+                                                       "map": os.path.abspath(scenario.map_file)}))
     try:
-        with display:
+        with live, display:
+            if monitor is not None:
+                (announce or (lambda url: print(f"monitor:  {url}", file=sys.stderr)))(live.server.url)
             loop_started = time.perf_counter()
             run.team.start()
             steps = int(round(duration / run.tick))
             for _ in range(steps):
                 run.step()
                 display.update(run.clock.now())
+                if monitor is not None:
+                    live.apply()
+                if realtime:
+                    ahead = loop_started + run.clock.now() / realtime - time.perf_counter()
+                    if ahead > 0:
+                        time.sleep(ahead)
             loop = time.perf_counter() - loop_started
         run.policy_stats()
         events = list(read_jsonl(log_path))

@@ -150,9 +150,10 @@ def test_structure_errors(text, fragment):
 def test_cli_spec_prints_formula_and_automaton(capsys, tmp_path):
     assert main(["spec", str(TASKS / "phi2.yaml"), "--ltl"]) == 0
     assert "need_s1" in capsys.readouterr().out
+    assert main(["spec", str(TASKS / "phi1.yaml"), "--automaton"]) == 0
+    assert "125 reachable states" in capsys.readouterr().out
     assert main(["spec", str(TASKS / "phi1.yaml"), "--automaton", "--dot"]) == 0
-    out = capsys.readouterr().out
-    assert "125 reachable states" in out and "digraph" in out
+    assert capsys.readouterr().out.startswith("digraph")   # the graph alone: graphviz reads it
     bad = tmp_path / "bad.yaml"
     bad.write_text(BAD)
     assert main(["spec", str(bad)]) == 1

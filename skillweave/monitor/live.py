@@ -1,0 +1,93 @@
+"""The monitor of a running team (``skillweave run --monitor``) and of a saved log
+(``skillweave monitor LOG``): both fill a Hub the server streams to pages."""
+
+from __future__ import annotations
+
+import os
+
+from skillweave.behaviors.containers import structure
+from skillweave.events import RUN_STARTED, Event
+from skillweave.monitor.control import Operator
+from skillweave.monitor.page import Structures, event_message, map_message
+from skillweave.monitor.server import Hub, MonitorServer
+
+
+class LiveMonitor:
+    """Streams a ``simulation.Run``'s events to pages and applies their commands.
+
+    The run's loop calls ``apply()`` between steps, so commands change the run only
+    in its own thread and at a step boundary.
+    """
+
+    def __init__(self, run, host: str = "127.0.0.1", port: int = 0, token: str | None = None):
+        self.hub = Hub()
+        self.structures = Structures(run.library, structure)
+        self.operator = Operator({a.name: a.executor for a in run.agents}, run.events, run.clock,
+                                 self.hub.put)
+        self.hub.put({"t": "hello", "mode": "live", "scenario": run.scenario.name,
+                      "robots": [a.name for a in run.agents]})
+        self.hub.put(map_message(run.world.map))
+        self._unsubscribe = run.events.subscribe(self._on_event)
+        self.server = MonitorServer(self.hub, self.operator.submit, host, port, token)
+
+    def _on_event(self, e: Event) -> None:
+        s = self.structures.message(e)
+        if s is not None:
+            self.hub.put(s)
+        self.hub.put(event_message(e))
+
+    def apply(self) -> None:
+        self.operator.apply()
+
+    def __enter__(self) -> "LiveMonitor":
+        self.server.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._unsubscribe()
+        self.server.stop()
+
+
+def replay_hub(events: list[Event], log_path: str) -> Hub:
+    """A Hub holding a saved log for the replay page (its slider folds the events up to a time)."""
+    from skillweave.behaviors.library import BehaviorLibrary
+    from skillweave.robots.gridmap import load_map
+
+    hub = Hub()
+    started = next((e for e in events if e.kind == RUN_STARTED), None)
+    robots = sorted({e.source for e in events if e.source and e.source != "world"})
+    hub.put({"t": "hello", "mode": "replay", "robots": robots, "log": os.path.abspath(log_path),
+             "scenario": started.data.get("scenario", "") if started else ""})
+    map_file = started.data.get("map") if started else None
+    if map_file and os.path.exists(map_file):
+        hub.put(map_message(load_map(map_file)))
+    structures = Structures(BehaviorLibrary(), structure)
+    for e in events:
+        s = structures.message(e)
+        if s is not None:
+            hub.put(s)
+        hub.put(event_message(e))
+    hub.put({"t": "end"})
+    return hub
+
+
+def serve_log(log_path: str, host: str = "127.0.0.1", port: int = 8765, token: str | None = None,
+              ready=print) -> MonitorServer:
+    """Start serving a replay of ``log_path``; ``ready(url)`` is told where."""
+    import json
+
+    from skillweave.events import read_jsonl
+
+    hub = replay_hub(list(read_jsonl(log_path)), log_path)
+
+    def refuse(text: str, sender: str) -> None:
+        try:
+            sent = json.loads(text)
+        except ValueError:
+            sent = None
+        hub.put({"t": "reply", "id": sent.get("id") if isinstance(sent, dict) else None, "ok": False,
+                 "error": "this is a replay of a saved log: there is no robot to command"})
+
+    server = MonitorServer(hub, refuse, host, port, token).start()
+    ready(server.url)
+    return server

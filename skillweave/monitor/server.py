@@ -1,0 +1,143 @@
+"""The page's server: starlette and uvicorn in a thread of their own, beside the simulation.
+
+Everything the page is sent goes into a ``Hub``, an append-only list of JSON messages; each
+connected page has a cursor into it and gets what is new every ``period`` seconds, so a
+page that connects late first gets the whole story, and one that disconnects leaves
+nothing behind. Commands from a page go to ``on_command`` (text, sender) untouched: the
+simulation thread parses and applies them between steps.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import secrets
+import socket
+import threading
+import time
+from importlib import resources
+from typing import Callable
+
+LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
+
+
+class Hub:
+    """The messages of one monitor, shared by the thread that writes them and the server."""
+
+    def __init__(self):
+        self._messages: list[str] = []
+        self._lock = threading.Lock()
+
+    def put(self, message: dict) -> None:
+        message["w"] = time.time()  # wall time sent, so a page can measure how late it got it
+        text = json.dumps(message, separators=(",", ":"), default=str)
+        with self._lock:
+            self._messages.append(text)
+
+    def since(self, cursor: int) -> tuple[list[str], int]:
+        with self._lock:
+            return self._messages[cursor:], len(self._messages)
+
+
+def parse_address(text: str) -> tuple[str, int]:
+    """``8765`` or ``HOST:8765`` -> (host, port); the host defaults to 127.0.0.1."""
+    host, _, port = text.rpartition(":")
+    if not port.isdigit() or not 0 <= int(port) <= 65535:
+        raise ValueError(f"{text!r} is not [HOST:]PORT")
+    return (host.strip("[]") or "127.0.0.1"), int(port)
+
+
+class MonitorServer:
+    """Serves the page and its WebSocket on ``host:port`` (port 0: any free port).
+
+    Off the loopback address a token is required: it is part of the URL printed.
+    """
+
+    def __init__(self, hub: Hub, on_command: Callable[[str, str], None], host: str = "127.0.0.1",
+                 port: int = 0, token: str | None = None, period: float = 0.05):
+        import uvicorn
+
+        self.hub = hub
+        self.on_command = on_command
+        self.period = period
+        self.token = token if token is not None else (
+            None if host in LOCAL_HOSTS else secrets.token_urlsafe(16))
+        family = socket.AF_INET6 if ":" in host else socket.AF_INET
+        self._socket = socket.socket(family, socket.SOCK_STREAM)
+        self._socket.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self._socket.bind((host, port))
+        self.host, self.port = host, self._socket.getsockname()[1]
+        config = uvicorn.Config(self._app(), log_level="warning", lifespan="off", ws="websockets-sansio")
+        self._server = uvicorn.Server(config)
+        self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [self._socket]},
+                                        name=f"monitor:{self.port}", daemon=True)
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in self.host else self.host
+        return f"http://{host}:{self.port}/" + (f"?token={self.token}" if self.token else "")
+
+    def start(self) -> "MonitorServer":
+        self._thread.start()
+        while not self._server.started and self._thread.is_alive():
+            time.sleep(0.01)
+        return self
+
+    def stop(self) -> None:
+        self._server.should_exit = True
+        self._thread.join(timeout=5)
+        self._socket.close()
+
+    def __enter__(self) -> "MonitorServer":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    # -- the web application ------------------------------------------------------------
+
+    def _allowed(self, params) -> bool:
+        return self.token is None or secrets.compare_digest(params.get("token", ""), self.token)
+
+    def _app(self):
+        from starlette.applications import Starlette
+        from starlette.responses import HTMLResponse, PlainTextResponse
+        from starlette.routing import Mount, Route, WebSocketRoute
+        from starlette.staticfiles import StaticFiles
+
+        static = resources.files("skillweave.monitor") / "static"
+        page = (static / "index.html").read_text(encoding="utf-8")
+
+        async def index(request):
+            if not self._allowed(request.query_params):
+                return PlainTextResponse("this monitor needs its token: use the URL it printed", 403)
+            return HTMLResponse(page)
+
+        return Starlette(routes=[Route("/", index), WebSocketRoute("/ws", self._socket_endpoint),
+                                 Mount("/static", StaticFiles(directory=str(static)), name="static")])
+
+    async def _socket_endpoint(self, ws) -> None:
+        from starlette.websockets import WebSocketDisconnect
+
+        if not self._allowed(ws.query_params):
+            await ws.close(code=1008)
+            return
+        await ws.accept()
+        sender = f"page {ws.client.host}:{ws.client.port}" if ws.client else "page"
+
+        async def receive() -> None:
+            while True:
+                self.on_command(await ws.receive_text(), sender)
+
+        receiving = asyncio.create_task(receive())
+        cursor = 0
+        try:
+            while not receiving.done():
+                batch, cursor = self.hub.since(cursor)
+                if batch:
+                    await ws.send_text("[" + ",".join(batch) + "]")
+                await asyncio.sleep(self.period)
+        except (WebSocketDisconnect, RuntimeError, OSError):
+            pass  # the page went away: nothing in the run depends on it
+        finally:
+            receiving.cancel()

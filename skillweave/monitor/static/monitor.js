@@ -1,0 +1,649 @@
+// The skillweave monitor page. Everything it shows is folded from the messages the server
+// streams (events, behaviour structures, the map), so a live run and a replayed log are
+// drawn by the same code: the replay folds the events up to the slider's time.
+"use strict";
+
+const SVG = "http://www.w3.org/2000/svg";
+const RUNGS = {"state.retry": 1, "state.recovery": 2, "executor.retry": 3, "executor.alternative": 3,
+               "executor.replan": 3, "option.failed": 4};
+const RUNG_NAMES = {1: "state retry", 2: "recovery branch", 3: "executor (retry, alternative, re-plan)",
+                    4: "team re-auction"};
+const AUTONOMY = ["off", "low", "high", "full"];
+const KIND_GROUPS = ["behavior", "state", "operator", "executor", "option", "auction", "progress",
+                     "knowledge", "world", "log", "run", "task", "labels", "iteration"];
+const PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+                 "#7f7f7f", "#bcbd22", "#17becf"];
+const LOG_ROWS = 300;
+
+const messages = [];        // everything received, in order (a replay folds a prefix of it)
+const structures = {};      // behaviour name -> structure (sent once per behaviour)
+let mapInfo = null;
+let mode = "live";
+let scenario = "";
+let view = freshView();
+let replayTime = 0, playing = null;
+let dirty = new Set(["all"]);
+let commandId = 0;
+const stats = {received: 0, stateChanges: 0, latencies: []};
+window.monitorStats = stats;
+
+function freshView() {
+  return {time: 0, robots: {}, order: [], patterns: [], changedPatterns: {}, iterations: new Map(),
+          auctions: [], recoveries: [], rungCounts: {1: 0, 2: 0, 3: 0, 4: 0}, bars: {}, knowledge: {},
+          truth: {}, log: [], ended: false};
+}
+
+function robot(v, name) {
+  let r = v.robots[name];
+  if (!r) {
+    r = v.robots[name] = {name, behavior: "", root: "", active: new Set(), outcomes: {}, taken: {},
+                          feedback: {}, requests: {}, skill: "", action: "", option: "", optionStatus: "",
+                          optionStart: 0, expected: null, bids: {}, autonomy: 3, paused: false, pose: null,
+                          trail: [], rung: null, finished: ""};
+    v.order.push(name);
+    v.order.sort();
+  }
+  return r;
+}
+
+// -- folding events into the view -------------------------------------------------------
+
+function fold(v, m) {
+  if (m.t !== "event") return;
+  const d = m.data || {}, k = m.kind;
+  v.time = Math.max(v.time, m.time);
+  v.log.push(m);
+  const src = m.source;
+  const r = src && src !== "world" ? robot(v, src) : null;
+  if (r) dirty.add(src);
+  if (k === "run.poses") {
+    for (const [name, p] of Object.entries(d.poses || {})) {
+      const q = robot(v, name);
+      q.pose = p;
+      q.trail.push(p);
+      if (q.trail.length > 400) q.trail.shift();
+    }
+    dirty.add("map");
+  } else if (k === "behavior.started") {
+    r.behavior = d.behavior; r.root = m.path; r.active = new Set([m.path]);
+    r.outcomes = {}; r.taken = {}; r.requests = {}; r.feedback = {}; r.finished = "";
+    (v.bars[src] = v.bars[src] || []).push([m.time, null, d.behavior]);
+  } else if (k === "behavior.finished") {
+    r.active = new Set(); r.requests = {}; r.finished = d.outcome;
+    const bars = v.bars[src] || [];
+    if (bars.length && bars[bars.length - 1][1] === null) bars[bars.length - 1][1] = m.time;
+  } else if (k === "state.entered") {
+    r.active.add(m.path);
+    const parent = m.path.slice(0, m.path.lastIndexOf("/"));
+    const from = r.lastExit && r.lastExit.parent === parent ? r.lastExit : null;
+    if (from) r.taken[parent] = [from.name, from.outcome, m.path.slice(parent.length + 1)];
+    if (src) stats.stateChanges += 1;
+  } else if (k === "state.exited") {
+    r.active.delete(m.path);
+    const cut = m.path.lastIndexOf("/");
+    r.outcomes[m.path] = d.outcome;
+    r.lastExit = {parent: m.path.slice(0, cut), name: m.path.slice(cut + 1), outcome: d.outcome};
+    r.taken[r.lastExit.parent] = [r.lastExit.name, d.outcome, null];
+    delete r.requests[m.path]; delete r.feedback[m.path];
+  } else if (k === "state.feedback") {
+    r.feedback[m.path] = d.message;
+  } else if (k === "operator.request") {
+    r.requests[m.path] = d;
+  } else if (k === "operator.command") {
+    if (r && d.ok) {
+      if (d.command === "autonomy") r.autonomy = typeof d.level === "number" ? d.level : AUTONOMY.indexOf(d.level);
+      if (d.command === "pause") r.paused = true;
+      if (d.command === "resume") r.paused = false;
+      if (d.command === "approve" || d.command === "deny") delete r.requests[d.path];
+    }
+  } else if (k === "executor.action") {
+    r.skill = d.skill; r.action = d.action;
+  } else if (k === "option.started") {
+    r.option = m.words || d.option; r.optionStatus = "running"; r.optionStart = m.time;
+    r.expected = r.bids[d.option] !== undefined ? r.bids[d.option] : null;
+  } else if (k === "option.finished") {
+    r.optionStatus = d.status;
+  } else if (k === "auction.bid") {
+    r.bids[d.option] = d.expected_duration;
+    let a = v.auctions[v.auctions.length - 1];
+    if (!a || (d.round === 1 && (a.awards.length || a.bids.some(b => b.robot === src && b.round === 1)))) {
+      a = {time: m.time, bids: [], awards: []};
+      v.auctions.push(a);
+      if (v.auctions.length > 40) v.auctions.shift();
+    }
+    a.bids.push({robot: src, round: d.round, words: m.words, value: d.value, expected: d.expected_duration});
+    dirty.add("auctions");
+  } else if (k === "auction.award") {
+    const a = v.auctions[v.auctions.length - 1];
+    if (a) a.awards.push({robot: d.winner, round: d.round, words: m.words, value: d.value});
+    dirty.add("auctions");
+  } else if (k === "progress.changed") {
+    const before = Object.fromEntries(v.patterns);
+    v.patterns = m.patterns || [];
+    for (const [name, state] of v.patterns) if (before[name] !== state) v.changedPatterns[name] = m.time;
+    dirty.add("task");
+  } else if (k === "iteration.completed") {
+    if (!v.iterations.has(d.iteration)) v.iterations.set(d.iteration, m.time);
+    dirty.add("task");
+  } else if (k === "labels.changed") {
+    const at = (d.labels || []).find(l => l.startsWith("at_"));
+    if (at) r.home = at.slice(3);
+    dirty.add("map");
+  } else if (k === "knowledge.observed") {
+    v.knowledge[d.variable] = d.value;
+    dirty.add("map");
+  } else if (k === "world.product_ready") {
+    v.truth[d.station] = "product ready"; dirty.add("map");
+  } else if (k === "world.product_taken") {
+    delete v.truth[d.station]; dirty.add("map");
+  } else if (k === "world.need") {
+    v.truth[d.station] = "needs " + d.supply; dirty.add("map");
+  } else if (k === "world.need_met") {
+    delete v.truth[d.station]; dirty.add("map");
+  }
+  if (RUNGS[k]) {
+    const rung = RUNGS[k];
+    v.rungCounts[rung] += 1;
+    v.recoveries.push({time: m.time, robot: src, rung, kind: k, path: m.path, data: d});
+    if (r) r.rung = {rung, time: m.time, text: RUNG_NAMES[rung] + (m.path ? " at " + m.path : "")};
+    dirty.add("recovery");
+  }
+  dirty.add("log");
+}
+
+function receive(m) {
+  stats.received += 1;
+  messages.push(m);
+  if (m.t === "hello") {
+    mode = m.mode; scenario = m.scenario || "";
+    for (const name of m.robots || []) robot(view, name);
+    setupMode();
+  } else if (m.t === "map") {
+    mapInfo = m; dirty.add("map-base");
+  } else if (m.t === "structure") {
+    structures[m.behavior] = m;
+  } else if (m.t === "reply") {
+    if (!m.ok) toast(m.error);
+  } else if (m.t === "end") {
+    view.ended = true;
+  } else if (m.t === "event") {
+    if (m.kind === "state.entered" && mode === "live" && m.w) stats.latencies.push(Date.now() / 1000 - m.w);
+    if (mode === "live") fold(view, m);
+    else lastTime = Math.max(lastTime, m.time);
+  }
+}
+let lastTime = 0;
+
+// -- replay ------------------------------------------------------------------------------
+
+function setupMode() {
+  document.getElementById("mode").textContent = mode === "live" ? "live run" : "replay of a saved log";
+  document.getElementById("scenario").textContent = scenario;
+  document.getElementById("replay").hidden = mode !== "replay";
+  document.getElementById("operator-box").hidden = mode !== "live";
+}
+
+function replayTo(t) {
+  replayTime = t;
+  const names = view.order.slice();
+  view = freshView();
+  for (const name of names) robot(view, name);
+  for (const m of messages) {
+    if (m.t === "event") {
+      if (m.time > t) break;
+      fold(view, m);
+    }
+  }
+  view.time = t;
+  dirty.add("all");
+}
+
+function setupReplay() {
+  const slider = document.getElementById("slider");
+  slider.addEventListener("input", () => replayTo(parseFloat(slider.value)));
+  document.getElementById("play").addEventListener("click", () => {
+    if (playing) { clearInterval(playing); playing = null; return; }
+    playing = setInterval(() => {
+      const next = Math.min(lastTime, replayTime + 2);
+      slider.value = next; replayTo(next);
+      if (next >= lastTime) { clearInterval(playing); playing = null; }
+    }, 100);
+  });
+}
+
+// -- commands ----------------------------------------------------------------------------
+
+let socket = null;
+function send(command) {
+  command.id = ++commandId;
+  command.operator = document.getElementById("operator").value || "";
+  if (!socket || socket.readyState !== 1) { toast("not connected to the run"); return; }
+  socket.send(JSON.stringify(command));
+}
+
+function toast(text) {
+  const el = document.getElementById("toast");
+  el.textContent = text; el.hidden = false;
+  clearTimeout(toast.timer);
+  toast.timer = setTimeout(() => { el.hidden = true; }, 4000);
+}
+
+// -- drawing helpers ---------------------------------------------------------------------
+
+function el(tag, attrs, parent, text) {
+  const e = document.createElementNS(SVG, tag);
+  for (const [k, v] of Object.entries(attrs || {})) e.setAttribute(k, v);
+  if (text !== undefined) e.textContent = text;
+  if (parent) parent.appendChild(e);
+  return e;
+}
+function html(tag, attrs, parent, text) {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs || {})) e.setAttribute(k, v);
+  if (text !== undefined) e.textContent = text;
+  if (parent) parent.appendChild(e);
+  return e;
+}
+function clock(t) { t = Math.max(0, t); return Math.floor(t / 60) + ":" + String(Math.floor(t % 60)).padStart(2, "0"); }
+function colour(name, order) { const i = order.indexOf(name); return PALETTE[(i < 0 ? 0 : i) % PALETTE.length]; }
+const behaviourColours = {};
+function behaviourColour(name) {
+  // in the order behaviours first ran, so that no two of the first ten share a colour
+  if (!(name in behaviourColours)) behaviourColours[name] = PALETTE[Object.keys(behaviourColours).length % PALETTE.length];
+  return behaviourColours[name];
+}
+
+// -- the map -------------------------------------------------------------------------------
+
+function drawMapBase() {
+  const svg = document.getElementById("map");
+  svg.innerHTML = "";
+  if (!mapInfo) return;
+  const [ox, oy] = mapInfo.origin, w = mapInfo.width, h = mapInfo.height;
+  svg.setAttribute("viewBox", `${ox} ${-(oy + h)} ${w} ${h}`);
+  const canvas = document.createElement("canvas");
+  const rows = mapInfo.rows, cols = rows.length ? rows[0].length : 0;
+  canvas.width = cols; canvas.height = rows.length;
+  const ctx = canvas.getContext("2d");
+  ctx.fillStyle = "#fbfcfd"; ctx.fillRect(0, 0, cols, rows.length);
+  ctx.fillStyle = "#3b4a5a";
+  rows.forEach((row, i) => { for (let j = 0; j < row.length; j++) if (row[j] === "1") ctx.fillRect(j, rows.length - 1 - i, 1, 1); });
+  el("image", {href: canvas.toDataURL(), x: ox, y: -(oy + rows.length * mapInfo.cell), width: cols * mapInfo.cell,
+               height: rows.length * mapInfo.cell, preserveAspectRatio: "none", style: "image-rendering: pixelated"}, svg);
+  el("g", {id: "map-regions"}, svg);
+  el("g", {id: "map-trails"}, svg);
+  el("g", {id: "map-robots"}, svg);
+}
+
+function stationNotes(name) {
+  const notes = [];
+  for (const [variable, value] of Object.entries(view.knowledge)) {
+    if (variable.split("_").includes(name)) notes.push(`${variable} = ${value}`);
+  }
+  return notes;
+}
+
+function drawMap() {
+  if (!mapInfo) return;
+  const regions = document.getElementById("map-regions");
+  regions.innerHTML = "";
+  for (const reg of mapInfo.regions) {
+    const g = el("g", {class: "region", "data-region": reg.name}, regions);
+    const [cx, cy] = reg.center, [sx, sy] = reg.size;
+    el("rect", {x: cx - sx / 2, y: -(cy + sy / 2), width: sx, height: sy, rx: 0.1}, g);
+    el("text", {x: cx - sx / 2 + 0.08, y: -(cy + sy / 2) + 0.45}, g, reg.name);
+    stationNotes(reg.name).forEach((note, i) =>
+      el("text", {class: "known", x: cx - sx / 2 + 0.08, y: -(cy + sy / 2) + 0.8 + i * 0.34}, g, note));
+    if (view.truth[reg.name]) {
+      el("rect", {class: "truth", x: cx + sx / 2 - 0.35, y: -(cy + sy / 2) + 0.1, width: 0.25, height: 0.25}, g)
+        .appendChild(el("title", {}, null, view.truth[reg.name]));
+    }
+  }
+  const trails = document.getElementById("map-trails"), robots = document.getElementById("map-robots");
+  trails.innerHTML = ""; robots.innerHTML = "";
+  for (const name of view.order) {
+    const r = view.robots[name];
+    const c = colour(name, view.order);
+    if (r.trail.length > 1) {
+      el("polyline", {class: "trail", stroke: c, points: r.trail.map(p => `${p[0]},${-p[1]}`).join(" ")}, trails);
+    }
+    let pose = r.pose;
+    if (!pose) pose = regionOf(r);
+    if (!pose) continue;
+    const cls = "robot" + (r.paused ? " paused" : "") + (Object.keys(r.requests).length ? " requesting" : "");
+    const g = el("g", {class: cls, "data-robot": name, "data-x": pose[0], "data-y": pose[1],
+                       transform: `translate(${pose[0]},${-pose[1]})`}, robots);
+    el("circle", {r: 0.32, fill: c}, g);
+    el("text", {x: 0.38, y: -0.3}, g, name);
+  }
+}
+
+function regionOf(r) {
+  // a robot that does not drive (an arm) stands where its labels say: at_<region>
+  if (!mapInfo) return null;
+  for (const reg of mapInfo.regions) if (r.home === reg.name) return reg.center;
+  return null;
+}
+
+// -- a behaviour as a state-machine graph --------------------------------------------------
+
+function layout(node) {
+  // columns by breadth-first distance from the initial state along transitions
+  const children = node.children || [];
+  const names = children.map(c => c.name);
+  const depth = {};
+  const queue = [];
+  if (node.initial && names.includes(node.initial)) { depth[node.initial] = 0; queue.push(node.initial); }
+  while (queue.length) {
+    const n = queue.shift();
+    const c = children.find(x => x.name === n);
+    const targets = Object.values(c.transitions || {}).concat(c.recovery ? [c.recovery] : []);
+    for (const t of targets) if (names.includes(t) && depth[t] === undefined) { depth[t] = depth[n] + 1; queue.push(t); }
+  }
+  let maxDepth = 0;
+  for (const n of names) { if (depth[n] === undefined) depth[n] = 0; maxDepth = Math.max(maxDepth, depth[n]); }
+  const columns = [];
+  for (const n of names) (columns[depth[n]] = columns[depth[n]] || []).push(n);
+  const outcomes = (node.outcomes || []).filter(o => o !== "preempted");
+  columns.push(outcomes.map(o => "#" + o));
+  return columns;
+}
+
+function drawGraph(svg, r) {
+  svg.innerHTML = "";
+  const s = structures[r.behavior];
+  if (!s || !s.root) {
+    el("text", {x: 4, y: 14, class: "type"}, svg, r.behavior ? `${r.behavior} (structure unknown)` : "no behaviour running");
+    svg.setAttribute("viewBox", "0 0 300 20");
+    return;
+  }
+  const root = s.root, columns = layout(root);
+  const W = 118, H = 34, GX = 44, GY = 12;
+  const pos = {};
+  columns.forEach((col, i) => col.forEach((n, j) => { pos[n] = [8 + i * (W + GX), 8 + j * (H + GY)]; }));
+  const height = 16 + Math.max(...columns.map(c => c.length), 1) * (H + GY);
+  const width = 16 + columns.length * (W + GX) - GX;
+  svg.setAttribute("viewBox", `0 0 ${width} ${height}`);
+  svg.style.maxHeight = Math.min(height, 220) + "px";
+  el("defs", {}, svg).innerHTML = '<marker id="arrow" viewBox="0 0 8 8" refX="7" refY="4" markerWidth="6" ' +
+    'markerHeight="6" orient="auto"><path d="M0,0 L8,4 L0,8 z" fill="#8a97a5"/></marker>';
+  const taken = r.taken[r.root];
+  const edges = el("g", {}, svg), nodes = el("g", {}, svg);
+  for (const c of root.children) {
+    const targets = Object.entries(c.transitions || {}).map(([o, t]) => [o, t, false]);
+    if (c.recovery) targets.push(["recovery", c.recovery, true]);
+    const grouped = {};
+    for (const [o, t, rec] of targets) {
+      const key = pos[t] ? t : "#" + t;
+      (grouped[key] = grouped[key] || {labels: [], rec}).labels.push(o);
+    }
+    for (const [key, g] of Object.entries(grouped)) {
+      const a = pos[c.name], b = pos[key];
+      if (!a || !b) continue;
+      const hit = taken && taken[0] === c.name && g.labels.includes(taken[1]);
+      const cls = "edge" + (hit ? " taken" : "") + (g.rec ? " recovery" : "");
+      const e = el("g", {class: cls}, edges);
+      const x1 = a[0] + W, y1 = a[1] + H / 2, x2 = b[0], y2 = b[1] + H / 2;
+      let d;
+      if (x2 > x1) d = `M${x1},${y1} C${x1 + GX / 2},${y1} ${x2 - GX / 2},${y2} ${x2},${y2}`;
+      else d = `M${a[0] + W / 2},${a[1] + H} C${a[0] + W / 2},${a[1] + H + 26} ${b[0] + W / 2},${b[1] + H + 26} ${b[0] + W / 2},${b[1] + H}`;
+      el("path", {d, "marker-end": "url(#arrow)"}, e);
+      const lx = x2 > x1 ? (x1 + x2) / 2 : (a[0] + b[0]) / 2 + W / 2, ly = x2 > x1 ? (y1 + y2) / 2 - 3 : a[1] + H + 20;
+      el("text", {x: lx, y: ly, "text-anchor": "middle"}, e, g.labels.join(", "));
+    }
+  }
+  for (const c of root.children) {
+    const [x, y] = pos[c.name];
+    const path = r.root + "/" + c.name;
+    const active = r.active.has(path);
+    const requesting = Object.keys(r.requests).some(p => p === path || p.startsWith(path + "/"));
+    const cls = "node" + (active ? " active" : "") + (requesting ? " requesting" : "") + (r.outcomes[path] ? " done" : "");
+    const g = el("g", {class: cls, "data-path": path}, nodes);
+    el("rect", {x, y, width: W, height: H}, g);
+    el("text", {x: x + 6, y: y + 14}, g, c.name);
+    let sub = c.type;
+    if (active && c.children) {
+      const inner = [...r.active].filter(p => p.startsWith(path + "/")).sort().pop();
+      if (inner) sub = "› " + inner.slice(path.length + 1);
+    } else if (r.outcomes[path] && !active) sub = "→ " + r.outcomes[path];
+    el("text", {x: x + 6, y: y + 27, class: "type"}, g, sub.length > 22 ? sub.slice(0, 21) + "…" : sub);
+  }
+  for (const o of (root.outcomes || []).filter(o => o !== "preempted")) {
+    const [x, y] = pos["#" + o];
+    const g = el("g", {class: "outcome" + (r.finished === o ? " reached" : "")}, nodes);
+    el("ellipse", {cx: x + W / 2, cy: y + H / 2, rx: W / 2.6, ry: H / 2.4}, g);
+    el("text", {x: x + W / 2, y: y + H / 2 + 4, "text-anchor": "middle"}, g, o);
+  }
+}
+
+// -- robot cards ------------------------------------------------------------------------------
+
+function card(name) {
+  let c = document.querySelector(`.card[data-robot="${name}"]`);
+  if (c) return c;
+  c = html("div", {class: "card", "data-robot": name}, document.getElementById("robots"));
+  c.style.setProperty("--c", colour(name, view.order));
+  c.innerHTML = `<div class="head"><span class="name"></span><span class="status"></span><span class="spacer"></span>
+    <select class="autonomy" title="autonomy: transitions that need more ask the operator">${AUTONOMY.map((a, i) =>
+      `<option value="${a}">${a}</option>`).join("")}</select>
+    <button class="pause">pause</button><button class="preempt" title="preempt the running behaviour">preempt</button></div>
+    <dl><dt>behaviour</dt><dd class="behavior"></dd><dt>active</dt><dd class="active-state"></dd>
+    <dt>skill</dt><dd class="skill"></dd><dt>option</dt><dd class="option"></dd>
+    <dt>remaining</dt><dd class="remaining"></dd><dt>feedback</dt><dd class="feedback"></dd></dl>
+    <div class="requests"></div><div class="rung-note"></div><svg class="graph"></svg>`;
+  c.querySelector(".name").textContent = name;
+  c.querySelector(".autonomy").addEventListener("change", e => send({command: "autonomy", robot: name, level: e.target.value}));
+  c.querySelector(".pause").addEventListener("click", () =>
+    send({command: view.robots[name].paused ? "resume" : "pause", robot: name}));
+  c.querySelector(".preempt").addEventListener("click", () => send({command: "preempt", robot: name}));
+  return c;
+}
+
+function drawCard(name) {
+  const r = view.robots[name], c = card(name);
+  const live = mode === "live";
+  c.querySelectorAll("button, select").forEach(b => { b.disabled = !live; });
+  const status = c.querySelector(".status");
+  status.textContent = r.paused ? "paused" : (r.active.size ? "running" : "idle");
+  status.className = "status" + (r.paused ? " paused" : "");
+  c.querySelector(".pause").textContent = r.paused ? "resume" : "pause";
+  const sel = c.querySelector(".autonomy");
+  if (document.activeElement !== sel) sel.value = AUTONOMY[r.autonomy] || "full";
+  c.querySelector(".behavior").textContent = r.behavior ? r.behavior + (r.finished ? ` (ended: ${r.finished})` : "") : "–";
+  const leaves = [...r.active].filter(p => ![...r.active].some(q => q.startsWith(p + "/")));
+  c.querySelector(".active-state").textContent = leaves.join(", ") || "–";
+  c.querySelector(".skill").textContent = r.skill ? `${r.skill} (${r.action})` : "–";
+  c.querySelector(".option").textContent = r.option ? r.option + (r.optionStatus !== "running" ? ` [${r.optionStatus}]` : "") : "–";
+  let remaining = "–";
+  if (r.option && r.optionStatus === "running" && r.expected !== null) {
+    const left = r.expected - (view.time - r.optionStart);
+    remaining = left >= 0 ? `${left.toFixed(0)} s of ${r.expected.toFixed(0)} s expected` : `${(-left).toFixed(0)} s over the ${r.expected.toFixed(0)} s expected`;
+  }
+  c.querySelector(".remaining").textContent = remaining;
+  const fb = leaves.map(p => r.feedback[p]).filter(Boolean);
+  c.querySelector(".feedback").textContent = fb.join("; ") || "–";
+  const box = c.querySelector(".requests");
+  box.innerHTML = "";
+  for (const [path, q] of Object.entries(r.requests)) {
+    const div = html("div", {class: "request", "data-path": path}, box);
+    if (q.request === "approval") {
+      html("span", {}, div, `${path.split("/").pop()} → ${q.target} (outcome ${q.outcome}) needs autonomy ${AUTONOMY[q.required]} `);
+      html("button", {class: "approve"}, div, "approve").onclick = () => send({command: "approve", robot: name, path});
+      html("button", {class: "deny"}, div, "deny").onclick = () => send({command: "deny", robot: name, path});
+    } else {
+      html("span", {}, div, `${path}: ${q.prompt} ${(q.choices || []).join(", ")}`);
+    }
+  }
+  const recent = r.rung && view.time - r.rung.time < 30;
+  c.className = "card" + (recent ? " rung" + r.rung.rung : "");
+  c.querySelector(".rung-note").textContent = recent ? `rung ${r.rung.rung}: ${r.rung.text} at ${clock(r.rung.time)}` : "";
+  drawGraph(c.querySelector(".graph"), r);
+}
+
+// -- task, auctions, recovery, timeline, log ------------------------------------------------
+
+function drawTask() {
+  const t = document.getElementById("patterns");
+  t.innerHTML = "<tr><th>pattern</th><th>state</th><th>since</th></tr>";
+  for (const [name, state] of view.patterns) {
+    const since = view.changedPatterns[name];
+    const tr = html("tr", {class: since !== undefined && view.time - since < 5 ? "changed" : ""}, t);
+    html("td", {}, tr, name); html("td", {class: "state"}, tr, state);
+    html("td", {}, tr, since !== undefined ? clock(since) : "");
+  }
+  const n = view.iterations.size;
+  document.getElementById("iterations").textContent = `${n} iteration${n === 1 ? "" : "s"} completed`;
+}
+
+function drawAuctions() {
+  const box = document.getElementById("auctions");
+  box.innerHTML = "";
+  for (const a of view.auctions.slice(-6).reverse()) {
+    const div = html("div", {class: "auction"}, box);
+    html("div", {class: "when"}, div, `auction at ${clock(a.time)}: ${a.bids.length} bids, ${a.awards.length} awards`);
+    const t = html("table", {}, div);
+    t.innerHTML = "<tr><th>round</th><th>robot</th><th>option</th><th>value</th><th>expected</th></tr>";
+    for (const b of a.bids) {
+      const win = a.awards.some(w => w.robot === b.robot && w.round === b.round);
+      const tr = html("tr", {}, t);
+      html("td", {}, tr, b.round); html("td", {class: win ? "win" : ""}, tr, b.robot + (win ? " ✔" : ""));
+      html("td", {}, tr, b.words || ""); html("td", {}, tr, b.value !== undefined ? b.value.toFixed(1) : "");
+      html("td", {}, tr, b.expected !== undefined ? b.expected.toFixed(1) + " s" : "");
+    }
+  }
+}
+
+function drawRecovery() {
+  const counts = document.getElementById("rung-counts");
+  counts.innerHTML = "";
+  for (const rung of [1, 2, 3, 4]) html("span", {class: "rung r" + rung}, counts, `rung ${rung} · ${RUNG_NAMES[rung]}: ${view.rungCounts[rung]}`);
+  const list = document.getElementById("recoveries");
+  list.innerHTML = "";
+  for (const x of view.recoveries.slice(-40).reverse()) {
+    const li = html("li", {}, list);
+    html("span", {class: "rung r" + x.rung}, li, String(x.rung));
+    const what = x.data.outcome ? ` after ${x.data.outcome}` : (x.data.reason ? `: ${x.data.reason}` : "");
+    li.appendChild(document.createTextNode(` ${clock(x.time)} ${x.robot} ${x.kind}${x.path ? " " + x.path : ""}${what}`));
+  }
+}
+
+function drawTimeline() {
+  const svg = document.getElementById("timeline");
+  svg.innerHTML = "";
+  const names = view.order.filter(n => (view.bars[n] || []).length || view.robots[n]);
+  const row = 22, left = 60, width = Math.max(600, svg.clientWidth || 900), top = 22;
+  const end = Math.max(view.time, 1);
+  const height = top + names.length * row + 22;
+  svg.setAttribute("viewBox", `0 0 ${width} ${height}`);
+  svg.style.height = height + "px";
+  const x = t => left + (width - left - 10) * t / end;
+  names.forEach((name, i) => {
+    el("text", {x: 4, y: top + i * row + 15}, svg, name);
+    for (const [s, e, b] of view.bars[name] || []) {
+      const rect = el("rect", {x: x(s), y: top + i * row + 3, width: Math.max(1, x(e === null ? view.time : e) - x(s)),
+                               height: row - 6, fill: behaviourColour(b), rx: 2}, svg);
+      el("title", {}, rect, `${b} ${clock(s)}–${e === null ? "now" : clock(e)}`);
+    }
+  });
+  for (const t of view.iterations.values()) el("line", {class: "iteration", x1: x(t), x2: x(t), y1: top, y2: top + names.length * row}, svg);
+  const axis = el("g", {class: "axis"}, svg);
+  const step = end > 1200 ? 300 : end > 300 ? 60 : end > 60 ? 15 : 5;
+  for (let t = 0; t <= end; t += step) el("text", {x: x(t), y: height - 6, "text-anchor": "middle"}, axis, clock(t));
+  const legend = [...new Set(Object.values(view.bars).flat().map(b => b[2]))];
+  legend.forEach((b, i) => {
+    el("rect", {x: left + i * 130, y: 4, width: 10, height: 10, fill: behaviourColour(b)}, svg);
+    el("text", {x: left + i * 130 + 14, y: 13}, svg, b);
+  });
+}
+
+function setupLog() {
+  const kinds = document.getElementById("log-kinds");
+  for (const g of KIND_GROUPS) {
+    const label = html("label", {}, kinds);
+    const box = html("input", {type: "checkbox", value: g}, label);
+    box.checked = !["task", "labels", "run"].includes(g);
+    label.appendChild(document.createTextNode(g));
+    box.addEventListener("change", () => dirty.add("log"));
+  }
+  document.getElementById("log-text").addEventListener("input", () => dirty.add("log"));
+  document.getElementById("log-robot").addEventListener("change", () => dirty.add("log"));
+}
+
+function drawLog() {
+  const shown = new Set([...document.querySelectorAll("#log-kinds input:checked")].map(b => b.value));
+  const who = document.getElementById("log-robot").value, text = document.getElementById("log-text").value.toLowerCase();
+  const select = document.getElementById("log-robot");
+  if (select.options.length - 1 !== view.order.length) {
+    select.innerHTML = '<option value="">all robots</option>' + view.order.map(n => `<option>${n}</option>`).join("");
+    select.value = who;
+  }
+  const rows = [];
+  for (let i = view.log.length - 1; i >= 0 && rows.length < LOG_ROWS; i--) {
+    const m = view.log[i];
+    if (!shown.has(m.kind.split(".")[0])) continue;
+    if (who && m.source !== who) continue;
+    const line = `${m.kind} ${m.source} ${m.path} ${JSON.stringify(m.data)}`;
+    if (text && !line.toLowerCase().includes(text)) continue;
+    rows.push([m, line]);
+  }
+  const t = document.getElementById("log");
+  t.innerHTML = "";
+  for (const [m] of rows) {
+    const tr = html("tr", {class: "k-" + m.kind.split(".")[0] + " " + (m.data.level || "")}, t);
+    html("td", {}, tr, clock(m.time) + "." + String(Math.floor((m.time % 1) * 10)));
+    html("td", {}, tr, m.kind); html("td", {}, tr, m.source); html("td", {}, tr, m.path);
+    html("td", {}, tr, JSON.stringify(m.data).slice(0, 200));
+  }
+}
+
+// -- the render loop --------------------------------------------------------------------------
+
+let lastSlow = 0;
+function render() {
+  requestAnimationFrame(render);
+  if (!dirty.size) return;
+  const all = dirty.has("all");
+  const now = performance.now();
+  document.getElementById("clock").textContent = "t = " + clock(mode === "live" ? view.time : replayTime);
+  if (mode === "replay") {
+    const slider = document.getElementById("slider");
+    if (parseFloat(slider.max) !== lastTime) slider.max = lastTime;
+  }
+  if (all || dirty.has("map-base")) { drawMapBase(); dirty.add("map"); }
+  if (all || dirty.has("map")) drawMap();
+  for (const name of view.order) if (all || dirty.has(name)) drawCard(name);
+  if (all || dirty.has("task")) drawTask();
+  if (all || dirty.has("auctions")) drawAuctions();
+  if (all || dirty.has("recovery")) drawRecovery();
+  // the timeline and the log are redrawn at most twice a second
+  if (all || now - lastSlow > 500) {
+    drawTimeline();
+    if (all || dirty.has("log")) drawLog();
+    lastSlow = now;
+    dirty = new Set();
+  } else {
+    dirty = new Set(dirty.has("log") ? ["log"] : ["slow"]);
+  }
+}
+
+function connect() {
+  const token = new URLSearchParams(location.search).get("token");
+  const url = (location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws" + (token ? "?token=" + encodeURIComponent(token) : "");
+  const status = document.getElementById("connection");
+  socket = new WebSocket(url);
+  socket.onopen = () => { status.textContent = "connected"; status.className = "up"; };
+  socket.onclose = () => { status.textContent = mode === "replay" ? "log loaded" : "run ended or disconnected"; status.className = mode === "replay" ? "up" : ""; };
+  socket.onmessage = e => {
+    for (const m of JSON.parse(e.data)) receive(m);
+    if (mode === "replay" && replayTime === 0 && lastTime > 0 && !replayTo.done) {
+      replayTo.done = true;
+      document.getElementById("slider").value = lastTime;
+      replayTo(lastTime);
+    }
+  };
+}
+
+setupLog();
+setupReplay();
+connect();
+requestAnimationFrame(render);

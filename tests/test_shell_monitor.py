@@ -1,0 +1,168 @@
+"""The monitor without a browser: operator commands through the executor and runner API,
+their events and errors, the page's messages, the server's token, `graph` and `spec --dot`."""
+
+import json
+import os
+import shutil
+import subprocess
+import urllib.error
+import urllib.request
+
+import pytest
+
+from skillweave.cli import main
+from skillweave.events import OPERATOR_COMMAND, OPERATOR_REQUEST, STATE_EXITED, STATE_FEEDBACK, Event
+from skillweave.monitor.control import Operator
+from skillweave.monitor.page import event_message, option_words, patterns
+from skillweave.monitor.server import Hub, MonitorServer, parse_address
+from skillweave.scenario import load_scenario
+from skillweave.simulation import Run
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SCENARIO = os.path.join(ROOT, "scenarios", "experiment1.yaml")
+
+
+@pytest.fixture
+def team(tmp_path):
+    run = Run(load_scenario(SCENARIO), 1, str(tmp_path))
+    seen: list[Event] = []
+    run.events.subscribe(seen.append)
+    replies: list[dict] = []
+    operator = Operator({a.name: a.executor for a in run.agents}, run.events, run.clock, replies.append)
+    run.team.start()
+    yield run, operator, seen, replies
+    run.world.close()
+
+
+def _steps(run, operator, seconds):
+    for _ in range(int(round(seconds / run.tick))):
+        run.step()
+        operator.apply()
+
+
+def _commands(seen):
+    return [e for e in seen if e.kind == OPERATOR_COMMAND]
+
+
+def test_bad_commands_get_an_error_and_an_event_never_an_exception(team):
+    run, operator, seen, replies = team
+    bad = ["{not json", "[1, 2]", json.dumps({"command": "explode", "robot": "M1"}),
+           json.dumps({"command": "pause"}), json.dumps({"command": "pause", "robot": "R9"}),
+           json.dumps({"command": "approve", "robot": "M1", "path": "/nowhere"}),
+           json.dumps({"command": "preempt", "robot": "M1", "path": "/no/such/state"}),
+           json.dumps({"command": "autonomy", "robot": "M1", "level": "sometimes"}),
+           json.dumps({"command": "resume", "robot": "M1"}),
+           json.dumps({"command": "approve", "robot": 5, "path": "/x"})]
+    for text in bad:
+        operator.submit(text, "page test")
+    _steps(run, operator, 0.2)
+    assert [r["ok"] for r in replies] == [False] * len(bad)
+    assert all(r["error"] for r in replies)
+    events = _commands(seen)
+    assert len(events) == len(bad)
+    assert all(e.data["ok"] is False and e.data["by"] == "page test" for e in events)
+    assert "R9" in replies[4]["error"] and "M1" in replies[4]["error"]   # names the robots there are
+
+
+def test_pause_holds_the_robot_where_it_is_and_resume_drives_on(team):
+    run, operator, seen, replies = team
+    moving = None
+    for _ in range(600):                # find a robot driving
+        before = run.world.poses()
+        _steps(run, operator, 0.1)
+        moving = next((name for name, pose in run.world.poses().items() if pose != before[name]), None)
+        if moving:
+            break
+    assert moving is not None
+    operator.submit(json.dumps({"command": "pause", "robot": moving, "operator": "ana"}), "page 1")
+    _steps(run, operator, 2.0)       # braking
+    held = run.world.poses()[moving]
+    _steps(run, operator, 10.0)
+    assert run.world.poses()[moving] == held
+    operator.submit(json.dumps({"command": "resume", "robot": moving}), "page 1")
+    _steps(run, operator, 3.0)
+    assert run.world.poses()[moving] != held
+    assert [(e.data["command"], e.data["ok"], e.data["by"]) for e in _commands(seen)] == [
+        ("pause", True, "ana (page 1)"), ("resume", True, "page 1")]
+
+
+def test_a_transition_above_the_autonomy_waits_for_approval(team):
+    """At autonomy off, arriving needs the operator; a denial drives again, an approval ends it."""
+    run, operator, seen, replies = team
+    operator.submit(json.dumps({"command": "autonomy", "robot": "M1", "level": "off"}), "page")
+    for _ in range(1200):
+        _steps(run, operator, 0.1)
+        request = next((e for e in seen if e.kind == OPERATOR_REQUEST and e.source == "M1"), None)
+        if request is not None:
+            break
+    assert request is not None and request.data["outcome"] == "arrived"
+    path = request.path
+    _steps(run, operator, 2.0)
+    assert not [e for e in seen if e.kind == STATE_EXITED and e.path == path]   # it waits
+    operator.submit(json.dumps({"command": "deny", "robot": "M1", "path": path}), "page")
+    _steps(run, operator, 0.5)
+    assert [e.data["outcome"] for e in seen if e.kind == STATE_EXITED and e.path == path] == ["arrived"]
+    again = [e for e in seen if e.kind == OPERATOR_REQUEST and e.path == path]
+    _steps(run, operator, 0.5)
+    again = [e for e in seen if e.kind == OPERATOR_REQUEST and e.path == path]
+    assert len(again) == 2                      # it ran again and asks again
+    operator.submit(json.dumps({"command": "approve", "robot": "M1", "path": path}), "page")
+    _steps(run, operator, 0.5)
+    exits = [e for e in seen if e.kind == STATE_EXITED and e.source == "M1"]
+    assert exits[-1].path == path.rsplit("/", 1)[0] and exits[-1].data["outcome"] == "arrived"
+    assert [e.data["ok"] for e in _commands(seen)] == [True, True, True]
+    assert any(e.kind == STATE_FEEDBACK and e.source == "M1" for e in seen)
+
+
+def test_options_in_words_and_progress_pattern_by_pattern():
+    assert option_words("reach !A2_ready & at_A2", "deliver(A2, F): (idle,free) -> (met,held)") == \
+        "reach: not A2 ready and at A2 — deliver(A2, F) from idle/free to met/held"
+    assert option_words("reach a | !b") == "reach: a — or — not b"
+    assert patterns("(deliver(A1, F):(idle,free),supplies(A1, s1):(met))") == [
+        ["deliver(A1, F)", "idle,free"], ["supplies(A1, s1)", "met"]]
+    assert patterns("q3") == [["task", "q3"]]
+    m = event_message(Event(1.0, "option.started", "M1", "", {"option": "reach x", "transition": ""}))
+    assert m["words"] == "reach: x"
+
+
+def test_off_the_loopback_the_page_needs_its_token():
+    assert parse_address("8765") == ("127.0.0.1", 8765)
+    assert parse_address("0.0.0.0:80") == ("0.0.0.0", 80)
+    with pytest.raises(ValueError):
+        parse_address("host:port")
+    with MonitorServer(Hub(), lambda text, sender: None, port=0, token="s3cret") as server:
+        base = f"http://127.0.0.1:{server.port}/"
+        with pytest.raises(urllib.error.HTTPError) as refused:
+            urllib.request.urlopen(base, timeout=5)
+        assert refused.value.code == 403
+        assert b"monitor.js" in urllib.request.urlopen(server.url, timeout=5).read()
+        assert urllib.request.urlopen(base + "static/monitor.js", timeout=5).status == 200
+    assert MonitorServer(Hub(), lambda t, s: None, host="127.0.0.1", port=0).token is None
+
+
+def test_spec_dot_is_the_graph_alone(capsys):
+    assert main(["spec", os.path.join(ROOT, "scenarios", "tasks", "phi4.yaml"), "--automaton", "--dot"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("digraph") and out.rstrip().endswith("}")
+    _check_with_graphviz(out)
+
+
+@pytest.mark.parametrize("name", ["navigate_to", "check_station", "assembly_step"])
+def test_graph_draws_a_behaviour(name, capsys):
+    assert main(["graph", os.path.join(ROOT, "behaviors", name + ".yaml")]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("digraph behavior") and "subgraph cluster_n" in out
+    _check_with_graphviz(out)
+
+
+def test_graph_refuses_what_it_cannot_draw(capsys):
+    assert main(["graph", SCENARIO]) == 1
+    assert capsys.readouterr().out.startswith(f"{SCENARIO}:1:1:")
+
+
+def _check_with_graphviz(text: str) -> None:
+    if shutil.which("dot") is None:
+        return  # .ci/run installs graphviz; the structure checks above still ran
+    result = subprocess.run(["dot", "-Tsvg"], input=text, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "<svg" in result.stdout
