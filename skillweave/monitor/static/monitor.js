@@ -463,6 +463,17 @@ function drawCard(name) {
   const fb = leaves.map(p => r.feedback[p]).filter(Boolean);
   c.querySelector(".feedback").textContent = fb.join("; ") || "–";
   const box = c.querySelector(".requests");
+  const key = JSON.stringify([mode, r.requests]);
+  if (box.dataset.key !== key) drawRequests(box, name, r, key);
+  const recent = r.rung && view.time - r.rung.time < 30;
+  c.className = "card" + (recent ? " rung" + r.rung.rung : "");
+  c.querySelector(".rung-note").textContent = recent ? `rung ${r.rung.rung}: ${r.rung.text} at ${clock(r.rung.time)}` : "";
+  drawGraph(c.querySelector(".graph"), r);
+}
+
+function drawRequests(box, name, r, key) {
+  // redrawn only when the requests change, so a button is never replaced under the pointer
+  box.dataset.key = key;
   box.innerHTML = "";
   for (const [path, q] of Object.entries(r.requests)) {
     const div = html("div", {class: "request", "data-path": path}, box);
@@ -473,11 +484,8 @@ function drawCard(name) {
     } else {
       html("span", {}, div, `${path}: ${q.prompt} ${(q.choices || []).join(", ")}`);
     }
+    div.querySelectorAll("button").forEach(b => { b.disabled = mode !== "live"; });
   }
-  const recent = r.rung && view.time - r.rung.time < 30;
-  c.className = "card" + (recent ? " rung" + r.rung.rung : "");
-  c.querySelector(".rung-note").textContent = recent ? `rung ${r.rung.rung}: ${r.rung.text} at ${clock(r.rung.time)}` : "";
-  drawGraph(c.querySelector(".graph"), r);
 }
 
 // -- task, auctions, recovery, timeline, log ------------------------------------------------
