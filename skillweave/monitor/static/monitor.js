@@ -358,7 +358,7 @@ function drawGraph(svg, r) {
     return;
   }
   const root = s.root, columns = layout(root);
-  const W = 118, H = 34, GX = 44, GY = 12;
+  const W = 104, H = 34, GX = 38, GY = 12;
   const pos = {};
   columns.forEach((col, i) => col.forEach((n, j) => { pos[n] = [8 + i * (W + GX), 8 + j * (H + GY)]; }));
   const height = 16 + Math.max(...columns.map(c => c.length), 1) * (H + GY);

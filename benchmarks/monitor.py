@@ -1,0 +1,110 @@
+"""What the monitor costs, and how late a page learns of a state change.
+
+1. Overhead: Experiment IV, 900 simulated s at full speed, with the monitor serving a
+   connected page (headless Chromium) against the same run without it, in this process,
+   alternating, best of ``REPEAT`` each. Goal (issue 12): at most 10 % more wall time.
+2. Latency: a team of 50 TIAGo bases at ``--realtime 1`` with a page connected; for
+   each ``state.entered`` the page measures the wall time from the event's emission (the
+   hub stamps it) to its arrival in the page's script. Goal: within 200 ms.
+
+Needs Debian's chromium and chromedriver (``.ci/run`` installs them).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import statistics
+import sys
+import tempfile
+
+import yaml
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from skillweave.simulation import run_scenario  # noqa: E402
+
+REPEAT = 2
+TEAM = 50
+LATENCY_SECONDS = 30.0
+
+
+def browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run",
+                 f"--user-data-dir={tempfile.mkdtemp(prefix='chromium-')}", "--window-size=1400,1200"):
+        options.add_argument(flag)
+    return webdriver.Chrome(options=options, service=Service(shutil.which("chromedriver")))
+
+
+def opener(driver):
+    """``announce`` for run_scenario: open the page and wait until its socket is up, so the
+    page sees the run from its start (a page that connects later first gets the history)."""
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    def announce(url: str) -> None:
+        driver.get(url)
+        WebDriverWait(driver, 60).until(lambda d: d.execute_script(
+            "return document.getElementById('connection').textContent") == "connected")
+    return announce
+
+
+def overhead(driver) -> None:
+    path = os.path.join(ROOT, "scenarios", "experiment4.yaml")
+    plain, watched = [], []
+    for _ in range(REPEAT):
+        with tempfile.TemporaryDirectory() as out:
+            plain.append(run_scenario(path, duration=900, seed=1, out=out, progress=False))
+        with tempfile.TemporaryDirectory() as out:
+            watched.append(run_scenario(path, duration=900, seed=1, out=out, progress=False,
+                                        monitor="127.0.0.1:0", announce=opener(driver)))
+        received = driver.execute_script("return window.monitorStats.received")
+    a = min(r.wall for r in plain)
+    b = min(r.wall for r in watched)
+    print(f"Experiment IV, 900 s at full speed, best of {REPEAT}:")
+    print(f"  without monitor  wall {a:6.2f} s  loop {min(r.loop for r in plain):6.2f} s")
+    print(f"  with monitor     wall {b:6.2f} s  loop {min(r.loop for r in watched):6.2f} s  "
+          f"(page received {received} messages)")
+    print(f"  ratio            {b / a:6.3f}   goal <= 1.10")
+
+
+def latency(driver) -> None:
+    with open(os.path.join(ROOT, "scenarios", "experiment1.yaml"), encoding="utf-8") as f:
+        scenario = yaml.safe_load(f)
+    starts = ["home", "F", "A1", "A2", "A3", "S1", "S2"]
+    scenario["scenario"] = f"team{TEAM}"
+    scenario["team"] = [{"name": f"R{i:02d}", "robot": "tiago_base", "start": starts[i % len(starts)]}
+                        for i in range(TEAM)]
+    scenario["task"] = os.path.join(ROOT, "scenarios", "tasks", "phi1.yaml")
+    with tempfile.TemporaryDirectory() as out:
+        path = os.path.join(out, "team.yaml")
+        with open(path, "w", encoding="utf-8") as f:
+            yaml.safe_dump(scenario, f)
+        result = run_scenario(path, duration=LATENCY_SECONDS, seed=1, out=out, progress=False,
+                              monitor="127.0.0.1:0", realtime=1.0, announce=opener(driver))
+        lat = sorted(driver.execute_script("return window.monitorStats.latencies"))
+        cards = driver.execute_script("return document.querySelectorAll('.card').length")
+    ms = [1000 * x for x in lat]
+    print(f"{TEAM} robots, {LATENCY_SECONDS:g} simulated s at --realtime 1 (loop {result.loop:.1f} s wall), "
+          f"{cards} robot cards on the page:")
+    if ms:
+        print(f"  state changes seen {len(ms)}: median {statistics.median(ms):.0f} ms, "
+              f"95th percentile {ms[int(0.95 * (len(ms) - 1))]:.0f} ms, max {ms[-1]:.0f} ms   goal <= 200 ms")
+
+
+def main() -> None:
+    driver = browser()
+    try:
+        overhead(driver)
+        latency(driver)
+    finally:
+        driver.quit()
+
+
+if __name__ == "__main__":
+    main()
