@@ -1,8 +1,10 @@
 """What the monitor costs, and how late a page learns of a state change.
 
 1. Overhead: Experiment IV, 900 simulated s at full speed, with the monitor serving a
-   connected page (headless Chromium) against the same run without it, in this process,
-   alternating, best of ``REPEAT`` each. Goal (issue 12): at most 10 % more wall time.
+   connected page against the same run without it, in this process, alternating, best
+   of ``REPEAT`` each: the page once a plain WebSocket reader (the monitor's own cost),
+   once headless Chromium drawing it (which also takes CPU on this 2-core machine).
+   Goal (issue 12): at most 10 % more wall time.
 2. Latency: a team of 50 TIAGo bases at ``--realtime 1`` with a page connected; for
    each ``state.entered`` the page measures the wall time from the event's emission (the
    hub stamps it) to its arrival in the page's script. Goal: within 200 ms.
@@ -54,23 +56,46 @@ def opener(driver):
     return announce
 
 
+def socket_reader(url: str) -> None:
+    """``announce`` for run_scenario: a page without a browser, reading every message."""
+    import threading
+
+    from websockets.sync.client import connect
+
+    up = threading.Event()
+
+    def read() -> None:
+        with connect(url.replace("http://", "ws://").rstrip("/") + "/ws") as ws:
+            up.set()
+            try:
+                while True:
+                    ws.recv()
+            except Exception:  # noqa: BLE001 -- the run ended and the server closed the socket
+                pass
+
+    threading.Thread(target=read, daemon=True).start()
+    up.wait(30)
+
+
 def overhead(driver) -> None:
     path = os.path.join(ROOT, "scenarios", "experiment4.yaml")
-    plain, watched = [], []
-    for _ in range(REPEAT):
-        with tempfile.TemporaryDirectory() as out:
-            plain.append(run_scenario(path, duration=900, seed=1, out=out, progress=False))
-        with tempfile.TemporaryDirectory() as out:
-            watched.append(run_scenario(path, duration=900, seed=1, out=out, progress=False,
-                                        monitor="127.0.0.1:0", announce=opener(driver)))
-        received = driver.execute_script("return window.monitorStats.received")
-    a = min(r.wall for r in plain)
-    b = min(r.wall for r in watched)
-    print(f"Experiment IV, 900 s at full speed, best of {REPEAT}:")
-    print(f"  without monitor  wall {a:6.2f} s  loop {min(r.loop for r in plain):6.2f} s")
-    print(f"  with monitor     wall {b:6.2f} s  loop {min(r.loop for r in watched):6.2f} s  "
-          f"(page received {received} messages)")
-    print(f"  ratio            {b / a:6.3f}   goal <= 1.10")
+    configs = {"without monitor": {},
+               "monitor, socket reader": {"monitor": "127.0.0.1:0", "announce": socket_reader},
+               "monitor, Chromium page": {"monitor": "127.0.0.1:0", "announce": opener(driver)}}
+    results: dict[str, list] = {name: [] for name in configs}
+    for _ in range(REPEAT):      # alternating, so a change in the machine's load hits all alike
+        for name, extra in configs.items():
+            with tempfile.TemporaryDirectory() as out:
+                results[name].append(run_scenario(path, duration=900, seed=1, out=out,
+                                                  progress=False, **extra))
+    received = driver.execute_script("return window.monitorStats.received")
+    base = min(r.wall for r in results["without monitor"])
+    print(f"Experiment IV, 900 s at full speed, best of {REPEAT} (the page received {received} messages):")
+    for name, runs in results.items():
+        wall = min(r.wall for r in runs)
+        print(f"  {name:24} wall {wall:6.2f} s  loop {min(r.loop for r in runs):6.2f} s  "
+              f"ratio {wall / base:5.3f}")
+    print("  goal: ratio <= 1.10")
 
 
 def latency(driver) -> None:

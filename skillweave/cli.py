@@ -10,6 +10,7 @@ import os
 import sys
 
 from skillweave.coordinator.feasibility import TaskInfeasible
+from skillweave.monitor.server import MonitorUnavailable
 from skillweave.userfiles import UserFileError
 
 
@@ -73,7 +74,11 @@ def _cmd_monitor(args) -> int:
     except ValueError as e:
         print(f"--port: {e}")
         return 1
-    server = serve_log(args.log, host, port, ready=lambda url: print(f"monitor:  {url}  (Ctrl-C ends it)"))
+    try:
+        server = serve_log(args.log, host, port, ready=lambda url: print(f"monitor:  {url}  (Ctrl-C ends it)"))
+    except (ValueError, KeyError) as e:   # JSON that is not our events
+        print(f"{args.log}: not a mission log ({type(e).__name__}: {e})")
+        return 1
     try:
         while True:
             time.sleep(1)
@@ -171,6 +176,9 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `skillweave spec ... --dot | head`: the reader left
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except MonitorUnavailable as e:
+        print(e)
+        return 1
     except TaskInfeasible as e:
         for line in str(e).splitlines():
             print(f"{getattr(args, 'scenario', '')}: infeasible task: {line}")

@@ -139,7 +139,6 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     is told where (default: printed on stderr). ``realtime`` paces the simulated clock at
     that many simulated seconds per wall second (default: as fast as it can).
     """
-    import contextlib
     import sys
     import time
 
@@ -162,26 +161,25 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     display = Display(duration, watch=watch, enabled=progress)
     if watch:  # only the live view reads the events; the progress bar needs the clock alone
         run.events.subscribe(display.view)
-    live = contextlib.nullcontext()
+    live = None
     if monitor is not None:
         from skillweave.monitor.live import LiveMonitor
         from skillweave.monitor.server import parse_address
 
-        live = LiveMonitor(run, *parse_address(monitor))
+        live = LiveMonitor(run, *parse_address(monitor)).start()
+        (announce or (lambda url: print(f"monitor:  {url}", file=sys.stderr)))(live.server.url)
     run.events.emit(Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
                                                        "duration": duration,
                                                        "map": os.path.abspath(scenario.map_file)}))
     try:
-        with live, display:
-            if monitor is not None:
-                (announce or (lambda url: print(f"monitor:  {url}", file=sys.stderr)))(live.server.url)
+        with display:
             loop_started = time.perf_counter()
             run.team.start()
             steps = int(round(duration / run.tick))
             for _ in range(steps):
                 run.step()
                 display.update(run.clock.now())
-                if monitor is not None:
+                if live is not None:
                     live.apply()
                 if realtime:
                     ahead = loop_started + run.clock.now() / realtime - time.perf_counter()
@@ -194,6 +192,8 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
         run.events.emit(verdict)
         events.append(verdict)  # the log now ends with it: no need to read the file again
     finally:
+        if live is not None:  # after the verdict, so that pages see it
+            live.close()
         sink.close()
         run.world.close()
     report_path, timeline_path = write_report(events, out)

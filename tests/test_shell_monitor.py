@@ -166,3 +166,87 @@ def _check_with_graphviz(text: str) -> None:
     result = subprocess.run(["dot", "-Tsvg"], input=text, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
     assert "<svg" in result.stdout
+
+
+def test_two_monitors_serve_side_by_side():
+    """No global state: each server streams its own hub."""
+    from websockets.sync.client import connect
+
+    hubs = [Hub(), Hub()]
+    for k, hub in enumerate(hubs):
+        hub.put({"t": "hello", "mode": "live", "scenario": f"run{k}"})
+    with MonitorServer(hubs[0], lambda t, s: None) as a, MonitorServer(hubs[1], lambda t, s: None) as b:
+        assert a.port != b.port
+        for k, server in enumerate((a, b)):
+            with connect(f"ws://127.0.0.1:{server.port}/ws") as ws:
+                assert json.loads(ws.recv(timeout=10))[0]["scenario"] == f"run{k}"
+
+
+def test_run_with_monitor_streams_the_run_and_takes_commands(tmp_path):
+    """``run --monitor``: a page connected before the loop sees the run and its command is logged."""
+    from websockets.sync.client import connect
+
+    import threading
+
+    from websockets.exceptions import ConnectionClosed
+
+    kinds, readers = [], []
+
+    def announce(url):
+        up = threading.Event()
+
+        def read():
+            with connect(url.replace("http://", "ws://").rstrip("/") + "/ws") as ws:
+                ws.send(json.dumps({"command": "autonomy", "robot": "M1", "level": "high", "operator": "t"}))
+                up.set()
+                try:
+                    while True:
+                        kinds.extend(m.get("kind", m["t"]) for m in json.loads(ws.recv(timeout=30)))
+                except (ConnectionClosed, TimeoutError):
+                    pass
+        readers.append(threading.Thread(target=read))
+        readers[0].start()
+        assert up.wait(30)
+
+    from skillweave.events import read_jsonl
+    from skillweave.simulation import run_scenario
+
+    result = run_scenario(SCENARIO, duration=5, out=str(tmp_path), progress=False,
+                          monitor="127.0.0.1:0", announce=announce)
+    readers[0].join(timeout=30)
+    assert "run.verdict" in kinds        # the page got everything before the server stopped
+    assert kinds[:2] == ["hello", "map"] and "structure" in kinds and "state.entered" in kinds
+    commands = [e for e in read_jsonl(result.log_path) if e.kind == OPERATOR_COMMAND]
+    assert [(e.data["command"], e.data["level"], e.data["ok"]) for e in commands] == [("autonomy", "high", True)]
+    assert commands[0].data["by"].startswith("t (page 127.0.0.1:")
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--monitor", "here"], "--monitor: 'here' is not [HOST:]PORT"),
+    (["--realtime", "0"], "--realtime: expected a positive factor, got 0"),
+])
+def test_run_refuses_bad_monitor_flags(argv, message, capsys, tmp_path):
+    assert main(["run", SCENARIO, "--out", str(tmp_path), *argv]) == 1
+    assert capsys.readouterr().out.strip() == message
+
+
+def test_monitor_refuses_a_missing_or_broken_log(capsys, tmp_path):
+    assert main(["monitor", str(tmp_path / "none.jsonl")]) == 1
+    assert capsys.readouterr().out.strip().endswith("none.jsonl: no such mission log")
+    assert main(["monitor", SCENARIO]) == 1
+    assert capsys.readouterr().out.startswith(f"{SCENARIO}: not a mission log")
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="graphviz not installed")
+def test_graph_svg(capsys):
+    assert main(["graph", os.path.join(ROOT, "behaviors", "navigate_to.yaml"), "--svg"]) == 0
+    assert "<svg" in capsys.readouterr().out
+
+
+def test_a_taken_port_is_one_line(capsys, tmp_path):
+    log = tmp_path / "mission.jsonl"
+    log.write_text(Event(0.0, "run.started", "", "", {"scenario": "x"}).to_json() + "\n")
+    with MonitorServer(Hub(), lambda t, s: None) as taken:
+        assert main(["monitor", str(log), "--port", str(taken.port)]) == 1
+    assert capsys.readouterr().out.strip() == \
+        f"cannot serve the monitor on 127.0.0.1:{taken.port}: Address already in use"

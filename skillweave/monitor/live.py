@@ -39,13 +39,19 @@ class LiveMonitor:
     def apply(self) -> None:
         self.operator.apply()
 
-    def __enter__(self) -> "LiveMonitor":
+    def start(self) -> "LiveMonitor":
         self.server.start()
         return self
 
-    def __exit__(self, *exc) -> None:
+    def close(self) -> None:
         self._unsubscribe()
         self.server.stop()
+
+    def __enter__(self) -> "LiveMonitor":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def replay_hub(events: list[Event], log_path: str) -> Hub:
@@ -58,8 +64,8 @@ def replay_hub(events: list[Event], log_path: str) -> Hub:
     robots = sorted({e.source for e in events if e.source and e.source != "world"})
     hub.put({"t": "hello", "mode": "replay", "robots": robots, "log": os.path.abspath(log_path),
              "scenario": started.data.get("scenario", "") if started else ""})
-    map_file = started.data.get("map") if started else None
-    if map_file and os.path.exists(map_file):
+    map_file = _map_file(started.data.get("map") if started else None, log_path)
+    if map_file:
         hub.put(map_message(load_map(map_file)))
     structures = Structures(BehaviorLibrary(), structure)
     for e in events:
@@ -69,6 +75,20 @@ def replay_hub(events: list[Event], log_path: str) -> Hub:
         hub.put(event_message(e))
     hub.put({"t": "end"})
     return hub
+
+
+def _map_file(recorded: str | None, log_path: str) -> str | None:
+    """The map the run used: where it was, else beside the log, else a shipped map of its name."""
+    from skillweave.robots.world import resolve_map
+
+    if not recorded:
+        return None
+    name = os.path.basename(recorded)
+    for candidate in (recorded, os.path.join(os.path.dirname(os.path.abspath(log_path)), name),
+                      resolve_map(os.path.splitext(name)[0])):
+        if os.path.isfile(candidate):
+            return candidate
+    return None
 
 
 def serve_log(log_path: str, host: str = "127.0.0.1", port: int = 8765, token: str | None = None,

@@ -21,6 +21,10 @@ from typing import Callable
 LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 
+class MonitorUnavailable(RuntimeError):
+    """The page cannot be served where asked (the port is taken, the host is not ours)."""
+
+
 class Hub:
     """The messages of one monitor, shared by the thread that writes them and the server."""
 
@@ -33,6 +37,9 @@ class Hub:
         text = json.dumps(message, separators=(",", ":"), default=str)
         with self._lock:
             self._messages.append(text)
+
+    def __len__(self) -> int:
+        return len(self._messages)
 
     def since(self, cursor: int) -> tuple[list[str], int]:
         with self._lock:
@@ -65,10 +72,15 @@ class MonitorServer:
         family = socket.AF_INET6 if ":" in host else socket.AF_INET
         self._socket = socket.socket(family, socket.SOCK_STREAM)
         self._socket.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        self._socket.bind((host, port))
+        try:
+            self._socket.bind((host, port))
+        except OSError as e:
+            self._socket.close()
+            raise MonitorUnavailable(f"cannot serve the monitor on {host}:{port}: {e.strerror or e}") from None
         self.host, self.port = host, self._socket.getsockname()[1]
         config = uvicorn.Config(self._app(), log_level="warning", lifespan="off", ws="websockets-sansio")
         self._server = uvicorn.Server(config)
+        self._cursors: dict[int, int] = {}   # per connected page: how much it was sent
         self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [self._socket]},
                                         name=f"monitor:{self.port}", daemon=True)
 
@@ -83,7 +95,11 @@ class MonitorServer:
             time.sleep(0.01)
         return self
 
-    def stop(self) -> None:
+    def stop(self, flush: float = 2.0) -> None:
+        """Stop serving, once every connected page got everything (at most ``flush`` s)."""
+        deadline = time.monotonic() + flush
+        while any(c < len(self.hub) for c in self._cursors.values()) and time.monotonic() < deadline:
+            time.sleep(0.01)
         self._server.should_exit = True
         self._thread.join(timeout=5)
         self._socket.close()
@@ -130,14 +146,17 @@ class MonitorServer:
                 self.on_command(await ws.receive_text(), sender)
 
         receiving = asyncio.create_task(receive())
-        cursor = 0
+        key, cursor = id(ws), 0
+        self._cursors[key] = 0
         try:
             while not receiving.done():
                 batch, cursor = self.hub.since(cursor)
                 if batch:
                     await ws.send_text("[" + ",".join(batch) + "]")
+                self._cursors[key] = cursor
                 await asyncio.sleep(self.period)
         except (WebSocketDisconnect, RuntimeError, OSError):
             pass  # the page went away: nothing in the run depends on it
         finally:
+            self._cursors.pop(key, None)
             receiving.cancel()

@@ -13,7 +13,7 @@ const KIND_GROUPS = ["behavior", "state", "operator", "executor", "option", "auc
                      "knowledge", "world", "log", "run", "task", "labels", "iteration"];
 const PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
                  "#7f7f7f", "#bcbd22", "#17becf"];
-const LOG_ROWS = 300;
+const LOG_ROWS = 150;
 
 const messages = [];        // everything received, in order (a replay folds a prefix of it)
 const structures = {};      // behaviour name -> structure (sent once per behaviour)
@@ -89,7 +89,9 @@ function fold(v, m) {
     r.feedback[m.path] = d.message;
   } else if (k === "operator.request") {
     r.requests[m.path] = d;
+    dirty.add("map");
   } else if (k === "operator.command") {
+    dirty.add("map");
     if (r && d.ok) {
       if (d.command === "autonomy") r.autonomy = typeof d.level === "number" ? d.level : AUTONOMY.indexOf(d.level);
       if (d.command === "pause") r.paused = true;
@@ -131,15 +133,15 @@ function fold(v, m) {
     dirty.add("map");
   } else if (k === "knowledge.observed") {
     v.knowledge[d.variable] = d.value;
-    dirty.add("map");
+    dirty.add("stations");
   } else if (k === "world.product_ready") {
-    v.truth[d.station] = "product ready"; dirty.add("map");
+    v.truth[d.station] = "product ready"; dirty.add("stations");
   } else if (k === "world.product_taken") {
-    delete v.truth[d.station]; dirty.add("map");
+    delete v.truth[d.station]; dirty.add("stations");
   } else if (k === "world.need") {
-    v.truth[d.station] = "needs " + d.supply; dirty.add("map");
+    v.truth[d.station] = "needs " + d.supply; dirty.add("stations");
   } else if (k === "world.need_met") {
-    delete v.truth[d.station]; dirty.add("map");
+    delete v.truth[d.station]; dirty.add("stations");
   }
   if (RUNGS[k]) {
     const rung = RUNGS[k];
@@ -283,7 +285,7 @@ function stationNotes(name) {
   return notes;
 }
 
-function drawMap() {
+function drawStations() {
   if (!mapInfo) return;
   const regions = document.getElementById("map-regions");
   regions.innerHTML = "";
@@ -299,6 +301,10 @@ function drawMap() {
         .appendChild(el("title", {}, null, view.truth[reg.name]));
     }
   }
+}
+
+function drawMap() {
+  if (!mapInfo) return;
   const trails = document.getElementById("map-trails"), robots = document.getElementById("map-robots");
   trails.innerHTML = ""; robots.innerHTML = "";
   for (const name of view.order) {
@@ -606,25 +612,28 @@ function drawLog() {
 
 // -- the render loop --------------------------------------------------------------------------
 
-let lastSlow = 0;
+let lastSlow = 0, lastFast = 0;
 function render() {
+  // at most five redraws a second (the timeline and the log one): a run at full speed
+  // sends far more events than anyone can read, and the browser's time is the run's
   requestAnimationFrame(render);
-  if (!dirty.size) return;
-  const all = dirty.has("all");
   const now = performance.now();
+  if (!dirty.size || now - lastFast < 200) return;
+  lastFast = now;
+  const all = dirty.has("all");
   document.getElementById("clock").textContent = "t = " + clock(mode === "live" ? view.time : replayTime);
   if (mode === "replay") {
     const slider = document.getElementById("slider");
     if (parseFloat(slider.max) !== lastTime) slider.max = lastTime;
   }
-  if (all || dirty.has("map-base")) { drawMapBase(); dirty.add("map"); }
+  if (all || dirty.has("map-base")) { drawMapBase(); dirty.add("map"); dirty.add("stations"); }
+  if (all || dirty.has("stations")) drawStations();
   if (all || dirty.has("map")) drawMap();
   for (const name of view.order) if (all || dirty.has(name)) drawCard(name);
   if (all || dirty.has("task")) drawTask();
   if (all || dirty.has("auctions")) drawAuctions();
   if (all || dirty.has("recovery")) drawRecovery();
-  // the timeline and the log are redrawn at most twice a second
-  if (all || now - lastSlow > 500) {
+  if (all || now - lastSlow > 1000) {
     drawTimeline();
     if (all || dirty.has("log")) drawLog();
     lastSlow = now;
@@ -653,5 +662,8 @@ function connect() {
 
 setupLog();
 setupReplay();
+// the heartbeat of the active states: a class toggled twice a second, not a CSS animation
+// (which would repaint every frame)
+setInterval(() => document.body.classList.toggle("beat"), 600);
 connect();
 requestAnimationFrame(render);
