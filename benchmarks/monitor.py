@@ -19,6 +19,7 @@ import shutil
 import statistics
 import sys
 import tempfile
+import time
 
 import yaml
 
@@ -77,6 +78,30 @@ def socket_reader(url: str) -> None:
     up.wait(30)
 
 
+def browser_cpu() -> float:
+    """CPU seconds used so far by every Chromium process (Linux /proc)."""
+    total = 0.0
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                if b"chromium" not in f.read().split(b"\0")[0]:
+                    continue
+            with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        except OSError:
+            continue
+    return total
+
+
+def measured(path: str, extra: dict) -> tuple:
+    """(RunResult, CPU s of this process, CPU s of the browser) of one run."""
+    cpu, page = time.process_time(), browser_cpu()
+    with tempfile.TemporaryDirectory() as out:
+        result = run_scenario(path, duration=900, seed=1, out=out, progress=False, **extra)
+    return result, time.process_time() - cpu, browser_cpu() - page
+
+
 def overhead(driver) -> None:
     path = os.path.join(ROOT, "scenarios", "experiment4.yaml")
     configs = {"without monitor": {},
@@ -85,16 +110,17 @@ def overhead(driver) -> None:
     results: dict[str, list] = {name: [] for name in configs}
     for _ in range(REPEAT):      # alternating, so a change in the machine's load hits all alike
         for name, extra in configs.items():
-            with tempfile.TemporaryDirectory() as out:
-                results[name].append(run_scenario(path, duration=900, seed=1, out=out,
-                                                  progress=False, **extra))
+            results[name].append(measured(path, extra))
     received = driver.execute_script("return window.monitorStats.received")
-    base = min(r.wall for r in results["without monitor"])
-    print(f"Experiment IV, 900 s at full speed, best of {REPEAT} (the page received {received} messages):")
+    base = min(r.wall for r, _, _ in results["without monitor"])
+    base_cpu = min(c for _, c, _ in results["without monitor"])
+    print(f"Experiment IV, 900 s at full speed, best of {REPEAT} (the page received {received} messages);")
+    print("  wall time depends on the machine's load, CPU time of the run's process much less:")
     for name, runs in results.items():
-        wall = min(r.wall for r in runs)
-        print(f"  {name:24} wall {wall:6.2f} s  loop {min(r.loop for r in runs):6.2f} s  "
-              f"ratio {wall / base:5.3f}")
+        wall, cpu = min(r.wall for r, _, _ in runs), min(c for _, c, _ in runs)
+        page = f"{min(p for _, _, p in runs):5.2f} s" if "Chromium" in name else "    –"
+        print(f"  {name:24} wall {wall:6.2f} s (ratio {wall / base:5.3f})  process CPU {cpu:6.2f} s "
+              f"(ratio {cpu / base_cpu:5.3f})  browser CPU {page}")
     print("  goal: ratio <= 1.10")
 
 
