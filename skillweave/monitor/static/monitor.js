@@ -474,7 +474,13 @@ function drawCard(name) {
   const recent = r.rung && view.time - r.rung.time < 30;
   c.className = "card" + (recent ? " rung" + r.rung.rung : "");
   c.querySelector(".rung-note").textContent = recent ? `rung ${r.rung.rung}: ${r.rung.text} at ${clock(r.rung.time)}` : "";
-  drawGraph(c.querySelector(".graph"), r);
+  const graph = c.querySelector(".graph");
+  const shape = JSON.stringify([r.behavior, !!structures[r.behavior], [...r.active], r.taken[r.root],
+                                r.outcomes, Object.keys(r.requests), r.finished]);
+  if (graph.dataset.key !== shape) {   // most events (bids, labels) leave the graph as it is
+    graph.dataset.key = shape;
+    drawGraph(graph, r);
+  }
 }
 
 function drawRequests(box, name, r, key) {
