@@ -1,7 +1,7 @@
 """The page's server: starlette and uvicorn in a thread of their own, beside the simulation.
 
 Everything the page is sent goes into a ``Hub``, an append-only list of JSON messages; each
-connected page has a cursor into it and gets what is new every ``period`` seconds (20 ms), so a
+connected page has a cursor into it and gets what is new every ``period`` seconds (50 ms), so a
 page that connects late first gets the whole story, and one that disconnects leaves
 nothing behind. Commands from a page go to ``on_command`` (text, sender) untouched: the
 simulation thread parses and applies them between steps.
@@ -61,7 +61,7 @@ class MonitorServer:
     """
 
     def __init__(self, hub: Hub, on_command: Callable[[str, str], None], host: str = "127.0.0.1",
-                 port: int = 0, token: str | None = None, period: float = 0.02):
+                 port: int = 0, token: str | None = None, period: float = 0.05):
         import uvicorn
 
         self.hub = hub
