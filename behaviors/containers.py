@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from typing import Iterable, Iterator, Mapping, Sequence
 
+from skillweave.events import STATE_ENTERED, STATE_ERROR, STATE_EXITED, STATE_RECOVERY, STATE_RETRY
 from skillweave.states.base import PREEMPTED, State
 from skillweave.states.userdata import Userdata, UserdataError
 
@@ -38,7 +39,7 @@ def autonomy_level(level: int | str) -> int:
 
 def enter(state: State, view: Userdata) -> bool:
     """Enter a state; False if its ``on_enter`` raised (reported by :func:`guarded`)."""
-    state.context.run.emit("state.entered", state.path, {})
+    state.context.run.emit(STATE_ENTERED, state.path, {})
     return guarded(state, "on_enter", state.on_enter, view) is not FAILED_RUN
 
 
@@ -65,14 +66,14 @@ def guarded(state: State, stage: str, call, view):
     except (UserdataError, BehaviorError):
         raise
     except Exception as e:  # noqa: BLE001 - any error of user or component code
-        state.context.run.emit("state.error", state.path,
+        state.context.run.emit(STATE_ERROR, state.path,
                                {"stage": stage, "error": f"{type(e).__name__}: {e}"})
         return FAILED_RUN
 
 
 def leave(state: State, view: Userdata, outcome: str) -> None:
     state.on_exit(view)
-    state.context.run.emit("state.exited", state.path, {"outcome": outcome})
+    state.context.run.emit(STATE_EXITED, state.path, {"outcome": outcome})
 
 
 def stop(state: State, view: Userdata) -> None:
@@ -93,6 +94,22 @@ def active(state: State, view: Userdata) -> Iterator[tuple[State, Userdata]]:
     for child, child_view in state.active_children():
         yield child, child_view
         yield from active(child, child_view)
+
+
+def structure(state: State) -> dict:
+    """The shape of a behaviour for an operator's view, sent once (as FlexBE does): each
+    state's name, type and outcomes; each container's kind, initial state and children
+    with their transitions, recovery sibling and the autonomy their outcomes need."""
+    node = {"name": state.name, "type": state.type_name or type(state).__name__,
+            "outcomes": list(state.all_outcomes())}
+    if isinstance(state, Container):
+        node["kind"] = type(state).__name__
+        node["behavior"] = getattr(state, "behavior_name", "")
+        node["initial"] = getattr(state, "initial", None) or next(iter(state._children), None)
+        node["children"] = [{**structure(c.state), "transitions": dict(c.transitions),
+                             "recovery": c.recovery, "autonomy": dict(c.autonomy)}
+                            for c in state._children.values()]
+    return node
 
 
 class _Child:
@@ -216,7 +233,7 @@ class Container(State):
         if outcome in c.retry_on and c.tries < c.retry_times:
             leave(c.state, c.view, outcome)
             c.tries += 1
-            self.context.run.emit("state.retry", c.state.path,
+            self.context.run.emit(STATE_RETRY, c.state.path,
                                   {"outcome": outcome, "attempt": c.tries, "times": c.retry_times,
                                    "delay": c.retry_delay})
             if c.retry_delay > 0:
@@ -307,7 +324,7 @@ class StateMachine(Container):
             return None
         if outcome in c.retry_on and c.recovery is not None:
             leave(c.state, c.view, outcome)
-            self.context.run.emit("state.recovery", c.state.path,
+            self.context.run.emit(STATE_RECOVERY, c.state.path,
                                   {"outcome": outcome, "recovery": c.recovery, "attempts": c.tries})
             self._activate(self._children[c.recovery])
             return None
@@ -317,6 +334,11 @@ class StateMachine(Container):
         need = c.autonomy.get(outcome, 0)
         run = self.context.run
         if need > run.autonomy and outcome != PREEMPTED and not run.take_approval(c.state.path, outcome):
+            if run.take_denial(c.state.path):   # the operator said no: the state runs again
+                c.pending = None
+                leave(c.state, c.view, outcome)
+                enter(c.state, c.view)
+                return None
             if c.pending is None:
                 c.pending = outcome
                 run.request_approval(c.state.path, outcome, c.transitions.get(outcome, outcome), need)

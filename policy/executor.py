@@ -27,8 +27,10 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from skillweave.behaviors.containers import autonomy_level
 from skillweave.behaviors.runner import Runner
-from skillweave.events import Event, EventBus
+from skillweave.events import (EXECUTOR_ACTION, EXECUTOR_ALTERNATIVE, EXECUTOR_REPLAN,
+                               EXECUTOR_RETRY, Event, EventBus)
 from skillweave.policy.mdp import CompiledMDP
 from skillweave.policy.planner import Option, plan
 
@@ -73,6 +75,8 @@ class PolicyExecutor:
         self._stopping = False
         self._listeners: list[Callable[[int], None]] = []
         self._estimated = [v for v in mdp.variables.values() if v.estimate]
+        self._autonomy: int | str = "full"
+        self.paused = False
 
     # -- public -----------------------------------------------------------------
 
@@ -84,6 +88,33 @@ class PolicyExecutor:
     def action(self) -> str | None:
         """The name of the action whose behaviour is running, if any."""
         return self.mdp.actions[self._action].name if self._runner is not None else None
+
+    @property
+    def runner(self) -> Runner | None:
+        """The behaviour running now, if any: the operator's approvals and preempts go to it."""
+        return self._runner
+
+    @property
+    def autonomy(self) -> int:
+        """The operator's autonomy level for this robot, given to every behaviour it runs."""
+        return autonomy_level(self._autonomy)
+
+    @autonomy.setter
+    def autonomy(self, level: int | str) -> None:
+        self._autonomy = autonomy_level(level)
+        if self._runner is not None:
+            self._runner.autonomy = self._autonomy
+
+    def pause(self) -> None:
+        """Hold the robot: its behaviour pauses, and so does every behaviour it starts until ``resume``."""
+        self.paused = True
+        if self._runner is not None:
+            self._runner.pause()
+
+    def resume(self) -> None:
+        self.paused = False
+        if self._runner is not None:
+            self._runner.resume()
 
     def on_state(self, callback: Callable[[int], None]) -> Callable[[], None]:
         """Call ``callback(state)`` after every skill outcome; returns an unsubscribe."""
@@ -153,7 +184,7 @@ class PolicyExecutor:
             return
         action = option.action(s)
         if action < 0 or action not in self.mdp.enabled(s):
-            self._emit("executor.replan", state=s, reason="state not covered by the policy",
+            self._emit(EXECUTOR_REPLAN, state=s, reason="state not covered by the policy",
                        labels=sorted(self.mdp.labels(s)))
             replanned = self._plan(s)
             if replanned is None:
@@ -172,12 +203,15 @@ class PolicyExecutor:
     def _run(self, action: int) -> None:
         a = self.mdp.actions[action]
         self._action, self._action_state = action, self.state
-        self._emit("executor.action", action=a.name, skill=a.skill, behavior=a.behavior,
+        self._emit(EXECUTOR_ACTION, action=a.name, skill=a.skill, behavior=a.behavior,
                    params=a.parameters, state=self.state, attempt=self._failures + 1)
         root = self.library.instantiate(a.behavior, a.parameters)
-        self._runner = Runner(root, self.clock, self.events, self.resources, robot=self.robot,
-                              rate=self.rate, rng=self.rng)
-        self._runner.start()
+        self._runner = runner = Runner(root, self.clock, self.events, self.resources, robot=self.robot,
+                                       rate=self.rate, rng=self.rng)
+        runner.autonomy = self._autonomy
+        runner.start()
+        if self.paused:
+            runner.pause()
 
     def _sense(self) -> bool:
         """Overwrite estimated variables with the components' readings; True if the state
@@ -222,7 +256,7 @@ class PolicyExecutor:
         name = self.mdp.actions[action].name
         self._failures += 1
         if self._failures <= self.retries:
-            self._emit("executor.retry", action=name, outcome=outcome, attempt=self._failures,
+            self._emit(EXECUTOR_RETRY, action=name, outcome=outcome, attempt=self._failures,
                        retries=self.retries, state=s)
             self._run(action)
             return
@@ -235,7 +269,7 @@ class PolicyExecutor:
                          f"other action can still reach the goal")
             return
         self.option = alternative
-        self._emit("executor.alternative", failed=name, outcome=outcome, state=s,
+        self._emit(EXECUTOR_ALTERNATIVE, failed=name, outcome=outcome, state=s,
                    action=self.mdp.actions[alternative.action(s)].name,
                    success_probability=alternative.success_probability,
                    expected_duration=alternative.expected_duration)

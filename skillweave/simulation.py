@@ -13,10 +13,13 @@ import threading
 from dataclasses import dataclass
 
 from skillweave.clock import SimClock
-from skillweave.events import Event, EventBus, JsonlSink, read_jsonl
+from skillweave.events import (Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED,
+                               RUN_POLICIES, RUN_POSES, RUN_STARTED, RUN_VERDICT, TASK_LETTER,
+                               read_jsonl)
 from skillweave.outfolder import OutFolder, Refused, refusals
 from skillweave.scenario import Scenario, load_scenario
 
+POSE_PERIOD = 0.5  # simulated seconds between samples of the robots' positions
 SEED_MAX = 2 ** 64 - 1  # numpy seeds its generators from unsigned 64-bit words
 
 
@@ -106,7 +109,7 @@ class Run:
         self.task = load_task(scenario.task_file)
         self.transport = LocalBus()
         dirs = (*scenario.behavior_dirs, *behavior_dirs)  # the scenario's, then the caller's
-        library = BehaviorLibrary(search_dirs=dirs)
+        self.library = library = BehaviorLibrary(search_dirs=dirs)
         settings = {"executor_retries": scenario.run["retries"],
                     "failure_penalty": scenario.run["failure_penalty"]}
         agents = []
@@ -126,17 +129,32 @@ class Run:
                                 initial=initial, rng=self.world.rng("robots/" + member.name)))
         self.agents = agents
         self.team = Team(agents, self.transport)
+        self._poses: dict[str, list[float]] = {}
+        self._next_poses = 0.0
 
     def step(self) -> None:
         self.clock.advance(self.tick)
         self.world.step(self.tick)
         self.team.tick()
+        if self.clock.now() >= self._next_poses - 1e-9:
+            self._next_poses += POSE_PERIOD
+            self._emit_poses()
+
+    def _emit_poses(self) -> None:
+        """Where the robots stand, for views and replays: those that moved since the last."""
+        moved = {}
+        for name, (x, y) in self.world.poses().items():
+            pose = [round(x, 2), round(y, 2)]
+            if self._poses.get(name) != pose:
+                self._poses[name] = moved[name] = pose
+        if moved:
+            self.events.emit(Event(self.clock.now(), RUN_POSES, "", "", {"poses": moved}))
 
     def policy_stats(self) -> None:
         """One ``run.policies`` event per robot, so a saved log rebuilds the report."""
         for name, cache in self.caches.items():
             cache.close()
-            self.events.emit(Event(self.clock.now(), "run.policies", name, "",
+            self.events.emit(Event(self.clock.now(), RUN_POLICIES, name, "",
                                    {"planned": cache.misses, "cached": cache.count,
                                     "bytes": cache.bytes, "hits": cache.hits,
                                     "misses": cache.misses}))
@@ -153,11 +171,11 @@ def check_trace(task, events: list[Event]) -> dict:
     from skillweave.coordinator.automata import Monitor
 
     monitor = Monitor(task.automaton())
-    reader = min((e.source for e in events if e.kind == "task.letter"), default=None)
+    reader = min((e.source for e in events if e.kind == TASK_LETTER), default=None)
     letters = 0
     violated_at = None
     for e in events:
-        if e.kind != "task.letter" or e.source != reader:
+        if e.kind != TASK_LETTER or e.source != reader:
             continue
         monitor.step(frozenset(e.data.get("letter", ())))
         letters += 1
@@ -170,17 +188,24 @@ def check_trace(task, events: list[Event]) -> dict:
 
 def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
                  out: str = "out", watch: bool = False, progress: bool = True,
-                 behavior_dirs=()) -> RunResult:
+                 behavior_dirs=(), monitor: str | None = None, realtime: float | None = None,
+                 announce=None) -> RunResult:
     """``skillweave run``: validate, build, simulate, then write the log, report and timeline.
 
     Every check is made before the output folder is touched; the folder is locked for
     the whole run and cleared of the previous run's outputs (see ``skillweave.outfolder``).
+    ``monitor`` ([HOST:]PORT) serves the live page while the team runs; ``announce(url)``
+    is told where (default: printed on stderr). ``realtime`` paces the simulated clock at
+    that many simulated seconds per wall second (default: as fast as it can).
     """
     with StopSignals() as stop:
-        return _run(path, duration, seed, out, watch, progress, behavior_dirs, stop)
+        return _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, realtime,
+                    announce, stop)
 
 
-def _run(path, duration, seed, out, watch, progress, behavior_dirs, stop: StopSignals) -> RunResult:
+def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, realtime, announce,
+         stop: StopSignals) -> RunResult:
+    import sys
     import time
 
     from skillweave.report import write_report
@@ -199,15 +224,23 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, stop: StopSi
         raise StoppedEarly(stop.signum)
     duration, seed = float(duration), int(seed)
     with OutFolder(out) as folder:
-        first = Event(0.0, "run.started", "", "", {"scenario": scenario.name, "seed": seed,
-                                                   "duration": duration,
-                                                   "stations": list(scenario.stations)})
+        first = Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
+                                                 "duration": duration,
+                                                 "stations": list(scenario.stations),
+                                                 "map": os.path.abspath(scenario.map_file)})
         log_path = folder.start_log(first.to_json())
         run = Run(scenario, seed, out)
         sink = JsonlSink(log_path, fsync=False)
         display = Display(duration, watch=watch, enabled=progress)
         if watch:  # only the live view reads the events; the progress bar needs the clock alone
             run.events.subscribe(display.view)
+        live = None
+        if monitor is not None:
+            from skillweave.monitor.live import LiveMonitor
+            from skillweave.monitor.server import parse_address
+
+            live = LiveMonitor(run, *parse_address(monitor)).start()
+            (announce or (lambda url: print(f"monitor:  {url}", file=sys.stderr)))(live.server.url)
         run.events.emit(first)  # already the log's first line: the sink subscribes after it
         run.events.subscribe(sink)
         try:
@@ -222,20 +255,28 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, stop: StopSi
                         break
                     run.step()
                     display.update(run.clock.now())
+                    if live is not None:
+                        live.apply()
+                    if realtime:
+                        ahead = loop_started + run.clock.now() / realtime - time.perf_counter()
+                        if ahead > 0:
+                            time.sleep(ahead)
                 loop = time.perf_counter() - loop_started
             if interrupted is not None:
-                run.events.emit(Event(run.clock.now(), "run.interrupted", "", "",
+                run.events.emit(Event(run.clock.now(), RUN_INTERRUPTED, "", "",
                                       {"signal": signal.Signals(interrupted).name}))
             run.policy_stats()
             events = list(read_jsonl(log_path))
-            verdict = Event(run.clock.now(), "run.verdict", "", "", check_trace(run.task, events))
+            verdict = Event(run.clock.now(), RUN_VERDICT, "", "", check_trace(run.task, events))
             run.events.emit(verdict)
             events.append(verdict)  # the log now ends with it: no need to read the file again
         finally:
+            if live is not None:  # after the verdict, so that pages see it
+                live.close()
             sink.close()
             run.world.close()
         report_path, timeline_path = write_report(events, out)
     wall = time.perf_counter() - started
-    iterations = len({e.data.get("iteration") for e in events if e.kind == "iteration.completed"})
+    iterations = len({e.data.get("iteration") for e in events if e.kind == ITERATION_COMPLETED})
     return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
                      verdict.data["holds"], run.clock.now(), wall, loop, interrupted)

@@ -6,6 +6,7 @@ step failed."""
 
 from __future__ import annotations
 
+from skillweave.events import LOG
 from skillweave.states.base import ParameterError, State, register
 
 
@@ -13,6 +14,7 @@ class _Component(State):
     """A command to one component, finished when its status leaves the busy ones."""
 
     role = ""
+    doing = ""                    # the command in words, for the operator
     busy: tuple[str, ...] = ()
 
     def __init__(self, timeout: float = 60.0):
@@ -32,6 +34,7 @@ class _Component(State):
     def on_enter(self, userdata) -> None:
         self._deadline = self.context.clock.now() + self.timeout
         self._refused = None
+        self.feedback(f"{self.role}: {self.doing}")
         try:
             self.command(self.component)
         except KeyError as exc:
@@ -43,16 +46,16 @@ class _Component(State):
     def execute(self, userdata) -> str | None:
         component = self.component
         if self._refused is not None:
-            self.context.emit("log", level="warning", message=self._refused)
+            self.context.emit(LOG, level="warning", message=self._refused)
             return "failed"
         if component.status in self.busy:
             if self.context.clock.now() >= self._deadline:
-                self.context.emit("log", level="warning", message=f"{self.role} timed out after {self.timeout:g} s")
+                self.context.emit(LOG, level="warning", message=f"{self.role} timed out after {self.timeout:g} s")
                 return "failed"
             return None
         result = self.outcome(component)
         if component.error:
-            self.context.emit("log", level="warning", message=f"{self.role}: {component.error}")
+            self.context.emit(LOG, level="warning", message=f"{self.role}: {component.error}")
         return result
 
 
@@ -69,6 +72,10 @@ class MoveTo(_Component):
         if not configuration:
             raise ParameterError("configuration", "names one of the arm's configurations")
         self.configuration = configuration
+
+    @property
+    def doing(self) -> str:
+        return f"moving to {self.configuration}"
 
     def command(self, arm) -> None:
         arm.move_to(self.configuration)
@@ -88,6 +95,7 @@ class Grasp(_Component):
 
     outcomes = ("grasped", "failed")
     role = "gripper"
+    doing = "closing on the part"
     busy = ("closing",)
 
     def command(self, gripper) -> None:
@@ -103,6 +111,7 @@ class Release(_Component):
 
     outcomes = ("released", "failed")
     role = "gripper"
+    doing = "opening"
     busy = ("opening",)
 
     def command(self, gripper) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from skillweave.events import LOG
 from skillweave.robots.gestures import GestureFilter
 from skillweave.states.base import ParameterError, State, register
 
@@ -34,6 +35,7 @@ class RegionScan(State):
         if base.region != self.station:
             self._refused = f"cannot scan {self.station} from {base.region or 'outside any region'}"
             return
+        self.feedback(f"scanning {self.station} ({self.scans} scans)")
         try:
             self.context.resources["scanner"].start(self.station)
         except ValueError as exc:
@@ -41,7 +43,7 @@ class RegionScan(State):
 
     def execute(self, userdata) -> str | None:
         if self._refused is not None:
-            self.context.emit("log", level="warning", message=self._refused)
+            self.context.emit(LOG, level="warning", message=self._refused)
             return "failed"
         now = self.context.clock.now()
         if now < self._next - 1e-9:
@@ -89,11 +91,12 @@ class Gesture(State):
         camera = self.context.resources["camera"]
         self._refused = None if camera.station == self.station else (
             f"this camera watches {camera.station}, not {self.station}")
+        self.feedback(f"watching the worker at {self.station}")
         camera.start()
 
     def execute(self, userdata) -> str | None:
         if self._refused is not None:
-            self.context.emit("log", level="warning", message=self._refused)
+            self.context.emit(LOG, level="warning", message=self._refused)
             return "failed"
         camera = self.context.resources["camera"]
         frame = camera.frame()
