@@ -21,7 +21,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from skillweave.clock import SimClock
-from skillweave.events import Event, EventBus
+from skillweave.events import (Event, EventBus, KNOWLEDGE_OBSERVED, OPTION_FAILED, OPTION_FINISHED,
+                               OPTION_STARTED)
 from skillweave.states.base import PREEMPTED, State
 from skillweave.testcases import DEFAULT_TIMEOUT, Case, Step, Suite, find, steps_of, substitutions
 from skillweave.userfiles import Problem, UserFileError, format_path
@@ -284,7 +285,7 @@ def _run_policy(case: Case) -> Observed:
     name = "reach " + option_spec["goal"]
     emit = lambda kind, **data: bus.emit(Event(clock.now(), kind, ROBOT, "", data))
     results: list = []
-    emit("option.started", option=name, success_probability=option.success_probability,
+    emit(OPTION_STARTED, option=name, success_probability=option.success_probability,
          expected_duration=option.expected_duration)
     executor.start(option, results.append)
     observations = sorted(case.data.get("observe", []), key=lambda o: o["at"])
@@ -294,14 +295,14 @@ def _run_policy(case: Case) -> Observed:
         while observations and observations[0]["at"] <= clock.now() + 1e-9:
             seen = observations.pop(0)["values"]
             for variable, value in seen.items():
-                emit("knowledge.observed", variable=variable, value=value)
+                emit(KNOWLEDGE_OBSERVED, variable=variable, value=value)
             executor.observe(seen)
         executor.tick()
     if results:
         r = results[0]
-        emit("option.finished", option=name, status=r.status, reason=r.reason)
+        emit(OPTION_FINISHED, option=name, status=r.status, reason=r.reason)
         if r.status == "failed":
-            emit("option.failed", option=name, reason=r.reason)
+            emit(OPTION_FAILED, option=name, reason=r.reason)
         values = {"status": r.status, "state": mdp.state(r.state)}
     else:
         values = {"status": None, "state": mdp.state(executor.state)}
