@@ -30,7 +30,8 @@ from skillweave.coordinator import feasibility
 from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.knowledge import Profile, derived, merge
-from skillweave.coordinator.task_model import Candidate, TaskModel, ValueTable
+from skillweave.coordinator.task_model import Candidate, TaskModel
+from skillweave.coordinator.values import ValueTable
 from skillweave.coordinator.transport import Bus, Endpoint, Message
 from skillweave.events import Event, EventBus
 from skillweave.policy.executor import PolicyExecutor

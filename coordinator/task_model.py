@@ -22,6 +22,7 @@ from typing import Any
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.auction import Bid, Context, no_bid
 from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
+from skillweave.coordinator.values import ValueTable
 from skillweave.policy.planner import Option, plan
 
 MEMO_LIMIT = 20_000  # planned options kept per robot before the memo is cleared
@@ -29,67 +30,20 @@ VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many e
 PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V by more
 
 
-class ValueTable:
-    """V(q): the expected time to finish the current task iteration from progress q.
+@dataclass(frozen=True)
+class Planned:
+    """One planned option of this robot for one component move, before it is valued:
+    what `TaskModel` memoizes (valuing it again is cheap, planning it is not)."""
 
-    An iteration ends when every component has visited its acceptance set, so the
-    value is kept per (q, components still *pending* in this iteration). It starts
-    from the pending components' moves to acceptance times a typical option duration
-    and is learned online by temporal differences from observed option durations
-    (every agent applies the same updates in the same order).
-    """
-
-    def __init__(self, automaton, typical: float = 30.0, rate: float = 0.3):
-        self.automaton, self.typical, self.rate = automaton, float(typical), float(rate)
-        self.learned: dict = {}
-        self.pending: frozenset | None = None     # component indices; None: all
-        self._rows: list | None = None
-        self._last: tuple = (None, 0.0)           # the last progress valued, and its prior
-
-    def set_pending(self, components) -> None:
-        """The components that still have to visit their acceptance set this iteration."""
-        pending = frozenset(components)
-        if pending != self.pending:
-            self.pending, self._rows, self._last = pending, None, (None, 0.0)
-
-    def _table(self) -> list:
-        """Per component and state, its moves to acceptance (0 unless pending)."""
-        if self._rows is None:
-            self._rows = [[float(c.moves_to_accept(s)) if self.pending is None or i in self.pending
-                           else 0.0 for s in c.states]
-                          for i, c in enumerate(self.automaton.components)]
-        return self._rows
-
-    def prior(self, q) -> float:
-        if q is not self._last[0]:
-            self._last = (q, self.typical * sum(map(list.__getitem__, self._table(), q)))
-        return self._last[1]
-
-    def moved(self, q, changes, nq) -> float:
-        """V(nq) for nq = q with ``changes`` ((i, s') pairs): the prior is updated, not summed
-        (``nq`` may be None while nothing is learned yet)."""
-        v = self.learned.get((nq, self.pending)) if nq is not None else None
-        if v is not None:
-            return v
-        rows = self._table()
-        return self.prior(q) + self.typical * sum(rows[i][s] - rows[i][q[i]] for i, s in changes)
-
-    def __call__(self, q) -> float:
-        v = self.learned.get((q, self.pending))
-        return self.prior(q) if v is None else v
-
-    def update(self, q, pending, duration: float, q_next, completed: bool) -> float:
-        """TD(0) for (q, pending then) towards ``duration + V(q_next)`` (pending now), or
-        just ``duration`` if an iteration ended meanwhile."""
-        key = (q, None if pending is None else frozenset(pending))
-        v = self.learned.get(key)
-        if v is None:
-            comps = self.automaton.components
-            v = self.typical * sum(float(comps[i].moves_to_accept(s)) for i, s in enumerate(q)
-                                   if key[1] is None or i in key[1])
-        target = float(duration) + (0.0 if completed else self(q_next))
-        self.learned[key] = v + self.rate * (target - v)
-        return self.learned[key]
+    option: Option
+    component: int
+    source: Any            # the component's state before the move
+    target: Any            # the component's state after the move
+    name: str              # readable: "reach <goal guard>"
+    transition: str        # readable: "<pattern>: <from> -> <to>"
+    changes: tuple         # (probability, ((component, state'), ...)) per outcome
+    end: int               # the most likely absorbing MDP state
+    most_likely: tuple     # the changes of that state (staying where the letter breaks)
 
 
 @dataclass(frozen=True)
@@ -216,19 +170,19 @@ class TaskModel:
                 best, key = local, k
         return None if best is None else self._valued(best, q, running)
 
-    def _revisit(self, local: tuple) -> bool:
+    def _revisit(self, local: Planned) -> bool:
         """A move of a component already visited this round back into acceptance (drive
         to a checked station again): it cannot shorten the iteration, so it is no option."""
-        _, i, _, t = local[:4]
+        i, t = local.component, local.target
         pending = self.values.pending
         return (pending is not None and i not in pending
                 and bool(self.automaton.components[i].accepting_marks(t)))
 
-    def _rank(self, local: tuple, q, here: float, running) -> tuple:
+    def _rank(self, local: Planned, q, here: float, running) -> tuple:
         value, expected = self._value_of(local, q, running)
-        return (0 if expected < here - PROGRESS_EPS else 1, value, local[4])
+        return (0 if expected < here - PROGRESS_EPS else 1, value, local.name)
 
-    def _local_options(self, context: Context, start: int) -> list[tuple]:
+    def _local_options(self, context: Context, start: int) -> list[Planned]:
         q = context.progress
         others = self.others_true(context)
         base = q if context.base is None else context.base
@@ -241,7 +195,7 @@ class TaskModel:
             local = self._local[key] = self._options(q, others, start, taken)
         return local
 
-    def _options(self, q, others: frozenset, start: int, taken: tuple) -> list[tuple]:
+    def _options(self, q, others: frozenset, start: int, taken: tuple) -> list[Planned]:
         """The options for progress q, with outcomes as changes to this robot's components.
 
         ``taken``: components that options awarded in earlier rounds are expected to
@@ -293,8 +247,8 @@ class TaskModel:
                                   key=lambda x: (-x[0], repr(x[1])))
                 end = max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]
                 transition = self._transition(i, s, t)
-                out.append((option, i, s, t, "reach " + G.show(goal_i), transition,
-                            tuple(outcomes), end, self._changes(q, others, end, keep=True)))
+                out.append(Planned(option, i, s, t, "reach " + G.show(goal_i), transition,
+                                   tuple(outcomes), end, self._changes(q, others, end, keep=True)))
         return out
 
     def _changes(self, q, others, state: int, keep: bool = False) -> tuple:
@@ -310,27 +264,27 @@ class TaskModel:
                 out.append((j, t))
         return tuple(out)
 
-    def _value_of(self, local: tuple, q, running=None) -> tuple[float, float]:
+    def _value_of(self, local: Planned, q, running=None) -> tuple[float, float]:
         """(bid value, expected V of the next progress) of a memoized option."""
-        option, i, s, t, name, _, changes, _, _ = local
+        i, s, t = local.component, local.source, local.target
         expected = 0.0
-        for p, change in changes:
+        for p, change in local.changes:
             if any(x is None for _, x in change):
                 expected += p * self._violation(q)
             else:
                 expected += p * self.values.moved(q, change, _moved(q, change)
                                                   if self.values.learned else None)
-        duration = option.expected_duration
-        if running is not None and running[:3] == (i, t, name):
+        duration = local.option.expected_duration
+        if running is not None and running[:3] == (i, t, local.name):
             duration -= min(running[3], duration)
         return duration + expected + self.penalties.get((i, s, t), 0.0), expected
 
-    def _valued(self, local: tuple, q, running=None) -> Candidate:
-        option, i, s, t, name, transition, changes, end, most_likely = local
-        outcomes = tuple((p, _moved(q, change)) for p, change in changes)
+    def _valued(self, local: Planned, q, running=None) -> Candidate:
+        outcomes = tuple((p, _moved(q, change)) for p, change in local.changes)
         value = self._value_of(local, q, running)[0]
-        return Candidate(option, i, s, t, name, transition, value, outcomes, end,
-                         _moved(q, most_likely))
+        return Candidate(local.option, local.component, local.source, local.target, local.name,
+                         local.transition, value, outcomes, local.end,
+                         _moved(q, local.most_likely))
 
     def start_state(self, context: Context, state: int) -> int:
         """The MDP state to plan from: ``state`` with the context's shared knowledge and

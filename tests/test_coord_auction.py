@@ -7,7 +7,8 @@ from hypothesis import given, strategies as st
 from coord_models import check_and_deliver, check_supplies, mobile, station
 from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode, no_bid, run_auction
 from skillweave.coordinator.feasibility import TaskInfeasible, check
-from skillweave.coordinator.task_model import TaskModel, ValueTable, partial
+from skillweave.coordinator.task_model import TaskModel, partial
+from skillweave.coordinator.values import ValueTable
 from skillweave.policy.planner import plan
 
 

@@ -1,0 +1,71 @@
+"""V(q), the team's expected time to finish the current task iteration (paper 6.2).
+
+Every agent holds one `ValueTable` and applies the same temporal-difference updates in
+the same order (the transport's total order), so the values that price bids agree
+across the team without being sent.
+"""
+
+from __future__ import annotations
+
+
+class ValueTable:
+    """V(q): the expected time to finish the current task iteration from progress q.
+
+    An iteration ends when every component has visited its acceptance set, so the
+    value is kept per (q, components still *pending* in this iteration). It starts
+    from the pending components' moves to acceptance times a typical option duration
+    and is learned online by temporal differences from observed option durations
+    (every agent applies the same updates in the same order).
+    """
+
+    def __init__(self, automaton, typical: float = 30.0, rate: float = 0.3):
+        self.automaton, self.typical, self.rate = automaton, float(typical), float(rate)
+        self.learned: dict = {}
+        self.pending: frozenset | None = None     # component indices; None: all
+        self._rows: list | None = None
+        self._last: tuple = (None, 0.0)           # the last progress valued, and its prior
+
+    def set_pending(self, components) -> None:
+        """The components that still have to visit their acceptance set this iteration."""
+        pending = frozenset(components)
+        if pending != self.pending:
+            self.pending, self._rows, self._last = pending, None, (None, 0.0)
+
+    def _table(self) -> list:
+        """Per component and state, its moves to acceptance (0 unless pending)."""
+        if self._rows is None:
+            self._rows = [[float(c.moves_to_accept(s)) if self.pending is None or i in self.pending
+                           else 0.0 for s in c.states]
+                          for i, c in enumerate(self.automaton.components)]
+        return self._rows
+
+    def prior(self, q) -> float:
+        if q is not self._last[0]:
+            self._last = (q, self.typical * sum(map(list.__getitem__, self._table(), q)))
+        return self._last[1]
+
+    def moved(self, q, changes, nq) -> float:
+        """V(nq) for nq = q with ``changes`` ((i, s') pairs): the prior is updated, not summed
+        (``nq`` may be None while nothing is learned yet)."""
+        v = self.learned.get((nq, self.pending)) if nq is not None else None
+        if v is not None:
+            return v
+        rows = self._table()
+        return self.prior(q) + self.typical * sum(rows[i][s] - rows[i][q[i]] for i, s in changes)
+
+    def __call__(self, q) -> float:
+        v = self.learned.get((q, self.pending))
+        return self.prior(q) if v is None else v
+
+    def update(self, q, pending, duration: float, q_next, completed: bool) -> float:
+        """TD(0) for (q, pending then) towards ``duration + V(q_next)`` (pending now), or
+        just ``duration`` if an iteration ended meanwhile."""
+        key = (q, None if pending is None else frozenset(pending))
+        v = self.learned.get(key)
+        if v is None:
+            comps = self.automaton.components
+            v = self.typical * sum(float(comps[i].moves_to_accept(s)) for i, s in enumerate(q)
+                                   if key[1] is None or i in key[1])
+        target = float(duration) + (0.0 if completed else self(q_next))
+        self.learned[key] = v + self.rate * (target - v)
+        return self.learned[key]
