@@ -310,15 +310,40 @@ class Agent:
         self.auction = Auction(self.epoch, self.team, context)
         self._bid()
 
+    def committed(self) -> tuple[int, float]:
+        """The MDP state this robot can next decide in, and the seconds until then.
+
+        Inside an action it cannot interrupt (a drive) that is the state the action is
+        expected to reach, once its remaining time is over: a new option starts only
+        there, so that is where it must be planned from. Otherwise the present state."""
+        ex = self.executor
+        state, name = ex.state, ex.action
+        if name is None:
+            return state, 0.0
+        action = self.mdp.actions[self.mdp.action_index(name)]
+        effects = [e for e in action.effects if e.assign]
+        if action.preemptible or not effects:
+            return state, 0.0
+        try:
+            duration = self.mdp.duration(state, self.mdp.action_index(name))
+        except KeyError:          # the team's news disabled it meanwhile: it still ends
+            duration = 0.0
+        likely = max(effects, key=lambda e: e.probability)
+        remaining = max(0.0, duration - (self.clock.now() - self._last_outcome))
+        return self.mdp.successor(state, self.mdp.action_index(name), likely.outcome), remaining
+
     def _bid(self) -> None:
         a = self.auction
         if self.name not in a.bidders:
             return
+        state, busy = self.committed()
         run = self.running
+        # the running option is credited with what switching would cost, and, from the
+        # present state, with the seconds already put into its running behaviour
+        done = 0.0 if busy or run is None else self.clock.now() - self._last_outcome
         running = None if run is None else (run.component, run.target, run.name,
-                                            self.clock.now() - self._last_outcome
-                                            + self.settings.switch_cost)
-        bid, cand = self.model.bid(a.context, a.round, self.executor.state, running)
+                                            done + self.settings.switch_cost)
+        bid, cand = self.model.bid(a.context, a.round, state, running, busy)
         self._offered[a.round] = cand
         if cand is not None:
             self._emit("auction.bid", round=a.round, option=bid.option, transition=bid.transition,

@@ -25,13 +25,17 @@ from typing import Any, Callable, Mapping
 class Context:
     """What a round plans from: progress, each robot's own labels, the team knowledge.
 
-    ``base`` is the progress the auction started from (None: ``progress`` itself).
+    ``base`` is the progress the auction started from (None: ``progress`` itself), and
+    ``facts`` the team knowledge then (None: ``knowledge``). ``knowledge`` of a later
+    round includes what earlier winners are *expected* to observe; a robot's plan starts
+    from the facts, since that is the state it will execute from.
     """
 
     progress: Any
     labels: Mapping[str, frozenset] = field(default_factory=dict)
     knowledge: Mapping[str, str] = field(default_factory=dict)
     base: Any = None
+    facts: Mapping[str, str] | None = None
 
     @cached_property
     def holders(self) -> dict[str, int]:
@@ -47,7 +51,8 @@ class Context:
         labels = dict(self.labels)
         labels[bid.robot] = frozenset(bid.labels)
         base = self.progress if self.base is None else self.base
-        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge}, base)
+        facts = self.knowledge if self.facts is None else self.facts
+        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge}, base, facts)
 
 
 @dataclass(frozen=True)

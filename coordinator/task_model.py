@@ -187,21 +187,45 @@ class TaskModel:
         others = self.others_true(context)
         base = q if context.base is None else context.base
         taken = tuple(j for j in self.relevant if base[j] != q[j])
-        key = (tuple(q[j] for j in self.relevant), others, start, taken)
+        expected = self._expected(context)
+        key = (tuple(q[j] for j in self.relevant), others, start, taken, expected)
         local = self._local.get(key)
         if local is None:
             if len(self._local) >= MEMO_LIMIT:
                 self._local.clear()
-            local = self._local[key] = self._options(q, others, start, taken)
+            local = self._local[key] = self._options(q, others, start, taken, expected)
         return local
 
-    def _options(self, q, others: frozenset, start: int, taken: tuple) -> list[Planned]:
+    def _expected(self, context: Context) -> tuple:
+        """``(variable, value)`` of this robot's shared variables that earlier rounds
+        expect others to observe (the context's knowledge where it differs from the facts)."""
+        if context.facts is None:
+            return ()
+        k, f = context.knowledge, context.facts
+        return tuple(sorted((v, k[v]) for v in self.profile.table if v in k and k[v] != f.get(v)))
+
+    def _imagined(self, state: int, start: int, expected: tuple) -> int:
+        """An end ``state`` planned from the facts, seen in the round's context: the shared
+        variables this option left alone take the values earlier rounds expect."""
+        if not expected:
+            return state
+        now, was = self._assignment(state), self._assignment(start)
+        values = {v: x for v, x in expected if now[v] == was[v]}
+        try:
+            return self.mdp.with_values(state, values) if values else state
+        except KeyError:     # not a state of the model: the plan's own end
+            return state
+
+    def _options(self, q, others: frozenset, start: int, taken: tuple,
+                 expected: tuple = ()) -> list[Planned]:
         """The options for progress q, with outcomes as changes to this robot's components.
 
         ``taken``: components that options awarded in earlier rounds are expected to
         move; their guards there are not this robot's to keep (it executes now, in the
         present progress, where they do not hold yet), so they leave its conditions.
-        So do components whose self-loop does not hold in ``start``.
+        So do components whose self-loop does not hold in ``start``. ``start`` holds the
+        facts; ``expected``, what earlier rounds expect others to observe, is how this
+        robot's outcomes are read (`_imagined`).
         """
         now = self.mdp.labels(start)
         comps = self.automaton.components
@@ -240,12 +264,13 @@ class TaskModel:
                     continue
                 outcomes: dict = {}
                 for p, state in option.outcomes:
-                    change = self._changes(q, others, state)
+                    change = self._changes(q, others, self._imagined(state, start, expected))
                     outcomes[change] = outcomes.get(change, 0.0) + p
                 total = sum(outcomes.values()) or 1.0
                 outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
                                   key=lambda x: (-x[0], repr(x[1])))
-                end = max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]
+                end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
+                                     start, expected)
                 transition = self._transition(i, s, t)
                 out.append(Planned(option, i, s, t, "reach " + G.show(goal_i), transition,
                                    tuple(outcomes), end, self._changes(q, others, end, keep=True)))
@@ -287,9 +312,11 @@ class TaskModel:
                          _moved(q, local.most_likely))
 
     def start_state(self, context: Context, state: int) -> int:
-        """The MDP state to plan from: ``state`` with the context's shared knowledge and
-        its transient variables back at their initial values (the event is over)."""
-        mine = {v: context.knowledge[v] for v in self.profile.table if v in context.knowledge}
+        """The MDP state to plan from: ``state`` with the shared knowledge the team has
+        (not what earlier rounds expect others to observe: the robot starts from what
+        is) and its transient variables back at their initial values (the event is over)."""
+        facts = context.knowledge if context.facts is None else context.facts
+        mine = {v: facts[v] for v in self.profile.table if v in facts}
         return self.settled(state, mine)
 
     def settled(self, state: int, values=None) -> int:
@@ -303,18 +330,20 @@ class TaskModel:
                 return state
         return state
 
-    def bid(self, context: Context, round: int, state: int,
-            running=None) -> tuple[Bid, Candidate | None]:
+    def bid(self, context: Context, round: int, state: int, running=None,
+            busy: float = 0.0) -> tuple[Bid, Candidate | None]:
         """This robot's bid in one round, from its MDP ``state``: its best candidate, or
-        no bid (``running`` as in `candidates`)."""
+        no bid (``running`` as in `candidates`). ``busy``: the seconds until the robot
+        can begin from ``state`` (the rest of an action it cannot interrupt), which the
+        option's value and duration count."""
         best = self.best(context, self.start_state(context, state), running)
         if best is None:
             return no_bid(self.robot, round), None
         end_state = self._assignment(best.end)
         knowledge = {v: end_state[v] for v in self.profile.table
                      if end_state[v] != context.knowledge.get(v)}
-        return Bid(self.robot, round, best.value, best.name, best.transition,
-                   best.option.expected_duration, best.outcomes, best.next_progress,
+        return Bid(self.robot, round, best.value + busy, best.name, best.transition,
+                   best.option.expected_duration + busy, best.outcomes, best.next_progress,
                    tuple(sorted(self.private(best.end))), knowledge), best
 
     def penalize(self, candidate: Candidate) -> None:

@@ -43,11 +43,11 @@ class Robot:
 
 
 def mobile(stations=("A1",), travel=10.0, p_ready=0.3, fail=0.0, start="home",
-           check=8.0, real_fail=None) -> SkillMDP:
+           check=8.0, real_fail=None, interruptible=True) -> SkillMDP:
     """A mobile base that checks stations, loads ready products and unloads them at F.
 
     ``fail`` is what the model expects of navigation, ``real_fail`` what its behaviour
-    does (default: the same)."""
+    does (default: the same); ``interruptible`` False: a drive, once begun, ends."""
     real_fail = fail if real_fail is None else real_fail
     locs = ("home", *stations, "F")
     variables = (Variable("loc", locs, start),
@@ -66,7 +66,8 @@ def mobile(stations=("A1",), travel=10.0, p_ready=0.3, fail=0.0, start="home",
 
     actions = [Action(f"goto_{l}", "navigate", "t_go",
                       (("region", l), ("duration", travel), ("fail", real_fail)),
-                      f"loc != '{l}'", ok("arrived", (("loc", l),), fail), Duration(travel))
+                      f"loc != '{l}'", ok("arrived", (("loc", l),), fail), Duration(travel),
+                      preemptible=interruptible)
                for l in locs]
     for s in stations:
         actions.append(Action(f"check_{s}", "check", "t_check",

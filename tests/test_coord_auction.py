@@ -231,9 +231,12 @@ def test_one_observation_may_move_several_components():
     assert sum(p for p, _ in options[0].outcomes) == pytest.approx(1.0)
 
 
-def test_a_later_round_prepares_the_next_step_of_a_component_already_given_away():
-    """M1 carries A1's product to F (round 1); round 2 lets M2 prepare what comes after
-    the delivery on the same pattern (go and look at A1 again) instead of idling."""
+def test_a_later_round_offers_only_what_the_robot_can_start_from_what_is_known():
+    """M1 carries A1's product to F (round 1). Round 2 plans from the progress M1's
+    delivery is expected to reach, but M2 starts from what the team knows now: A1's
+    product is loaded, so A1 cannot be checked again before the delivery. Planned from
+    the expected status (unknown, as in the first design) M2 would win "check A1" and
+    fail it at once; now it has nothing to bid, and every award starts."""
     task = check_and_deliver("A1")
     mdps = {"M1": mobile(("A1",), travel=5).compile(), "M2": mobile(("A1",), travel=6).compile()}
     models = team(task, mdps)
@@ -244,14 +247,20 @@ def test_a_later_round_prepares_the_next_step_of_a_component_already_given_away(
     starts = {"M1": m1, "M2": mdps["M2"].initial}
     ctx = Context((owed,), {r: models[r].private(s) for r, s in starts.items()},
                   {"status_A1": "l"})
-    bidders = {r: (lambda c, k, r=r: models[r].bid(c, k, starts[r])[0]) for r in models}
-    a = run_auction(bidders, ctx)
+    offered = {}
+
+    def bidder(c, k, r):
+        bid, cand = models[r].bid(c, k, starts[r])
+        offered[r] = cand
+        return bid
+
+    a = run_auction({r: (lambda c, k, r=r: bidder(c, k, r)) for r in models}, ctx)
     r1 = a.awards["M1"]
-    r2 = a.awards["M2"]
     assert r1.round == 1 and "delivered_F_A1" in r1.option
-    assert r2.round == 2
-    after_delivery = comp.state_name(r1.next_progress[0]).split(":", 1)[1]
-    assert r2.transition.split(": ", 1)[1].startswith(after_delivery)
+    assert "M2" not in a.awards
+    for r in a.awards:   # the awarded policy acts in the robot's real state
+        s = models[r].start_state(ctx, starts[r])
+        assert offered[r].option.action(s) in mdps[r].enabled(s)
 
 
 CD = check_and_deliver("A1").automaton().components[0]

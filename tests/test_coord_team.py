@@ -212,3 +212,33 @@ def test_a_long_run_on_a_lossy_bus_keeps_every_agent_on_the_same_progress():
     assert n > 20
     assert [e.data for e in of(log, "task.letter", "M1")][:n] == \
         [e.data for e in of(log, "task.letter", "M2")][:n]
+
+
+def test_a_robot_inside_a_drive_bids_from_where_the_drive_ends():
+    """M2 drives 20 s to A2, a drive it cannot interrupt. When M1's check of A1 moves
+    the progress at 13 s, M2 bids from A2 (7 s away), not from the home it left: its
+    check of A2 is the rest of the drive plus the check, and nothing it is awarded has
+    to start anywhere else."""
+    task = check_and_deliver("A1", "A2")
+    team, clock, log = make_team(task, {"M1": mobile(("A1", "A2"), travel=5.0, p_ready=0.0),
+                                        "M2": mobile(("A1", "A2"), travel=20.0, p_ready=0.0,
+                                                     interruptible=False)})
+    m2 = team.agents[1]
+    team.start()
+    seen = None
+    while clock.now() < 30.0:
+        clock.advance(0.1)
+        team.tick()
+        if seen is None and m2.executor.action == "goto_A2" and clock.now() > 10.0:
+            seen = clock.now(), m2.committed(), m2.mdp.state(m2.executor.state)["loc"]
+    t, (state, busy), now_at = seen
+    began = next(e.time for e in of(log, "executor.action", "M2") if e.data["action"] == "goto_A2")
+    assert now_at == "home" and m2.mdp.state(state)["loc"] == "A2"
+    assert busy == pytest.approx(20.0 - (t - began), abs=1e-6)
+    later = [e for e in of(log, "auction.bid", "M2") if 13.0 < e.time < 20.0]
+    assert later, "a new auction while M2 drives"
+    for e in later:
+        assert "A2" in e.data["option"]
+        # from A2: the 8 s check and what is left of the drive, never the 20 s drive again
+        assert e.data["expected_duration"] == pytest.approx(8.0 + 20.0 - (e.time - began), abs=1e-6)
+    assert not [e for e in of(log, "option.failed") if "option" in e.data]
