@@ -1,10 +1,14 @@
-"""The policy cache: options keyed by a content hash of (MDP, goal, constraint, start).
+"""The policy cache: solved options keyed by a content hash of (MDP, goal, constraint).
 
-A robot plans dozens of options per auction and mostly the same ones again (paper 8.2:
-245 cached policies after two days). Entries live in memory and, if a folder is given,
-on disk, one file each, written atomically with a checksum; a file that does not verify
-is ignored, logged and recomputed. Both tiers keep at most ``capacity`` entries and
-``max_bytes``; beyond that the least used entries (then the least recent) are dropped.
+A robot plans dozens of options per auction and mostly the same ones again, run after
+run (paper 8.2: 245 cached policies after two days). Entries are `Solution`s (every
+start state at once) and live in memory and, if a folder is given, on disk, one file
+each, written atomically with a checksum -- but not synced: an entry is derived data,
+so one lost in a crash is recomputed, and any entry that cannot be used (checksum,
+payload, shape) is a counted miss, logged and recomputed. Both tiers keep at most
+``capacity`` entries and ``max_bytes``; beyond that the least used entries (then the
+least recent) are dropped. The run's cache lives in the user's cache folder
+(`default_folder`), so a second run starts warm.
 """
 
 from __future__ import annotations
@@ -19,22 +23,28 @@ from pathlib import Path
 import numpy as np
 
 from skillweave.durable import atomic_write
-from skillweave.policy.planner import Option
+from skillweave.policy.mdp import CompiledMDP
+from skillweave.policy.planner import Solution
 
 log = logging.getLogger(__name__)
 
-MAGIC = b"skillweave-policy 1\n"
+MAGIC = b"skillweave-policy 2\n"
 SUFFIX = ".policy"
 INDEX = "index.json"
-_NONE = b"none"  # a cached "no option"
-FLUSH_EVERY = 64  # use-count changes between writes of the index
+FLUSH_EVERY = 256  # use-count changes between writes of the index
+
+
+def default_folder(environ=os.environ) -> Path:
+    """``$XDG_CACHE_HOME/skillweave/policies``, by default under ``~/.cache``."""
+    base = environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "skillweave" / "policies"
 
 
 class PolicyCache:
-    """In-memory LRU of options, backed by an optional folder."""
+    """In-memory LRU of solutions, backed by an optional folder."""
 
-    def __init__(self, folder: str | os.PathLike | None = None, capacity: int = 512,
-                 max_bytes: int = 64 * 2 ** 20):
+    def __init__(self, folder: str | os.PathLike | None = None, capacity: int = 2048,
+                 max_bytes: int = 256 * 2 ** 20):
         if capacity < 1 or max_bytes < 1:
             raise ValueError("capacity and max_bytes must be positive")
         self.folder = Path(folder) if folder is not None else None
@@ -43,7 +53,7 @@ class PolicyCache:
         self.hits = 0
         self.misses = 0
         self.corrupted = 0
-        self._memory: OrderedDict[str, tuple[Option | None, int]] = OrderedDict()
+        self._memory: OrderedDict[str, tuple[Solution, int]] = OrderedDict()
         self._memory_bytes = 0
         self._uses: dict[str, int] = {}
         self._disk: OrderedDict[str, int] = OrderedDict()  # key -> file size, oldest first
@@ -71,26 +81,31 @@ class PolicyCache:
 
     # -- use --------------------------------------------------------------------
 
-    def lookup(self, key: str) -> tuple[bool, Option | None]:
-        """``(True, option)`` on a hit (option may be None: "no option"), else ``(False, None)``."""
+    def lookup(self, key: str, mdp: CompiledMDP) -> Solution | None:
+        """The solution stored under ``key`` (for ``mdp``, whose digest the key holds),
+        or ``None``: a miss, also for an entry on disk that cannot be used."""
         if key in self._memory:
             self._memory.move_to_end(key)
             return self._hit(key, self._memory[key][0])
         if self.folder is not None:
             data = self._read(key)
             if data is not None:
-                option = _decode(data)
-                self._remember(key, option)
-                return self._hit(key, option)
+                try:
+                    solution = _decode(data, mdp)
+                except (ValueError, KeyError, TypeError, IndexError) as e:
+                    self._discard(key, f"holds no solution for this model ({e})")
+                else:
+                    self._remember(key, solution)
+                    return self._hit(key, solution)
         self.misses += 1
-        return False, None
+        return None
 
-    def store(self, key: str, option: Option | None) -> None:
+    def store(self, key: str, solution: Solution) -> None:
         self._uses.setdefault(key, 0)
-        self._remember(key, option)
+        self._remember(key, solution)
         if self.folder is not None:
-            framed = _frame(_encode(option))
-            atomic_write(self.folder / (key + SUFFIX), framed)
+            framed = _frame(_encode(solution))
+            atomic_write(self.folder / (key + SUFFIX), framed, sync=False)
             self._disk.pop(key, None)
             self._disk[key] = len(framed)
             self._prune_disk()
@@ -99,15 +114,19 @@ class PolicyCache:
     def flush(self) -> None:
         """Write the use counts (they decide what pruning keeps).
 
-        The entries themselves are durable when ``store`` returns; the counts are
-        written every ``FLUSH_EVERY`` changes and by ``flush``/``close``, so a crash
-        loses at most that many counts, never an entry.
+        Written every ``FLUSH_EVERY`` changes and by ``flush``/``close``, unsynced like
+        the entries: a crash loses some counts or entries, which only cost recomputing.
         """
         if self.folder is not None:
-            atomic_write(self.folder / INDEX, json.dumps(self._uses, sort_keys=True))
+            atomic_write(self.folder / INDEX, json.dumps(self._uses, sort_keys=True), sync=False)
             self._unsaved = 0
 
     close = flush
+
+    def view(self) -> "CacheView":
+        """This cache with hits and misses of its own: one per robot of a team that
+        shares the cache (entries are content-keyed, so one robot's plan serves another)."""
+        return CacheView(self)
 
     def _count_change(self) -> None:
         self._unsaved += 1
@@ -116,18 +135,18 @@ class PolicyCache:
 
     # -- internals --------------------------------------------------------------
 
-    def _hit(self, key, option):
+    def _hit(self, key: str, solution: Solution) -> Solution:
         self.hits += 1
         self._uses[key] = self._uses.get(key, 0) + 1
         if self.folder is not None:
             self._count_change()
-        return True, option
+        return solution
 
-    def _remember(self, key: str, option: Option | None) -> None:
+    def _remember(self, key: str, solution: Solution) -> None:
         if key in self._memory:
             self._memory_bytes -= self._memory[key][1]
-        size = _size(option)
-        self._memory[key] = (option, size)
+        size = solution.nbytes + 512
+        self._memory[key] = (solution, size)
         self._memory_bytes += size
         self._memory.move_to_end(key)
         while len(self._memory) > self.capacity or self._memory_bytes > self.max_bytes:
@@ -159,11 +178,15 @@ class PolicyCache:
             return None
         data = _unframe(raw)
         if data is None:
-            self._disk.pop(key, None)
-            self.corrupted += 1
-            log.warning("policy cache: %s is corrupted or truncated; ignoring and recomputing", path)
-            path.unlink(missing_ok=True)
+            self._discard(key, "is corrupted or truncated")
         return data
+
+    def _discard(self, key: str, why: str) -> None:
+        path = self.folder / (key + SUFFIX)
+        self._disk.pop(key, None)
+        self.corrupted += 1
+        log.warning("policy cache: %s %s; ignoring and recomputing", path, why)
+        path.unlink(missing_ok=True)
 
     def _read_index(self) -> dict[str, int]:
         path = self.folder / INDEX
@@ -177,6 +200,26 @@ class PolicyCache:
             pass
         log.warning("policy cache: %s is unreadable; use counts start again", path)
         return {}
+
+
+class CacheView:
+    """A `PolicyCache` seen by one user: shared entries, separate hits and misses."""
+
+    def __init__(self, cache: PolicyCache):
+        self.cache = cache
+        self.hits = 0
+        self.misses = 0
+
+    def lookup(self, key: str, mdp: CompiledMDP) -> Solution | None:
+        found = self.cache.lookup(key, mdp)
+        if found is None:
+            self.misses += 1
+        else:
+            self.hits += 1
+        return found
+
+    def store(self, key: str, solution: Solution) -> None:
+        self.cache.store(key, solution)
 
 
 def _frame(payload: bytes) -> bytes:
@@ -196,37 +239,33 @@ def _unframe(raw: bytes) -> bytes | None:
     return payload
 
 
-def _encode(option: Option | None) -> bytes:
-    if option is None:
-        return _NONE
+def _encode(solution: Solution) -> bytes:
     header = {
-        "dtype": option.policy.dtype.str, "n": int(option.policy.size),
-        "expected_duration": option.expected_duration,
-        "success_probability": option.success_probability,
-        "outcomes": [[p, s] for p, s in option.outcomes],
-        "goal": option.goal, "constraint": option.constraint,
-        "start": option.start, "digest": option.digest,
+        "variables": list(solution.variables), "size": solution.projection.size,
+        "dtype": solution.class_policy.dtype.str,
+        "goal": solution.goal, "constraint": solution.constraint, "digest": solution.digest,
     }
-    return json.dumps(header).encode() + b"\n" + option.policy.tobytes()
+    return b"".join((json.dumps(header).encode(), b"\n", solution.class_policy.tobytes(),
+                     solution.class_success.astype("<f8").tobytes(),
+                     solution.class_duration.astype("<f8").tobytes()))
 
 
-def _decode(payload: bytes) -> Option | None:
-    if payload == _NONE:
-        return None
-    head, _, body = payload.partition(b"\n")
+def _decode(payload: bytes, mdp: CompiledMDP) -> Solution:
+    """The solution in ``payload``; ``ValueError`` (and kin) for anything that does not fit."""
+    head, sep, body = payload.partition(b"\n")
     h = json.loads(head)
-    policy = np.frombuffer(body, dtype=np.dtype(h["dtype"])).copy()
-    return Option(policy, h["expected_duration"], h["success_probability"],
-                  [(float(p), int(s)) for p, s in h["outcomes"]],
-                  _condition(h["goal"]), _condition(h["constraint"]), h["start"], h["digest"])
+    if not sep or not isinstance(h, dict) or h.get("digest") != mdp.digest:
+        raise ValueError("not an entry of this model")
+    size, dtype = int(h["size"]), np.dtype(h["dtype"])
+    if dtype.kind != "i" or len(body) != size * (dtype.itemsize + 16):
+        raise ValueError(f"{len(body)} bytes of arrays for {size} states")
+    policy = np.frombuffer(body, dtype=dtype, count=size).copy()
+    rest = np.frombuffer(body, dtype="<f8", offset=size * dtype.itemsize).astype(float)
+    if policy.size and (policy.min() < -1 or policy.max() >= len(mdp.actions)):
+        raise ValueError("actions out of range")
+    return Solution(mdp, _condition(h["goal"]), _condition(h["constraint"]),
+                    tuple(str(v) for v in h["variables"]), policy, rest[:size], rest[size:])
 
 
 def _condition(data) -> tuple:
     return tuple(tuple(tuple((str(p), bool(v)) for p, v in cube) for cube in dnf) for dnf in data)
-
-
-def _size(option: Option | None) -> int:
-    """Approximate memory of an entry: the policy array plus a fixed overhead."""
-    if option is None:
-        return 64
-    return int(option.policy.nbytes) + 64 * len(option.outcomes) + 512

@@ -23,6 +23,8 @@ from typing import Any, Mapping
 import numpy as np
 import scipy.sparse as sp
 
+from skillweave.memo import Memo
+
 MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step costs time
 
 
@@ -145,7 +147,8 @@ class CompiledMDP:
         self.actions: tuple[Action, ...] = model.actions
         self._action_index = {a.name: i for i, a in enumerate(self.actions)}
         self._prop_index = {p: j for j, p in enumerate(label_names)}
-        self._masks: dict = {}
+        self._masks = Memo(1024)  # Condition -> state mask
+        self._projections = Memo(64)  # variable names -> Projection
         self.shared_variables: tuple[str, ...] = tuple(v.name for v in variables if v.shared)
 
     # -- states -----------------------------------------------------------------
@@ -153,6 +156,11 @@ class CompiledMDP:
     @property
     def n_states(self) -> int:
         return int(self._codes.size)
+
+    @property
+    def variable_names(self) -> tuple[str, ...]:
+        """The variables in the order of the state codes."""
+        return self._order
 
     @property
     def n_choices(self) -> int:
@@ -231,14 +239,14 @@ class CompiledMDP:
 
     def mask(self, condition) -> np.ndarray:
         """States whose labels satisfy a Condition (a tuple of DNFs that must all hold)."""
-        key = condition
-        if key not in self._masks:
-            m = np.ones(self.n_states, dtype=bool)
-            for dnf in condition:
-                m &= self._dnf_mask(dnf)
-            m.flags.writeable = False
-            self._masks[key] = m
-        return self._masks[key]
+        return self._masks.get(condition, lambda: self._condition_mask(condition))
+
+    def _condition_mask(self, condition) -> np.ndarray:
+        m = np.ones(self.n_states, dtype=bool)
+        for dnf in condition:
+            m &= self._dnf_mask(dnf)
+        m.flags.writeable = False
+        return m
 
     def _dnf_mask(self, dnf) -> np.ndarray:
         out = np.zeros(self.n_states, dtype=bool)
@@ -321,15 +329,97 @@ class CompiledMDP:
         for a in self.actions:
             h.update(repr((a.name, a.skill, a.behavior, a.params)).encode())
         h.update(repr(self.propositions).encode())
+        # not the initial state: options are planned for every state, so two robots of
+        # one model that start apart share them
         for arr in (self._codes, self.choice_ptr, self.choice_action, self.choice_duration,
                     self.choice_matrix.indptr, self.choice_matrix.indices, self.choice_matrix.data,
-                    np.packbits(self.label_matrix), np.array([self.initial])):
+                    np.packbits(self.label_matrix)):
             h.update(np.ascontiguousarray(arr).tobytes())
         return h.hexdigest()
+
+    # -- projections ------------------------------------------------------------
+
+    @cached_property
+    def _reads(self) -> tuple[frozenset[str], ...]:
+        """Per action, the variables its precondition and duration read."""
+        return tuple((frozenset(compile_expression(a.precondition).names) if a.precondition
+                      else frozenset())
+                     | {v for t in a.duration.terms() for _, v in t.args if v in self.variables}
+                     for a in self.actions)
+
+    @cached_property
+    def _writes(self) -> tuple[frozenset[str], ...]:
+        """Per action, the variables its effects assign (transient resets aside)."""
+        return tuple(frozenset(v for e in a.effects for v, _ in e.assign) for a in self.actions)
+
+    @cached_property
+    def _label_reads(self) -> dict[str, frozenset[str]]:
+        return {p: frozenset(compile_expression(text).names) for p, text in self.model.labels}
+
+    def depends(self, propositions) -> tuple[tuple[str, ...], np.ndarray]:
+        """The variables an option over ``propositions`` depends on, and which actions
+        it can use (per action, bool).
+
+        Closed under the actions that assign one of the variables: their preconditions
+        and durations are read too. The other actions change none of these variables
+        but by resetting transient ones, which `planner` checks is harmless; a
+        transient variable read by a usable action makes every variable count.
+        """
+        names = set().union(*(self._label_reads.get(p, frozenset()) for p in propositions))
+        while True:
+            usable = np.array([bool(w & names) for w in self._writes], dtype=bool)
+            grown = names.union(*(self._reads[a] for a in np.flatnonzero(usable)))
+            if grown == names:
+                break
+            names = grown
+        transient = {n for n in names if self.variables[n].transient}
+        if any(self._reads[a] & transient for a in np.flatnonzero(usable)):
+            return self._order, np.ones(len(self.actions), dtype=bool)
+        return tuple(n for n in self._order if n in names), usable
+
+    def projection(self, names) -> "Projection":
+        """The MDP's states grouped by their values of the variables ``names``."""
+        return self._projections.get(tuple(names), lambda: self._project(tuple(names)))
+
+    def _project(self, names: tuple[str, ...]) -> "Projection":
+        codes = np.zeros(self.n_states, dtype=np.int64)
+        sizes = tuple(len(self.variables[name].domain) for name in names)
+        for name, size in zip(names, sizes):  # the first name varies slowest
+            j = self._order.index(name)
+            codes = codes * size + (self._codes // int(self._strides[j])) % size
+        strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
+        classes, first, index = np.unique(codes, return_index=True, return_inverse=True)
+        return Projection(names, index.astype(np.int64).ravel(), first.astype(np.int64), classes,
+                          strides, sizes)
 
     def __repr__(self) -> str:
         return (f"CompiledMDP({self.n_states} states, {len(self.actions)} actions, "
                 f"{self.n_choices} choices, {len(self.propositions)} propositions)")
+
+
+@dataclass(frozen=True, eq=False)
+class Projection:
+    """States of a `CompiledMDP` grouped by the values of some of its variables.
+
+    ``index[s]`` is the class of MDP state s, ``representative[c]`` one state of class
+    c, ``codes[c]`` its values as a mixed-radix code (``strides``, ``sizes`` per name).
+    """
+
+    names: tuple[str, ...]
+    index: np.ndarray
+    representative: np.ndarray
+    codes: np.ndarray
+    strides: tuple[int, ...]
+    sizes: tuple[int, ...]
+
+    @property
+    def size(self) -> int:
+        return int(self.codes.size)
+
+    def digit(self, name: str) -> np.ndarray:
+        """Per class, the domain index of variable ``name``."""
+        j = self.names.index(name)
+        return (self.codes // self.strides[j]) % self.sizes[j]
 
 
 def _apply(variables, assignment: dict, effect: Effect) -> dict:

@@ -2,8 +2,12 @@
 
 Lexicographic objective (paper section 6.1): first the maximal probability of reaching
 a goal state without leaving the constraint set, then, among the policies attaining it,
-the minimal expected duration until the option ends. Only the part of the MDP that the
-start state can reach inside the constraint set is planned on:
+the minimal expected duration until the option ends. One solve serves every start
+state (`solve` returns a `Solution`; a bid reads its values at the robot's state), and
+it runs on the option's own variables only: the MDP's states are grouped by the
+variables that the goal, the constraint and the actions able to change them depend on
+(`CompiledMDP.depends`), which is exact, so the cost grows with the option and not with
+every station's status in the robot's model. On those groups:
 
 1. value iteration from below for the maximal reach probability, to ``TOLERANCE``; it
    runs until the set of states with a positive value stops growing, so the states
@@ -11,20 +15,23 @@ start state can reach inside the constraint set is planned on:
 2. among the probability-optimal actions, value iteration on expected durations (a
    stochastic shortest path; every action takes time) and its greedy policy, or policy
    iteration from a proper policy when that does not settle;
-3. the option's figures come from ``evaluate`` on the chain of the final policy.
+3. the success probability and expected duration of every state from one sparse LU of
+   the final policy's chain; the outcomes from one start (`Solution.at`) from
+   ``evaluate`` on the chain that start reaches in the full MDP.
 """
 
 from __future__ import annotations
 
 import hashlib
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import breadth_first_order, shortest_path
+from scipy.sparse.csgraph import shortest_path
 from scipy.sparse.linalg import splu
 
-from skillweave.policy.evaluation import evaluate
+from skillweave.policy.evaluation import _cannot_absorb, evaluate
 from skillweave.policy.mdp import CompiledMDP
 
 TOLERANCE = 1e-10  # on reach probabilities; actions within it of the best count as optimal
@@ -52,71 +59,148 @@ class Option:
         return int(self.policy[state])
 
 
+class Solution:
+    """One option solved for every state of its MDP.
+
+    Held per class of the projection onto ``variables`` (``policy``, ``success`` and
+    ``duration`` of each class); the properties give them per MDP state. Where the
+    option cannot start (outside the constraint set, no path to the goal) success is 0
+    and duration infinite; in the goal both are trivial (1 and 0).
+    """
+
+    def __init__(self, mdp: CompiledMDP, goal, constraint, variables: tuple[str, ...],
+                 policy: np.ndarray, success: np.ndarray, duration: np.ndarray):
+        self.mdp, self.goal, self.constraint, self.variables = mdp, goal, constraint, tuple(variables)
+        self.digest = mdp.digest
+        self.projection = mdp.projection(self.variables)
+        size = self.projection.size
+        if not (policy.shape == success.shape == duration.shape == (size,)):
+            raise ValueError(f"a solution over {size} classes needs arrays of that length")
+        self.class_policy, self.class_success, self.class_duration = policy, success, duration
+        self._options: dict[int, Option | None] = {}  # per start; at most one per state
+
+    @cached_property
+    def policy(self) -> np.ndarray:
+        return self.class_policy[self.projection.index]
+
+    @cached_property
+    def success(self) -> np.ndarray:
+        return self.class_success[self.projection.index]
+
+    @cached_property
+    def duration(self) -> np.ndarray:
+        return self.class_duration[self.projection.index]
+
+    def can_start(self, state: int) -> bool:
+        """The option reaches its goal from ``state`` with positive probability."""
+        return bool(self.class_success[self.projection.index[state]] > 0.0)
+
+    def at(self, start: int) -> Option | None:
+        """The option from ``start``, with its outcomes; ``None`` if it cannot start there."""
+        start = int(start)
+        if start not in self._options:
+            self._options[start] = self._option(start)
+        return self._options[start]
+
+    def _option(self, start: int) -> Option | None:
+        mdp = self.mdp
+        if mdp.mask(self.goal)[start]:
+            idle = np.full(mdp.n_states, -1, dtype=_policy_dtype(len(mdp.actions)))
+            return Option(idle, 0.0, 1.0, [(1.0, start)], self.goal, self.constraint, start, self.digest)
+        if not self.can_start(start):
+            return None
+        states, chain, durations = _reached(mdp, self.policy, start)
+        absorbing = self.policy[states] < 0
+        initial = np.zeros(states.size)
+        initial[0] = 1.0
+        ev = evaluate(chain, durations, initial, absorbing)
+        success = ev.success_probability(mdp.mask(self.goal)[states])
+        outcomes = [(float(ev.absorption[i]), int(states[i]))
+                    for i in np.flatnonzero(absorbing & (ev.absorption > OUTCOME_FLOOR))]
+        outcomes.sort(key=lambda x: x[1])
+        return Option(self.policy, ev.expected_duration, success, outcomes, self.goal,
+                      self.constraint, start, self.digest)
+
+    @property
+    def nbytes(self) -> int:
+        return int(self.class_policy.nbytes + self.class_success.nbytes + self.class_duration.nbytes)
+
+
 def condition_key(condition) -> str:
     """A canonical text of a Condition, so equal conditions hash alike."""
     return repr(tuple(tuple(tuple(sorted(cube)) for cube in sorted(dnf)) for dnf in condition))
 
 
-def option_key(mdp: CompiledMDP, start: int, goal, constraint) -> str:
-    text = "\n".join((mdp.digest, condition_key(goal), condition_key(constraint), str(int(start))))
+def option_key(mdp: CompiledMDP, goal, constraint) -> str:
+    """The cache key of an option: its MDP's content, goal and constraint (no start)."""
+    text = "\n".join((mdp.digest, condition_key(goal), condition_key(constraint)))
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = frozenset(),
+          project: bool = True) -> Solution:
+    """The option for every state of ``mdp``.
+
+    ``blocked`` holds (state, action) pairs not to use (actions that just failed there);
+    such solutions are planned on the whole MDP and not cached. ``project=False``
+    plans on the whole MDP too (the reference the projection is tested against).
+    """
+    key = None
+    if cache is not None and not blocked and project:
+        key = option_key(mdp, goal, constraint)
+        found = cache.lookup(key, mdp)
+        if found is not None:
+            return found
+    solution = _solve(mdp, goal, constraint, blocked, project and not blocked)
+    if key is not None:
+        cache.store(key, solution)
+    return solution
 
 
 def plan(mdp: CompiledMDP, start: int, goal, constraint, cache=None,
          blocked: frozenset = frozenset()) -> Option | None:
-    """The best option from ``start``, or ``None`` if the goal cannot be reached.
-
-    ``blocked`` holds (state, action) pairs not to use (actions that just failed there);
-    such plans are not cached.
-    """
-    key = None
-    if cache is not None and not blocked:
-        key = option_key(mdp, start, goal, constraint)
-        found, option = cache.lookup(key)
-        if found:
-            return option
-    option = _plan(mdp, int(start), goal, constraint, blocked)
-    if key is not None:
-        cache.store(key, option)
-    return option
+    """The best option from ``start``, or ``None`` if the goal cannot be reached
+    (the per-start view of `solve`)."""
+    return solve(mdp, goal, constraint, cache, blocked).at(start)
 
 
-def _plan(mdp: CompiledMDP, start: int, goal, constraint, blocked) -> Option | None:
-    n = mdp.n_states
-    in_goal = mdp.mask(goal)
-    inside = mdp.mask(constraint)
-    idle = np.full(n, -1, dtype=_policy_dtype(len(mdp.actions)))
-    if in_goal[start]:
-        return Option(idle, 0.0, 1.0, [(1.0, start)], goal, constraint, start, mdp.digest)
-    if not inside[start] or not in_goal.any():
-        return None
-    transient = inside & ~in_goal
+def propositions(condition) -> frozenset[str]:
+    return frozenset(p for dnf in condition for cube in dnf for p, _ in cube)
 
-    # the states the start can reach while inside the constraint set
-    graph = mdp.graph
-    expand = sp.diags(transient.astype(np.int8), format="csr", dtype=np.int8) @ graph
-    local = np.sort(breadth_first_order(expand, start, directed=True, return_predecessors=False))
-    k = local.size
-    where = np.full(n, -1, dtype=np.int64)
-    where[local] = np.arange(k)
-    s0 = int(where[start])
-    goal_l = in_goal[local]
-    trans_l = transient[local]
 
-    # choices of transient local states, minus blocked ones
-    lo, hi = mdp.choice_ptr[local], mdp.choice_ptr[local + 1]
+def _solve(mdp: CompiledMDP, goal, constraint, blocked, project: bool) -> Solution:
+    in_goal, inside = mdp.mask(goal), mdp.mask(constraint)
+    names, usable = mdp.variable_names, np.ones(len(mdp.actions), dtype=bool)
+    if project:
+        wanted, needed = mdp.depends(propositions(goal) | propositions(constraint))
+        if _resets_harmless(mdp, wanted, in_goal, inside):
+            names, usable = wanted, needed
+    proj = mdp.projection(names)
+    reps, k = proj.representative, proj.size
+    goal_l = in_goal[reps]
+    trans_l = inside[reps] & ~goal_l
+    policy = np.full(k, -1, dtype=_policy_dtype(len(mdp.actions)))
+    success, duration = goal_l.astype(float), np.where(goal_l, 0.0, np.inf)
+    if not trans_l.any() or not goal_l.any():
+        return Solution(mdp, goal, constraint, names, policy, success, duration)
+
+    # the choices of the transient classes (through their representatives), minus the
+    # actions the option cannot use and the blocked ones
+    lo, hi = mdp.choice_ptr[reps], mdp.choice_ptr[reps + 1]
     counts = np.where(trans_l, hi - lo, 0)
     first = np.cumsum(counts) - counts
     rows = np.arange(int(counts.sum())) + np.repeat(lo - first, counts)
     row_state = np.repeat(np.arange(k), counts)
     row_action = mdp.choice_action[rows].astype(np.int64)
+    keep = usable[row_action]
     if blocked:
         width = len(mdp.actions)
         codes = np.array([s * width + a for s, a in blocked], dtype=np.int64)
-        keep = ~np.isin(local[row_state] * width + row_action, codes)
-        rows, row_state, row_action = rows[keep], row_state[keep], row_action[keep]
+        keep &= ~np.isin(reps[row_state] * width + row_action, codes)
+    rows, row_state, row_action = rows[keep], row_state[keep], row_action[keep]
     M = mdp.choice_matrix[rows]
-    M = sp.csr_matrix((M.data, where[M.indices], M.indptr), shape=(rows.size, k))
+    M = sp.csr_matrix((M.data, proj.index[M.indices], M.indptr), shape=(rows.size, k))
+    M.sum_duplicates()
     dur = mdp.choice_duration[rows]
 
     # 1. maximal reach probability by value iteration from below; it also finds the
@@ -132,36 +216,89 @@ def _plan(mdp: CompiledMDP, start: int, goal, constraint, blocked) -> Option | N
         grown, positive = np.count_nonzero(x) > positive, int(np.count_nonzero(x))
         if change < TOLERANCE * 1e-2 and not grown:
             break
-    if x[s0] <= 0.0:
-        return None
     live = trans_l & (x > 0.0)  # the rest end the option: goal, violation or dead end
+    if not live.any():
+        return Solution(mdp, goal, constraint, names, policy, success, duration)
     keep = live[row_state] & (M @ x >= x[row_state] - TOLERANCE)  # probability-optimal rows
     M, row_state, row_action, dur = M[keep], row_state[keep], row_action[keep], dur[keep]
-    absorbing = ~live
     starts = np.flatnonzero(np.diff(np.r_[-1, row_state]))
 
     # 2. minimal expected duration among those rows: value iteration, then the exact
     # figures of its greedy policy; policy iteration if that does not settle
     policy_rows = _fastest_rows(M, row_state, dur, starts, k)
-    ev = None
-    if policy_rows is not None:
-        try:
-            ev = _evaluate(M, dur, policy_rows, live, s0, k)
-        except ValueError:  # the greedy policy is improper: values had not settled
-            ev = None
-    if ev is None:
+    figures = None if policy_rows is None else _figures(M, dur, policy_rows, live, goal_l, k)
+    if figures is None:  # not settled, or the greedy policy is improper
         policy_rows = _improve(M, row_state, dur, starts, live, k)
-        ev = _evaluate(M, dur, policy_rows, live, s0, k)
+        figures = _figures(M, dur, policy_rows, live, goal_l, k)
 
-    # 3. the option's figures come from evaluate (see _evaluate)
-    success = ev.success_probability(goal_l)
-    if success <= 0.0:
+    # 3. every state's figures from the final policy's chain
+    policy[live] = row_action[policy_rows]
+    success[live], duration[live] = figures
+    return Solution(mdp, goal, constraint, names, policy, success, duration)
+
+
+def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
+    """The actions left out of a projection reset transient variables among ``names``
+    (a just-unloaded item is forgotten by the next action). Harmless when no state the
+    option acts in would end it by that reset alone: then the reset reaches a state
+    that acts alike, and the left-out actions only cost time."""
+    transient = [n for n in names if mdp.variables[n].transient]
+    if not transient:
+        return True
+    proj = mdp.projection(names)
+    acting = (inside & ~in_goal)[proj.representative]
+    reset = proj.codes.copy()
+    for n in transient:
+        initial = mdp.variables[n].domain.index(mdp.variables[n].initial)
+        reset += (initial - proj.digit(n)) * proj.strides[names.index(n)]
+    moved = acting & (reset != proj.codes)
+    pos = np.searchsorted(proj.codes, reset[moved])
+    found = pos < proj.size
+    found[found] &= proj.codes[pos[found]] == reset[moved][found]
+    return bool(found.all() and acting[pos[found]].all())
+
+
+def _figures(M, dur, policy_rows, live, goal_l, k):
+    """Success probability and expected duration of every live state under the rows
+    chosen, from one LU of ``I - Q``; ``None`` if the chain is improper."""
+    idx = np.flatnonzero(live)
+    chain = M[policy_rows]
+    if _cannot_absorb(_chain(chain, live, k), ~live).size:
         return None
-    policy = idle.copy()
-    policy[local[live]] = row_action[policy_rows]
-    outcomes = [(float(ev.absorption[i]), int(local[i]))
-                for i in np.flatnonzero(absorbing & (ev.absorption > OUTCOME_FLOOR))]
-    return Option(policy, ev.expected_duration, success, outcomes, goal, constraint, start, mdp.digest)
+    A = (sp.identity(idx.size, format="csc") - chain[:, idx]).tocsc()
+    lu = splu(A)
+    into_goal = np.asarray(chain[:, np.flatnonzero(goal_l)].sum(axis=1)).ravel()
+    success = np.clip(lu.solve(into_goal), 0.0, 1.0)
+    return success, lu.solve(dur[policy_rows])
+
+
+def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
+    """The states ``policy`` reaches from ``start`` (start first), its chain on them
+    (absorbing ones stay put) and their durations."""
+    order, where, entries = [start], {start: 0}, []
+    M = mdp.choice_matrix
+    i = 0
+    while i < len(order):
+        s = order[i]
+        a = int(policy[s])
+        if a >= 0:
+            r = mdp.choice(s, a)
+            for t, p in zip(M.indices[M.indptr[r]:M.indptr[r + 1]], M.data[M.indptr[r]:M.indptr[r + 1]]):
+                t = int(t)
+                if t not in where:
+                    where[t] = len(order)
+                    order.append(t)
+                entries.append((i, where[t], p))
+        else:
+            entries.append((i, i, 1.0))
+        i += 1
+    states = np.array(order, dtype=np.int64)
+    r, c, p = (np.array(x) for x in zip(*entries))
+    chain = sp.csr_matrix((p.astype(float), (r.astype(np.int64), c.astype(np.int64))),
+                          shape=(states.size, states.size))
+    durations = np.array([mdp.duration(int(s), int(policy[s])) if policy[s] >= 0 else 0.0
+                          for s in states])
+    return states, chain, durations
 
 
 def _policy_dtype(n_actions: int):
@@ -200,14 +337,6 @@ def _improve(M, row_state, dur, starts, live, k) -> np.ndarray:
             break
         policy_rows = np.where(better, best_rows, policy_rows)
     return policy_rows
-
-
-def _evaluate(M, dur, policy_rows, live, s0, k):
-    durations = np.zeros(k)
-    durations[live] = dur[policy_rows]
-    initial = np.zeros(k)
-    initial[s0] = 1.0
-    return evaluate(_chain(M[policy_rows], live, k), durations, initial, ~live)
 
 
 def _proper_policy(M: sp.csr_matrix, row_state: np.ndarray, absorbing: np.ndarray, k: int) -> np.ndarray:

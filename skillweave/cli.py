@@ -39,10 +39,12 @@ def _cmd_spec(args) -> int:
 
 
 def _cmd_run(args) -> int:
+    from skillweave.policy.cache import default_folder
     from skillweave.simulation import run_scenario
 
+    cache = None if args.no_cache else (args.cache or str(default_folder()))
     result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
-                          out=args.out, watch=args.watch, progress=not args.quiet)
+                          out=args.out, watch=args.watch, progress=not args.quiet, cache=cache)
     print(f"report:   {result.report_path}")
     print(f"timeline: {result.timeline_path}")
     print(f"log:      {result.log_path}")
@@ -83,6 +85,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out")
     p.add_argument("--watch", action="store_true", help="live view of the team")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--cache", metavar="DIR", default=None,
+                   help="policy cache folder, kept across runs "
+                        "(default: $XDG_CACHE_HOME/skillweave/policies, ~/.cache/...)")
+    g.add_argument("--no-cache", action="store_true", help="plan everything afresh, keep nothing")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("report", help="Table 1 and the timeline from a saved mission log")

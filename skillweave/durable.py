@@ -6,8 +6,11 @@ import os
 import tempfile
 
 
-def atomic_write(path: str | os.PathLike, data: bytes | str) -> None:
-    """Write to a temporary file in the same folder, fsync, then rename over ``path``."""
+def atomic_write(path: str | os.PathLike, data: bytes | str, sync: bool = True) -> None:
+    """Write to a temporary file in the same folder, fsync, then rename over ``path``.
+
+    ``sync=False`` skips the fsyncs, for derived data a checksum guards (a cache entry):
+    the rename still never shows a torn file, a crash may only lose the entry."""
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
@@ -17,13 +20,16 @@ def atomic_write(path: str | os.PathLike, data: bytes | str) -> None:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+            if sync:
+                f.flush()
+                os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+    if not sync:
+        return
     dirfd = os.open(folder, os.O_RDONLY)
     try:
         os.fsync(dirfd)

@@ -7,7 +7,6 @@ and log — so two runs can share a process without touching each other.
 from __future__ import annotations
 
 import os
-import shutil
 from dataclasses import dataclass
 
 from skillweave.clock import SimClock
@@ -31,7 +30,8 @@ class RunResult:
 class Run:
     """Builds the team of a scenario and steps it; ``events`` sees everything that happens."""
 
-    def __init__(self, scenario: Scenario, seed: int, out: str):
+    def __init__(self, scenario: Scenario, seed: int, out: str, cache: str | None = None):
+        """``cache``: the folder of the policy cache the team shares (None: in memory)."""
         from skillweave.behaviors.library import BehaviorLibrary
         from skillweave.coordinator.agent import Agent, Team
         from skillweave.coordinator.taskspec import load_task
@@ -53,6 +53,7 @@ class Run:
         settings = {"executor_retries": scenario.run["retries"],
                     "failure_penalty": scenario.run["failure_penalty"]}
         agents = []
+        self.cache = PolicyCache(folder=cache)
         self.caches: dict = {}
         for member in scenario.team:
             model = load_robot(member.robot_file)
@@ -60,12 +61,11 @@ class Run:
             if member.start and "start" in component_schema(model.kind):
                 config["start"] = member.start
             resources = build_components(model.kind, member.name, self.world, config)
-            cache = PolicyCache(folder=os.path.join(out, "policies", member.name))
+            view = self.caches[member.name] = self.cache.view()
             names = {v.name for v in model.mdp.variables}
             initial = {"loc": member.start} if member.start and "loc" in names else None
-            self.caches[member.name] = cache
             agents.append(Agent(member.name, model, resources, self.task, self.transport,
-                                self.clock, self.events, library, cache=cache, settings=settings,
+                                self.clock, self.events, library, cache=view, settings=settings,
                                 initial=initial, rng=self.world.rng("robots/" + member.name)))
         self.agents = agents
         self.team = Team(agents, self.transport)
@@ -76,13 +76,14 @@ class Run:
         self.team.tick()
 
     def policy_stats(self) -> None:
-        """One ``run.policies`` event per robot, so a saved log rebuilds the report."""
-        for name, cache in self.caches.items():
-            cache.close()
+        """One ``run.policies`` event per robot, so a saved log rebuilds the report
+        (``cached`` and ``bytes`` are the team's shared cache)."""
+        self.cache.close()
+        for name, view in self.caches.items():
             self.events.emit(Event(self.clock.now(), "run.policies", name, "",
-                                   {"planned": cache.misses, "cached": cache.count,
-                                    "bytes": cache.bytes, "hits": cache.hits,
-                                    "misses": cache.misses}))
+                                   {"planned": view.misses, "cached": self.cache.count,
+                                    "bytes": self.cache.bytes, "hits": view.hits,
+                                    "misses": view.misses}))
 
 
 def check_trace(task, events: list[Event]) -> dict:
@@ -112,8 +113,11 @@ def check_trace(task, events: list[Event]) -> dict:
 
 
 def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
-                 out: str = "out", watch: bool = False, progress: bool = True) -> RunResult:
-    """``skillweave run``: validate, build, simulate, then write the log, report and timeline."""
+                 out: str = "out", watch: bool = False, progress: bool = True,
+                 cache: str | None = None) -> RunResult:
+    """``skillweave run``: validate, build, simulate, then write the log, report and timeline.
+
+    ``cache``: the policy cache's folder, kept across runs (None: this run's memory only)."""
     import time
 
     from skillweave.report import write_report
@@ -127,9 +131,7 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     log_path = os.path.join(out, "mission.jsonl")
     if os.path.exists(log_path):
         os.unlink(log_path)
-    shutil.rmtree(os.path.join(out, "policies"), ignore_errors=True)
-
-    run = Run(scenario, seed, out)
+    run = Run(scenario, seed, out, cache)
     sink = JsonlSink(log_path, fsync=False)
     run.events.subscribe(sink)
     display = Display(duration, watch=watch, enabled=progress)

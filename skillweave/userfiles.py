@@ -111,18 +111,33 @@ class _Loader(yaml.SafeLoader):
     stay strings (``retry: {on: [failed]}`` must not become ``{True: [...]}``)."""
 
 
-_Loader.yaml_implicit_resolvers = {
-    first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_Loader.add_implicit_resolver("tag:yaml.org,2002:bool",
-                              re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
-                              list("tTfF"))
+class _FastLoader(getattr(yaml, "CSafeLoader", _Loader)):
+    """The same with libyaml's parser, several times faster; a file it rejects is parsed
+    again by `_Loader`, whose error messages are the ones we document."""
+
+
+for _cls in (_Loader, _FastLoader):
+    _cls.yaml_implicit_resolvers = {
+        first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
+        for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+    }
+    _cls.add_implicit_resolver("tag:yaml.org,2002:bool",
+                               re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                               list("tTfF"))
 
 
 def loads(text: str, file: str = "<string>") -> Document:
     """Parse YAML text safely; syntax errors and duplicate keys raise :class:`UserFileError`."""
-    loader = _Loader(text)
+    try:
+        return _loads(text, file, _FastLoader)
+    except UserFileError:
+        if _FastLoader is _Loader:
+            raise
+        return _loads(text, file, _Loader)
+
+
+def _loads(text: str, file: str, loader_class) -> Document:
+    loader = loader_class(text)
     try:
         node = loader.get_single_node()
         if node is None:

@@ -216,7 +216,9 @@ def test_violation_ends_the_option(tmp_path):
     assert "at_X" in result.reason
 
 
-def test_changed_knowledge_leads_to_a_replan(tmp_path):
+def test_changed_knowledge_is_covered_by_the_policy(tmp_path):
+    """The option was solved for every state: what the team learnt meanwhile leads to the
+    policy's action there, without planning again."""
     r = Robot(tmp_path)
     option = plan(r.mdp, r.executor.state, AT_B, SAFE)
     r.executor.start(option, r.results.append)
@@ -226,8 +228,7 @@ def test_changed_knowledge_leads_to_a_replan(tmp_path):
     r.script["recovery"] = ["failed"]
     result = r.run(start=False)
     assert result.status == "succeeded"
-    kinds = [k[0] for k in r.kinds()]
-    assert "executor.replan" in kinds and kinds.index("executor.replan") < len(kinds) - 1
+    assert "executor.replan" not in [k[0] for k in r.kinds()]
     actions = [e.data["action"] for e in r.events if e.kind == "executor.action"]
     assert actions[-1] == "detour_B"
 
