@@ -30,6 +30,7 @@ from skillweave.coordinator import feasibility
 from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.knowledge import Profile, derived, merge
+from skillweave.coordinator.preparation import Preparation
 from skillweave.coordinator.task_model import Candidate, TaskModel
 from skillweave.coordinator.values import ValueTable
 from skillweave.coordinator.transport import Bus, Endpoint, Message
@@ -219,7 +220,8 @@ class Agent:
                                "from": encode(self._started_progress),
                                "pending": None if self._started_pending is None
                                else sorted(self._started_pending),
-                               "iteration": self._started_iteration}
+                               "iteration": self._started_iteration,
+                               "prepared": isinstance(cand.option, Preparation)}
             self._report = report
         if stopping:
             self._start_next()
@@ -255,13 +257,15 @@ class Agent:
             moved = self._step()
         if robot in self.labels:   # the event is over: its transient propositions too
             self.labels[robot] -= self.transients
-        if "ended" in body:
+        if "ended" in body and not body["ended"].get("prepared"):   # a preparation is no sample of V
             e = body["ended"]
             completed = self.monitor.iterations > e["iteration"]
             self.values.update(decode(e["from"]), e["pending"], e["duration"], self.monitor.state,
                                completed)
         started = first and len(self.labels) == len(self.team)
-        if started or (len(self.labels) == len(self.team) and (moved or "ended" in body)):
+        # news that changes no label still changes where plans start (a product seen
+        # ready is now loaded): the options awarded from the old facts may not start
+        if started or (len(self.labels) == len(self.team) and (moved or "ended" in body or observed)):
             self._new_auction()
 
     def _step(self) -> bool:
@@ -344,6 +348,8 @@ class Agent:
         running = None if run is None else (run.component, run.target, run.name,
                                             done + self.settings.switch_cost)
         bid, cand = self.model.bid(a.context, a.round, state, running, busy)
+        if cand is None:                 # nothing in this iteration: prepare the next
+            bid, cand = self.model.prepare(a.context, a.round, state)
         self._offered[a.round] = cand
         if cand is not None:
             self._emit("auction.bid", round=a.round, option=bid.option, transition=bid.transition,
@@ -396,7 +402,7 @@ class Agent:
         self._started_iteration = self.monitor.iterations
         self._started_pending = self.values.pending
         self._emit("option.started", option=cand.name, transition=cand.transition)
-        self.executor.start(cand.option, self._on_done)
+        self.executor.start(cand.option, self._on_done, partial=isinstance(cand.option, Preparation))
 
     def _emit(self, kind: str, **data) -> None:
         self.events.emit(Event(self.clock.now(), kind, self.name, "", data))

@@ -22,6 +22,7 @@ from typing import Any
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.auction import Bid, Context, no_bid
 from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
+from skillweave.coordinator.preparation import Preparation, next_iteration
 from skillweave.coordinator.values import ValueTable
 from skillweave.policy.planner import Option, plan
 
@@ -345,6 +346,44 @@ class TaskModel:
         return Bid(self.robot, round, best.value + busy, best.name, best.transition,
                    best.option.expected_duration + busy, best.outcomes, best.next_progress,
                    tuple(sorted(self.private(best.end))), knowledge), best
+
+    def prepare(self, context: Context, round: int, state: int) -> tuple[Bid, Candidate | None]:
+        """A bid to prepare the next iteration (`preparation`), for a robot that has no
+        option in this one: the next iteration's option that is quickest, of those
+        whose first action keeps this robot's labels from ``state``. Its value comes
+        after every option of the present iteration (the iteration's V plus its own
+        duration); it changes neither the progress nor the knowledge of the round."""
+        start = self.start_state(context, state)
+        ahead = next_iteration(context, self.team, self.automaton)
+        mine = {v: x for v, x in ahead.knowledge.items() if v in self.profile.table}
+        view = lambda s: self.settled(s, mine)                      # noqa: E731
+        best = None
+        for local in self._local_options(ahead, view(start)):
+            first = local.option.action(view(start))
+            if first >= 0 and self._keeps(start, first) and (
+                    best is None or local.option.expected_duration < best.option.expected_duration):
+                best = local
+        if best is None:
+            return no_bid(self.robot, round), None
+        option = Preparation.of(best.option, view, self._keeps)
+        value = self.values(context.progress) + best.option.expected_duration
+        q = context.progress
+        cand = Candidate(option, best.component, best.source, best.target, "prepare " + best.name,
+                         best.transition, value, ((1.0, q),), start, q)
+        return Bid(self.robot, round, value, cand.name, cand.transition,
+                   best.option.expected_duration, cand.outcomes, q,
+                   tuple(sorted(self.private(start))), {}), cand
+
+    def _keeps(self, state: int, action: int) -> bool:
+        """``action`` is enabled in ``state`` and none of its outcomes changes a label."""
+        if action not in self.mdp.enabled(state):
+            return False
+        labels = self.mdp.labels(state)
+        for e in self.mdp.actions[action].effects:
+            nxt = self.mdp.successor(state, action, e.outcome)
+            if nxt is not None and self.mdp.labels(nxt) != labels:
+                return False
+        return True
 
     def penalize(self, candidate: Candidate) -> None:
         """Make this option less attractive after it failed (until its component moves)."""

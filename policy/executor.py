@@ -71,6 +71,7 @@ class PolicyExecutor:
         self._failures = 0
         self._blocked: set[tuple[int, int]] = set()
         self._stopping = False
+        self._partial = False
         self._listeners: list[Callable[[int], None]] = []
         self._estimated = [v for v in mdp.variables.values() if v.estimate]
 
@@ -98,13 +99,16 @@ class PolicyExecutor:
                                f"(shared: {', '.join(self.mdp.shared_variables) or 'none'})")
         self.state = self.mdp.with_values(self.state, assignment)
 
-    def start(self, option: Option, on_done: Callable[[ExecutionResult], None]) -> None:
-        """Follow ``option`` from the current state; ``on_done`` gets the result."""
+    def start(self, option: Option, on_done: Callable[[ExecutionResult], None],
+              partial: bool = False) -> None:
+        """Follow ``option`` from the current state; ``on_done`` gets the result.
+        ``partial``: follow it only as far as its policy acts (a preparation for later):
+        where it has no enabled action the option ends succeeded, not re-planned."""
         if self.busy:
             raise RuntimeError("the executor is already running an option; stop() it first")
         if option.digest and option.digest != self.mdp.digest:
             raise ValueError("the option was planned for another MDP")
-        self.option, self._on_done = option, on_done
+        self.option, self._on_done, self._partial = option, on_done, partial
         self._blocked, self._failures, self._stopping = set(), 0, False
         if self._sense():
             for callback in list(self._listeners):
@@ -152,6 +156,9 @@ class PolicyExecutor:
             self._finish(STOPPED, "stopped")
             return
         action = option.action(s)
+        if (action < 0 or action not in self.mdp.enabled(s)) and self._partial:
+            self._finish(SUCCEEDED, "prepared")
+            return
         if action < 0 or action not in self.mdp.enabled(s):
             self._emit("executor.replan", state=s, reason="state not covered by the policy",
                        labels=sorted(self.mdp.labels(s)))

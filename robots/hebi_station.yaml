@@ -5,21 +5,25 @@ robot:
   description: >
     HEBI arm at assembly station A1 running a pick -> place -> home routine, and the
     gesture camera that observes the worker's supply need once the routine is done.
+    The arm may begin the next product's routine early, but completes one per iteration.
   components: {station: A1}
   variables:
     # supplies delivered answer the need the team knew of: it is unknown again
     need: {domain: [u, n, s1, s2], initial: u, shared: true, reset: iteration,
            forget_on: [delivered_A1_s1, delivered_A1_s2]}
-    # progress of the routine; assembled once the arm is home after placing. Each task
-    # iteration needs a new assembly (paper Exp. III: the need of the *next* product),
-    # so the team resets the routine with the iteration; the arm is home then.
-    phase: {domain: [ready, picked, placed, assembled], initial: ready, shared: true, reset: iteration}
+    # where the arm is in its pick -> place -> home routine. Not reset: the arm may pick
+    # and place the next part while this iteration is still open (paper Fig. 15, marker 1)
+    phase: {domain: [home, picked, placed], initial: home}
+    # this iteration's product is assembled. Each task iteration needs a new assembly
+    # (paper Exp. III: the need of the *next* product), so the team resets it with the
+    # iteration; the routine's last step may only complete a product not assembled yet
+    assembled: {domain: ["no", "yes"], initial: "no", shared: true, reset: iteration}
   labels:
     at_A1: "true"
     need_s1: "need == 's1'"
     need_s2: "need == 's2'"
     need_unknown: "need == 'u'"
-    assembled_A1: "phase == 'assembled'"
+    assembled_A1: "assembled == 'yes'"
   skills:
     check:
       behavior: check_need
@@ -38,8 +42,7 @@ robot:
       actions:
         pick:
           params: {step: pick}
-          # one routine per iteration: the team resets phase (and need) when it completes
-          precondition: "phase == 'ready'"
+          precondition: "phase == 'home'"
           duration: [{of: arm.move_time, args: {a: home, b: pick}}, {of: gripper.actuation_time}]
           effects:
             - {p: 0.95, outcome: done, set: {phase: picked}}
@@ -53,8 +56,9 @@ robot:
             - {p: 0.02, outcome: failed}
         home:
           params: {step: home}
-          precondition: "phase == 'placed'"
+          # one product per iteration: the next one is completed in the next iteration
+          precondition: "phase == 'placed' and assembled == 'no'"
           duration: {of: arm.move_time, args: {a: place, b: home}}
           effects:
-            - {p: 0.99, outcome: done, set: {phase: assembled}}
+            - {p: 0.99, outcome: done, set: {phase: home, assembled: "yes"}}
             - {p: 0.01, outcome: failed}

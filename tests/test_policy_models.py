@@ -124,15 +124,20 @@ def test_hebi_assembles_before_the_need_may_be_known(hebi):
     assert hebi.actions[free.action(hebi.initial)].name == "check_need"
 
 
-def test_hebi_assembles_once_per_iteration(hebi):
-    # a known need belongs to this iteration's product: no new routine may forget it;
-    # the team's iteration reset (phase ready, need unknown) starts the next routine
-    s = hebi.index({"need": "s1", "phase": "assembled"})
+def test_hebi_prepares_the_next_part_but_assembles_once_per_iteration(hebi):
+    # a known need belongs to this iteration's product: the arm may pick and place the
+    # next part meanwhile (no label changes: the need stays known, the product assembled)
+    # but not complete it; the team's iteration reset (assembled no, need unknown) does
+    s = hebi.index({"need": "s1", "phase": "home", "assembled": "yes"})
     assert {"assembled_A1", "need_s1"} <= hebi.labels(s)
-    assert hebi.action_index("pick") not in hebi.enabled(s)
-    reset = hebi.index({**hebi.state(s), **hebi.iteration_reset()})
-    assert hebi.state(reset) == {"need": "u", "phase": "ready"}
-    assert hebi.action_index("pick") in hebi.enabled(reset)
+    picked = hebi.successor(s, hebi.action_index("pick"), "done")
+    placed = hebi.successor(picked, hebi.action_index("place"), "done")
+    assert hebi.labels(picked) == hebi.labels(placed) == hebi.labels(s)
+    assert hebi.action_index("home") not in hebi.enabled(placed)
+    reset = hebi.index({**hebi.state(placed), **hebi.iteration_reset()})
+    assert hebi.state(reset) == {"need": "u", "phase": "placed", "assembled": "no"}
+    option = plan(hebi, reset, cond({"assembled_A1": True}), ())
+    assert hebi.actions[option.action(reset)].name == "home"
 
 
 def test_tiago_with_the_real_navigation_planner():

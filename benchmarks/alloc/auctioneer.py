@@ -80,7 +80,9 @@ class Auction:
         self.started: dict[int, _Skill] = {}   # entered since the last decision
         self.stopped: set[int] = set()
         self.auctions = 0
+        self.log: list = []              # every event of the run, for the tests
         self.events.subscribe(self._count)
+        self.events.subscribe(self.log.append)
         start = inst.mdp.state(inst.mdp.initial)["loc"]
         self.agents = [Agent(name, inst.model, inst.resources, inst.task, self.bus, self.clock,
                              self.events, _Library(self, i), cache=self.cache,
