@@ -1,14 +1,22 @@
-"""Simulation speed of the paper's experiments: simulated seconds per wall second.
+"""Simulation speed of the paper's experiments, and Experiment IV against the old main.
 
-For each scenario, one full run (validation, set-up, 900 simulated s, report and plot)
-and, in the same run as the baseline, the same world stepped for the same time with
-the team idle, so the ratio shows what the team's layers cost on top of the world.
-Goal (issue 7): Experiment IV's 15 simulated minutes in under 15 s.
+``python benchmarks/simulation.py``: for each scenario, one full run (validation,
+set-up, 900 simulated s, report and plot) and, in the same run as the baseline, the
+same world stepped for the same time with the team idle, so the ratio shows what the
+team's layers cost on top of the world.
+
+``python benchmarks/simulation.py --baseline``: Experiment IV, 900 s, seed 1, run by the
+code of ``BASELINE`` (checked out into a temporary folder with ``git archive``) and by
+this tree, each in a fresh process, then this tree again on the cache the first run
+left (warm). Goals (issue 10): at least 3x fewer plans and 2.5x less wall time than
+the baseline; the warm run hits at least 90 % of its plans.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -20,6 +28,22 @@ from skillweave.scenario import load_scenario  # noqa: E402
 from skillweave.simulation import Run, run_scenario  # noqa: E402
 
 DURATION = 900.0
+BASELINE = "ff8a39d"  # main before issue 10
+PACKAGES = ("states", "behaviors", "policy", "coordinator", "robots")
+
+# one run in a fresh process: wall and loop time, and the policy figures of its log
+RUN = """
+import json, sys, tempfile
+from skillweave.events import read_jsonl
+from skillweave.simulation import run_scenario
+scenario, duration, cache = sys.argv[1], float(sys.argv[2]), sys.argv[3] or None
+with tempfile.TemporaryDirectory() as out:
+    extra = {"cache": cache} if cache else {}
+    r = run_scenario(scenario, duration=duration, seed=1, out=out, progress=False, **extra)
+    stats = [e.data for e in read_jsonl(r.log_path) if e.kind == "run.policies"]
+print(json.dumps({"wall": r.wall, "loop": r.loop, "holds": r.task_holds,
+                  "plans": sum(s["misses"] for s in stats), "hits": sum(s["hits"] for s in stats)}))
+"""
 
 
 def idle_world(path: str, seed: int = 1) -> float:
@@ -35,7 +59,7 @@ def idle_world(path: str, seed: int = 1) -> float:
     return elapsed
 
 
-def main() -> None:
+def scenarios() -> None:
     print(f"{'scenario':20} {'wall s':>7} {'loop s':>7} {'sim/wall':>9} {'idle world s':>13} "
           f"{'team/idle':>10} {'iterations':>10}  holds")
     for name in ("experiment1", "experiment2", "experiment3", "experiment4", "experiment4_faults"):
@@ -45,8 +69,43 @@ def main() -> None:
         idle = idle_world(path)
         print(f"{name:20} {result.wall:7.2f} {result.loop:7.2f} {DURATION / result.wall:9.0f} "
               f"{idle:13.2f} {result.loop / idle:10.1f} {result.iterations:10d}  {result.task_holds}")
-    print("goal: experiment4 under 15 s of wall time for 900 simulated s")
+
+
+def checkout(commit: str, folder: str) -> str:
+    """The tree of ``commit`` in ``folder``, importable as ``skillweave`` from there."""
+    os.makedirs(folder)
+    archive = subprocess.run(["git", "-C", ROOT, "archive", commit], check=True, capture_output=True)
+    subprocess.run(["tar", "-x", "-C", folder], input=archive.stdout, check=True)
+    for package in PACKAGES:  # the layout that pyproject's package-dir maps
+        os.symlink(os.path.join(folder, package), os.path.join(folder, "skillweave", package))
+    return folder
+
+
+def measure(source: str, cache: str = "") -> dict:
+    """One run of Experiment IV by the code in ``source`` (its folder first on the path),
+    as that tree defines the scenario."""
+    scenario = os.path.join(source, "scenarios", "experiment4.yaml")
+    env = {**os.environ, "PYTHONPATH": source}
+    done = subprocess.run([sys.executable, "-c", RUN, scenario, str(DURATION), cache], env=env,
+                          cwd=source, check=True, capture_output=True, text=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def against_baseline() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        old = measure(checkout(BASELINE, os.path.join(tmp, "old")))
+        cache = os.path.join(tmp, "cache")
+        new = measure(ROOT, cache)
+        warm = measure(ROOT, cache)
+    print(f"Experiment IV, {DURATION:.0f} s, seed 1       {'wall s':>7} {'loop s':>7} {'plans':>6} "
+          f"{'hits':>6}  holds")
+    for label, r in ((f"main {BASELINE}", old), ("this tree, cold cache", new), ("this tree, warm cache", warm)):
+        print(f"{label:30} {r['wall']:7.2f} {r['loop']:7.2f} {r['plans']:6d} {r['hits']:6d}  {r['holds']}")
+    lookups = warm["plans"] + warm["hits"]
+    print(f"plans: {old['plans'] / max(new['plans'], 1):.2f}x fewer (goal >= 3); "
+          f"wall: {old['wall'] / new['wall']:.2f}x less (goal >= 2.5); "
+          f"warm run hits {100 * warm['hits'] / max(lookups, 1):.1f} % of its plans (goal >= 90)")
 
 
 if __name__ == "__main__":
-    main()
+    against_baseline() if "--baseline" in sys.argv[1:] else scenarios()

@@ -389,8 +389,21 @@ class CompiledMDP:
             codes = codes * size + (self._codes // int(self._strides[j])) % size
         strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
         classes, first, index = np.unique(codes, return_index=True, return_inverse=True)
-        return Projection(names, index.astype(np.int64).ravel(), first.astype(np.int64), classes,
-                          strides, sizes)
+        index, first = index.astype(np.int64).ravel(), first.astype(np.int64)
+        # the choices of each class are those of its representative, to classes
+        lo, hi = self.choice_ptr[first], self.choice_ptr[first + 1]
+        counts = hi - lo
+        rows = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
+        if rows.size == self.n_choices and first.size == self.n_states:  # every variable
+            matrix = self.choice_matrix
+        else:
+            sub = self.choice_matrix[rows]
+            matrix = sp.csr_matrix((sub.data, index[sub.indices], sub.indptr),
+                                   shape=(rows.size, first.size))
+            matrix.sum_duplicates()
+        return Projection(names, index, first, classes, strides, sizes, matrix,
+                          np.repeat(np.arange(first.size), counts),
+                          self.choice_action[rows].astype(np.int64), self.choice_duration[rows])
 
     def __repr__(self) -> str:
         return (f"CompiledMDP({self.n_states} states, {len(self.actions)} actions, "
@@ -403,6 +416,9 @@ class Projection:
 
     ``index[s]`` is the class of MDP state s, ``representative[c]`` one state of class
     c, ``codes[c]`` its values as a mixed-radix code (``strides``, ``sizes`` per name).
+    The choices of a class are its representative's (``matrix`` rows over classes,
+    sorted by class, with ``row_state``, ``row_action``, ``row_duration``); where the
+    variables are all that an option depends on, every state of a class acts alike.
     """
 
     names: tuple[str, ...]
@@ -411,6 +427,21 @@ class Projection:
     codes: np.ndarray
     strides: tuple[int, ...]
     sizes: tuple[int, ...]
+    matrix: sp.csr_matrix
+    row_state: np.ndarray
+    row_action: np.ndarray
+    row_duration: np.ndarray
+
+    @cached_property
+    def slots(self) -> np.ndarray:
+        """Class x choice table of row numbers, padded with ``len(rows)``: a value per
+        row extended by one neutral entry, indexed by this, is a table per class."""
+        counts = np.bincount(self.row_state, minlength=self.size)
+        table = np.full((self.size, int(counts.max(initial=0))), self.row_state.size, dtype=np.int64)
+        first = np.cumsum(counts) - counts
+        table[self.row_state, np.arange(self.row_state.size) - first[self.row_state]] = \
+            np.arange(self.row_state.size)
+        return table
 
     @property
     def size(self) -> int:

@@ -31,7 +31,6 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import shortest_path
 from scipy.sparse.linalg import splu
 
-from skillweave.policy.evaluation import _cannot_absorb, evaluate
 from skillweave.policy.mdp import CompiledMDP
 
 TOLERANCE = 1e-10  # on reach probabilities; actions within it of the best count as optimal
@@ -40,6 +39,7 @@ MAX_IMPROVEMENTS = 1_000
 TIME_SWEEPS = 10_000  # value iteration on durations; beyond, policy iteration takes over
 DURATION_TOLERANCE = 1e-10  # relative
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
+DENSE_CHAIN = 300  # an option's chain from one start up to this size is solved densely
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,30 +111,29 @@ class Solution:
             return None
         states, chain, durations = _reached(mdp, self.policy, start)
         absorbing = self.policy[states] < 0
-        initial = np.zeros(states.size)
-        initial[0] = 1.0
-        ev = evaluate(chain, durations, initial, absorbing)
-        success = ev.success_probability(mdp.mask(self.goal)[states])
-        outcomes = [(float(ev.absorption[i]), int(states[i]))
-                    for i in np.flatnonzero(absorbing & (ev.absorption > OUTCOME_FLOOR))]
+        visits = _visits(chain, absorbing)
+        absorption = np.zeros(states.size)
+        absorption[absorbing] = chain[~absorbing][:, absorbing].T @ visits[~absorbing]
+        success = float(absorption[mdp.mask(self.goal)[states]].sum())
+        outcomes = [(float(absorption[i]), int(states[i]))
+                    for i in np.flatnonzero(absorption > OUTCOME_FLOOR)]
         outcomes.sort(key=lambda x: x[1])
-        return Option(self.policy, ev.expected_duration, success, outcomes, self.goal,
-                      self.constraint, start, self.digest)
+        return Option(self.policy, float(visits[~absorbing] @ durations[~absorbing]), success,
+                      outcomes, self.goal, self.constraint, start, self.digest)
 
     @property
     def nbytes(self) -> int:
         return int(self.class_policy.nbytes + self.class_success.nbytes + self.class_duration.nbytes)
 
 
-def condition_key(condition) -> str:
-    """A canonical text of a Condition, so equal conditions hash alike."""
-    return repr(tuple(tuple(tuple(sorted(cube)) for cube in sorted(dnf)) for dnf in condition))
-
-
 def option_key(mdp: CompiledMDP, goal, constraint) -> str:
-    """The cache key of an option: its MDP's content, goal and constraint (no start)."""
-    text = "\n".join((mdp.digest, condition_key(goal), condition_key(constraint)))
-    return hashlib.sha256(text.encode()).hexdigest()
+    """The cache key of an option: its MDP's content and the states of its goal and
+    constraint sets (no start; conditions written differently but true in the same
+    states are the same option)."""
+    h = hashlib.sha256(mdp.digest.encode())
+    for condition in (goal, constraint):
+        h.update(np.packbits(mdp.mask(condition)).tobytes())
+    return h.hexdigest()
 
 
 def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = frozenset(),
@@ -184,52 +183,48 @@ def _solve(mdp: CompiledMDP, goal, constraint, blocked, project: bool) -> Soluti
     if not trans_l.any() or not goal_l.any():
         return Solution(mdp, goal, constraint, names, policy, success, duration)
 
-    # the choices of the transient classes (through their representatives), minus the
-    # actions the option cannot use and the blocked ones
-    lo, hi = mdp.choice_ptr[reps], mdp.choice_ptr[reps + 1]
-    counts = np.where(trans_l, hi - lo, 0)
-    first = np.cumsum(counts) - counts
-    rows = np.arange(int(counts.sum())) + np.repeat(lo - first, counts)
-    row_state = np.repeat(np.arange(k), counts)
-    row_action = mdp.choice_action[rows].astype(np.int64)
-    keep = usable[row_action]
+    # the choices of the transient classes (their representatives' rows), but for
+    # the actions the option cannot use and the blocked ones; all values are >= 0, so
+    # a row left out counts as 0 for the maximum and +inf for the minimum
+    M, row_state, row_action, dur = proj.matrix, proj.row_state, proj.row_action, proj.row_duration
+    allowed = usable[row_action] & trans_l[row_state]
     if blocked:
         width = len(mdp.actions)
         codes = np.array([s * width + a for s, a in blocked], dtype=np.int64)
-        keep &= ~np.isin(reps[row_state] * width + row_action, codes)
-    rows, row_state, row_action = rows[keep], row_state[keep], row_action[keep]
-    M = mdp.choice_matrix[rows]
-    M = sp.csr_matrix((M.data, proj.index[M.indices], M.indptr), shape=(rows.size, k))
-    M.sum_duplicates()
-    dur = mdp.choice_duration[rows]
+        allowed &= ~np.isin(reps[row_state] * width + row_action, codes)
+    acting = np.flatnonzero(trans_l)
+    slots = proj.slots[acting]
+    values = np.zeros(row_state.size + 1)  # per row, and the neutral 0 of the padding
 
     # 1. maximal reach probability by value iteration from below; it also finds the
     # states with no path to the goal: they stay at 0 once the positive set stops growing
     x = goal_l.astype(float)
-    starts = np.flatnonzero(np.diff(np.r_[-1, row_state]))  # first row of each state
-    owners = row_state[starts]
     positive = int(np.count_nonzero(x))
     for _ in range(MAX_SWEEPS):
-        best = np.maximum.reduceat(M @ x, starts) if owners.size else x[owners]
-        change = np.max(np.abs(best - x[owners]), initial=0.0)
-        x[owners] = best
+        values[:-1] = np.where(allowed, M @ x, 0.0)
+        best = values[slots].max(axis=1, initial=0.0)
+        change = np.max(np.abs(best - x[acting]), initial=0.0)
+        x[acting] = best
         grown, positive = np.count_nonzero(x) > positive, int(np.count_nonzero(x))
         if change < TOLERANCE * 1e-2 and not grown:
             break
     live = trans_l & (x > 0.0)  # the rest end the option: goal, violation or dead end
     if not live.any():
         return Solution(mdp, goal, constraint, names, policy, success, duration)
-    keep = live[row_state] & (M @ x >= x[row_state] - TOLERANCE)  # probability-optimal rows
-    M, row_state, row_action, dur = M[keep], row_state[keep], row_action[keep], dur[keep]
-    starts = np.flatnonzero(np.diff(np.r_[-1, row_state]))
+    optimal = allowed & live[row_state] & (M @ x >= x[row_state] - TOLERANCE)
 
     # 2. minimal expected duration among those rows: value iteration, then the exact
-    # figures of its greedy policy; policy iteration if that does not settle
-    policy_rows = _fastest_rows(M, row_state, dur, starts, k)
-    figures = None if policy_rows is None else _figures(M, dur, policy_rows, live, goal_l, k)
-    if figures is None:  # not settled, or the greedy policy is improper
-        policy_rows = _improve(M, row_state, dur, starts, live, k)
-        figures = _figures(M, dur, policy_rows, live, goal_l, k)
+    # figures of its greedy policy (proper, as every action takes time); policy
+    # iteration on the optimal rows alone if that does not settle
+    policy_rows = _fastest_rows(M, dur, optimal, proj.slots, np.flatnonzero(live), k)
+    figures = None if policy_rows is None else _figures(M, dur, policy_rows, live, goal_l)
+    if figures is None:
+        rows = np.flatnonzero(optimal)  # sorted by state, as _improve wants
+        sub_state = row_state[rows]
+        sub_starts = np.flatnonzero(np.diff(np.r_[-1, sub_state]))
+        chosen = _improve(M[rows], sub_state, dur[rows], sub_starts, live, k)
+        policy_rows = rows[chosen]
+        figures = _figures(M, dur, policy_rows, live, goal_l)
 
     # 3. every state's figures from the final policy's chain
     policy[live] = row_action[policy_rows]
@@ -258,24 +253,27 @@ def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
     return bool(found.all() and acting[pos[found]].all())
 
 
-def _figures(M, dur, policy_rows, live, goal_l, k):
+def _figures(M, dur, policy_rows, live, goal_l):
     """Success probability and expected duration of every live state under the rows
-    chosen, from one LU of ``I - Q``; ``None`` if the chain is improper."""
+    chosen, from one LU of ``I - Q``; ``None`` if that chain is improper (singular)."""
     idx = np.flatnonzero(live)
     chain = M[policy_rows]
-    if _cannot_absorb(_chain(chain, live, k), ~live).size:
-        return None
     A = (sp.identity(idx.size, format="csc") - chain[:, idx]).tocsc()
-    lu = splu(A)
+    try:
+        lu = splu(A)
+    except RuntimeError:  # exactly singular: a loop that never ends the option
+        return None
     into_goal = np.asarray(chain[:, np.flatnonzero(goal_l)].sum(axis=1)).ravel()
-    success = np.clip(lu.solve(into_goal), 0.0, 1.0)
-    return success, lu.solve(dur[policy_rows])
+    success, times = lu.solve(into_goal), lu.solve(dur[policy_rows])
+    if not (np.isfinite(times).all() and times.min(initial=0.0) >= 0.0):
+        return None
+    return np.clip(success, 0.0, 1.0), times
 
 
 def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
     """The states ``policy`` reaches from ``start`` (start first), its chain on them
     (absorbing ones stay put) and their durations."""
-    order, where, entries = [start], {start: 0}, []
+    order, where, entries, durations = [start], {start: 0}, [], []
     M = mdp.choice_matrix
     i = 0
     while i < len(order):
@@ -283,39 +281,54 @@ def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
         a = int(policy[s])
         if a >= 0:
             r = mdp.choice(s, a)
-            for t, p in zip(M.indices[M.indptr[r]:M.indptr[r + 1]], M.data[M.indptr[r]:M.indptr[r + 1]]):
-                t = int(t)
+            durations.append(mdp.choice_duration[r])
+            lo, hi = M.indptr[r], M.indptr[r + 1]
+            for t, p in zip(M.indices[lo:hi].tolist(), M.data[lo:hi].tolist()):
                 if t not in where:
                     where[t] = len(order)
                     order.append(t)
                 entries.append((i, where[t], p))
         else:
+            durations.append(0.0)
             entries.append((i, i, 1.0))
         i += 1
-    states = np.array(order, dtype=np.int64)
-    r, c, p = (np.array(x) for x in zip(*entries))
-    chain = sp.csr_matrix((p.astype(float), (r.astype(np.int64), c.astype(np.int64))),
-                          shape=(states.size, states.size))
-    durations = np.array([mdp.duration(int(s), int(policy[s])) if policy[s] >= 0 else 0.0
-                          for s in states])
-    return states, chain, durations
+    r, c, p = zip(*entries)
+    chain = sp.csr_matrix((p, (r, c)), shape=(len(order), len(order)))
+    return np.array(order, dtype=np.int64), chain, np.array(durations, dtype=float)
+
+
+def _visits(chain: np.ndarray, absorbing: np.ndarray) -> np.ndarray:
+    """Expected visits of each state from the first one, before absorption (``N^T e_0``)."""
+    transient = np.flatnonzero(~absorbing)
+    Q = chain[transient][:, transient]
+    e0 = np.zeros(transient.size)
+    e0[0] = 1.0
+    visits = np.zeros(chain.shape[0])
+    if transient.size <= DENSE_CHAIN:
+        visits[transient] = np.linalg.solve(np.eye(transient.size) - Q.T.toarray(), e0)
+    else:
+        visits[transient] = splu((sp.identity(transient.size, format="csc") - Q.T).tocsc()).solve(e0)
+    return visits
 
 
 def _policy_dtype(n_actions: int):
     return np.int16 if n_actions < 2 ** 15 else np.int32
 
 
-def _fastest_rows(M, row_state, dur, starts, k) -> np.ndarray | None:
-    """Greedy rows of value iteration on expected durations, None if it did not settle."""
+def _fastest_rows(M, dur, optimal, slots, live, k) -> np.ndarray | None:
+    """Per live state, the row of least expected duration among the ``optimal`` ones,
+    by value iteration (``slots``: the rows of each state); None if it did not settle."""
     t = np.zeros(k)
-    owners = row_state[starts]
+    slots = slots[live]
+    cost = np.full(optimal.size + 1, np.inf)  # per row, and the neutral inf of the padding
     for _ in range(TIME_SWEEPS):
-        cost = dur + M @ t
-        best = np.minimum.reduceat(cost, starts) if owners.size else t[owners]
-        change = np.max(np.abs(best - t[owners]), initial=0.0)
-        t[owners] = best
+        cost[:-1] = np.where(optimal, dur + M @ t, np.inf)
+        best = cost[slots].min(axis=1)
+        change = np.max(np.abs(best - t[live]), initial=0.0)
+        t[live] = best
         if change <= DURATION_TOLERANCE * max(1.0, float(t.max(initial=0.0))):
-            return _argmin_rows(dur + M @ t, starts)
+            cost[:-1] = np.where(optimal, dur + M @ t, np.inf)
+            return slots[np.arange(live.size), np.argmin(cost[slots], axis=1)]
     return None
 
 
@@ -367,14 +380,3 @@ def _times(M, dur, policy_rows, live, k) -> np.ndarray:
     A = (sp.identity(idx.size, format="csc") - chain).tocsc()
     t[idx] = splu(A).solve(dur[policy_rows])
     return t
-
-
-def _chain(chain: sp.csr_matrix, live: np.ndarray, k: int) -> sp.csr_matrix:
-    """The k x k chain: live states follow their chosen rows, the others stay put."""
-    idx = np.flatnonzero(live)
-    dead = np.flatnonzero(~live)
-    coo = chain.tocoo()
-    rows = np.concatenate([idx[coo.row], dead])
-    cols = np.concatenate([coo.col, dead])
-    data = np.concatenate([coo.data, np.ones(dead.size)])
-    return sp.csr_matrix((data, (rows, cols)), shape=(k, k))

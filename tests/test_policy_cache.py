@@ -65,10 +65,12 @@ def test_key_is_a_content_hash():
     assert option_key(a, goal(5), ()) == option_key(b, goal(5), ())
     assert option_key(a, goal(5), ()) != option_key(line_mdp(fail=0.2), goal(5), ())
     assert option_key(a, goal(5), ()) != option_key(a, goal(4), ())
-    # the order of cubes and DNFs does not matter
+    # conditions true in the same states are the same option
     g = (((("at_4", True),), (("at_5", True),)),)
     h = (((("at_5", True),), (("at_4", True),)),)
     assert option_key(a, g, ()) == option_key(a, h, ())
+    assert option_key(a, goal(5), ()) == option_key(a, goal(5), (((("at_9", False),),),))
+    assert option_key(a, goal(5), ()) != option_key(a, goal(5), (((("at_0", False),),),))
 
 
 def test_default_folder_follows_xdg(monkeypatch, tmp_path):
