@@ -180,17 +180,18 @@ class World:
                 self._indicators[(region.name, supply)] = pb.createMultiBody(
                     0, shape, basePosition=pos, physicsClientId=self.physics)
         self.supplies = dict(config.get("supplies", {k.lower(): k for k in self.regions if k in ("S1", "S2")}))
+        rates = {**DEFAULTS, **PACES.get(config.get("pace"), {})}
         products = config.get("products")
         if products is None:
             products = {name: {} for name, r in self.regions.items() if r.scan is not None}
         self.stations = {name: ProductStation(self, self.regions[name],
-                                              (spec or {}).get("interval", DEFAULTS["product_interval"]),
+                                              (spec or {}).get("interval", rates["product_interval"]),
                                               bool((spec or {}).get("ready", False)))
                          for name, spec in products.items()}
         self.needs = {}
         for name, spec in config.get("needs", {}).items():
             spec = spec or {}
-            self.needs[name] = SupplyNeed(self, self.workers[name], spec.get("interval", DEFAULTS["need_interval"]),
+            self.needs[name] = SupplyNeed(self, self.workers[name], spec.get("interval", rates["need_interval"]),
                                           spec.get("supplies", sorted(self.supplies)), spec.get("initial"))
         self._bodies: list = []
         self._navigation: dict[float, Navigation] = {}
@@ -280,7 +281,13 @@ def _disconnect(client: int) -> None:
 
 # --- the `world:` section of a scenario ---------------------------------------------------
 
-WORLD_KEYS = ("map", "products", "needs", "supplies", "handover", "blockage", "faults")
+WORLD_KEYS = ("map", "pace", "products", "needs", "supplies", "handover", "blockage", "faults")
+
+# ``pace: paper``: the stations' and the worker's rates with which, at this simulation's
+# speed (iterations about a third as long as the lab's), checks find a product ready and a
+# supply need about as often as in the paper's Experiment IV run (3 of 18 product checks,
+# 4 of 6 supply checks; docs/coordination.md). An interval given per station wins.
+PACES = {"paper": {"product_interval": (150.0, 330.0), "need_interval": (0.0, 8.0)}}
 
 
 def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
@@ -334,6 +341,8 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
                 problems.error(p + (k,), "unknown key (expected " + ", ".join(keys) + ")", key=True)
         return value
 
+    if "pace" in config and config["pace"] not in PACES:
+        problems.error(path + ("pace",), "expected one of: " + ", ".join(PACES))
     supplies = config.get("supplies", {"s1": "S1", "s2": "S2"})
     for supply, pickup in mapping(path + ("supplies",), supplies).items():
         region(path + ("supplies", supply), pickup)

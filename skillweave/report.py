@@ -62,6 +62,7 @@ class Summary:
     verdict: dict = field(default_factory=dict)
     duration: float = 0.0
     scenario: str = ""
+    found: Counter = field(default_factory=Counter)   # (column kind, what a check found) -> checks
 
 
 def _column(variable: str) -> str | None:
@@ -113,6 +114,7 @@ def summarize(events: Iterable[Event]) -> Summary:
                 text = (NEED_TEXT if column == "Supplies" else STATUS_TEXT).get(str(e.data.get("value")))
                 if text:
                     observations.append((e.time, column, e.source, text))
+                    s.found[(column == "Supplies", text)] += 1
         elif kind == "labels.changed":
             labels = frozenset(e.data.get("labels", ()))
             new = labels - last_labels.get(e.source, frozenset())
@@ -220,7 +222,52 @@ def render(s: Summary, timeline: str | None = None) -> str:
     for rung in (1, 2, 3, 4):
         out.append(f"| {rung} | {RUNG_NAMES[rung]} | {s.rungs[rung]} |")
     out.append("")
+    out += side_by_side(s)
     return "\n".join(out)
+
+
+# The paper's Experiment IV run (section 8.2, Fig. 15 and Table 1), for the side by side.
+PAPER_RUN = {"iterations": 6, "duration": 920.0,        # last iteration ended at 15:20
+             "products": (3, 18), "supplies": (4, 6)}   # (checks that found it, checks)
+PAPER_TABLE1 = """\
+| iteration | Product at A1 | Product at A2 | Product at A3 | Supplies |
+|---|---|---|---|---|
+| 1 | station busy<br>C: M1 (2:04)<br>D: - | station busy<br>C: M1 (1:20)<br>D: - | station busy<br>C: M2 (1:31)<br>D: - | need s2<br>C: AS (1:09)<br>D: M2 (3:09) |
+| 2 | station busy<br>C: M1 (3:19)<br>D: - | station busy<br>C: M1 (3:43)<br>D: - | station busy<br>C: M2 (4:22)<br>D: - | need s2<br>C: AS (3:27)<br>D: M2 (5:32) |
+| 3 | product ready<br>C: M2 (6:07)<br>D: M1 (10:08) | product ready<br>C: M1 (5:36)<br>D: M1 (8:21) | station busy<br>C: M2 (7:27)<br>D: - | need s1<br>C: AS (5:47)<br>D: M2 (9:39) |
+| 4 | product ready<br>C: M2 (10:42)<br>D: M2 (12:03) | station busy<br>C: M2 (10:27)<br>D: - | station busy<br>C: M1 (11:01)<br>D: - | no demand<br>C: AS (10:20)<br>D: - |
+| 5 | station busy<br>C: M1 (12:49)<br>D: - | station busy<br>C: M2 (13:10)<br>D: - | station busy<br>C: M1 (12:06)<br>D: - | no demand<br>C: AS (12:18)<br>D: - |
+| 6 | station busy<br>C: M1 (13:48)<br>D: - | station busy<br>C: M2 (13:45)<br>D: - | station busy<br>C: M1 (14:16)<br>D: - | need s2<br>C: AS (13:41)<br>D: M1 (15:20) |
+"""
+
+
+def side_by_side(s: Summary) -> list[str]:
+    """This run's figures next to the paper's Experiment IV run, and the paper's Table 1.
+
+    Iteration counts differ by design: simulated robots do not wait for each other's
+    actions to end before an auction, nor for wifi, and checks take seconds where the
+    lab's took tens of seconds (docs/coordination.md)."""
+    def share(supplies: bool, hit) -> str:
+        checks = sum(n for (kind, _), n in s.found.items() if kind == supplies)
+        found = sum(n for (kind, text), n in s.found.items() if kind == supplies and text in hit)
+        return f"{found} of {checks}"
+
+    n, p = len(s.iteration_ends), PAPER_RUN
+    each = f" (about {s.iteration_ends[-1] / n:.0f} s each)" if n else ""
+    return ["## Next to the paper's Experiment IV run", "",
+            "| | this run | paper (section 8.2, Fig. 15, Table 1) |", "|---|---|---|",
+            f"| iterations | {n} in {clock_text(s.duration)}{each} | {p['iterations']} in about "
+            f"15 min (about {p['duration'] / p['iterations']:.0f} s each) |",
+            f"| product checks that found a product ready | {share(False, ('product ready',))} "
+            f"| {p['products'][0]} of {p['products'][1]} |",
+            f"| supply checks that found a need | {share(True, ('need s1', 'need s2'))} "
+            f"| {p['supplies'][0]} of {p['supplies'][1]} |", "",
+            "Iteration counts differ: the simulated robots bid while they act (the lab's "
+            "auction waited for every robot's action to end, and for wifi), so iterations "
+            "are shorter; the world's `pace: paper` setting sets the stations' and the "
+            "worker's rates so that checks find products and needs about as often as in "
+            "the paper's run (docs/coordination.md).", "",
+            "The paper's Table 1:", "", PAPER_TABLE1]
 
 
 def write_report(events: list[Event], folder: str) -> list[str]:
