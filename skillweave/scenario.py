@@ -98,6 +98,7 @@ def validate_document(doc: Document, behavior_dirs=()) -> list[Problem]:
     regions = _validate_world(problems, doc, data["world"])
 
     names: dict[str, int] = {}
+    checked: set[str] = set()  # robot files validated already (a team of one kind: once)
     for i, member in enumerate(data["team"]):
         path = ("team", i)
         if not isinstance(member, dict):
@@ -120,7 +121,8 @@ def validate_document(doc: Document, behavior_dirs=()) -> list[Problem]:
             rfile = robot_file(doc.file, ref)
             if not os.path.exists(rfile):
                 problems.error(path + ("robot",), f"no robot description '{ref}'")
-            else:
+            elif rfile not in checked:
+                checked.add(rfile)
                 problems.extend(_validate_other(rfile, "robot", behavior_dirs))
     if not data["team"]:
         problems.error(("team",), "the team has no robot")

@@ -55,8 +55,11 @@ class Run:
         agents = []
         self.cache = PolicyCache(folder=cache)
         self.caches: dict = {}
+        models: dict = {}  # robot file -> its model, loaded once for the team
         for member in scenario.team:
-            model = load_robot(member.robot_file)
+            if member.robot_file not in models:
+                models[member.robot_file] = load_robot(member.robot_file)
+            model = models[member.robot_file]
             config = {**model.components, **member.components}
             if member.start and "start" in component_schema(model.kind):
                 config["start"] = member.start
