@@ -9,6 +9,9 @@ same seeds, which also fix the stations' products (common random numbers):
 - greedy: each idle robot takes the nearest available sub-task;
 - auction: the team runtime's own agents and auctions (`benchmarks/alloc/auctioneer.py`).
 
+Then a larger instance, three bases and four stations (`benchmarks/alloc/lab4.yaml`,
+`tiago4.yaml`), too large for the exact optimum: the auction against greedy.
+
 Prints the mean task-iteration time of each (one iteration from the start, both
 robots at home), the ratios auction/optimum and auction/greedy with paired-bootstrap
 95 % intervals, and then the simulated-to-wall speed of the full Experiment IV run.
@@ -32,12 +35,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from benchmarks.alloc.auctioneer import Auction  # noqa: E402
 from benchmarks.alloc.greedy import Greedy  # noqa: E402
 from benchmarks.alloc.joint import TOLERANCE, Optimum, build, solve  # noqa: E402
-from benchmarks.alloc.team import ROOT, effort, experiment1, mean_iteration_time, undelivered  # noqa: E402
+from benchmarks.alloc.team import (ROOT, effort, experiment1, larger, mean_iteration_time,  # noqa: E402
+                                   undelivered)
 
 SEEDS = 200
 HORIZON = 900.0        # s: a run that has not completed its iteration by then is cut off
 BOOTSTRAP = 4000
 LONG, LONG_SEEDS = 5, 20   # the multi-iteration runs
+LARGER_SEEDS = 100         # the larger instance (3 bases, 4 stations)
 
 
 def interval(values: np.ndarray) -> str:
@@ -80,6 +85,21 @@ def experiment4_speed() -> None:
           f"{result.iterations} iterations, task holds: {result.task_holds}")
 
 
+def larger_instance(rng, seeds: int = LARGER_SEEDS) -> None:
+    """Three bases, four stations: too large for the exact optimum; greedy is the baseline."""
+    inst = larger()
+    cache = PolicyCache(capacity=100_000)
+    t = time.perf_counter()
+    runs = {name: mean_iteration_time(inst, make, range(seeds), horizon=HORIZON)
+            for name, make in (("greedy", Greedy), ("auction", lambda: Auction(inst, cache)))}
+    r = np.minimum(runs["auction"], HORIZON).mean() / runs["greedy"].mean()
+    print(f"{inst.name}; robot MDP {inst.mdp.n_states} states; {seeds} seeds, one iteration each: "
+          f"greedy {interval(runs['greedy'])}, auction {interval(runs['auction'])} "
+          f"({time.perf_counter() - t:.1f} s wall)")
+    print(f"auction / greedy  = {ratio(runs['auction'], runs['greedy'], rng)}   goal <= 0.90: "
+          f"{'met' if r <= 0.90 else 'not met'}")
+
+
 def main(seeds: int = SEEDS, recheck: bool = False) -> None:
     started = time.perf_counter()
     inst = experiment1()
@@ -114,11 +134,9 @@ def main(seeds: int = SEEDS, recheck: bool = False) -> None:
     rng = np.random.default_rng(0)
     auction, optimum, greedy = runs["auction"], runs["optimum"], runs["greedy"]
     r_opt = np.minimum(auction, HORIZON).mean() / optimum.mean()
-    r_greedy = np.minimum(auction, HORIZON).mean() / greedy.mean()
-    print(f"auction / optimum = {ratio(auction, optimum, rng)}   goal <= 1.15: "
-          f"{'met' if r_opt <= 1.15 else 'not met'}")
-    print(f"auction / greedy  = {ratio(auction, greedy, rng)}   goal <= 0.85 (15 % faster): "
-          f"{'met' if r_greedy <= 0.85 else 'not met'}")
+    print(f"auction / optimum = {ratio(auction, optimum, rng)}   goal <= 1.10: "
+          f"{'met' if r_opt <= 1.10 else 'not met'}")
+    print(f"auction / greedy  = {ratio(auction, greedy, rng)}")
     print(f"greedy  / optimum = {ratio(greedy, optimum, rng)}")
     print(f"optimum in the simulation vs its value: {optimum.mean():.2f} s vs {V[0]:.2f} s")
 
@@ -146,6 +164,7 @@ def main(seeds: int = SEEDS, recheck: bool = False) -> None:
         verdict = "a shortcut the task accepts" if exploited < intended - 1e-6 else "no shortcut"
         print(f"stations A1, A2: optimum {intended:.2f} s; allowed to re-check an emptied station "
               f"{exploited:.2f} s ({verdict}; --recheck: all three stations)")
+    larger_instance(rng)
     print(f"allocation part: {time.perf_counter() - started:.1f} s wall")
     experiment4_speed()
     print(f"total: {time.perf_counter() - started:.1f} s wall")

@@ -110,12 +110,13 @@ class Instance:
 
 
 def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start="home",
-                unit: float = 1.0, robot_file=ROBOT_FILE) -> Instance:
-    """Experiment I on the shipped files; ``stations`` picks a subset of phi1's patterns."""
+                unit: float = 1.0, robot_file=ROBOT_FILE, map_file=MAP_FILE) -> Instance:
+    """Experiment I on the shipped files; ``stations`` picks a subset of phi1's patterns
+    (or, with another robot and map file, names the stations of a larger instance)."""
     model = load_robot(robot_file)
     model = dataclasses.replace(model, mdp=_whole(model.mdp, unit))
     settings = {k: d for k, (_, d) in component_schema(model.kind).items()} | model.components
-    navigation = Navigation(load_map(MAP_FILE), settings["radius"])
+    navigation = Navigation(load_map(map_file), settings["radius"])
     base = RoundedTravel(navigation, settings["max_speed"], settings["max_acceleration"], unit)
     resources = {"base": base}
     mdp = model.mdp.compile(resources, initial={"loc": start})
@@ -136,6 +137,15 @@ def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start=
                     task.automaton(),
                     tuple(stations), ready, failure, unit,
                     f"Experiment I, {len(robots)} TIAGo bases, stations {', '.join(stations)}")
+
+
+ALLOC = Path(__file__).resolve().parent
+
+
+def larger() -> Instance:
+    """The larger instance: three bases, four stations (A4 added to the lab hall)."""
+    return experiment1(("A1", "A2", "A3", "A4"), ("tiago1", "tiago2", "tiago3"),
+                       robot_file=ALLOC / "tiago4.yaml", map_file=ALLOC / "lab4.yaml")
 
 
 def _whole(mdp: SkillMDP, unit: float) -> SkillMDP:
