@@ -6,9 +6,10 @@ components as the team has robots. Each robot has its own task automaton and its
 own task model, as on separate machines; the auction runs in one process.
 
 Reported per team size: the first selection (cold: every option planned; ``plans``
-counts the policy-layer calls) and a
-re-selection after the progress moved (warm, best of 7: the realistic case during a
-run, options come from the robots' memo and are re-valued). An auction of N robots
+counts the options solved, each once for every start state, in a policy cache the
+team shares) and a re-selection after the progress moved (warm, best of 7: the
+realistic case during a run, options come from the robots' memo and are re-valued).
+Goal (issue 10): the first selection of 10 robots at most 5x the warm one. An auction of N robots
 has N rounds with one bid per unassigned robot, N(N+1)/2 bids in all, so each
 robot's share of the work is N bids: the baseline is the time per bid of the
 2-robot team in the same run, and ratio 1.0 means each robot's work grows
@@ -27,6 +28,7 @@ from coord_models import check_and_deliver, mobile  # noqa: E402
 from skillweave.coordinator.auction import Context, run_auction  # noqa: E402
 from skillweave.coordinator.automata import Product  # noqa: E402
 from skillweave.coordinator.task_model import TaskModel, ValueTable  # noqa: E402
+from skillweave.policy.cache import PolicyCache  # noqa: E402
 
 SIZES = (2, 5, 10, 20, 50)
 REPEAT = 7
@@ -37,11 +39,12 @@ def build(n: int):
     task = check_and_deliver(*stations)
     shared = task.automaton()
     models = {}
+    cache = PolicyCache()
     for i in range(n):
         mine = tuple(dict.fromkeys((stations[i], stations[(i + 1) % n])))
         mdp = mobile(mine, travel=4.0 + (i % 7)).compile()
         aut = Product(shared.components, shared.labels)
-        models[f"R{i + 1:02d}"] = TaskModel(f"R{i + 1:02d}", aut, mdp, ValueTable(aut))
+        models[f"R{i + 1:02d}"] = TaskModel(f"R{i + 1:02d}", aut, mdp, ValueTable(aut), cache.view())
     knowledge = {f"status_{s}": "u" for s in stations}
     ctx = Context(shared.initial, {r: m.private(m.mdp.initial) for r, m in models.items()}, knowledge)
     return models, ctx
@@ -54,14 +57,14 @@ def select(models, ctx):
 
 def main() -> None:
     print(f"{'robots':>6} {'bids':>5} {'plans':>5} {'cold ms':>8} {'warm ms':>8} {'us/bid':>7} "
-          f"{'ratio':>6} {'per robot ms':>12}")
+          f"{'ratio':>6} {'per robot ms':>12} {'cold/warm':>10}")
     base = None
     for n in SIZES:
         models, ctx = build(n)
         t0 = time.perf_counter()
         first = select(models, ctx)
         cold = time.perf_counter() - t0
-        plans = sum(len(m._memo) for m in models.values())
+        plans = sum(m.cache.misses for m in models.values())
         # the progress moves by the first award's expected outcome: a re-auction
         moved = ctx.after(min(first.awards.values(), key=lambda b: b.round))
         select(models, moved)
@@ -75,7 +78,7 @@ def main() -> None:
         per_bid = w / bids
         base = base or per_bid
         print(f"{n:>6} {bids:>5} {plans:>5} {cold * 1e3:>8.1f} {w * 1e3:>8.2f} {per_bid * 1e6:>7.1f} "
-              f"{per_bid / base:>6.2f} {w / n * 1e3:>12.3f}")
+              f"{per_bid / base:>6.2f} {w / n * 1e3:>12.3f} {cold / w:>10.1f}")
 
 
 if __name__ == "__main__":

@@ -39,7 +39,8 @@ MAX_IMPROVEMENTS = 1_000
 TIME_SWEEPS = 10_000  # value iteration on durations; beyond, policy iteration takes over
 DURATION_TOLERANCE = 1e-10  # relative
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
-DENSE_CHAIN = 300  # an option's chain from one start up to this size is solved densely
+DENSE_CHAIN = 64  # chains up to this many states are solved densely (larger dense solves
+# go multithreaded in BLAS, which a shared machine punishes; sparse LU does not)
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,6 +111,8 @@ class Solution:
         if not self.can_start(start):
             return None
         states, chain, durations = _reached(mdp, self.policy, start)
+        if states.size <= DENSE_CHAIN:
+            chain = chain.toarray()
         absorbing = self.policy[states] < 0
         visits = _visits(chain, absorbing)
         absorption = np.zeros(states.size)
@@ -255,19 +258,39 @@ def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
 
 def _figures(M, dur, policy_rows, live, goal_l):
     """Success probability and expected duration of every live state under the rows
-    chosen, from one LU of ``I - Q``; ``None`` if that chain is improper (singular)."""
-    idx = np.flatnonzero(live)
-    chain = M[policy_rows]
-    A = (sp.identity(idx.size, format="csc") - chain[:, idx]).tocsc()
+    chosen, from one factorization of ``I - Q``; ``None`` if that is singular (a loop
+    that never ends the option)."""
+    r, c, p = _entries(M, policy_rows)
+    where = np.full(live.size, -1, dtype=np.int64)
+    where[live] = np.arange(policy_rows.size)
+    into_goal = np.bincount(r, weights=p * goal_l[c], minlength=policy_rows.size)
+    inner = where[c] >= 0
+    rhs = np.column_stack([into_goal, dur[policy_rows]])
+    n = policy_rows.size
     try:
-        lu = splu(A)
-    except RuntimeError:  # exactly singular: a loop that never ends the option
+        if n <= DENSE_CHAIN:
+            A = np.eye(n)
+            np.add.at(A, (r[inner], where[c[inner]]), -p[inner])
+            x = np.linalg.solve(A, rhs)
+        else:
+            A = sp.csc_matrix((np.r_[np.ones(n), -p[inner]],
+                               (np.r_[np.arange(n), r[inner]], np.r_[np.arange(n), where[c[inner]]])),
+                              shape=(n, n))
+            x = splu(A).solve(rhs)
+    except (RuntimeError, np.linalg.LinAlgError):
         return None
-    into_goal = np.asarray(chain[:, np.flatnonzero(goal_l)].sum(axis=1)).ravel()
-    success, times = lu.solve(into_goal), lu.solve(dur[policy_rows])
+    success, times = x[:, 0], x[:, 1]
     if not (np.isfinite(times).all() and times.min(initial=0.0) >= 0.0):
         return None
     return np.clip(success, 0.0, 1.0), times
+
+
+def _entries(M: sp.csr_matrix, rows: np.ndarray):
+    """The nonzeros of some rows of ``M`` as (position in ``rows``, column, value)."""
+    lo, hi = M.indptr[rows], M.indptr[rows + 1]
+    counts = hi - lo
+    at = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
+    return np.repeat(np.arange(rows.size), counts), M.indices[at], M.data[at]
 
 
 def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
@@ -304,8 +327,8 @@ def _visits(chain: np.ndarray, absorbing: np.ndarray) -> np.ndarray:
     e0 = np.zeros(transient.size)
     e0[0] = 1.0
     visits = np.zeros(chain.shape[0])
-    if transient.size <= DENSE_CHAIN:
-        visits[transient] = np.linalg.solve(np.eye(transient.size) - Q.T.toarray(), e0)
+    if isinstance(Q, np.ndarray):
+        visits[transient] = np.linalg.solve(np.eye(transient.size) - Q.T, e0)
     else:
         visits[transient] = splu((sp.identity(transient.size, format="csc") - Q.T).tocsc()).solve(e0)
     return visits
