@@ -5,6 +5,10 @@ set-up, 900 simulated s, report and plot) and, in the same run as the baseline, 
 same world stepped for the same time with the team idle, so the ratio shows what the
 team's layers cost on top of the world.
 
+``python benchmarks/simulation.py --setup``: the time before the first tick (validation,
+building the team, the first step) of Experiment IV and of its team grown to 8 bases,
+each in a fresh process (imports included). Goal (issue 10): at most 1.5 s.
+
 ``python benchmarks/simulation.py --baseline``: Experiment IV, 900 s, seed 1, run by the
 code of ``BASELINE`` (checked out into a temporary folder with ``git archive``) and by
 this tree, each in a fresh process, then this tree again on the cache the first run
@@ -44,6 +48,38 @@ with tempfile.TemporaryDirectory() as out:
 print(json.dumps({"wall": r.wall, "loop": r.loop, "holds": r.task_holds,
                   "plans": sum(s["misses"] for s in stats), "hits": sum(s["hits"] for s in stats)}))
 """
+
+
+# the set-up of one scenario in a fresh process
+SETUP = """
+import sys, tempfile, time
+started = time.perf_counter()
+from skillweave.scenario import load_scenario
+from skillweave.simulation import Run
+with tempfile.TemporaryDirectory() as out:
+    run = Run(load_scenario(sys.argv[1]), 1, out)
+    run.team.start()
+    run.step()
+    print(time.perf_counter() - started)
+"""
+
+
+def setup_times() -> None:
+    path = os.path.join(ROOT, "scenarios", "experiment4.yaml")
+    with open(path) as f:
+        text = f.read()
+    team = "team:\n" + "".join(f"  - {{name: M{i + 1}, robot: tiago_base, start: home}}\n"
+                               for i in range(8)) + "  - {name: AS, robot: hebi_station}\n"
+    head, _, rest = text.partition("team:\n")
+    rest = rest[rest.index("task:"):].replace("task: tasks/", f"task: {ROOT}/scenarios/tasks/")
+    with tempfile.TemporaryDirectory() as tmp:
+        grown = os.path.join(tmp, "experiment4_8bases.yaml")
+        with open(grown, "w") as f:
+            f.write(head + team + rest)
+        for label, scenario in (("experiment4 (2 bases, station)", path), ("8 bases and the station", grown)):
+            done = subprocess.run([sys.executable, "-c", SETUP, scenario], check=True,
+                                  capture_output=True, text=True)
+            print(f"{label:34} set-up before the first tick {float(done.stdout):.2f} s (goal <= 1.5)")
 
 
 def idle_world(path: str, seed: int = 1) -> float:
@@ -108,4 +144,9 @@ def against_baseline() -> None:
 
 
 if __name__ == "__main__":
-    against_baseline() if "--baseline" in sys.argv[1:] else scenarios()
+    if "--baseline" in sys.argv[1:]:
+        against_baseline()
+    elif "--setup" in sys.argv[1:]:
+        setup_times()
+    else:
+        scenarios()
