@@ -1,13 +1,13 @@
 """Each robot's task layer, and the team that wires the robots together for the shell.
 
 An `Agent` is a replicated state machine over its team's ordered messages: every
-agent applies the same *reports* (a robot's own labels after a skill outcome, the
-shared variables it observed, the end of its option) and the same *bids* in the same
-total order (the transport's), so all agents hold the same progress, the same team
-knowledge, the same learned values and award the same auctions, without a leader.
+agent applies the same *reports* (to its `Replica`: progress, knowledge, values) and
+the same *bids* in the same total order (the transport's), so all agents award the
+same auctions, without a leader.
 
-- A report that changes progress, or ends an option, starts a new auction (a new
-  *epoch*); every agent bids in the rounds in which it holds no option yet.
+- A report that changes progress or knowledge, or ends an option, starts a new
+  auction (a new *epoch*); every agent bids in the rounds in which it holds no
+  option yet, from the state its robot's committed action is expected to reach.
 - When the auction is complete, each agent starts its award in its policy executor;
   it keeps its running option when the award is the same option (same component,
   target state and goal), and stops it when the new allocation took it away.
@@ -27,10 +27,11 @@ from typing import Any, Mapping, Sequence
 
 from skillweave.clock import Clock
 from skillweave.coordinator import feasibility
-from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode
+from skillweave.coordinator.auction import Auction, Bid, encode
 from skillweave.coordinator.automata import Monitor
-from skillweave.coordinator.knowledge import Profile, derived, merge
+from skillweave.coordinator.knowledge import Profile, merge
 from skillweave.coordinator.preparation import Preparation
+from skillweave.coordinator.replica import Replica
 from skillweave.coordinator.task_model import Candidate, TaskModel
 from skillweave.coordinator.values import ValueTable
 from skillweave.coordinator.transport import Bus, Endpoint, Message
@@ -91,7 +92,6 @@ class Agent:
         self.settings = s = Settings.of(settings)
         self.mdp = robot_model.mdp.compile(resources, initial)
         self.automaton = task.automaton()
-        self.monitor = Monitor(self.automaton)
         self.values = ValueTable(self.automaton, s.typical_duration, s.learning_rate)
         self.model = TaskModel(name, self.automaton, self.mdp, self.values, cache,
                                penalty=s.failure_penalty)
@@ -99,12 +99,12 @@ class Agent:
                                        retries=s.executor_retries, rng=rng, cache=cache)
         self.executor.on_state(self._on_state)
         self.profile = self.model.profile
-        self.transients = frozenset(self.model.transient_props)
+        self.replica = Replica(self.automaton, self.values, self.profile,
+                               frozenset(self.model.transient_props), self._emit, self._observe,
+                               self.model.forgive)
         self.endpoint: Endpoint | None = None
         self.team: tuple[str, ...] = ()
         self.profiles: dict[str, Profile] = {name: self.profile}
-        self.knowledge: dict[str, str] = dict(self.profile.initial)
-        self.labels: dict[str, frozenset] = {}
         self.epoch = 0
         self.auction: Auction | None = None
         self.running: Candidate | None = None
@@ -153,11 +153,11 @@ class Agent:
                 self._ask_profile(peer)
                 return
             self.profiles[peer] = Profile.from_body(body["profile"])
-            self.transients |= frozenset(body["transient"])
+            self.replica.transients |= frozenset(body["transient"])
             if self.ready:
-                self.model.team = merge(self.profiles[r] for r in self.team)
+                self.model.team = self.replica.team = merge(self.profiles[r] for r in self.team)
                 for v, x in self.model.team.initial.items():
-                    self.knowledge.setdefault(v, x)
+                    self.replica.knowledge.setdefault(v, x)
                 self._drain()
         self.endpoint.request(peer, PROFILE, {}, got)
 
@@ -177,14 +177,17 @@ class Agent:
         ep.flush()
 
     @property
+    def monitor(self) -> Monitor:
+        return self.replica.monitor
+
+    @property
     def progress(self):
         return self.monitor.state
 
     @property
     def letter(self) -> frozenset:
-        """The team's propositions as this agent knows them: reported private labels
-        of every robot and what the shared knowledge makes true."""
-        return frozenset().union(*self.labels.values()) | derived(self.model.team, self.knowledge)
+        """The team's propositions as this agent knows them (`Replica.letter`)."""
+        return self.replica.letter
 
     # -- own execution --------------------------------------------------------
 
@@ -246,57 +249,8 @@ class Agent:
                 self._apply_bid(m.body)
 
     def _apply_report(self, robot: str, body: dict) -> None:
-        first = robot not in self.labels
-        if "labels" in body:
-            self.labels[robot] = frozenset(body["labels"])
-        observed = body.get("observed", {})
-        self.knowledge.update(observed)
-        self._observe(observed)
-        moved = False
-        if len(self.labels) == len(self.team) and ("labels" in body or observed):
-            moved = self._step()
-        if robot in self.labels:   # the event is over: its transient propositions too
-            self.labels[robot] -= self.transients
-        if "ended" in body and not body["ended"].get("prepared"):   # a preparation is no sample of V
-            e = body["ended"]
-            completed = self.monitor.iterations > e["iteration"]
-            self.values.update(decode(e["from"]), e["pending"], e["duration"], self.monitor.state,
-                               completed)
-        started = first and len(self.labels) == len(self.team)
-        # news that changes no label still changes where plans start (a product seen
-        # ready is now loaded): the options awarded from the old facts may not start
-        if started or (len(self.labels) == len(self.team) and (moved or "ended" in body or observed)):
+        if self.replica.apply(robot, body, len(self.team)):
             self._new_auction()
-
-    def _step(self) -> bool:
-        """Feed the team's letter to the monitor; True if progress changed."""
-        letter = self.letter
-        before, iterations = self.monitor.state, self.monitor.iterations
-        after = self.monitor.step(letter)
-        self._emit("task.letter", letter=sorted(letter), progress=self.automaton.state_name(after),
-                   iteration=self.monitor.iterations)
-        for robot in self.labels:  # they belonged to this letter only
-            self.labels[robot] -= self.transients
-        self.values.set_pending(self.automaton.owner[k] for k in self.monitor.pending)
-        if self.monitor.violated:
-            self._emit("log", level="error", message=f"the task is violated at {sorted(letter)}")
-        if after != before:
-            self.model.forgive(before, after)
-            self._emit("progress.changed", **{"from": self.automaton.state_name(before),
-                                              "to": self.automaton.state_name(after),
-                                              "letter": sorted(letter),
-                                              "iteration": self.monitor.iterations})
-        team = self.model.team
-        stale = {v: team.initial[v] for v, props in team.forget.items() if props & letter}
-        if self.monitor.iterations > iterations:
-            self._emit("iteration.completed", iteration=self.monitor.iterations)
-            stale.update({v: team.initial[v] for v in team.reset})
-        stale = {v: x for v, x in stale.items() if self.knowledge.get(v) != x}
-        if stale:
-            self.knowledge.update(stale)
-            self._observe(stale)
-            self._step()                 # the team forgot: that is a letter of its own
-        return self.monitor.state != before
 
     def _observe(self, values: Mapping[str, str]) -> None:
         mine = {v: x for v, x in values.items() if v in self._shared}
@@ -310,8 +264,7 @@ class Agent:
     def _new_auction(self) -> None:
         self.epoch += 1
         self._offered = {}
-        context = Context(self.monitor.state, dict(self.labels), dict(self.knowledge))
-        self.auction = Auction(self.epoch, self.team, context)
+        self.auction = Auction(self.epoch, self.team, self.replica.context())
         self._bid()
 
     def committed(self) -> tuple[int, float]:

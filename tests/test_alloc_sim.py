@@ -161,3 +161,23 @@ def test_a_stopped_base_drives_on_from_where_it_stopped(inst):
     assert (first.outcome, first.end) == ("preempted", 10.0)
     assert inst.region(sim.states[0]) == ("A3" if second.outcome == "arrived" else "home")
     assert full - 10.0 <= second.end - second.start <= full - 10.0 + 4.0   # starts again from rest
+
+
+def test_the_auction_is_within_ten_percent_of_the_exact_optimum_on_one_station():
+    """Against the joint model's optimum (value iteration, exact for this simulation) on
+    the same seeds: checking and delivering at one station, two bases."""
+    import numpy as np
+
+    from benchmarks.alloc.joint import Optimum, build, solve
+    from benchmarks.alloc.team import mean_iteration_time
+    from skillweave.policy.cache import PolicyCache
+
+    inst = experiment1(stations=("A1",))
+    model = build(inst)
+    best = solve(model)[1]
+    seeds = range(12)
+    optimum = mean_iteration_time(inst, lambda: Optimum(model, best), seeds)
+    cache = PolicyCache(capacity=10_000)
+    auction = mean_iteration_time(inst, lambda: Auction(inst, cache), seeds)
+    assert np.isfinite(auction).all()
+    assert auction.mean() <= 1.10 * optimum.mean()
