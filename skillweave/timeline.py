@@ -34,25 +34,28 @@ def skill_bars(events: Iterable[Event]) -> dict[str, list[tuple[float, float, st
 
 
 def plot_timeline(events: list[Event], iteration_ends: list[float], path: str) -> None:
-    """Write the timeline PNG atomically (rendered in memory first)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Write the timeline PNG atomically (rendered in memory first; a bare `Figure`,
+    not pyplot, whose import and backend set-up cost more than the drawing)."""
+    from matplotlib import colormaps
+    from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 
     bars = skill_bars(events)
     robots = sorted(bars) or ["(no robot)"]
     names = sorted({name for rows in bars.values() for _, _, name in rows})
-    cmap = plt.get_cmap("tab10" if len(names) <= 10 else "tab20")
+    cmap = colormaps["tab10" if len(names) <= 10 else "tab20"]
     colour = {name: cmap(i % cmap.N) for i, name in enumerate(names)}
     horizon = max([e.time for e in events] + [1.0]) / 60.0
 
-    fig, ax = plt.subplots(figsize=(12, 1.0 + 0.8 * len(robots)))
+    fig = Figure(figsize=(12, 1.0 + 0.8 * len(robots)))
+    ax = fig.subplots()
     for row, robot in enumerate(reversed(robots)):
+        spans: dict[str, list] = {}  # one collection per robot and behaviour
         for start, end, name in bars.get(robot, []):
-            ax.broken_barh([(start / 60.0, max(end - start, 0.5) / 60.0)], (row - 0.35, 0.7),
-                           facecolors=colour[name], edgecolor="black", linewidth=0.3)
+            spans.setdefault(name, []).append((start / 60.0, max(end - start, 0.5) / 60.0))
+        for name, xs in spans.items():
+            ax.broken_barh(xs, (row - 0.35, 0.7), facecolors=colour[name], edgecolor="black",
+                           linewidth=0.3)
     for i, t in enumerate(iteration_ends, 1):
         ax.axvline(t / 60.0, color="grey", linestyle="--", linewidth=1)
         ax.text(t / 60.0, len(robots) - 0.45, f"{int(t // 60)}:{int(t % 60):02d}",
@@ -69,5 +72,4 @@ def plot_timeline(events: list[Event], iteration_ends: list[float], path: str) -
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=110)
-    plt.close(fig)
     atomic_write(path, buffer.getvalue())
