@@ -211,8 +211,9 @@ def bench_cache(count=245):
         t_hit, _ = timed(lambda: [plan(mdp, int(s), targets[i % len(targets)], (), cache=cache)
                                   for i, s in enumerate(starts)], 1)
         disk = cache.disk_bytes()
-        print(f"  planned {count} ({stored} options) in {elapsed:.1f} s; all again from the cache "
-              f"in {t_hit * 1e3:.0f} ms ({cache.hits} hits)")
+        print(f"  {count} starts ({stored} options) from {cache.misses} solves (one per goal, every "
+              f"start state) in {elapsed:.1f} s; all again from the cache in {t_hit * 1e3:.0f} ms "
+              f"({cache.hits} hits)")
         print(f"  memory: {cache.bytes / 2 ** 20:.2f} MB counted, {traced / 2 ** 20:.2f} MB traced; "
               f"disk {disk / 2 ** 20:.2f} MB; paper 200 MB -> ratio {200 * 2 ** 20 / max(traced, 1):.0f}")
 
