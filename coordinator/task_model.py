@@ -24,9 +24,11 @@ from skillweave.coordinator.auction import Bid, Context, no_bid
 from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
 from skillweave.coordinator.preparation import Preparation, next_iteration
 from skillweave.coordinator.values import ValueTable
-from skillweave.policy.planner import Option, plan
+from skillweave.memo import Memo
+from skillweave.policy.planner import Option, solve
 
-MEMO_LIMIT = 20_000  # planned options kept per robot before the memo is cleared
+MEMO_LIMIT = 20_000  # entries per robot memo (options, assignments, partial guards)
+SOLUTIONS_KEPT = 2_048  # solved options (every start state) kept per robot
 VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many extra moves
 PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V by more
 
@@ -104,10 +106,10 @@ class TaskModel:
         self.team = team or self.profile
         self._loops: dict = {}
         self._alive: dict = {}
-        self._partials: dict = {}
-        self._memo: dict = {}
-        self._local: dict = {}
-        self._assignments: dict = {}
+        self._partials = Memo(MEMO_LIMIT)
+        self._solutions = Memo(SOLUTIONS_KEPT)
+        self._local = Memo(MEMO_LIMIT)
+        self._assignments = Memo(MEMO_LIMIT)
 
     # -- labels ---------------------------------------------------------------
 
@@ -190,12 +192,7 @@ class TaskModel:
         taken = tuple(j for j in self.relevant if base[j] != q[j])
         expected = self._expected(context)
         key = (tuple(q[j] for j in self.relevant), others, start, taken, expected)
-        local = self._local.get(key)
-        if local is None:
-            if len(self._local) >= MEMO_LIMIT:
-                self._local.clear()
-            local = self._local[key] = self._options(q, others, start, taken, expected)
-        return local
+        return self._local.get(key, lambda: self._options(q, others, start, taken, expected))
 
     def _expected(self, context: Context) -> tuple:
         """``(variable, value)`` of this robot's shared variables that earlier rounds
@@ -248,7 +245,9 @@ class TaskModel:
         if any(d == G.FALSE_DNF for d in alive.values()):
             return []
         out = []
-        for i in self.relevant:
+        # a component an earlier round's winner moves is that robot's: planned from the
+        # facts, this robot could take its next move only by doing that work itself
+        for i in (j for j in self.relevant if j not in taken):
             s = q[i]
             kept = comps[i].accepting_marks(s)
             for g, t in comps[i].edges(s):
@@ -407,21 +406,11 @@ class TaskModel:
         return f"{label}: {short[0]} -> {short[1]}"
 
     def _assignment(self, state: int) -> dict:
-        got = self._assignments.get(state)
-        if got is None:
-            if len(self._assignments) >= MEMO_LIMIT:
-                self._assignments.clear()
-            got = self._assignments[state] = self.mdp.state(state)
-        return got
+        return self._assignments.get(state, lambda: self.mdp.state(state))
 
     def _partial(self, dnf, others) -> tuple:
-        key = (dnf, others & G.props(dnf)) if len(self._partials) < MEMO_LIMIT else None
-        got = self._partials.get(key) if key else None
-        if got is None:
-            got = partial(dnf, others, self.vocabulary)
-            if key:
-                self._partials[key] = got
-        return got
+        return self._partials.get((dnf, others & G.props(dnf)),
+                                  lambda: partial(dnf, others, self.vocabulary))
 
     def _partial_alive(self, j: int, s, others) -> tuple:
         """Component j has some successor: the disjunction of all its guards at s."""
@@ -438,13 +427,10 @@ class TaskModel:
         return self._partial(loop, others)
 
     def _plan(self, start: int, goal: tuple, constraint: tuple) -> Option | None:
-        key = (start, goal, constraint)
-        if key in self._memo:
-            return self._memo[key]
-        if len(self._memo) >= MEMO_LIMIT:
-            self._memo.clear()
-        option = self._memo[key] = plan(self.mdp, start, goal, constraint, self.cache)
-        return option
+        """The option from ``start``: one solve per (goal, constraint) serves every start."""
+        solution = self._solutions.get((goal, constraint),
+                                       lambda: solve(self.mdp, goal, constraint, self.cache))
+        return solution.at(start)
 
     def _violation(self, q) -> float:
         """The value of an outcome that breaks the task: far worse than any progress."""
