@@ -15,6 +15,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.alloc.auctioneer import Auction  # noqa: E402
+from benchmarks.alloc.trace import early_routines, unstarted  # noqa: E402
 from benchmarks.alloc.team import Simulation, experiment1  # noqa: E402
 
 from skillweave.events import read_jsonl  # noqa: E402
@@ -22,36 +23,6 @@ from skillweave.policy.cache import PolicyCache  # noqa: E402
 from skillweave.simulation import run_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def unstarted(events) -> list:
-    """Options that ended failed before their robot took a single action."""
-    acted, out = {}, []
-    for e in events:
-        if e.kind == "option.started" and "option" in e.data:
-            acted[e.source] = False
-        elif e.kind == "executor.action":
-            acted[e.source] = True
-        elif e.kind == "option.finished" and "option" in e.data and e.data["status"] == "failed" \
-                and not acted.get(e.source, True):
-            out.append(e)
-    return out
-
-
-def early_routines(events, robot="AS") -> list[float]:
-    """Times the station picked a part after assembling this iteration's product and
-    before the iteration completed (Fig. 15, marker 1)."""
-    assembled, out = False, []
-    for e in events:
-        if e.source != robot:
-            continue
-        if e.kind == "iteration.completed":
-            assembled = False
-        elif e.kind == "labels.changed":
-            assembled = assembled or "assembled_A1" in e.data["labels"]
-        elif e.kind == "executor.action" and e.data["action"] == "pick" and assembled:
-            out.append(e.time)
-    return out
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
