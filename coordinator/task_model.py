@@ -34,9 +34,8 @@ PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V
 
 
 @dataclass(frozen=True)
-class Planned:
-    """One planned option of this robot for one component move, before it is valued:
-    what `TaskModel` memoizes (valuing it again is cheap, planning it is not)."""
+class Move:
+    """An option of this robot for one move of one task component."""
 
     option: Option
     component: int
@@ -44,21 +43,22 @@ class Planned:
     target: Any            # the component's state after the move
     name: str              # readable: "reach <goal guard>"
     transition: str        # readable: "<pattern>: <from> -> <to>"
+
+
+@dataclass(frozen=True)
+class Planned(Move):
+    """A move as planned, before it is valued: what `TaskModel` memoizes (valuing it
+    again is cheap, planning it is not)."""
+
     changes: tuple         # (probability, ((component, state'), ...)) per outcome
     end: int               # the most likely absorbing MDP state
     most_likely: tuple     # the changes of that state (staying where the letter breaks)
 
 
 @dataclass(frozen=True)
-class Candidate:
-    """A planned option of this robot for one component move, valued."""
+class Candidate(Move):
+    """A move valued in one round's context."""
 
-    option: Option
-    component: int
-    source: Any            # the component's state before the move
-    target: Any            # the component's state after the move
-    name: str              # readable: "reach <goal guard>"
-    transition: str        # readable: "<pattern>: <from> -> <to>"
     value: float
     outcomes: tuple        # (probability, progress) pairs
     end: int               # the most likely absorbing MDP state
