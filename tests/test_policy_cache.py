@@ -216,3 +216,15 @@ def test_byte_cap(tmp_path):
     for g in (1, 2, 3, 4, 5):
         plan(mdp, 0, goal(g), (), cache=cache)
     assert cache.count == 2 and cache.bytes <= cap
+
+
+def test_entries_are_written_without_fsync(tmp_path, monkeypatch):
+    """An entry is derived data its checksum guards: storing it syncs nothing."""
+    synced = []
+    monkeypatch.setattr(os, "fsync", lambda fd: synced.append(fd))
+    cache = PolicyCache(tmp_path)
+    for g in (1, 2, 3, 4, 5):
+        plan(line_mdp(), 0, goal(g), (), cache=cache)
+    cache.close()
+    assert len(list(tmp_path.glob("*.policy"))) == 5 and (tmp_path / "index.json").exists()
+    assert synced == []

@@ -1,0 +1,27 @@
+"""The bounded memo: computes once, keeps at most its limit, drops the least recently used."""
+
+import pytest
+
+from skillweave.memo import Memo
+
+
+def test_computes_once_and_remembers_none():
+    memo, calls = Memo(4), []
+    assert memo.get("a", lambda: calls.append("a")) is None
+    assert memo.get("a", lambda: calls.append("again")) is None
+    assert calls == ["a"] and len(memo) == 1
+
+
+def test_bounded_and_least_recently_used_goes_first():
+    memo = Memo(2)
+    memo.get("a", lambda: 1)
+    memo.get("b", lambda: 2)
+    memo.get("a", lambda: 0)          # a is used again: b is now the oldest
+    memo.get("c", lambda: 3)
+    assert len(memo) == 2 and "a" in memo and "c" in memo and "b" not in memo
+    assert memo.get("b", lambda: 4) == 4  # recomputed
+
+
+def test_limit_must_be_positive():
+    with pytest.raises(ValueError):
+        Memo(0)
