@@ -15,9 +15,10 @@ every station's status in the robot's model. On those groups:
 2. among the probability-optimal actions, value iteration on expected durations (a
    stochastic shortest path; every action takes time) and its greedy policy, or policy
    iteration from a proper policy when that does not settle;
-3. the success probability and expected duration of every state from one sparse LU of
-   the final policy's chain; the outcomes from one start (`Solution.at`) from
-   ``evaluate`` on the chain that start reaches in the full MDP.
+3. the success probability and expected duration of every state from one
+   factorization of the final policy's chain; the outcomes from one start
+   (`Solution.at`) from the expected visits (paper section 4) on the chain that start
+   reaches in the full MDP.
 """
 
 from __future__ import annotations
