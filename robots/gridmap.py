@@ -64,12 +64,20 @@ class GridMap:
         return GridMap(blocked, self.resolution, self.origin)
 
     def inflated(self, radius: float) -> "GridMap":
-        """A copy with every cell closer than ``radius`` to a blocked cell (or the edge) blocked."""
-        from scipy.ndimage import distance_transform_edt
+        """A copy with every cell closer than ``radius`` to a blocked cell (or the edge) blocked.
 
-        padded = np.pad(~self.blocked, 1, constant_values=False)
-        distance = distance_transform_edt(padded)[1:-1, 1:-1] * self.resolution
-        return GridMap(distance <= radius, self.resolution, self.origin)
+        A dilation by the disk of cell offsets within ``radius`` (scipy.ndimage's distance
+        transform gives the same and costs more to import than this costs to run)."""
+        reach = int(radius // self.resolution) + 1
+        rows, cols = self.blocked.shape
+        padded = np.pad(self.blocked, reach + 1, constant_values=True)
+        out = np.zeros_like(self.blocked)
+        for dy in range(-reach, reach + 1):
+            for dx in range(-reach, reach + 1):
+                if np.sqrt(dy * dy + dx * dx) * self.resolution <= radius:
+                    top, left = reach + 1 + dy, reach + 1 + dx
+                    out |= padded[top:top + rows, left:left + cols]
+        return GridMap(out, self.resolution, self.origin)
 
 
 class PgmError(ValueError):
