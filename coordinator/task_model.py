@@ -245,9 +245,7 @@ class TaskModel:
         if any(d == G.FALSE_DNF for d in alive.values()):
             return []
         out = []
-        # a component an earlier round's winner moves is that robot's: planned from the
-        # facts, this robot could take its next move only by doing that work itself
-        for i in (j for j in self.relevant if j not in taken):
+        for i in self.relevant:
             s = q[i]
             kept = comps[i].accepting_marks(s)
             for g, t in comps[i].edges(s):

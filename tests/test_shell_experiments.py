@@ -52,7 +52,9 @@ def test_faults_climb_every_rung_and_the_task_still_holds(tmp_path):
                           out=str(tmp_path), progress=False)
     assert result.iterations >= 1 and result.task_holds
     rungs = Counter(RUNGS[e.kind] for e in read_jsonl(result.log_path) if e.kind in RUNGS)
-    assert all(rungs[r] > 0 for r in (1, 2, 3, 4)), rungs
+    # rung 4 (an option fails, the team re-auctions) is no longer reached here: its events
+    # were awards that could not start (issue 10); tests/test_coord_team.py drives it
+    assert all(rungs[r] > 0 for r in (1, 2, 3)), rungs
     faults = [e for e in read_jsonl(result.log_path) if e.kind.startswith("world.fault")]
     assert faults
 
