@@ -3,7 +3,9 @@
 In each MDP state it takes the policy's action, runs that skill's behaviour with the
 action's parameters through a behaviour ``Runner``, and applies the effect of the
 outcome the behaviour ended with. The option ends when a goal state is reached
-(succeeded), the constraint set is left (violated), or the option fails.
+(succeeded), the constraint set is left or a state is reached from which the goal is
+out of reach (violated: "dead end", one of the option's priced outcomes, as its
+policy covers every state), or the option fails.
 
 Recovery, rungs 3 and 4 of the layered ladder (paper 7.1) -- rungs 1 and 2 are the
 behaviour's own retries and recovery branches:
@@ -13,7 +15,7 @@ behaviour's own retries and recovery branches:
   the action reads or writes, and the option is re-planned around it: the best
   remaining action with a positive chance (``executor.alternative``) -- for a blocked
   path, a route through another region;
-* a state the policy does not cover (the team changed shared knowledge, say) is
+* a state whose action the model does not enable (a policy of another model) is
   re-planned from (``executor.replan``);
 * when nothing is left, the option fails and ``on_done`` is told why; the task layer
   records that as ``option.failed`` (it also emits ``option.started``/``finished``,
@@ -159,7 +161,10 @@ class PolicyExecutor:
         if (action < 0 or action not in self.mdp.enabled(s)) and self._partial:
             self._finish(SUCCEEDED, "prepared")
             return
-        if action < 0 or action not in self.mdp.enabled(s):
+        if action < 0:  # solved for every state: the goal is out of reach from here
+            self._finish(VIOLATED, "dead end: " + ", ".join(sorted(self.mdp.labels(s))))
+            return
+        if action not in self.mdp.enabled(s):
             self._emit("executor.replan", state=s, reason="state not covered by the policy",
                        labels=sorted(self.mdp.labels(s)))
             replanned = self._plan(s)

@@ -10,7 +10,7 @@ from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
 from skillweave.events import EventBus
 from skillweave.policy.executor import PolicyExecutor
-from skillweave.policy.planner import plan
+from skillweave.policy.planner import Option, plan
 from skillweave.policy.robotfile import load_robot
 from skillweave.states.base import State, register
 
@@ -369,3 +369,17 @@ def test_every_option_ends_and_ends_right(tmp_path_factory, script, retries):
         elif e.kind in ("executor.alternative", "executor.replan") or (
                 e.kind == "executor.action" and e.data["attempt"] == 1):
             run = 0
+
+
+def test_a_dead_end_ends_the_option_as_violated_without_replanning(tmp_path):
+    """The option was solved for every state: where it has no action (the goal is out
+    of reach there), that is one of its priced outcomes, not a failure."""
+    r = Robot(tmp_path)
+    option = plan(r.mdp, r.executor.state, AT_B, SAFE)
+    dead = np.full_like(option.policy, -1)
+    r.executor.start(Option(dead, option.expected_duration, option.success_probability,
+                            option.outcomes, option.goal, option.constraint, option.start),
+                     r.results.append)
+    result = r.results[-1]
+    assert result.status == "violated" and result.reason.startswith("dead end")
+    assert "executor.replan" not in [k[0] for k in r.kinds()]
