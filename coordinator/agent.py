@@ -1,13 +1,13 @@
 """Each robot's task layer, and the team that wires the robots together for the shell.
 
 An `Agent` is a replicated state machine over its team's ordered messages: every
-agent applies the same *reports* (a robot's own labels after a skill outcome, the
-shared variables it observed, the end of its option) and the same *bids* in the same
-total order (the transport's), so all agents hold the same progress, the same team
-knowledge, the same learned values and award the same auctions, without a leader.
+agent applies the same *reports* (to its `Replica`: progress, knowledge, values) and
+the same *bids* in the same total order (the transport's), so all agents award the
+same auctions, without a leader.
 
-- A report that changes progress, or ends an option, starts a new auction (a new
-  *epoch*); every agent bids in the rounds in which it holds no option yet.
+- A report that changes progress or knowledge, or ends an option, starts a new
+  auction (a new *epoch*); every agent bids in the rounds in which it holds no
+  option yet, from the state its robot's committed action is expected to reach.
 - When the auction is complete, each agent starts its award in its policy executor;
   it keeps its running option when the award is the same option (same component,
   target state and goal), and stops it when the new allocation took it away.
@@ -27,10 +27,13 @@ from typing import Any, Mapping, Sequence
 
 from skillweave.clock import Clock
 from skillweave.coordinator import feasibility
-from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode
+from skillweave.coordinator.auction import Auction, Bid, encode
 from skillweave.coordinator.automata import Monitor
-from skillweave.coordinator.knowledge import Profile, derived, merge
-from skillweave.coordinator.task_model import Candidate, TaskModel, ValueTable
+from skillweave.coordinator.knowledge import Profile, merge
+from skillweave.coordinator.preparation import Preparation
+from skillweave.coordinator.replica import Replica
+from skillweave.coordinator.task_model import Candidate, TaskModel
+from skillweave.coordinator.values import ValueTable
 from skillweave.coordinator.transport import Bus, Endpoint, Message
 from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, EventBus, ITERATION_COMPLETED,
                                KNOWLEDGE_OBSERVED, LABELS_CHANGED, LOG, OPTION_FAILED,
@@ -93,7 +96,6 @@ class Agent:
         self.settings = s = Settings.of(settings)
         self.mdp = robot_model.mdp.compile(resources, initial)
         self.automaton = task.automaton()
-        self.monitor = Monitor(self.automaton)
         self.values = ValueTable(self.automaton, s.typical_duration, s.learning_rate)
         self.model = TaskModel(name, self.automaton, self.mdp, self.values, cache,
                                penalty=s.failure_penalty)
@@ -101,12 +103,12 @@ class Agent:
                                        retries=s.executor_retries, rng=rng, cache=cache)
         self.executor.on_state(self._on_state)
         self.profile = self.model.profile
-        self.transients = frozenset(self.model.transient_props)
+        self.replica = Replica(self.automaton, self.values, self.profile,
+                               frozenset(self.model.transient_props), self._emit, self._observe,
+                               self.model.forgive)
         self.endpoint: Endpoint | None = None
         self.team: tuple[str, ...] = ()
         self.profiles: dict[str, Profile] = {name: self.profile}
-        self.knowledge: dict[str, str] = dict(self.profile.initial)
-        self.labels: dict[str, frozenset] = {}
         self.epoch = 0
         self.auction: Auction | None = None
         self.running: Candidate | None = None
@@ -155,11 +157,11 @@ class Agent:
                 self._ask_profile(peer)
                 return
             self.profiles[peer] = Profile.from_body(body["profile"])
-            self.transients |= frozenset(body["transient"])
+            self.replica.transients |= frozenset(body["transient"])
             if self.ready:
-                self.model.team = merge(self.profiles[r] for r in self.team)
+                self.model.team = self.replica.team = merge(self.profiles[r] for r in self.team)
                 for v, x in self.model.team.initial.items():
-                    self.knowledge.setdefault(v, x)
+                    self.replica.knowledge.setdefault(v, x)
                 self._drain()
         self.endpoint.request(peer, PROFILE, {}, got)
 
@@ -179,14 +181,17 @@ class Agent:
         ep.flush()
 
     @property
+    def monitor(self) -> Monitor:
+        return self.replica.monitor
+
+    @property
     def progress(self):
         return self.monitor.state
 
     @property
     def letter(self) -> frozenset:
-        """The team's propositions as this agent knows them: reported private labels
-        of every robot and what the shared knowledge makes true."""
-        return frozenset().union(*self.labels.values()) | derived(self.model.team, self.knowledge)
+        """The team's propositions as this agent knows them (`Replica.letter`)."""
+        return self.replica.letter
 
     # -- own execution --------------------------------------------------------
 
@@ -222,7 +227,8 @@ class Agent:
                                "from": encode(self._started_progress),
                                "pending": None if self._started_pending is None
                                else sorted(self._started_pending),
-                               "iteration": self._started_iteration}
+                               "iteration": self._started_iteration,
+                               "prepared": isinstance(cand.option, Preparation)}
             self._report = report
         if stopping:
             self._start_next()
@@ -247,55 +253,8 @@ class Agent:
                 self._apply_bid(m.body)
 
     def _apply_report(self, robot: str, body: dict) -> None:
-        first = robot not in self.labels
-        if "labels" in body:
-            self.labels[robot] = frozenset(body["labels"])
-        observed = body.get("observed", {})
-        self.knowledge.update(observed)
-        self._observe(observed)
-        moved = False
-        if len(self.labels) == len(self.team) and ("labels" in body or observed):
-            moved = self._step()
-        if robot in self.labels:   # the event is over: its transient propositions too
-            self.labels[robot] -= self.transients
-        if "ended" in body:
-            e = body["ended"]
-            completed = self.monitor.iterations > e["iteration"]
-            self.values.update(decode(e["from"]), e["pending"], e["duration"], self.monitor.state,
-                               completed)
-        started = first and len(self.labels) == len(self.team)
-        if started or (len(self.labels) == len(self.team) and (moved or "ended" in body)):
+        if self.replica.apply(robot, body, len(self.team)):
             self._new_auction()
-
-    def _step(self) -> bool:
-        """Feed the team's letter to the monitor; True if progress changed."""
-        letter = self.letter
-        before, iterations = self.monitor.state, self.monitor.iterations
-        after = self.monitor.step(letter)
-        self._emit(TASK_LETTER, letter=sorted(letter), progress=self.automaton.state_name(after),
-                   iteration=self.monitor.iterations)
-        for robot in self.labels:  # they belonged to this letter only
-            self.labels[robot] -= self.transients
-        self.values.set_pending(self.automaton.owner[k] for k in self.monitor.pending)
-        if self.monitor.violated:
-            self._emit(LOG, level="error", message=f"the task is violated at {sorted(letter)}")
-        if after != before:
-            self.model.forgive(before, after)
-            self._emit(PROGRESS_CHANGED, **{"from": self.automaton.state_name(before),
-                                              "to": self.automaton.state_name(after),
-                                              "letter": sorted(letter),
-                                              "iteration": self.monitor.iterations})
-        team = self.model.team
-        stale = {v: team.initial[v] for v, props in team.forget.items() if props & letter}
-        if self.monitor.iterations > iterations:
-            self._emit(ITERATION_COMPLETED, iteration=self.monitor.iterations)
-            stale.update({v: team.initial[v] for v in team.reset})
-        stale = {v: x for v, x in stale.items() if self.knowledge.get(v) != x}
-        if stale:
-            self.knowledge.update(stale)
-            self._observe(stale)
-            self._step()                 # the team forgot: that is a letter of its own
-        return self.monitor.state != before
 
     def _observe(self, values: Mapping[str, str]) -> None:
         mine = {v: x for v, x in values.items() if v in self._shared}
@@ -309,19 +268,45 @@ class Agent:
     def _new_auction(self) -> None:
         self.epoch += 1
         self._offered = {}
-        context = Context(self.monitor.state, dict(self.labels), dict(self.knowledge))
-        self.auction = Auction(self.epoch, self.team, context)
+        self.auction = Auction(self.epoch, self.team, self.replica.context())
         self._bid()
+
+    def committed(self) -> tuple[int, float]:
+        """The MDP state this robot can next decide in, and the seconds until then.
+
+        Inside an action it cannot interrupt (a drive) that is the state the action is
+        expected to reach, once its remaining time is over: a new option starts only
+        there, so that is where it must be planned from. Otherwise the present state."""
+        ex = self.executor
+        state, name = ex.state, ex.action
+        if name is None:
+            return state, 0.0
+        action = self.mdp.actions[self.mdp.action_index(name)]
+        effects = [e for e in action.effects if e.assign]
+        if action.preemptible or not effects:
+            return state, 0.0
+        try:
+            duration = self.mdp.duration(state, self.mdp.action_index(name))
+        except KeyError:          # the team's news disabled it meanwhile: it still ends
+            duration = 0.0
+        likely = max(effects, key=lambda e: e.probability)
+        remaining = max(0.0, duration - (self.clock.now() - self._last_outcome))
+        return self.mdp.successor(state, self.mdp.action_index(name), likely.outcome), remaining
 
     def _bid(self) -> None:
         a = self.auction
         if self.name not in a.bidders:
             return
+        state, busy = self.committed()
         run = self.running
+        # the running option is credited with what switching would cost, and, from the
+        # present state, with the seconds already put into its running behaviour
+        done = 0.0 if busy or run is None else self.clock.now() - self._last_outcome
         running = None if run is None else (run.component, run.target, run.name,
-                                            self.clock.now() - self._last_outcome
-                                            + self.settings.switch_cost)
-        bid, cand = self.model.bid(a.context, a.round, self.executor.state, running)
+                                            done + self.settings.switch_cost)
+        bid, cand = self.model.bid(a.context, a.round, state, running, busy)
+        if cand is None:                 # nothing in this iteration: prepare the next
+            bid, cand = self.model.prepare(a.context, a.round, state)
         self._offered[a.round] = cand
         if cand is not None:
             self._emit(AUCTION_BID, round=a.round, option=bid.option, transition=bid.transition,
@@ -374,7 +359,7 @@ class Agent:
         self._started_iteration = self.monitor.iterations
         self._started_pending = self.values.pending
         self._emit(OPTION_STARTED, option=cand.name, transition=cand.transition)
-        self.executor.start(cand.option, self._on_done)
+        self.executor.start(cand.option, self._on_done, partial=isinstance(cand.option, Preparation))
 
     def _emit(self, kind: str, **data) -> None:
         self.events.emit(Event(self.clock.now(), kind, self.name, "", data))

@@ -22,79 +22,20 @@ from typing import Any
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.auction import Bid, Context, no_bid
 from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
-from skillweave.policy.planner import Option, plan
+from skillweave.coordinator.preparation import Preparation, next_iteration
+from skillweave.coordinator.values import ValueTable
+from skillweave.memo import Memo
+from skillweave.policy.planner import Option, solve
 
-MEMO_LIMIT = 20_000  # planned options kept per robot before the memo is cleared
+MEMO_LIMIT = 20_000  # entries per robot memo (options, assignments, partial guards)
+SOLUTIONS_KEPT = 2_048  # solved options (every start state) kept per robot
 VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many extra moves
 PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V by more
 
 
-class ValueTable:
-    """V(q): the expected time to finish the current task iteration from progress q.
-
-    An iteration ends when every component has visited its acceptance set, so the
-    value is kept per (q, components still *pending* in this iteration). It starts
-    from the pending components' moves to acceptance times a typical option duration
-    and is learned online by temporal differences from observed option durations
-    (every agent applies the same updates in the same order).
-    """
-
-    def __init__(self, automaton, typical: float = 30.0, rate: float = 0.3):
-        self.automaton, self.typical, self.rate = automaton, float(typical), float(rate)
-        self.learned: dict = {}
-        self.pending: frozenset | None = None     # component indices; None: all
-        self._rows: list | None = None
-        self._last: tuple = (None, 0.0)           # the last progress valued, and its prior
-
-    def set_pending(self, components) -> None:
-        """The components that still have to visit their acceptance set this iteration."""
-        pending = frozenset(components)
-        if pending != self.pending:
-            self.pending, self._rows, self._last = pending, None, (None, 0.0)
-
-    def _table(self) -> list:
-        """Per component and state, its moves to acceptance (0 unless pending)."""
-        if self._rows is None:
-            self._rows = [[float(c.moves_to_accept(s)) if self.pending is None or i in self.pending
-                           else 0.0 for s in c.states]
-                          for i, c in enumerate(self.automaton.components)]
-        return self._rows
-
-    def prior(self, q) -> float:
-        if q is not self._last[0]:
-            self._last = (q, self.typical * sum(map(list.__getitem__, self._table(), q)))
-        return self._last[1]
-
-    def moved(self, q, changes, nq) -> float:
-        """V(nq) for nq = q with ``changes`` ((i, s') pairs): the prior is updated, not summed
-        (``nq`` may be None while nothing is learned yet)."""
-        v = self.learned.get((nq, self.pending)) if nq is not None else None
-        if v is not None:
-            return v
-        rows = self._table()
-        return self.prior(q) + self.typical * sum(rows[i][s] - rows[i][q[i]] for i, s in changes)
-
-    def __call__(self, q) -> float:
-        v = self.learned.get((q, self.pending))
-        return self.prior(q) if v is None else v
-
-    def update(self, q, pending, duration: float, q_next, completed: bool) -> float:
-        """TD(0) for (q, pending then) towards ``duration + V(q_next)`` (pending now), or
-        just ``duration`` if an iteration ended meanwhile."""
-        key = (q, None if pending is None else frozenset(pending))
-        v = self.learned.get(key)
-        if v is None:
-            comps = self.automaton.components
-            v = self.typical * sum(float(comps[i].moves_to_accept(s)) for i, s in enumerate(q)
-                                   if key[1] is None or i in key[1])
-        target = float(duration) + (0.0 if completed else self(q_next))
-        self.learned[key] = v + self.rate * (target - v)
-        return self.learned[key]
-
-
 @dataclass(frozen=True)
-class Candidate:
-    """A planned option of this robot for one component move, valued."""
+class Move:
+    """An option of this robot for one move of one task component."""
 
     option: Option
     component: int
@@ -102,6 +43,22 @@ class Candidate:
     target: Any            # the component's state after the move
     name: str              # readable: "reach <goal guard>"
     transition: str        # readable: "<pattern>: <from> -> <to>"
+
+
+@dataclass(frozen=True)
+class Planned(Move):
+    """A move as planned, before it is valued: what `TaskModel` memoizes (valuing it
+    again is cheap, planning it is not)."""
+
+    changes: tuple         # (probability, ((component, state'), ...)) per outcome
+    end: int               # the most likely absorbing MDP state
+    most_likely: tuple     # the changes of that state (staying where the letter breaks)
+
+
+@dataclass(frozen=True)
+class Candidate(Move):
+    """A move valued in one round's context."""
+
     value: float
     outcomes: tuple        # (probability, progress) pairs
     end: int               # the most likely absorbing MDP state
@@ -149,10 +106,10 @@ class TaskModel:
         self.team = team or self.profile
         self._loops: dict = {}
         self._alive: dict = {}
-        self._partials: dict = {}
-        self._memo: dict = {}
-        self._local: dict = {}
-        self._assignments: dict = {}
+        self._partials = Memo(MEMO_LIMIT)
+        self._solutions = Memo(SOLUTIONS_KEPT)
+        self._local = Memo(MEMO_LIMIT)
+        self._assignments = Memo(MEMO_LIMIT)
 
     # -- labels ---------------------------------------------------------------
 
@@ -216,38 +173,57 @@ class TaskModel:
                 best, key = local, k
         return None if best is None else self._valued(best, q, running)
 
-    def _revisit(self, local: tuple) -> bool:
+    def _revisit(self, local: Planned) -> bool:
         """A move of a component already visited this round back into acceptance (drive
         to a checked station again): it cannot shorten the iteration, so it is no option."""
-        _, i, _, t = local[:4]
+        i, t = local.component, local.target
         pending = self.values.pending
         return (pending is not None and i not in pending
                 and bool(self.automaton.components[i].accepting_marks(t)))
 
-    def _rank(self, local: tuple, q, here: float, running) -> tuple:
+    def _rank(self, local: Planned, q, here: float, running) -> tuple:
         value, expected = self._value_of(local, q, running)
-        return (0 if expected < here - PROGRESS_EPS else 1, value, local[4])
+        return (0 if expected < here - PROGRESS_EPS else 1, value, local.name)
 
-    def _local_options(self, context: Context, start: int) -> list[tuple]:
+    def _local_options(self, context: Context, start: int) -> list[Planned]:
         q = context.progress
         others = self.others_true(context)
         base = q if context.base is None else context.base
         taken = tuple(j for j in self.relevant if base[j] != q[j])
-        key = (tuple(q[j] for j in self.relevant), others, start, taken)
-        local = self._local.get(key)
-        if local is None:
-            if len(self._local) >= MEMO_LIMIT:
-                self._local.clear()
-            local = self._local[key] = self._options(q, others, start, taken)
-        return local
+        expected = self._expected(context)
+        key = (tuple(q[j] for j in self.relevant), others, start, taken, expected)
+        return self._local.get(key, lambda: self._options(q, others, start, taken, expected))
 
-    def _options(self, q, others: frozenset, start: int, taken: tuple) -> list[tuple]:
+    def _expected(self, context: Context) -> tuple:
+        """``(variable, value)`` of this robot's shared variables that earlier rounds
+        expect others to observe (the context's knowledge where it differs from the facts)."""
+        if context.facts is None:
+            return ()
+        k, f = context.knowledge, context.facts
+        return tuple(sorted((v, k[v]) for v in self.profile.table if v in k and k[v] != f.get(v)))
+
+    def _imagined(self, state: int, start: int, expected: tuple) -> int:
+        """An end ``state`` planned from the facts, seen in the round's context: the shared
+        variables this option left alone take the values earlier rounds expect."""
+        if not expected:
+            return state
+        now, was = self._assignment(state), self._assignment(start)
+        values = {v: x for v, x in expected if now[v] == was[v]}
+        try:
+            return self.mdp.with_values(state, values) if values else state
+        except KeyError:     # not a state of the model: the plan's own end
+            return state
+
+    def _options(self, q, others: frozenset, start: int, taken: tuple,
+                 expected: tuple = ()) -> list[Planned]:
         """The options for progress q, with outcomes as changes to this robot's components.
 
         ``taken``: components that options awarded in earlier rounds are expected to
         move; their guards there are not this robot's to keep (it executes now, in the
         present progress, where they do not hold yet), so they leave its conditions.
-        So do components whose self-loop does not hold in ``start``.
+        So do components whose self-loop does not hold in ``start``. ``start`` holds the
+        facts; ``expected``, what earlier rounds expect others to observe, is how this
+        robot's outcomes are read (`_imagined`).
         """
         now = self.mdp.labels(start)
         comps = self.automaton.components
@@ -286,15 +262,16 @@ class TaskModel:
                     continue
                 outcomes: dict = {}
                 for p, state in option.outcomes:
-                    change = self._changes(q, others, state)
+                    change = self._changes(q, others, self._imagined(state, start, expected))
                     outcomes[change] = outcomes.get(change, 0.0) + p
                 total = sum(outcomes.values()) or 1.0
                 outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
                                   key=lambda x: (-x[0], repr(x[1])))
-                end = max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]
+                end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
+                                     start, expected)
                 transition = self._transition(i, s, t)
-                out.append((option, i, s, t, "reach " + G.show(goal_i), transition,
-                            tuple(outcomes), end, self._changes(q, others, end, keep=True)))
+                out.append(Planned(option, i, s, t, "reach " + G.show(goal_i), transition,
+                                   tuple(outcomes), end, self._changes(q, others, end, keep=True)))
         return out
 
     def _changes(self, q, others, state: int, keep: bool = False) -> tuple:
@@ -310,32 +287,34 @@ class TaskModel:
                 out.append((j, t))
         return tuple(out)
 
-    def _value_of(self, local: tuple, q, running=None) -> tuple[float, float]:
+    def _value_of(self, local: Planned, q, running=None) -> tuple[float, float]:
         """(bid value, expected V of the next progress) of a memoized option."""
-        option, i, s, t, name, _, changes, _, _ = local
+        i, s, t = local.component, local.source, local.target
         expected = 0.0
-        for p, change in changes:
+        for p, change in local.changes:
             if any(x is None for _, x in change):
                 expected += p * self._violation(q)
             else:
                 expected += p * self.values.moved(q, change, _moved(q, change)
                                                   if self.values.learned else None)
-        duration = option.expected_duration
-        if running is not None and running[:3] == (i, t, name):
+        duration = local.option.expected_duration
+        if running is not None and running[:3] == (i, t, local.name):
             duration -= min(running[3], duration)
         return duration + expected + self.penalties.get((i, s, t), 0.0), expected
 
-    def _valued(self, local: tuple, q, running=None) -> Candidate:
-        option, i, s, t, name, transition, changes, end, most_likely = local
-        outcomes = tuple((p, _moved(q, change)) for p, change in changes)
+    def _valued(self, local: Planned, q, running=None) -> Candidate:
+        outcomes = tuple((p, _moved(q, change)) for p, change in local.changes)
         value = self._value_of(local, q, running)[0]
-        return Candidate(option, i, s, t, name, transition, value, outcomes, end,
-                         _moved(q, most_likely))
+        return Candidate(local.option, local.component, local.source, local.target, local.name,
+                         local.transition, value, outcomes, local.end,
+                         _moved(q, local.most_likely))
 
     def start_state(self, context: Context, state: int) -> int:
-        """The MDP state to plan from: ``state`` with the context's shared knowledge and
-        its transient variables back at their initial values (the event is over)."""
-        mine = {v: context.knowledge[v] for v in self.profile.table if v in context.knowledge}
+        """The MDP state to plan from: ``state`` with the shared knowledge the team has
+        (not what earlier rounds expect others to observe: the robot starts from what
+        is) and its transient variables back at their initial values (the event is over)."""
+        facts = context.knowledge if context.facts is None else context.facts
+        mine = {v: facts[v] for v in self.profile.table if v in facts}
         return self.settled(state, mine)
 
     def settled(self, state: int, values=None) -> int:
@@ -349,19 +328,59 @@ class TaskModel:
                 return state
         return state
 
-    def bid(self, context: Context, round: int, state: int,
-            running=None) -> tuple[Bid, Candidate | None]:
+    def bid(self, context: Context, round: int, state: int, running=None,
+            busy: float = 0.0) -> tuple[Bid, Candidate | None]:
         """This robot's bid in one round, from its MDP ``state``: its best candidate, or
-        no bid (``running`` as in `candidates`)."""
+        no bid (``running`` as in `candidates`). ``busy``: the seconds until the robot
+        can begin from ``state`` (the rest of an action it cannot interrupt), which the
+        option's value and duration count."""
         best = self.best(context, self.start_state(context, state), running)
         if best is None:
             return no_bid(self.robot, round), None
         end_state = self._assignment(best.end)
         knowledge = {v: end_state[v] for v in self.profile.table
                      if end_state[v] != context.knowledge.get(v)}
-        return Bid(self.robot, round, best.value, best.name, best.transition,
-                   best.option.expected_duration, best.outcomes, best.next_progress,
+        return Bid(self.robot, round, best.value + busy, best.name, best.transition,
+                   best.option.expected_duration + busy, best.outcomes, best.next_progress,
                    tuple(sorted(self.private(best.end))), knowledge), best
+
+    def prepare(self, context: Context, round: int, state: int) -> tuple[Bid, Candidate | None]:
+        """A bid to prepare the next iteration (`preparation`), for a robot that has no
+        option in this one: the next iteration's option that is quickest, of those
+        whose first action keeps this robot's labels from ``state``. Its value comes
+        after every option of the present iteration (the iteration's V plus its own
+        duration); it changes neither the progress nor the knowledge of the round."""
+        start = self.start_state(context, state)
+        ahead = next_iteration(context, self.team, self.automaton)
+        mine = {v: x for v, x in ahead.knowledge.items() if v in self.profile.table}
+        view = lambda s: self.settled(s, mine)                      # noqa: E731
+        best = None
+        for local in self._local_options(ahead, view(start)):
+            first = local.option.action(view(start))
+            if first >= 0 and self._keeps(start, first) and (
+                    best is None or local.option.expected_duration < best.option.expected_duration):
+                best = local
+        if best is None:
+            return no_bid(self.robot, round), None
+        option = Preparation.of(best.option, view, self._keeps)
+        value = self.values(context.progress) + best.option.expected_duration
+        q = context.progress
+        cand = Candidate(option, best.component, best.source, best.target, "prepare " + best.name,
+                         best.transition, value, ((1.0, q),), start, q)
+        return Bid(self.robot, round, value, cand.name, cand.transition,
+                   best.option.expected_duration, cand.outcomes, q,
+                   tuple(sorted(self.private(start))), {}), cand
+
+    def _keeps(self, state: int, action: int) -> bool:
+        """``action`` is enabled in ``state`` and none of its outcomes changes a label."""
+        if action not in self.mdp.enabled(state):
+            return False
+        labels = self.mdp.labels(state)
+        for e in self.mdp.actions[action].effects:
+            nxt = self.mdp.successor(state, action, e.outcome)
+            if nxt is not None and self.mdp.labels(nxt) != labels:
+                return False
+        return True
 
     def penalize(self, candidate: Candidate) -> None:
         """Make this option less attractive after it failed (until its component moves)."""
@@ -385,21 +404,11 @@ class TaskModel:
         return f"{label}: {short[0]} -> {short[1]}"
 
     def _assignment(self, state: int) -> dict:
-        got = self._assignments.get(state)
-        if got is None:
-            if len(self._assignments) >= MEMO_LIMIT:
-                self._assignments.clear()
-            got = self._assignments[state] = self.mdp.state(state)
-        return got
+        return self._assignments.get(state, lambda: self.mdp.state(state))
 
     def _partial(self, dnf, others) -> tuple:
-        key = (dnf, others & G.props(dnf)) if len(self._partials) < MEMO_LIMIT else None
-        got = self._partials.get(key) if key else None
-        if got is None:
-            got = partial(dnf, others, self.vocabulary)
-            if key:
-                self._partials[key] = got
-        return got
+        return self._partials.get((dnf, others & G.props(dnf)),
+                                  lambda: partial(dnf, others, self.vocabulary))
 
     def _partial_alive(self, j: int, s, others) -> tuple:
         """Component j has some successor: the disjunction of all its guards at s."""
@@ -416,13 +425,10 @@ class TaskModel:
         return self._partial(loop, others)
 
     def _plan(self, start: int, goal: tuple, constraint: tuple) -> Option | None:
-        key = (start, goal, constraint)
-        if key in self._memo:
-            return self._memo[key]
-        if len(self._memo) >= MEMO_LIMIT:
-            self._memo.clear()
-        option = self._memo[key] = plan(self.mdp, start, goal, constraint, self.cache)
-        return option
+        """The option from ``start``: one solve per (goal, constraint) serves every start."""
+        solution = self._solutions.get((goal, constraint),
+                                       lambda: solve(self.mdp, goal, constraint, self.cache))
+        return solution.at(start)
 
     def _violation(self, q) -> float:
         """The value of an outcome that breaks the task: far worse than any progress."""

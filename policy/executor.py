@@ -3,7 +3,9 @@
 In each MDP state it takes the policy's action, runs that skill's behaviour with the
 action's parameters through a behaviour ``Runner``, and applies the effect of the
 outcome the behaviour ended with. The option ends when a goal state is reached
-(succeeded), the constraint set is left (violated), or the option fails.
+(succeeded), the constraint set is left or a state is reached from which the goal is
+out of reach (violated: "dead end", one of the option's priced outcomes, as its
+policy covers every state), or the option fails.
 
 Recovery, rungs 3 and 4 of the layered ladder (paper 7.1) -- rungs 1 and 2 are the
 behaviour's own retries and recovery branches:
@@ -13,7 +15,7 @@ behaviour's own retries and recovery branches:
   the action reads or writes, and the option is re-planned around it: the best
   remaining action with a positive chance (``executor.alternative``) -- for a blocked
   path, a route through another region;
-* a state the policy does not cover (the team changed shared knowledge, say) is
+* a state whose action the model does not enable (a policy of another model) is
   re-planned from (``executor.replan``);
 * when nothing is left, the option fails and ``on_done`` is told why; the task layer
   records that as ``option.failed`` (it also emits ``option.started``/``finished``,
@@ -73,6 +75,7 @@ class PolicyExecutor:
         self._failures = 0
         self._blocked: set[tuple[int, int]] = set()
         self._stopping = False
+        self._partial = False
         self._listeners: list[Callable[[int], None]] = []
         self._estimated = [v for v in mdp.variables.values() if v.estimate]
         self._autonomy: int | str = "full"
@@ -129,13 +132,16 @@ class PolicyExecutor:
                                f"(shared: {', '.join(self.mdp.shared_variables) or 'none'})")
         self.state = self.mdp.with_values(self.state, assignment)
 
-    def start(self, option: Option, on_done: Callable[[ExecutionResult], None]) -> None:
-        """Follow ``option`` from the current state; ``on_done`` gets the result."""
+    def start(self, option: Option, on_done: Callable[[ExecutionResult], None],
+              partial: bool = False) -> None:
+        """Follow ``option`` from the current state; ``on_done`` gets the result.
+        ``partial``: follow it only as far as its policy acts (a preparation for later):
+        where it has no enabled action the option ends succeeded, not re-planned."""
         if self.busy:
             raise RuntimeError("the executor is already running an option; stop() it first")
         if option.digest and option.digest != self.mdp.digest:
             raise ValueError("the option was planned for another MDP")
-        self.option, self._on_done = option, on_done
+        self.option, self._on_done, self._partial = option, on_done, partial
         self._blocked, self._failures, self._stopping = set(), 0, False
         if self._sense():
             for callback in list(self._listeners):
@@ -183,7 +189,13 @@ class PolicyExecutor:
             self._finish(STOPPED, "stopped")
             return
         action = option.action(s)
-        if action < 0 or action not in self.mdp.enabled(s):
+        if (action < 0 or action not in self.mdp.enabled(s)) and self._partial:
+            self._finish(SUCCEEDED, "prepared")
+            return
+        if action < 0:  # solved for every state: the goal is out of reach from here
+            self._finish(VIOLATED, "dead end: " + ", ".join(sorted(self.mdp.labels(s))))
+            return
+        if action not in self.mdp.enabled(s):
             self._emit(EXECUTOR_REPLAN, state=s, reason="state not covered by the policy",
                        labels=sorted(self.mdp.labels(s)))
             replanned = self._plan(s)

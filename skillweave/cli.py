@@ -57,6 +57,7 @@ def _cmd_spec(args) -> int:
 
 
 def _cmd_run(args) -> int:
+    from skillweave.policy.cache import default_folder
     from skillweave.report import clock_text
     from skillweave.simulation import StoppedEarly, run_scenario
 
@@ -71,11 +72,12 @@ def _cmd_run(args) -> int:
     if args.realtime is not None and not args.realtime > 0:
         print(f"--realtime: expected a positive factor, got {args.realtime:g}")
         return 1
+    cache = None if args.no_cache else (args.cache or str(default_folder()))
     try:
         result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
                               out=args.out, watch=args.watch, progress=not args.quiet,
                               behavior_dirs=args.behaviors, monitor=args.monitor,
-                              realtime=args.realtime)
+                              realtime=args.realtime, cache=cache)
     except StoppedEarly as e:
         print(f"{args.scenario}: stopped by {e} before the run started; {args.out} is untouched")
         return 128 + e.signum
@@ -217,6 +219,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="serve the live monitor page (127.0.0.1 unless a host is given)")
     p.add_argument("--realtime", metavar="FACTOR", type=float, nargs="?", const=1.0, default=None,
                    help="pace simulated time at FACTOR x wall time (default 1; without: full speed)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--cache", metavar="DIR", default=None,
+                   help="policy cache folder, kept across runs "
+                        "(default: $XDG_CACHE_HOME/skillweave/policies, ~/.cache/...)")
+    g.add_argument("--no-cache", action="store_true", help="plan everything afresh, keep nothing")
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("test", help="run recovery test cases (*.test.yaml files, or folders of them)")

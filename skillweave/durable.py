@@ -6,12 +6,14 @@ import os
 import secrets
 
 
-def atomic_write(path: str | os.PathLike, data: bytes | str) -> None:
+def atomic_write(path: str | os.PathLike, data: bytes | str, sync: bool = True) -> None:
     """Write to a temporary file in the same folder, fsync, then rename over ``path``.
 
     The temporary file is created with mode 0666 so the umask decides, like any other file
     the user's tools write (``mkstemp`` would force 0600). A failure raises ``OSError``
-    naming ``path`` itself, not the temporary file.
+    naming ``path`` itself, not the temporary file. ``sync=False`` skips the fsyncs, for
+    derived data a checksum guards (a cache entry): the rename still never shows a torn
+    file, a crash may only lose the entry.
     """
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
@@ -24,13 +26,16 @@ def atomic_write(path: str | os.PathLike, data: bytes | str) -> None:
         try:
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
+                if sync:
+                    f.flush()
+                    os.fsync(f.fileno())
             os.replace(tmp, path)
         except BaseException:
             if os.path.exists(tmp):
                 os.unlink(tmp)
             raise
+        if not sync:
+            return
         dirfd = os.open(folder, os.O_RDONLY)
         try:
             os.fsync(dirfd)

@@ -90,7 +90,10 @@ class StopSignals:
 class Run:
     """Builds the team of a scenario and steps it; ``events`` sees everything that happens."""
 
-    def __init__(self, scenario: Scenario, seed: int, out: str, behavior_dirs=()):
+    def __init__(self, scenario: Scenario, seed: int, out: str, behavior_dirs=(),
+                 cache: str | None = None):
+        """``behavior_dirs``: folders of behaviours after the scenario's own; ``cache``: the
+        folder of the policy cache the team shares (None: in memory)."""
         from skillweave.behaviors.library import BehaviorLibrary
         from skillweave.coordinator.agent import Agent, Team
         from skillweave.coordinator.taskspec import load_task
@@ -113,19 +116,22 @@ class Run:
         settings = {"executor_retries": scenario.run["retries"],
                     "failure_penalty": scenario.run["failure_penalty"]}
         agents = []
+        self.cache = PolicyCache(folder=cache)
         self.caches: dict = {}
+        models: dict = {}  # robot file -> its model, loaded once for the team
         for member in scenario.team:
-            model = load_robot(member.robot_file, dirs, scenario.names)
+            if member.robot_file not in models:
+                models[member.robot_file] = load_robot(member.robot_file, dirs, scenario.names)
+            model = models[member.robot_file]
             config = {**model.components, **member.components}
             if member.start and "start" in component_schema(model.kind):
                 config["start"] = member.start
             resources = build_components(model.kind, member.name, self.world, config)
-            cache = PolicyCache(folder=os.path.join(out, "policies", member.name))
+            view = self.caches[member.name] = self.cache.view()
             names = {v.name for v in model.mdp.variables}
             initial = {"loc": member.start} if member.start and "loc" in names else None
-            self.caches[member.name] = cache
             agents.append(Agent(member.name, model, resources, self.task, self.transport,
-                                self.clock, self.events, library, cache=cache, settings=settings,
+                                self.clock, self.events, library, cache=view, settings=settings,
                                 initial=initial, rng=self.world.rng("robots/" + member.name)))
         self.agents = agents
         self.team = Team(agents, self.transport)
@@ -151,13 +157,14 @@ class Run:
             self.events.emit(Event(self.clock.now(), RUN_POSES, "", "", {"poses": moved}))
 
     def policy_stats(self) -> None:
-        """One ``run.policies`` event per robot, so a saved log rebuilds the report."""
-        for name, cache in self.caches.items():
-            cache.close()
+        """One ``run.policies`` event per robot, so a saved log rebuilds the report
+        (``cached`` and ``bytes`` are the team's shared cache)."""
+        self.cache.close()
+        for name, view in self.caches.items():
             self.events.emit(Event(self.clock.now(), RUN_POLICIES, name, "",
-                                   {"planned": cache.misses, "cached": cache.count,
-                                    "bytes": cache.bytes, "hits": cache.hits,
-                                    "misses": cache.misses}))
+                                   {"planned": view.misses, "cached": self.cache.count,
+                                    "bytes": self.cache.bytes, "hits": view.hits,
+                                    "misses": view.misses}))
 
 
 def check_trace(task, events: list[Event]) -> dict:
@@ -189,22 +196,23 @@ def check_trace(task, events: list[Event]) -> dict:
 def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
                  out: str = "out", watch: bool = False, progress: bool = True,
                  behavior_dirs=(), monitor: str | None = None, realtime: float | None = None,
-                 announce=None) -> RunResult:
+                 announce=None, cache: str | None = None) -> RunResult:
     """``skillweave run``: validate, build, simulate, then write the log, report and timeline.
 
     Every check is made before the output folder is touched; the folder is locked for
     the whole run and cleared of the previous run's outputs (see ``skillweave.outfolder``).
     ``monitor`` ([HOST:]PORT) serves the live page while the team runs; ``announce(url)``
     is told where (default: printed on stderr). ``realtime`` paces the simulated clock at
-    that many simulated seconds per wall second (default: as fast as it can).
+    that many simulated seconds per wall second (default: as fast as it can). ``cache``:
+    the policy cache's folder, kept across runs (None: this run's memory only).
     """
     with StopSignals() as stop:
         return _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, realtime,
-                    announce, stop)
+                    announce, cache, stop)
 
 
 def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, realtime, announce,
-         stop: StopSignals) -> RunResult:
+         cache, stop: StopSignals) -> RunResult:
     import sys
     import time
 
@@ -229,7 +237,7 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
                                                  "stations": list(scenario.stations),
                                                  "map": os.path.abspath(scenario.map_file)})
         log_path = folder.start_log(first.to_json())
-        run = Run(scenario, seed, out)
+        run = Run(scenario, seed, out, cache=cache)
         sink = JsonlSink(log_path, fsync=False)
         display = Display(duration, watch=watch, enabled=progress)
         if watch:  # only the live view reads the events; the progress bar needs the clock alone

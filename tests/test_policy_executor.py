@@ -11,7 +11,7 @@ from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
 from skillweave.events import EventBus
 from skillweave.policy.executor import PolicyExecutor
-from skillweave.policy.planner import plan
+from skillweave.policy.planner import Option, plan
 from skillweave.policy.robotfile import load_robot
 from skillweave.scenario import load_scenario
 from skillweave.states.base import State, register
@@ -218,7 +218,9 @@ def test_violation_ends_the_option(tmp_path):
     assert "at_X" in result.reason
 
 
-def test_changed_knowledge_leads_to_a_replan(tmp_path):
+def test_changed_knowledge_is_covered_by_the_policy(tmp_path):
+    """The option was solved for every state: what the team learnt meanwhile leads to the
+    policy's action there, without planning again."""
     r = Robot(tmp_path)
     option = plan(r.mdp, r.executor.state, AT_B, SAFE)
     r.executor.start(option, r.results.append)
@@ -228,8 +230,7 @@ def test_changed_knowledge_leads_to_a_replan(tmp_path):
     r.script["recovery"] = ["failed"]
     result = r.run(start=False)
     assert result.status == "succeeded"
-    kinds = [k[0] for k in r.kinds()]
-    assert "executor.replan" in kinds and kinds.index("executor.replan") < len(kinds) - 1
+    assert "executor.replan" not in [k[0] for k in r.kinds()]
     actions = [e.data["action"] for e in r.events if e.kind == "executor.action"]
     assert actions[-1] == "detour_B"
 
@@ -371,3 +372,17 @@ def test_every_option_ends_and_ends_right(tmp_path_factory, script, retries):
         elif e.kind in ("executor.alternative", "executor.replan") or (
                 e.kind == "executor.action" and e.data["attempt"] == 1):
             run = 0
+
+
+def test_a_dead_end_ends_the_option_as_violated_without_replanning(tmp_path):
+    """The option was solved for every state: where it has no action (the goal is out
+    of reach there), that is one of its priced outcomes, not a failure."""
+    r = Robot(tmp_path)
+    option = plan(r.mdp, r.executor.state, AT_B, SAFE)
+    dead = np.full_like(option.policy, -1)
+    r.executor.start(Option(dead, option.expected_duration, option.success_probability,
+                            option.outcomes, option.goal, option.constraint, option.start),
+                     r.results.append)
+    result = r.results[-1]
+    assert result.status == "violated" and result.reason.startswith("dead end")
+    assert "executor.replan" not in [k[0] for k in r.kinds()]
