@@ -15,6 +15,7 @@ from skillweave.coordinator.auction import Context, decode
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.knowledge import Profile, derived
 from skillweave.coordinator.values import ValueTable
+from skillweave.events import ITERATION_COMPLETED, LOG, PROGRESS_CHANGED, TASK_LETTER
 
 
 class Replica:
@@ -71,23 +72,23 @@ class Replica:
         letter, monitor = self.letter, self.monitor
         before, iterations = monitor.state, monitor.iterations
         after = monitor.step(letter)
-        self._emit("task.letter", letter=sorted(letter), progress=self.automaton.state_name(after),
+        self._emit(TASK_LETTER, letter=sorted(letter), progress=self.automaton.state_name(after),
                    iteration=monitor.iterations)
         for robot in self.labels:  # they belonged to this letter only
             self.labels[robot] -= self.transients
         self.values.set_pending(self.automaton.owner[k] for k in monitor.pending)
         if monitor.violated:
-            self._emit("log", level="error", message=f"the task is violated at {sorted(letter)}")
+            self._emit(LOG, level="error", message=f"the task is violated at {sorted(letter)}")
         if after != before:
             self._moved(before, after)
-            self._emit("progress.changed", **{"from": self.automaton.state_name(before),
+            self._emit(PROGRESS_CHANGED, **{"from": self.automaton.state_name(before),
                                               "to": self.automaton.state_name(after),
                                               "letter": sorted(letter),
                                               "iteration": monitor.iterations})
         team = self.team
         stale = {v: team.initial[v] for v, props in team.forget.items() if props & letter}
         if monitor.iterations > iterations:
-            self._emit("iteration.completed", iteration=monitor.iterations)
+            self._emit(ITERATION_COMPLETED, iteration=monitor.iterations)
             stale.update({v: team.initial[v] for v in team.reset})
         stale = {v: x for v, x in stale.items() if self.knowledge.get(v) != x}
         if stale:

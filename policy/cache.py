@@ -58,13 +58,17 @@ class PolicyCache:
         self._uses: dict[str, int] = {}
         self._disk: OrderedDict[str, int] = OrderedDict()  # key -> file size, oldest first
         self._unsaved = 0  # use-count changes since the index was last written
+        self.disk_error: str | None = None  # why the folder was given up, if it was
         if self.folder is not None:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            for stale in self.folder.glob(".tmp-*"):  # a write killed before its rename
-                stale.unlink(missing_ok=True)
-            self._uses = self._read_index()
-            files = sorted(self.folder.glob("*" + SUFFIX), key=lambda p: p.stat().st_mtime)
-            self._disk.update((p.name[: -len(SUFFIX)], p.stat().st_size) for p in files)
+            try:
+                self.folder.mkdir(parents=True, exist_ok=True)
+                for stale in self.folder.glob(".tmp-*"):  # a write killed before its rename
+                    stale.unlink(missing_ok=True)
+                self._uses = self._read_index()
+                files = sorted(self.folder.glob("*" + SUFFIX), key=lambda p: p.stat().st_mtime)
+                self._disk.update((p.name[: -len(SUFFIX)], p.stat().st_size) for p in files)
+            except OSError as e:
+                self._give_up_disk(e)
 
     # -- figures ----------------------------------------------------------------
 
@@ -105,7 +109,8 @@ class PolicyCache:
         self._remember(key, solution)
         if self.folder is not None:
             framed = _frame(_encode(solution))
-            atomic_write(self.folder / (key + SUFFIX), framed, sync=False)
+            if not self._write(self.folder / (key + SUFFIX), framed):
+                return
             self._disk.pop(key, None)
             self._disk[key] = len(framed)
             self._prune_disk()
@@ -117,11 +122,26 @@ class PolicyCache:
         Written every ``FLUSH_EVERY`` changes and by ``flush``/``close``, unsynced like
         the entries: a crash loses some counts or entries, which only cost recomputing.
         """
-        if self.folder is not None:
-            atomic_write(self.folder / INDEX, json.dumps(self._uses, sort_keys=True), sync=False)
+        if self.folder is not None and self._write(self.folder / INDEX,
+                                                   json.dumps(self._uses, sort_keys=True)):
             self._unsaved = 0
 
     close = flush
+
+    def _write(self, path: Path, data) -> bool:
+        """Write a file of the folder; a failure (disk full, permissions) gives the folder
+        up for the rest of the run: entries are derived data, the mission needs none."""
+        try:
+            atomic_write(path, data, sync=False)
+            return True
+        except OSError as e:
+            self._give_up_disk(e)
+            return False
+
+    def _give_up_disk(self, error: OSError) -> None:
+        self.disk_error = f"{error.filename or self.folder}: {error.strerror or error}"
+        self.folder = None
+        self._disk.clear()
 
     def view(self) -> "CacheView":
         """This cache with hits and misses of its own: one per robot of a team that

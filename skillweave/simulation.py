@@ -13,7 +13,7 @@ import threading
 from dataclasses import dataclass
 
 from skillweave.clock import SimClock
-from skillweave.events import (Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED,
+from skillweave.events import (LOG, Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED,
                                RUN_POLICIES, RUN_POSES, RUN_STARTED, RUN_VERDICT, TASK_LETTER,
                                read_jsonl)
 from skillweave.outfolder import OutFolder, Refused, refusals
@@ -160,6 +160,10 @@ class Run:
         """One ``run.policies`` event per robot, so a saved log rebuilds the report
         (``cached`` and ``bytes`` are the team's shared cache)."""
         self.cache.close()
+        if self.cache.disk_error:
+            self.events.emit(Event(self.clock.now(), LOG, "", "", {
+                "level": "warning",
+                "message": f"policy cache: {self.cache.disk_error}; plans were kept in memory"}))
         for name, view in self.caches.items():
             self.events.emit(Event(self.clock.now(), RUN_POLICIES, name, "",
                                    {"planned": view.misses, "cached": self.cache.count,

@@ -21,7 +21,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from skillweave.clock import SimClock
-from skillweave.events import (Event, EventBus, KNOWLEDGE_OBSERVED, OPTION_FAILED, OPTION_FINISHED,
+from skillweave.events import (AUCTION_AWARD, Event, EventBus, KNOWLEDGE_OBSERVED, OPTION_FAILED, OPTION_FINISHED,
                                OPTION_STARTED)
 from skillweave.states.base import PREEMPTED, State
 from skillweave.testcases import DEFAULT_TIMEOUT, Case, Step, Suite, find, steps_of, substitutions
@@ -336,8 +336,7 @@ def _run_team(case: Case) -> Observed:
         except TaskInfeasible as e:   # refused before anything ran
             return Observed({"infeasible": True, "refused": str(e).replace("\n", "; ")}, events, 0.0)
         finally:
-            for cache in run.caches.values():
-                cache.close()
+            run.cache.close()
             run.world.close()
     verdict = check_trace(run.task, events)
     values = {"task_holds": verdict["holds"], "iterations": verdict["accepting_visits"],
@@ -469,16 +468,16 @@ def _reawarded(events: list[Event], within: float, robot: str | None) -> str | N
     ``within`` s: its task item (the pattern of its ``transition``) won by a robot that is
     not the one it failed on. (The failing robot may first try another move of the same
     item: its penalty is for the move that failed.)"""
-    failed = [e for e in events if e.kind == "option.failed" and (robot is None or e.source == robot)]
+    failed = [e for e in events if e.kind == OPTION_FAILED and (robot is None or e.source == robot)]
     if not failed:
         return (f"expected an option to fail{' on ' + robot if robot else ''} and be re-awarded to "
                 "another robot; no option.failed happened")
     seen = []
     for f in failed:
-        started = [e for e in events if e.kind == "option.started" and e.source == f.source
+        started = [e for e in events if e.kind == OPTION_STARTED and e.source == f.source
                    and e.data.get("option") == f.data.get("option") and e.time <= f.time]
         item = _item(started[-1]) if started else None
-        nxt = next((e for e in events if e.kind == "auction.award" and e.time >= f.time
+        nxt = next((e for e in events if e.kind == AUCTION_AWARD and e.time >= f.time
                     and _item(e) == item and e.source != f.source), None)
         if nxt is not None and nxt.time <= f.time + within + 1e-9:
             return None

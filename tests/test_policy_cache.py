@@ -228,3 +228,24 @@ def test_entries_are_written_without_fsync(tmp_path, monkeypatch):
     cache.close()
     assert len(list(tmp_path.glob("*.policy"))) == 5 and (tmp_path / "index.json").exists()
     assert synced == []
+
+
+def test_a_cache_folder_that_cannot_be_written_leaves_the_cache_in_memory(tmp_path):
+    mdp = line_mdp()
+    blocked = tmp_path / "a file"
+    blocked.write_text("not a folder")
+    cache = PolicyCache(folder=blocked / "policies")      # cannot even be made
+    assert cache.folder is None and "a file" in cache.disk_error
+    assert solve(mdp, goal(5), (), cache=cache) is not None
+    assert solve(mdp, goal(5), (), cache=cache) is not None
+    assert (cache.hits, cache.misses) == (1, 1)
+
+    folder = tmp_path / "policies"
+    cache = PolicyCache(folder=folder)
+    folder.rmdir()
+    folder.write_text("the folder went away")             # every write now fails
+    assert solve(mdp, goal(4), (), cache=cache) is not None
+    assert cache.folder is None and cache.disk_error
+    cache.close()                                          # nothing left to write: no error
+    assert solve(mdp, goal(4), (), cache=cache) is not None
+    assert cache.hits == 1

@@ -236,12 +236,15 @@ def test_outputs_follow_the_umask(tmp_path, umask, capsys):
 def test_every_output_of_a_run_follows_the_umask(tmp_path, capsys):
     old = os.umask(0o027)
     try:
-        assert main(["run", SCENARIO, "--quiet", "--duration", "2", "--out", str(tmp_path / "out")]) == 0
+        assert main(["run", SCENARIO, "--quiet", "--duration", "2", "--out", str(tmp_path / "out"),
+                     "--cache", str(tmp_path / "cache")]) == 0
     finally:
         os.umask(old)
     files = [p for p in (tmp_path / "out").rglob("*") if p.is_file()]
     assert {p.name for p in files} >= {"report.md", "timeline.png", "mission.jsonl", LOCK}
-    assert any(p.parent.parent.name == "policies" for p in files)
+    cached = [p for p in (tmp_path / "cache").rglob("*") if p.is_file()]
+    assert any(p.suffix == ".policy" for p in cached)
+    files += cached
     for p in files:
         assert stat.S_IMODE(p.stat().st_mode) == 0o640, p
 

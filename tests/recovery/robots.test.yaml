@@ -139,7 +139,7 @@ cases:
     script: {pick: [failed, done]}
     expect:
       status: succeeded
-      state: {phase: assembled}
+      state: {phase: home, assembled: "yes"}
       events:
         - {kind: executor.retry, action: pick}
         - {kind: executor.action, action: place}
@@ -153,7 +153,7 @@ cases:
     script: {pick: failed}
     expect:
       status: failed
-      state: {phase: ready}
+      state: {phase: home, assembled: "no"}
       events:
         - {kind: executor.retry, action: pick, attempt: 1}
         - {kind: executor.retry, action: pick, attempt: 2}
