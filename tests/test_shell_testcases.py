@@ -20,6 +20,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from skillweave import testcases
 from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.cli import main
+from skillweave.events import EXECUTOR_REPLAN
 from skillweave.report import RUNGS
 from skillweave.testcases import load_suite
 from skillweave.testrun import run_case
@@ -374,7 +375,10 @@ def test_every_rung_of_the_ladder_is_expected_by_a_shipped_case():
     kinds = set()
     for c in (c for s in shipped() for c in s.cases):
         kinds |= {e if isinstance(e, str) else e["kind"] for e in _expected_events(c)}
-    assert set(RUNGS) <= kinds
+    # every rung, and every kind of it that the shipped models can produce: a policy is
+    # solved for every state now, so the executor never meets a state its policy does not
+    # cover and executor.replan cannot be provoked on them (policy/executor.py)
+    assert set(RUNGS) - {EXECUTOR_REPLAN} <= kinds
     assert {c.data["robot"] for s in shipped() for c in s.cases if c.level == "policy"} == \
         {p.stem for p in (ROOT / "robots").glob("*.yaml")}
 

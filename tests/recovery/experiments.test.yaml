@@ -6,7 +6,7 @@ cases:
   - name: M1's paths stay blocked, its options fail and M2 takes the station over
     level: team
     scenario: ../../scenarios/experiment1.yaml
-    duration: 230
+    duration: 400
     world: {blockage: {duration: [300, 400]}}   # what blocks M1 stays
     run: {retries: 0}
     faults: {robots: {M1: {navigation_blocked: 1.0}}}
@@ -64,7 +64,6 @@ cases:
         - {kind: world.fault, fault: missed_detection}
         - state.retry
         - executor.retry
-        - option.failed
 
   - name: without the HEBI station nobody can assemble, and the team refuses the task
     level: team

@@ -86,12 +86,12 @@ cases:
     option: {goal: delivered_F_A1}
     script: {check_A1: busy}
     expect:
-      status: failed
+      status: violated
       state: {status_A1: b}
-      events: [executor.replan, option.failed]
-      absent: [{kind: executor.action, action: load_pA1}]
+      events: [{kind: option.finished, status: violated, reason: "dead end*"}]
+      absent: [{kind: executor.action, action: load_pA1}, executor.replan]
 
-  - name: the team learns A1 is busy while tiago drives there, and the option is re-planned
+  - name: the team learns A1 is busy while tiago drives there, and the option ends as a dead end
     level: policy
     robot: tiago_base
     scenario: ../../scenarios/experiment4.yaml
@@ -99,11 +99,10 @@ cases:
     option: {goal: delivered_F_A1}
     observe: [{at: 3, values: {status_A1: b}}]
     expect:
-      status: failed
+      status: violated
       events:
         - {kind: knowledge.observed, variable: status_A1, value: b}
-        - {kind: executor.replan, reason: "*not covered*"}
-        - option.failed
+        - {kind: option.finished, status: violated, reason: "dead end*"}
 
   - name: a drive cut short in another region is decided afresh from there
     level: policy
