@@ -32,7 +32,7 @@ import numpy as np
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.taskspec import load_task, task_from_data
 from skillweave.policy.mdp import CompiledMDP, Duration, SkillMDP
-from skillweave.policy.robotfile import load_robot
+from skillweave.policy.robotfile import WorldNames, load_robot
 from skillweave.robots import component_schema
 from skillweave.robots.gridmap import load_map
 from skillweave.scenario import load_scenario
@@ -111,10 +111,13 @@ class Instance:
 
 
 def experiment1(stations=("A1", "A2", "A3"), robots=("tiago1", "tiago2"), start="home",
-                unit: float = 1.0, robot_file=ROBOT_FILE, map_file=MAP_FILE) -> Instance:
+                unit: float = 1.0, robot_file=ROBOT_FILE, map_file=MAP_FILE, world=None) -> Instance:
     """Experiment I on the shipped files; ``stations`` picks a subset of phi1's patterns
-    (or, with another robot and map file, names the stations of a larger instance)."""
-    model = load_robot(robot_file, world=load_scenario(ROOT / "scenarios" / "experiment4.yaml").names)
+    (or, with another robot and map file, names the stations of a larger instance).
+    ``world``: the names the robot file is read for (default: the lab's, as Experiment IV
+    has them)."""
+    world = world or load_scenario(ROOT / "scenarios" / "experiment4.yaml").names
+    model = load_robot(robot_file, world=world)
     model = dataclasses.replace(model, mdp=_whole(model.mdp, unit))
     settings = {k: d for k, (_, d) in component_schema(model.kind).items()} | model.components
     navigation = Navigation(load_map(map_file), settings["radius"])
@@ -145,8 +148,10 @@ ALLOC = Path(__file__).resolve().parent
 
 def larger() -> Instance:
     """The larger instance: three bases, four stations (A4 added to the lab hall)."""
+    hall = ALLOC / "lab4.yaml"
     return experiment1(("A1", "A2", "A3", "A4"), ("tiago1", "tiago2", "tiago3"),
-                       robot_file=ALLOC / "tiago4.yaml", map_file=ALLOC / "lab4.yaml")
+                       robot_file=ALLOC / "tiago4.yaml", map_file=hall,
+                       world=WorldNames(tuple(load_map(hall).regions)))
 
 
 def _whole(mdp: SkillMDP, unit: float) -> SkillMDP:
