@@ -52,15 +52,14 @@ print(json.dumps({"wall": r.wall, "loop": r.loop, "holds": r.task_holds,
 
 # the set-up of one scenario in a fresh process
 SETUP = """
-import sys, tempfile, time
+import sys, time
 started = time.perf_counter()
 from skillweave.scenario import load_scenario
 from skillweave.simulation import Run
-with tempfile.TemporaryDirectory() as out:
-    run = Run(load_scenario(sys.argv[1]), 1, out)
-    run.team.start()
-    run.step()
-    print(time.perf_counter() - started)
+run = Run(load_scenario(sys.argv[1]), 1)
+run.team.start()
+run.step()
+print(time.perf_counter() - started)
 """
 
 
@@ -84,14 +83,13 @@ def setup_times() -> None:
 
 def idle_world(path: str, seed: int = 1) -> float:
     """Wall seconds to step the scenario's world alone (robots built, no agent ticks)."""
-    with tempfile.TemporaryDirectory() as out:
-        run = Run(load_scenario(path), seed, out)
-        started = time.perf_counter()
-        for _ in range(int(round(DURATION / run.tick))):
-            run.clock.advance(run.tick)
-            run.world.step(run.tick)
-        elapsed = time.perf_counter() - started
-        run.world.close()
+    run = Run(load_scenario(path), seed)
+    started = time.perf_counter()
+    for _ in range(int(round(DURATION / run.tick))):
+        run.clock.advance(run.tick)
+        run.world.step(run.tick)
+    elapsed = time.perf_counter() - started
+    run.world.close()
     return elapsed
 
 

@@ -90,8 +90,7 @@ class StopSignals:
 class Run:
     """Builds the team of a scenario and steps it; ``events`` sees everything that happens."""
 
-    def __init__(self, scenario: Scenario, seed: int, out: str, behavior_dirs=(),
-                 cache: str | None = None):
+    def __init__(self, scenario: Scenario, seed: int, behavior_dirs=(), cache: str | None = None):
         """``behavior_dirs``: folders of behaviours after the scenario's own; ``cache``: the
         folder of the policy cache the team shares (None: in memory)."""
         from skillweave.behaviors.library import BehaviorLibrary
@@ -241,7 +240,7 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
                                                  "stations": list(scenario.stations),
                                                  "map": os.path.abspath(scenario.map_file)})
         log_path = folder.start_log(first.to_json())
-        run = Run(scenario, seed, out, cache=cache)
+        run = Run(scenario, seed, cache=cache)
         sink = JsonlSink(log_path, fsync=False)
         display = Display(duration, watch=watch, enabled=progress)
         if watch:  # only the live view reads the events; the progress bar needs the clock alone

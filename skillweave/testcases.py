@@ -514,19 +514,12 @@ def load_case_robot(case: Case):
     read for the world of the case's ``scenario`` when it names one (its map's regions, its
     stations, the task's delivery targets and supplies)."""
     from skillweave.policy.robotfile import load_robot
-    from skillweave.scenario import load_scenario, robot_file
+    from skillweave.scenario import robot_file
 
     path = robot_file(case.suite.file, case.data["robot"])
-    names = None
-    if "scenario" in case.data:
-        where = _beside(case.suite.file, case.data["scenario"])
-        names = _once(case.suite, where, lambda: load_scenario(where, case.suite.behavior_dirs)).names
+    names = load_case_scenario(case).names if "scenario" in case.data else None
     return _once(case.suite, (path, names),
                  lambda: load_robot(path, case.suite.behavior_dirs, names))
-
-
-def _beside(test_file: str, name: str) -> str:
-    return os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(test_file)), name))
 
 
 def _once(suite: Suite, path: str, load_it):
@@ -552,7 +545,7 @@ def _check_policy(p: Problems, case: Case, library) -> None:
         p.error(path + ("robot",), f"no robot file {spec['robot']!r} (relative to this file, or a "
                 "shipped robot such as tiago_base)")
         return
-    if "scenario" in spec and not os.path.isfile(_beside(case.suite.file, spec["scenario"])):
+    if "scenario" in spec and not os.path.isfile(case.suite.resolve(spec["scenario"])):
         p.error(path + ("scenario",), f"no scenario file {spec['scenario']!r} (relative to this file)")
         return
     try:

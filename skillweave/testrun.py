@@ -11,7 +11,6 @@ import dataclasses
 import fnmatch
 import math
 import os
-import tempfile
 import time
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -325,19 +324,18 @@ def _run_team(case: Case) -> Observed:
     scenario = dataclasses.replace(scenario, world=world, run={**scenario.run, **case.data.get("run", {})},
                                    team=[m for m in scenario.team if m.name not in without])
     seed = int(case.data.get("seed", scenario.run["seed"]))
-    with tempfile.TemporaryDirectory(prefix="skillweave-test-") as out:
-        run = Run(scenario, seed, out, case.suite.behavior_dirs)
-        events: list[Event] = []
-        run.events.subscribe(events.append)
-        try:
-            run.team.start()
-            for _ in range(int(round(float(case.data["duration"]) / run.tick))):
-                run.step()
-        except TaskInfeasible as e:   # refused before anything ran
-            return Observed({"infeasible": True, "refused": str(e).replace("\n", "; ")}, events, 0.0)
-        finally:
-            run.cache.close()
-            run.world.close()
+    run = Run(scenario, seed, case.suite.behavior_dirs)
+    events: list[Event] = []
+    run.events.subscribe(events.append)
+    try:
+        run.team.start()
+        for _ in range(int(round(float(case.data["duration"]) / run.tick))):
+            run.step()
+    except TaskInfeasible as e:   # refused before anything ran
+        return Observed({"infeasible": True, "refused": str(e).replace("\n", "; ")}, events, 0.0)
+    finally:
+        run.cache.close()
+        run.world.close()
     verdict = check_trace(run.task, events)
     values = {"task_holds": verdict["holds"], "iterations": verdict["accepting_visits"],
               "violated_at": verdict.get("violated_at"), "infeasible": False}

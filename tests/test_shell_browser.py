@@ -39,8 +39,8 @@ WAIT = 30.0       # wall seconds any one thing may take before the test fails
 class LiveTeam:
     """A scenario's team stepped in a thread at FACTOR x real time, with its monitor."""
 
-    def __init__(self, out: str):
-        self.run = Run(load_scenario(SCENARIO), 1, out)
+    def __init__(self):
+        self.run = Run(load_scenario(SCENARIO), 1)
         self.monitor = LiveMonitor(self.run)
         self.events = []
         self.run.events.subscribe(self.events.append)
@@ -86,8 +86,8 @@ def browser():
 
 
 @pytest.fixture(scope="module")
-def live(browser, tmp_path_factory):
-    with LiveTeam(str(tmp_path_factory.mktemp("live"))) as team:
+def live(browser):
+    with LiveTeam() as team:
         browser.get(team.monitor.server.url)
         yield team
 

@@ -23,8 +23,8 @@ SCENARIO = os.path.join(ROOT, "scenarios", "experiment1.yaml")
 
 
 @pytest.fixture
-def team(tmp_path):
-    run = Run(load_scenario(SCENARIO), 1, str(tmp_path))
+def team():
+    run = Run(load_scenario(SCENARIO), 1)
     seen: list[Event] = []
     run.events.subscribe(seen.append)
     replies: list[dict] = []
