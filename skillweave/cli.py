@@ -98,19 +98,12 @@ def _cmd_monitor(args) -> int:
     from skillweave.monitor.live import serve_log
     from skillweave.monitor.server import parse_address
 
-    if not os.path.isfile(args.log):
-        print(f"{args.log}: no such mission log")
-        return 1
     try:
         host, port = parse_address(args.port)
     except ValueError as e:
         print(f"--port: {e}")
         return 1
-    try:
-        server = serve_log(args.log, host, port, ready=lambda url: print(f"monitor:  {url}  (Ctrl-C ends it)"))
-    except (ValueError, KeyError) as e:   # JSON that is not our events
-        print(f"{args.log}: not a mission log ({type(e).__name__}: {e})")
-        return 1
+    server = serve_log(args.log, host, port, ready=lambda url: print(f"monitor:  {url}  (Ctrl-C ends it)"))
     try:
         while True:
             time.sleep(1)

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from typing import Iterable
 
 from skillweave.durable import atomic_write
-from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, ITERATION_COMPLETED,
+from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, ITERATION_COMPLETED, LogContents,
                                KNOWLEDGE_OBSERVED, LABELS_CHANGED, RUN_INTERRUPTED, RUN_POLICIES,
                                RUN_STARTED, RUN_VERDICT, RUNGS, read_log)
 
@@ -319,13 +319,9 @@ class Rebuilt:
     summary: Summary
 
 
-def report_from_log(log: str, out: str | None = None) -> Rebuilt:
-    """``skillweave report LOG``: rebuild report.md and timeline.png from a saved mission log.
-
-    The log is a user file like any other: every line that is not an event is a problem
-    (``UserFileError``) and nothing is written; a torn last line is skipped and counted.
-    """
-    from skillweave.outfolder import OutFolder, Refused, refusals
+def load_log(log: str) -> LogContents:
+    """A saved mission log, read as a user file like any other: every line that is not an
+    event is a problem (``UserFileError``); a torn last line is skipped and counted."""
     from skillweave.userfiles import Problem, UserFileError
 
     def refuse(message: str):
@@ -350,6 +346,15 @@ def report_from_log(log: str, out: str | None = None) -> Rebuilt:
                                 + (f" (only {contents.torn} torn line)" if contents.torn else "")))
     if problems:
         raise UserFileError(problems)
+    return contents
+
+
+def report_from_log(log: str, out: str | None = None) -> Rebuilt:
+    """``skillweave report LOG``: rebuild report.md and timeline.png from a saved mission log
+    (a log that is not one is refused by :func:`load_log` and nothing is written)."""
+    from skillweave.outfolder import OutFolder, Refused, refusals
+
+    contents = load_log(log)
     folder = out or os.path.dirname(os.path.abspath(log))
     refused = refusals(folder, log=False)
     if refused:

@@ -231,10 +231,12 @@ def test_run_refuses_bad_monitor_flags(argv, message, capsys, tmp_path):
 
 
 def test_monitor_refuses_a_missing_or_broken_log(capsys, tmp_path):
-    assert main(["monitor", str(tmp_path / "none.jsonl")]) == 1
-    assert capsys.readouterr().out.strip().endswith("none.jsonl: no such mission log")
+    # a log is refused as `report` refuses it: located lines, nothing served
+    missing = tmp_path / "none.jsonl"
+    assert main(["monitor", str(missing)]) == 1
+    assert capsys.readouterr().out.strip() == f"{missing}:1:1: (document): no such mission log"
     assert main(["monitor", SCENARIO]) == 1
-    assert capsys.readouterr().out.startswith(f"{SCENARIO}: not a mission log")
+    assert capsys.readouterr().out.startswith(f"{SCENARIO}:1:1: (line): not JSON")
 
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="graphviz not installed")

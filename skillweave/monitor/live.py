@@ -96,9 +96,9 @@ def serve_log(log_path: str, host: str = "127.0.0.1", port: int = 8765, token: s
     """Start serving a replay of ``log_path``; ``ready(url)`` is told where."""
     import json
 
-    from skillweave.events import read_jsonl
+    from skillweave.report import load_log
 
-    hub = replay_hub(list(read_jsonl(log_path)), log_path)
+    hub = replay_hub(load_log(log_path).events, log_path)
 
     def refuse(text: str, sender: str) -> None:
         try:
