@@ -138,6 +138,13 @@ class _Child:
     def enter(self) -> None:
         self.broken = not enter(self.state, self.view)
 
+    def stop(self) -> None:
+        """Preempt the child. One waiting for a delayed retry has left already (its failed
+        attempt ran ``on_exit``): the wait is dropped, and the state is not left twice."""
+        if self.wait_until is None:
+            stop(self.state, self.view)
+        self.wait_until = None
+
     def tick(self) -> str | None:
         """The child's outcome this tick, or None while it runs (or waits to retry)."""
         if self.wait_until is not None:
@@ -314,7 +321,7 @@ class StateMachine(Container):
         if outcome == PREEMPTED:
             self.context.run.drop_approval(c.state.path)
             c.pending = None
-            stop(c.state, c.view)
+            c.stop()
             return self._after(c, outcome)
         return self._handle(c, outcome)
 
@@ -364,7 +371,7 @@ class StateMachine(Container):
         if c is not None:
             self.context.run.drop_approval(c.state.path)
             c.pending = None
-            stop(c.state, c.view)
+            c.stop()
             self._current = None
 
 
@@ -465,7 +472,7 @@ class Concurrency(Container):
     def child_outcome(self, name: str, outcome: str) -> str | None:
         c = self._children[name]
         if outcome == PREEMPTED:
-            stop(c.state, c.view)
+            c.stop()
             return self._record(c, outcome)
         return self._ended(c, outcome)
 
@@ -489,7 +496,7 @@ class Concurrency(Container):
                                     "and no condition holds")
         if result is not None:
             for other in self._running:
-                stop(other.state, other.view)
+                other.stop()
             self._running = ()
         return result
 
@@ -506,6 +513,6 @@ class Concurrency(Container):
 
     def stop_active(self, userdata: Userdata) -> None:
         for c in self._running:
-            stop(c.state, c.view)
+            c.stop()
         self._running = ()
         self._held.clear()

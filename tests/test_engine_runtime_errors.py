@@ -4,8 +4,8 @@ and that state's ``failed`` outcome, so rung 1 and 2 of the recovery ladder hand
 
 import pytest
 
-from engine_helpers import make_runner, run_to_end
-from skillweave.behaviors.containers import StateMachine
+from engine_helpers import Script, make_runner, run_to_end
+from skillweave.behaviors.containers import Concurrency, StateMachine
 from skillweave.states.base import State
 
 
@@ -84,3 +84,38 @@ def test_retry_waits_its_delay_on_the_clock_before_each_attempt(delay):
     assert len(entered) == 4 and state.entries == 4
     for left, again in zip(failed, entered[1:]):
         assert again - left == pytest.approx(max(delay, 0.0), abs=0.1 + 1e-9)
+
+
+def _enters_and_exits(script, path):
+    return script.calls("enter").count(path), script.calls("exit").count(path)
+
+
+@pytest.mark.parametrize("preempt", ["/b", "/b/s"])
+def test_a_retry_waiting_for_its_delay_is_preempted_without_leaving_twice(preempt):
+    s = Script()
+    sm = StateMachine(["done", "failed"], initial="s")
+    sm.add("s", s.state((1, "failed")), {"done": "done", "failed": "failed"}, retry=(3, ["failed"], 5.0))
+    runner, clock, events = make_runner(sm)
+    runner.start()
+    for _ in range(3):  # the first attempt fails at once; its retry waits 5 s
+        runner.tick()
+        clock.advance(0.1)
+    assert [e.kind for e in events if e.kind == "state.retry"] == ["state.retry"]
+    runner.preempt(preempt)
+    assert run_to_end(runner, clock) == "preempted"
+    assert _enters_and_exits(s, "/b/s") == (1, 1)
+    assert [e.data["outcome"] for e in events if e.kind == "state.exited" and e.path == "/b/s"] == ["failed"]
+    clock.advance(10.0)  # the dropped wait never re-enters it
+    assert _enters_and_exits(s, "/b/s") == (1, 1)
+
+
+def test_a_concurrency_ending_while_a_child_waits_to_retry_leaves_that_child_once():
+    s = Script()
+    c = Concurrency(["ok"], [("ok", "any", {"a": "done"})])
+    c.add("a", s.state((5, "done")))
+    c.add("b", s.state((1, "failed")), retry=(3, ["failed"], 5.0))
+    runner, clock, events = make_runner(c)
+    runner.start()
+    assert run_to_end(runner, clock) == "ok"
+    assert _enters_and_exits(s, "/b/b") == (1, 1)
+    assert _enters_and_exits(s, "/b/a") == (1, 1)
