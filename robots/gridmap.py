@@ -190,7 +190,7 @@ def _number(v) -> bool:
 
 
 def _vector(v, n: int) -> bool:
-    return isinstance(v, list) and len(v) == n and all(_number(x) for x in v)
+    return isinstance(v, list) and len(v) == n and all(map(_number, v))
 
 
 def validate_map_document(doc) -> list:
@@ -242,10 +242,10 @@ def validate_map_document(doc) -> list:
     regions = _check_regions(data.get("regions"), problems)
     if not problems and grey is not None:
         grid = _grid(header, grey).with_polygons(polygons)
-        for name, region in regions.items():
-            if not grid.is_free(*region.center):
+        for name, spec in regions.items():
+            if not grid.is_free(*map(float, spec["center"])):
                 problems.error(("regions", name, "center"), "lies on a blocked cell or outside the map")
-            if region.scan and not grid.inside(*grid.cell(*region.scan[0])):
+            if spec.get("scan") and not grid.inside(*grid.cell(*map(float, spec["scan"]["center"]))):
                 problems.error(("regions", name, "scan", "center"), "lies outside the map")
     return problems.items
 
@@ -264,6 +264,7 @@ def _check_polygons(value, problems) -> list:
 
 
 def _check_regions(value, problems) -> dict:
+    """The specs of the regions without a mistake, by name (checked, not yet built)."""
     if not isinstance(value, dict) or not value:
         problems.error(("regions",), "expected a mapping of region names to {center, size}")
         return {}
@@ -294,7 +295,7 @@ def _check_regions(value, problems) -> dict:
         if not (isinstance(indicators, dict) and all(_vector(p, 3) for p in indicators.values())):
             problems.error(path + ("indicators",), "expected a mapping of supply names to [x, y, z]")
         if len(problems) == before:
-            regions[name] = _region(name, spec)
+            regions[name] = spec
     return regions
 
 

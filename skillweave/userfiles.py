@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import re
+from array import array
 from dataclasses import dataclass
 from typing import Any, Iterable
 
@@ -51,26 +52,25 @@ def format_path(path: Path) -> str:
 
 
 class Document:
-    """A loaded YAML file: ``data`` holds plain Python values, ``where`` finds their position."""
+    """A loaded YAML file: ``data`` holds plain Python values, ``where`` finds their position.
 
-    def __init__(self, file: str, data: Any, value_pos: dict, key_pos: dict):
+    Positions live in one flat table (two ints a mapping entry, one a list item) indexed by
+    container, not in an object per value: a big file costs little more than its values.
+    """
+
+    def __init__(self, file: str, data: Any, positions: "_Positions"):
         self.file = file
         self.data = data
-        self._value_pos = value_pos
-        self._key_pos = key_pos
+        self._positions = positions
 
     def where(self, path: Path, key: bool = False) -> tuple[int, int]:
         """1-based (line, col) of the value at ``path`` (of its key with ``key=True``).
 
         A path that does not exist falls back to its nearest existing ancestor, so a
-        message about a missing key points at the mapping that lacks it.
+        message about a missing key points at the mapping that lacks it; below a value
+        written as an alias, everything answers with the alias.
         """
-        path = tuple(path)
-        if key and path in self._key_pos:
-            return self._key_pos[path]
-        while path not in self._value_pos and path:
-            path = path[:-1]
-        return self._value_pos.get(path, (1, 1))
+        return self._positions.where(self.data, tuple(path), key)
 
     def get(self, path: Path, default: Any = None) -> Any:
         node = self.data
@@ -189,41 +189,26 @@ class _Limit(Exception):
         self.mark, self.message = mark, message
 
 
-class _Loader(yaml.composer.Composer, _Parser, yaml.resolver.Resolver):
-    """Safe loading with YAML 1.2 booleans: only true/false, so ``on:``, ``yes`` and ``no``
-    stay strings (``retry: {on: [failed]}`` must not become ``{True: [...]}``); nesting
-    deeper than MAX_DEPTH is refused while composing, before it can exhaust the stack."""
-
-    def __init__(self, text: str):
-        _Parser.__init__(self, text)
-        yaml.composer.Composer.__init__(self)
-        yaml.resolver.Resolver.__init__(self)
-        self.depth = 0
-        self.aliases: dict[tuple[int, Any], tuple[int, int]] = {}  # (parent, index) -> where
-
-    def compose_node(self, parent, index):
-        if self.check_event(yaml.AliasEvent):
-            mark = self.peek_event().start_mark
-            self.aliases[(id(parent), index if isinstance(index, int) else id(index))] = (
-                mark.line + 1, mark.column + 1)
-        self.depth += 1
-        try:
-            if self.depth > MAX_DEPTH:
-                raise _Limit(self.peek_event().start_mark, f"nested more than {MAX_DEPTH} levels deep")
-            return super().compose_node(parent, index)
-        finally:
-            self.depth -= 1
+class _Resolver(yaml.resolver.Resolver):
+    """YAML 1.2 booleans: only true/false, so ``on:``, ``yes`` and ``no`` stay strings
+    (``retry: {on: [failed]}`` must not become ``{True: [...]}``)."""
 
 
-_Loader.yaml_implicit_resolvers = {
+_Resolver.yaml_implicit_resolvers = {
     first: [(tag, regexp) for tag, regexp in resolvers if tag != "tag:yaml.org,2002:bool"]
     for first, resolvers in yaml.resolver.Resolver.yaml_implicit_resolvers.items()
 }
-_Loader.add_implicit_resolver("tag:yaml.org,2002:bool",
-                              re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
-                              list("tTfF"))
+_Resolver.add_implicit_resolver("tag:yaml.org,2002:bool",
+                                re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                                list("tTfF"))
+# A plain scalar whose first character no resolver knows is a string; the commonest
+# numbers are read directly (the same values PyYAML's resolver and constructor give).
+_MAYBE_NOT_STR = frozenset(first for first, resolvers in _Resolver.yaml_implicit_resolvers.items() if resolvers)
+_DECIMAL = re.compile(r"-?[0-9]+\.[0-9]+").fullmatch
+_INTEGER = re.compile(r"-?(?:0|[1-9][0-9]*)").fullmatch
 _SCALARS = yaml.SafeLoader.yaml_constructors
 _CONSTRUCTOR = yaml.constructor.SafeConstructor()
+_STR, _INT, _FLOAT = "tag:yaml.org,2002:str", "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
 _MAP, _SEQ = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
 
 
@@ -233,20 +218,17 @@ def loads(text: str, file: str = "<string>") -> Document:
     if len(text) > MAX_BYTES:
         raise UserFileError([Problem(file, 1, 1, "(document)",
                                      f"the file is larger than {MAX_BYTES // 2**20} MB")])
-    loader = _Loader(text)
+    parser = _Parser(text)
+    composer = _Composer(file)
     try:
-        node = loader.get_single_node()
-        if node is None:
-            raise UserFileError([Problem(file, 1, 1, "(document)", "the file is empty")])
-        reader = _Reader(file, loader.aliases)
-        data = reader.value(node, ())
-        if reader.size > reader.distinct + ALIAS_BUDGET:
-            line, col = min(loader.aliases.values(), default=(1, 1))
+        data = composer.document(parser.get_event)
+        if composer.size > composer.distinct + ALIAS_BUDGET:
+            line, col = composer.first_alias or (1, 1)
             raise UserFileError([Problem(file, line, col, "(document)",
-                                         f"aliases expand the file to {reader.size} values; at most "
+                                         f"aliases expand the file to {composer.size} values; at most "
                                          f"{ALIAS_BUDGET} may come from aliases (write the values out)")])
-        if reader.problems:
-            raise UserFileError(reader.problems)
+        if composer.problems:
+            raise UserFileError(composer.problems)
     except _Limit as e:
         raise UserFileError([Problem(file, e.mark.line + 1, e.mark.column + 1, "(document)", e.message)]) from None
     except yaml.MarkedYAMLError as e:
@@ -257,8 +239,8 @@ def loads(text: str, file: str = "<string>") -> Document:
     except yaml.YAMLError as e:
         raise UserFileError([Problem(file, 1, 1, "(document)", f"YAML error: {e}")]) from None
     finally:
-        loader.dispose()
-    return Document(file, data, reader.value_pos, reader.key_pos)
+        parser.dispose()
+    return Document(file, data, composer.positions)
 
 
 def load(path: str | os.PathLike) -> Document:
@@ -274,82 +256,257 @@ def load(path: str | os.PathLike) -> Document:
     return loads(text, path)
 
 
-def _pos(node) -> tuple[int, int]:
-    return node.start_mark.line + 1, node.start_mark.column + 1
+def _at(mark) -> int:
+    """A position packed into one int: line above bit 32, column below (both 1-based)."""
+    return (mark.line + 1) << 32 | (mark.column + 1)
 
 
-class _Reader:
-    """Turns composed nodes into plain values in one walk, keeping the position of every
-    value and key. A node reached again through an alias is the same value (not walked
-    again), and ``size`` counts what the aliases would expand to."""
+class _Positions:
+    """Where every value and key of a document was written, without an object per value:
+    one flat ``array`` of packed positions, a mapping's entries as (key, value) pairs and a
+    list's as its items, found through the container (kept alive here, so its ``id`` is its own)."""
 
-    def __init__(self, file: str, aliases: dict):
+    def __init__(self):
+        self.table = array("q")
+        self.start: dict[int, int] = {}  # id(container) -> its first entry in table
+        self.keys: dict[int, tuple] = {}  # id(mapping) -> its keys as written
+        self.kept: list = []
+        self.aliased: set[tuple[int, int]] = set()  # (id(container), slot) written as an alias
+        self.root = 1 << 32 | 1
+        self._slots: dict[int, dict] = {}  # id(mapping) -> key -> slot, built when first asked
+
+    def add(self, container, entries: list) -> None:
+        self.start[id(container)] = len(self.table)
+        self.table.extend(entries)
+        self.kept.append(container)
+        if type(container) is dict:
+            self.keys[id(container)] = tuple(container)
+
+    def where(self, data, path: tuple, key: bool) -> tuple[int, int]:
+        pos, node = self.root, data
+        for i, part in enumerate(path):
+            start = self.start.get(id(node))
+            if start is None:
+                break
+            if type(node) is dict:
+                slot = self._slot(node, part)
+                if slot is None:
+                    break
+                if key and i == len(path) - 1:
+                    pos = self.table[start + 2 * slot]
+                    break
+                pos = self.table[start + 2 * slot + 1]
+            else:
+                if type(part) is not int or not 0 <= part < len(node):
+                    break
+                slot = part
+                pos = self.table[start + slot]
+            if (id(node), slot) in self.aliased:
+                break  # below an alias, its own position answers
+            node = node[part]
+        return pos >> 32, pos & 0xFFFFFFFF
+
+    def _slot(self, mapping: dict, key) -> int | None:
+        slots = self._slots.get(id(mapping))
+        if slots is None:
+            slots = self._slots[id(mapping)] = {k: i for i, k in enumerate(self.keys[id(mapping)])}
+        try:
+            return slots.get(key)
+        except TypeError:  # an unhashable path part names nothing
+            return None
+
+
+class _Open:
+    """A mapping or list being composed; ``key`` is _KEY while the next node is a key (None in a list)."""
+
+    __slots__ = ("value", "entries", "size", "is_map", "key", "key_at", "skip", "mark", "distinct",
+                 "tag", "at", "anchor")
+
+    def __init__(self, value, is_map, tag, at, anchor, problems, distinct):
+        self.value, self.is_map, self.tag, self.at, self.anchor = value, is_map, tag, at, anchor
+        self.entries: list[int] = []
+        self.size = 1
+        self.key = _KEY if is_map else None
+        self.key_at = 0
+        self.skip = False
+        self.mark, self.distinct = problems, distinct
+
+
+_KEY = object()
+_KEY_NOT_KEPT = object()  # a mapping's key that is not a plain scalar: its value is skipped
+_PENDING = object()  # an anchor whose node is still being composed
+
+
+class _Composer:
+    """Builds plain values from the parser's events in one loop without recursion (so depth
+    is a count, never the stack), keeping positions in a :class:`_Positions`. A node reached
+    again through an alias is the same value, and ``size`` counts what aliases would expand to.
+    A mapping's keys are its plain scalars as written (an ``!!int`` key as an int), as before."""
+
+    def __init__(self, file: str):
         self.file = file
-        self.aliases = aliases
-        self.value_pos: dict = {}
-        self.key_pos: dict = {}
+        self.positions = _Positions()
         self.problems: list[Problem] = []
-        self.done: dict[int, tuple[Any, int]] = {}  # id(node) -> (value, expanded size)
+        self.anchors: dict[str, Any] = {}
+        self.resolve = _Resolver().resolve
         self.size = 0
         self.distinct = 0
+        self.first_alias: tuple[int, int] | None = None
 
-    def value(self, node, path):
-        self.value_pos[path] = _pos(node)
-        value, size = self._value(node, path)
-        self.size = size
-        return value
+    def document(self, get_event):
+        get_event()  # the stream's start
+        event = get_event()
+        if type(event) is yaml.StreamEndEvent:
+            raise UserFileError([Problem(self.file, 1, 1, "(document)", "the file is empty")])
+        data = self._root(get_event)
+        get_event()  # the document's end
+        event = get_event()
+        if type(event) is not yaml.StreamEndEvent:
+            raise yaml.composer.ComposerError("expected a single document in the stream", None,
+                                              "but found another document", event.start_mark)
+        return data
 
-    def _value(self, node, path) -> tuple[Any, int]:
-        if id(node) in self.done:
-            return self.done[id(node)]
-        self.distinct += 1
-        if isinstance(node, yaml.ScalarNode):
-            make = _SCALARS.get(node.tag)
-            if make is None:
-                self._problem(node, path, f"unsupported tag {node.tag}")
-                return None, 1
-            result = (make(_CONSTRUCTOR, node) if node.tag != "tag:yaml.org,2002:str" else node.value), 1
-        elif isinstance(node, yaml.SequenceNode):
-            out: list = []
-            size = 1
-            for i, item in enumerate(node.value):
-                self.value_pos[path + (i,)] = self.aliases.get((id(node), i)) or _pos(item)
-                value, n = self._value(item, path + (i,))
-                out.append(value)
-                size += n
-            result = out, size
-        else:
-            result = self._mapping(node, path)
-        if node.tag not in (_MAP, _SEQ) and not isinstance(node, yaml.ScalarNode):
-            self._problem(node, path, f"unsupported tag {node.tag}")
-        self.done[id(node)] = result
-        return result
-
-    def _mapping(self, node, path) -> tuple[dict, int]:
-        out: dict = {}
-        seen: dict = {}
-        size = 1
-        for key_node, value_node in node.value:
-            if not isinstance(key_node, yaml.ScalarNode):
-                self._problem(key_node, path, "keys must be plain scalars")
+    def _root(self, get_event):
+        stack: list[_Open] = []
+        top: _Open | None = None
+        positions, problems = self.positions, self.problems
+        scalar_event, alias_event, mapping_event = yaml.ScalarEvent, yaml.AliasEvent, yaml.MappingStartEvent
+        while True:
+            event = get_event()
+            kind = type(event)
+            if kind is scalar_event or kind is alias_event:
+                if len(stack) >= MAX_DEPTH:
+                    raise _Limit(event.start_mark, f"nested more than {MAX_DEPTH} levels deep")
+                mark = event.start_mark
+                at = (mark.line + 1) << 32 | (mark.column + 1)
+                is_key = top is not None and top.key is _KEY
+                if kind is alias_event:
+                    value, size, anchor_at, raw, tag = self._alias(event, at)
+                    alias = True
+                    if is_key:
+                        at = anchor_at  # a key written as an alias is where its anchor is
+                else:
+                    raw = value = event.value
+                    tag, anchor, size, alias = event.tag, event.anchor, 1, False
+                    if anchor is not None:
+                        self._anchor(anchor, mark)
+                    if tag is None:
+                        if not event.implicit[0] or raw[:1] not in _MAYBE_NOT_STR:
+                            tag = _STR
+                        elif _DECIMAL(raw):
+                            tag, value = _FLOAT, float(raw)
+                        elif _INTEGER(raw):
+                            tag, value = _INT, int(raw)
+                        else:
+                            tag = self.resolve(yaml.ScalarNode, raw, event.implicit)
+                    elif tag == "!":
+                        tag = _STR
+                    if value is raw and tag != _STR and not (is_key and anchor is None):
+                        value = self._construct(tag, raw, event, stack)
+                    if anchor is not None:
+                        self.anchors[anchor] = (value, 1, at, raw, tag)
+                    if not is_key:
+                        self.distinct += 1
+            elif kind is mapping_event or kind is yaml.SequenceStartEvent:
+                if len(stack) >= MAX_DEPTH:
+                    raise _Limit(event.start_mark, f"nested more than {MAX_DEPTH} levels deep")
+                mark = event.start_mark
+                if event.anchor is not None:
+                    self._anchor(event.anchor, mark)
+                self.distinct += 1
+                is_map = kind is mapping_event
+                tag = event.tag if event.tag not in (None, "!") else _MAP if is_map else _SEQ
+                top = _Open({} if is_map else [], is_map, tag, (mark.line + 1) << 32 | (mark.column + 1),
+                            event.anchor, len(problems), self.distinct)
+                stack.append(top)
                 continue
-            key = key_node.value
-            if key_node.tag == "tag:yaml.org,2002:int":
+            else:  # the end of a mapping or list
+                done = stack.pop()
+                value, at, size, alias, raw, tag = done.value, done.at, done.size, False, None, None
+                positions.add(value, done.entries)
+                if done.tag not in (_MAP, _SEQ):
+                    self._problem(at, stack, f"unsupported tag {done.tag}")
+                if done.anchor is not None:
+                    self.anchors[done.anchor] = (value, size, at, None, None)
+                top = stack[-1] if stack else None
+                if top is not None and top.key is _KEY:  # a key: nothing inside it counts
+                    del problems[done.mark:]
+                    self.distinct = done.distinct - 1
+            # a node is complete: it is the root, a list's item, a mapping's key or value
+            if top is None:
+                positions.root, self.size = at, size
+                return value
+            key = top.key
+            if key is None:  # a list
+                top.value.append(value)
+                top.entries.append(at)
+                top.size += size
+                if alias:
+                    positions.aliased.add((id(top.value), len(top.value) - 1))
+            elif key is _KEY:
+                if raw is None or raw in top.value or tag == _INT:
+                    self._key(top, stack, raw, tag, at)
+                else:
+                    top.key, top.key_at = raw, at
+            elif top.skip:  # a value not kept is not read
+                del problems[top.mark:]
+                self.distinct = top.distinct
+                top.key, top.skip = _KEY, False
+            else:
+                top.value[key] = value
+                top.entries += (top.key_at, at)
+                top.size += size
+                if alias:
+                    positions.aliased.add((id(top.value), len(top.value) - 1))
+                top.key = _KEY
+
+    def _anchor(self, anchor: str, mark) -> None:
+        if anchor in self.anchors:
+            raise _Limit(mark, f"YAML syntax error: found duplicate anchor {anchor!r}")
+        self.anchors[anchor] = _PENDING
+
+    def _alias(self, event, at: int) -> tuple:
+        found = self.anchors.get(event.anchor)
+        if found is None:
+            raise _Limit(event.start_mark, f"YAML syntax error: found undefined alias {event.anchor!r}")
+        if found is _PENDING:
+            raise _Limit(event.start_mark, f"the alias *{event.anchor} is inside the value it names")
+        if self.first_alias is None:  # events come in the order of the text
+            self.first_alias = (at >> 32, at & 0xFFFFFFFF)
+        return found
+
+    def _key(self, top: _Open, stack: list, raw, tag, at: int) -> None:
+        """A mapping's key that is not a new plain string: an int, a duplicate, or not a scalar
+        (the value that follows is then skipped)."""
+        if raw is None:
+            self._problem(at, stack[:-1], "keys must be plain scalars")
+            top.skip, top.key = True, _KEY_NOT_KEPT
+        else:
+            key = raw
+            if tag == _INT:
                 try:
-                    key = int(key)
+                    key = int(raw)
                 except ValueError:
                     pass
-            if key in seen:
-                self._problem(key_node, path + (key,), f"duplicate key (first at line {seen[key]})")
-                continue
-            seen[key] = key_node.start_mark.line + 1
-            self.key_pos[path + (key,)] = _pos(key_node)
-            self.value_pos[path + (key,)] = self.aliases.get((id(node), id(key_node))) or _pos(value_node)
-            value, n = self._value(value_node, path + (key,))
-            out[key] = value
-            size += n
-        return out, size
+            top.key, top.key_at = key, at
+            if key in top.value:
+                first = top.entries[2 * list(top.value).index(key)] >> 32
+                self._problem(at, stack, f"duplicate key (first at line {first})")
+                top.skip = True
+        top.mark, top.distinct = len(self.problems), self.distinct
 
-    def _problem(self, node, path, message) -> None:
-        line, col = _pos(node)
-        self.problems.append(Problem(self.file, line, col, format_path(path), message))
+    def _construct(self, tag: str, raw: str, event, stack):
+        make = _SCALARS.get(tag)
+        if make is None:
+            self._problem(_at(event.start_mark), stack, f"unsupported tag {tag}")
+            return None
+        try:
+            return make(_CONSTRUCTOR, yaml.ScalarNode(tag, raw, event.start_mark, event.end_mark, event.style))
+        except (ValueError, TypeError):
+            self._problem(_at(event.start_mark), stack, f"{raw!r} is not a valid {tag.rsplit(':', 1)[-1]}")
+            return None
+
+    def _problem(self, at: int, stack, message: str) -> None:
+        path = tuple(o.key if o.is_map else len(o.value) for o in stack)
+        self.problems.append(Problem(self.file, at >> 32, at & 0xFFFFFFFF, format_path(path), message))
+

@@ -1,0 +1,80 @@
+"""The event-loop composer of ``userfiles.loads`` against PyYAML's own composer and
+constructor (pure Python) as the independent reference: the same values, and for every
+value and key the position PyYAML's node tree gives it."""
+
+import re
+
+import yaml
+from hypothesis import given, settings, strategies as st
+
+from skillweave.userfiles import loads
+
+
+class Reference(yaml.SafeLoader):
+    """PyYAML's pure-Python loader with YAML 1.2 booleans, as userfiles reads them."""
+
+
+Reference.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+Reference.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                                list("tTfF"))
+
+
+def positions(node, path=()):
+    """(path, value position, key position or None) of every node, from PyYAML's tree."""
+    yield path, (node.start_mark.line + 1, node.start_mark.column + 1), None
+    if isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            yield from positions(item, path + (i,))
+    elif isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            (p, at, _), *rest = positions(value, path + (key.value,))
+            yield p, at, (key.start_mark.line + 1, key.start_mark.column + 1)
+            yield from rest
+
+
+keys = st.text("abcdeghijklm_", min_size=1, max_size=6).map(lambda k: "k" + k)
+scalars = (st.none() | st.booleans() | st.integers(-10**12, 10**12) | st.floats(allow_nan=False)
+           | st.text(max_size=12))
+documents = st.recursive(scalars, lambda inner: st.lists(inner, max_size=5) | st.dictionaries(keys, inner, max_size=5),
+                         max_leaves=40)
+
+
+@settings(max_examples=150, deadline=None)
+@given(documents.filter(lambda d: isinstance(d, (list, dict))), st.sampled_from([None, True, False]))
+def test_values_and_positions_are_pyyamls(data, flow):
+    text = yaml.dump(data, default_flow_style=flow, allow_unicode=True, width=40)
+    doc = loads(text)
+    assert doc.data == yaml.load(text, Loader=Reference)
+    for path, at, key_at in positions(yaml.compose(text, Loader=Reference)):
+        assert doc.where(path) == at, (text, path)
+        if key_at is not None:
+            assert doc.where(path, key=True) == key_at, (text, path)
+    assert doc.where(("no such key",)) == doc.where(())
+
+
+def test_written_forms_of_numbers_dates_and_nulls_read_as_pyyaml_reads_them():
+    text = ("a: [1.5, -2.25, 1.0e-3, .inf, 0x1F, 017, 1_000, +7, -0, 1:30, 2001-12-14, ~, null, '', true, on, "
+            "'3', \"4.5\", !!str 6, !!float 7, !!int '8']\n")
+    assert loads(text).data == yaml.load(text, Loader=Reference)
+
+
+def test_an_alias_inside_the_value_it_names_is_one_located_line():
+    try:
+        loads("a: &x [1, *x]\n", "f.yaml")
+    except Exception as e:  # noqa: BLE001 - the error is the point
+        assert str(e) == "f.yaml:1:11: (document): the alias *x is inside the value it names"
+    else:
+        raise AssertionError("a self-containing alias was loaded")
+
+
+def test_positions_below_an_alias_are_the_alias_and_keys_skipped_are_not_read():
+    doc = loads("base: &b {speed: 1.0, arm: {reach: 2}}\nteam:\n  - *b\n")
+    assert doc.data["team"][0] is doc.data["base"]
+    assert doc.where(("team", 0, "arm", "reach")) == (3, 5) and doc.where(("base", "arm", "reach")) == (1, 36)
+    try:
+        loads("a: 1\na: !!python/object:os.system x\n? [b]\n: !!bad 2\n", "f.yaml")
+    except Exception as e:  # noqa: BLE001
+        assert str(e).splitlines() == ["f.yaml:2:1: a: duplicate key (first at line 1)",
+                                       "f.yaml:3:3: (document): keys must be plain scalars"]
