@@ -1,22 +1,50 @@
-"""Loading user files: a 100,000-line file and the hostile ones (deep, billion laughs).
+"""Validating user files: 100,000-line files of three shapes, a file at the size limit and
+the hostile ones (deep, billion laughs).
 
-Prints wall time and peak memory of ``userfiles.loads`` against PyYAML's own loaders on
-the same text in the same run (the ratio is the figure; this machine is shared).
-Run: .venv/bin/python benchmarks/userfiles.py
+Each file is validated in a fresh process (so its peak memory is its own) and timed against
+PyYAML's CSafeLoader loading the same text in that process (the ratio is the figure; this
+machine is shared). Also timed: ``skillweave validate FILE`` as a user runs it (start-up
+included). Goals (issue 13): a 100,000-line file in < 2 s; any file within 1 s per MB and
+200 MB.
+Run: .venv/bin/python benchmarks/userfiles.py [WORD ...]  (only the cases whose name has a WORD)
 """
 
+import json
+import os
 import resource
+import subprocess
+import sys
+import tempfile
 import time
 
-import yaml
-
-from skillweave.userfiles import UserFileError, loads
+LINES = 100_000
 
 
-def lines(n: int) -> str:
+def big_map(n: int) -> str:
+    """A map with n/4 regions, each a block mapping of flow lists of numbers."""
     out = ["map: {image: x.pgm, resolution: 0.1}", "regions:"]
     for i in range(n // 4):
-        out += [f"  R{i}:", f"    center: [{i % 30}.0, 3.0]", "    size: [1.0, 1.0]", "    worker: [1.0, 1.0]"]
+        out += [f"  R{i}:", f"    center: [{i % 30}.{i % 7}, 3.0]", "    size: [1.0, 1.0]", f"    worker: [{i}.5, 1.0]"]
+    return "\n".join(out) + "\n"
+
+
+def long_task(n: int) -> str:
+    """A task of n/4 patterns at as many stations, each a block mapping."""
+    out = ["task:", "  name: long", "  description: many deliveries", "  patterns:"]
+    for i in range(n // 4):
+        out += ["    - pattern: check_and_deliver", f"      station: W{i}", f"      target: T{i % 3}",
+                f"      # delivery {i}"]
+    return "\n".join(out) + "\n"
+
+
+def big_behavior(n: int) -> str:
+    """A behaviour with a chain of n/5 states (deep keys, quoted strings, parameters)."""
+    k = n // 5
+    out = ["behavior:", "  name: long_chain", "  outcomes: [done]", "  initial: s0", "  states:"]
+    for i in range(k):
+        nxt = f"s{i + 1}" if i + 1 < k else "done"
+        out += [f"    s{i}:", "      type: utility.wait", f"      parameters: {{duration: {i % 9}.25}}",
+                f"      transitions: {{done: {nxt}}}", f'      # "state {i}"']
     return "\n".join(out) + "\n"
 
 
@@ -24,33 +52,88 @@ def laughs() -> str:
     rows = ['a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
     for i in range(8):
         rows.append(f"{chr(98 + i)}: &{chr(98 + i)} [" + ", ".join([f"*{chr(97 + i)}"] * 9) + "]")
-    return "\n".join(rows)
+    return "\n".join(rows) + "\n"
 
 
-def timed(fn):
+def one(path: str) -> dict:
+    """Validate one file in this process; the C loader afterwards (its memory is not ours)."""
+    import yaml
+
+    from skillweave.userfiles import UserFileError, loads
+    from skillweave.validate import validate_paths
+
+    t = time.perf_counter()
+    problems = validate_paths([path])
+    ours = time.perf_counter() - t
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    with open(path, encoding="utf-8") as f:
+        text = f.read()
     t = time.perf_counter()
     try:
-        fn()
-        result = "loaded"
-    except UserFileError as e:
-        result = e.problems[0].message[:50]
-    return time.perf_counter() - t, result
+        loads(text, path)
+    except UserFileError:
+        pass
+    load = time.perf_counter() - t
+    t = time.perf_counter()
+    try:
+        yaml.load(text, Loader=yaml.CSafeLoader)
+        c_loader = time.perf_counter() - t
+    except (yaml.YAMLError, RecursionError) as e:
+        c_loader = f"fails ({type(e).__name__})"
+    return {"validate_s": ours, "load_s": load, "peak_mb": peak, "csafeloader_s": c_loader, "problems": len(problems),
+            "first": str(problems[0]).split(": ", 1)[1][:70] if problems else ""}
+
+
+def measure(path: str, runs: int) -> tuple[dict, float]:
+    """Best of ``runs`` fresh processes, and the best wall time of ``skillweave validate``
+    (not timed for a single run: it would only repeat the figure, start-up included)."""
+    best = None
+    for _ in range(runs):
+        out = subprocess.run([sys.executable, __file__, "--one", path], capture_output=True, text=True, check=True)
+        r = json.loads(out.stdout)
+        if best is None or r["validate_s"] < best["validate_s"]:
+            best = r
+    cli = min((_wall([sys.executable, "-m", "skillweave.cli", "validate", path]) for _ in range(runs if runs > 1 else 0)),
+              default=float("nan"))
+    return best, cli
+
+
+def _wall(cmd) -> float:
+    t = time.perf_counter()
+    subprocess.run(cmd, capture_output=True)
+    return time.perf_counter() - t
 
 
 def main() -> None:
-    text = lines(100_000)
-    mb = len(text) / 2**20
-    ours, _ = timed(lambda: loads(text, "big.yaml"))
-    c_loader, _ = timed(lambda: yaml.load(text, Loader=yaml.CSafeLoader))
-    py_loader, _ = timed(lambda: yaml.load(text, Loader=yaml.SafeLoader))
-    print(f"100,000 lines ({mb:.1f} MB): ours {ours:.2f} s; PyYAML CSafeLoader {c_loader:.2f} s "
-          f"(ours/C {ours / c_loader:.2f}); SafeLoader {py_loader:.2f} s (ours/pure {ours / py_loader:.2f})")
-    for name, hostile in (("20,000 levels deep", "a: " + "[" * 20000 + "]" * 20000),
-                          ("billion laughs (9 levels)", laughs())):
-        seconds, result = timed(lambda: loads(hostile, "f.yaml"))
-        print(f"{name}: {seconds * 1000:.1f} ms -> {result}")
-    print(f"peak memory of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    runs = int(os.environ.get("RUNS", "3"))
+    print(f"load average {os.getloadavg()[0]:.1f}; best of {runs} fresh processes each (task, 16 MB: 1)")
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = [("100,000 lines: map, 25,000 regions", big_map(LINES), runs),
+                 # each pattern is compiled to an automaton: one process is enough to see it
+                 ("100,000 lines: task, 25,000 patterns", long_task(LINES), 1),
+                 ("100,000 lines: behaviour, 20,000 states", big_behavior(LINES), runs),
+                 ("just below the 16 MB limit: map", big_map(int(LINES * 8.2)), 1),
+                 ("20,000 levels deep", "a: " + "[" * 20000 + "]" * 20000 + "\n", runs),
+                 ("billion laughs (9 levels)", laughs(), runs)]
+        only = sys.argv[1:]
+        for name, text, n in cases:
+            if only and not any(word in name for word in only):
+                continue
+            path = os.path.join(tmp, "f.yaml")
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(text)
+            mb = len(text.encode()) / 2**20
+            r, cli = measure(path, n)
+            base = r["csafeloader_s"]
+            ratio = f"ours/C {r['validate_s'] / base:.2f}" if isinstance(base, float) else ""
+            base = f"{base:.2f} s" if isinstance(base, float) else base
+            print(f"{name} ({mb:.2f} MB): validate {r['validate_s']:.3f} s ({r['validate_s'] / mb:.2f} s/MB, "
+                  f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB; `skillweave validate` {cli:.2f} s; CSafeLoader load {base} {ratio}; "
+                  f"{r['problems']} problems: {r['first']}")
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:2] == ["--one"]:
+        print(json.dumps(one(sys.argv[2])))
+    else:
+        main()
