@@ -112,7 +112,7 @@ def main() -> None:
                  # each pattern is compiled to an automaton: one process is enough to see it
                  ("100,000 lines: task, 25,000 patterns", long_task(LINES), 1),
                  ("100,000 lines: behaviour, 20,000 states", big_behavior(LINES), runs),
-                 ("just below the 16 MB limit: map", big_map(int(LINES * 8.2)), 1),
+                 ("just below the 16 MB limit: map", big_map(int(LINES * 7.8)), 1),
                  ("20,000 levels deep", "a: " + "[" * 20000 + "]" * 20000 + "\n", runs),
                  ("billion laughs (9 levels)", laughs(), runs)]
         only = sys.argv[1:]
