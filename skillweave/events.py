@@ -6,6 +6,7 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Callable, Iterator
 
 
@@ -118,6 +119,12 @@ class Event:
     data: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> str:
+        """The event as one log line. Encoded once: the log and the monitor's page are sent
+        the same text (the event is frozen, and ``data`` is not changed once emitted)."""
+        return self._line
+
+    @cached_property
+    def _line(self) -> str:
         return json.dumps(
             {"time": round(self.time, 6), "kind": self.kind, "source": self.source,
              "path": self.path, "data": self.data},

@@ -13,7 +13,7 @@ import pytest
 from skillweave.cli import main
 from skillweave.events import OPERATOR_COMMAND, OPERATOR_REQUEST, STATE_EXITED, STATE_FEEDBACK, Event
 from skillweave.monitor.control import Operator
-from skillweave.monitor.page import event_message, option_words, patterns
+from skillweave.monitor.page import event_text, option_words, patterns
 from skillweave.monitor.server import Hub, MonitorServer, parse_address
 from skillweave.scenario import load_scenario
 from skillweave.simulation import Run
@@ -121,8 +121,12 @@ def test_options_in_words_and_progress_pattern_by_pattern():
     assert patterns("(deliver(A1, F):(idle,free),supplies(A1, s1):(met))") == [
         ["deliver(A1, F)", "idle,free"], ["supplies(A1, s1)", "met"]]
     assert patterns("q3") == [["task", "q3"]]
-    m = event_message(Event(1.0, "option.started", "M1", "", {"option": "reach x", "transition": ""}))
-    assert m["words"] == "reach: x"
+    started = Event(1.0, "option.started", "M1", "", {"option": "reach x", "transition": ""})
+    assert json.loads(event_text(started)) == {**json.loads(started.to_json()), "words": "reach: x"}
+    moved = Event(2.0, "progress.changed", "M1", "", {"to": "(p(A1):(met))"})
+    assert json.loads(event_text(moved))["patterns"] == [["p(A1)", "met"]]
+    entered = Event(3.0, "state.entered", "M1", "/a/b")
+    assert event_text(entered) == entered.to_json()      # the log line itself
 
 
 def test_off_the_loopback_the_page_needs_its_token():
@@ -179,7 +183,7 @@ def test_two_monitors_serve_side_by_side():
         assert a.port != b.port
         for k, server in enumerate((a, b)):
             with connect(f"ws://127.0.0.1:{server.port}/ws") as ws:
-                assert json.loads(ws.recv(timeout=10))[0]["scenario"] == f"run{k}"
+                assert json.loads(ws.recv(timeout=10))[0]["m"][0]["scenario"] == f"run{k}"
 
 
 def test_run_with_monitor_streams_the_run_and_takes_commands(tmp_path):
@@ -201,7 +205,8 @@ def test_run_with_monitor_streams_the_run_and_takes_commands(tmp_path):
                 up.set()
                 try:
                     while True:
-                        kinds.extend(m.get("kind", m["t"]) for m in json.loads(ws.recv(timeout=30)))
+                        kinds.extend(m.get("kind", m.get("t")) for frame in json.loads(ws.recv(timeout=30))
+                                     for m in frame["m"])
                 except (ConnectionClosed, TimeoutError):
                     pass
         readers.append(threading.Thread(target=read))

@@ -8,7 +8,7 @@ import os
 from skillweave.behaviors.containers import structure
 from skillweave.events import RUN_STARTED, Event
 from skillweave.monitor.control import Operator
-from skillweave.monitor.page import Structures, event_message, map_message
+from skillweave.monitor.page import Structures, event_text, map_message
 from skillweave.monitor.server import Hub, MonitorServer
 
 
@@ -34,7 +34,7 @@ class LiveMonitor:
         s = self.structures.message(e)
         if s is not None:
             self.hub.put(s)
-        self.hub.put(event_message(e))
+        self.hub.put_text(event_text(e))
 
     def apply(self) -> None:
         self.operator.apply()
@@ -72,7 +72,7 @@ def replay_hub(events: list[Event], log_path: str) -> Hub:
         s = structures.message(e)
         if s is not None:
             hub.put(s)
-        hub.put(event_message(e))
+        hub.put_text(event_text(e))
     hub.put({"t": "end"})
     return hub
 

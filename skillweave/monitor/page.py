@@ -3,8 +3,9 @@ pattern by pattern), behaviour structures once per behaviour, and the map."""
 
 from __future__ import annotations
 
+import json
 import re
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 
@@ -42,16 +43,16 @@ def patterns(progress: str) -> list[list[str]]:
     return found or [["task", progress]]
 
 
-def event_message(e: Event) -> dict[str, Any]:
-    """An event as the page reads it, with the readable fields it needs added."""
-    data = e.data
-    m: dict[str, Any] = {"t": "event", "time": round(e.time, 3), "kind": e.kind,
-                         "source": e.source, "path": e.path, "data": data}
+def event_text(e: Event) -> str:
+    """An event as the page reads it: its log line, with the readable fields it needs added."""
+    line = e.to_json()
     if e.kind in (OPTION_STARTED, AUCTION_BID, AUCTION_AWARD):
-        m["words"] = option_words(str(data.get("option", "")), str(data.get("transition", "")))
+        extra = {"words": option_words(str(e.data.get("option", "")), str(e.data.get("transition", "")))}
     elif e.kind == PROGRESS_CHANGED:
-        m["patterns"] = patterns(str(data.get("to", "")))
-    return m
+        extra = {"patterns": patterns(str(e.data.get("to", "")))}
+    else:
+        return line
+    return line[:-1] + "," + json.dumps(extra, separators=(",", ":"))[1:]
 
 
 class Structures:

@@ -1,10 +1,12 @@
 """The page's server: starlette and uvicorn in a thread of their own, beside the simulation.
 
-Everything the page is sent goes into a ``Hub``, an append-only list of JSON messages; each
-connected page has a cursor into it and gets what is new every ``period`` seconds (50 ms), so a
-page that connects late first gets the whole story, and one that disconnects leaves
-nothing behind. Commands from a page go to ``on_command`` (text, sender) untouched: the
-simulation thread parses and applies them between steps.
+Everything the page is sent goes into a ``Hub`` as JSON text: the run's thread only appends
+(an event is its log line, encoded once for the log and the page), the server's thread
+gathers what came in each ``period`` (50 ms) into one frame. The hub keeps every frame and
+each connected page a cursor into them, so a page that connects late first gets the whole
+story, and one that disconnects leaves nothing behind. Commands from a page go to
+``on_command`` (text, sender) untouched: the simulation thread parses and applies them
+between steps.
 """
 
 from __future__ import annotations
@@ -26,24 +28,40 @@ class MonitorUnavailable(RuntimeError):
 
 
 class Hub:
-    """The messages of one monitor, shared by the thread that writes them and the server."""
+    """The messages of one monitor, shared by the thread that writes them and the server.
+
+    A frame is ``{"w": wall time its first message came in, "m": [messages]}``: the page
+    measures how late it learns of a message from ``w`` (an upper bound for every message of
+    the frame), without a clock read or a re-encoding per message in the run's thread.
+    """
 
     def __init__(self):
-        self._messages: list[str] = []
+        self._frames: list[str] = []
+        self._pending: list[str] = []
+        self._since = 0.0
         self._lock = threading.Lock()
 
     def put(self, message: dict) -> None:
-        message["w"] = time.time()  # wall time sent, so a page can measure how late it got it
-        text = json.dumps(message, separators=(",", ":"), default=str)
+        self.put_text(json.dumps(message, separators=(",", ":"), default=str))
+
+    def put_text(self, text: str) -> None:
+        """Add one message already encoded as a JSON object."""
         with self._lock:
-            self._messages.append(text)
+            if not self._pending:
+                self._since = time.time()
+            self._pending.append(text)
 
     def __len__(self) -> int:
-        return len(self._messages)
+        """Frames so far, counting the one still gathering."""
+        return len(self._frames) + bool(self._pending)
 
     def since(self, cursor: int) -> tuple[list[str], int]:
+        """The frames after ``cursor`` (closing the one gathering) and the new cursor."""
         with self._lock:
-            return self._messages[cursor:], len(self._messages)
+            if self._pending:
+                self._frames.append(f'{{"w":{self._since!r},"m":[{",".join(self._pending)}]}}')
+                self._pending = []
+            return self._frames[cursor:], len(self._frames)
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -78,7 +96,8 @@ class MonitorServer:
             self._socket.close()
             raise MonitorUnavailable(f"cannot serve the monitor on {host}:{port}: {e.strerror or e}") from None
         self.host, self.port = host, self._socket.getsockname()[1]
-        config = uvicorn.Config(self._app(), log_level="warning", lifespan="off", ws="websockets-sansio")
+        config = uvicorn.Config(self._app(), log_level="warning", lifespan="off", ws="websockets-sansio",
+                                ws_per_message_deflate=False)  # the page is near: compressing costs more than it saves
         self._server = uvicorn.Server(config)
         self._cursors: dict[int, int] = {}   # per connected page: how much it was sent
         self._thread = threading.Thread(target=self._server.run, kwargs={"sockets": [self._socket]},

@@ -49,7 +49,7 @@ function robot(v, name) {
 // -- folding events into the view -------------------------------------------------------
 
 function fold(v, m) {
-  if (m.t !== "event") return;
+  if (m.kind === undefined) return;
   const d = m.data || {}, k = m.kind;
   v.time = Math.max(v.time, m.time);
   v.log.push(m);
@@ -153,7 +153,9 @@ function fold(v, m) {
   dirty.add("log");
 }
 
-function receive(m) {
+function receive(m, sent) {
+  // an event is its log line (with "words" or "patterns" where the page needs them);
+  // every other message has a type "t"
   stats.received += 1;
   messages.push(m);
   if (m.t === "hello") {
@@ -168,8 +170,8 @@ function receive(m) {
     if (!m.ok) toast(m.error);
   } else if (m.t === "end") {
     view.ended = true;
-  } else if (m.t === "event") {
-    if (m.kind === "state.entered" && mode === "live" && m.w) stats.latencies.push(Date.now() / 1000 - m.w);
+  } else if (m.kind !== undefined) {
+    if (m.kind === "state.entered" && mode === "live") stats.latencies.push(Date.now() / 1000 - sent);
     if (mode === "live") fold(view, m);
     else lastTime = Math.max(lastTime, m.time);
   }
@@ -191,13 +193,14 @@ function replayTo(t) {
   view = freshView();
   for (const name of names) robot(view, name);
   for (const m of messages) {
-    if (m.t === "event") {
+    if (m.kind !== undefined) {
       if (m.time > t) break;
       fold(view, m);
     }
   }
   view.time = t;
   dirty.add("all");
+  schedule();
 }
 
 function setupReplay() {
@@ -583,10 +586,10 @@ function setupLog() {
     const box = html("input", {type: "checkbox", value: g}, label);
     box.checked = !["task", "labels", "run"].includes(g);
     label.appendChild(document.createTextNode(g));
-    box.addEventListener("change", () => dirty.add("log"));
+    box.addEventListener("change", () => { dirty.add("log"); schedule(); });
   }
-  document.getElementById("log-text").addEventListener("input", () => dirty.add("log"));
-  document.getElementById("log-robot").addEventListener("change", () => dirty.add("log"));
+  document.getElementById("log-text").addEventListener("input", () => { dirty.add("log"); schedule(); });
+  document.getElementById("log-robot").addEventListener("change", () => { dirty.add("log"); schedule(); });
 }
 
 function drawLog() {
@@ -618,13 +621,19 @@ function drawLog() {
 
 // -- the render loop --------------------------------------------------------------------------
 
-let lastSlow = 0, lastFast = 0;
+let lastSlow = 0, lastFast = 0, scheduled = false;
+function schedule() {
+  // draw on demand, at most five times a second (the timeline and the log once): a run at
+  // full speed sends far more events than anyone can read, and the browser's time is the
+  // run's. No animation loop runs while nothing changes.
+  if (scheduled || !dirty.size) return;
+  scheduled = true;
+  setTimeout(() => requestAnimationFrame(render), Math.max(0, 200 - (performance.now() - lastFast)));
+}
+
 function render() {
-  // at most five redraws a second (the timeline and the log one): a run at full speed
-  // sends far more events than anyone can read, and the browser's time is the run's
-  requestAnimationFrame(render);
+  scheduled = false;
   const now = performance.now();
-  if (!dirty.size || now - lastFast < 200) return;
   lastFast = now;
   const all = dirty.has("all");
   document.getElementById("clock").textContent = "t = " + clock(mode === "live" ? view.time : replayTime);
@@ -647,6 +656,7 @@ function render() {
   } else {
     dirty = new Set(dirty.has("log") ? ["log"] : ["slow"]);
   }
+  schedule();
 }
 
 function connect() {
@@ -657,12 +667,14 @@ function connect() {
   socket.onopen = () => { status.textContent = "connected"; status.className = "up"; };
   socket.onclose = () => { status.textContent = mode === "replay" ? "log loaded" : "run ended or disconnected"; status.className = mode === "replay" ? "up" : ""; };
   socket.onmessage = e => {
-    for (const m of JSON.parse(e.data)) receive(m);
+    // frames of messages; "w" is when the frame's first message was sent (wall time)
+    for (const frame of JSON.parse(e.data)) for (const m of frame.m) receive(m, frame.w);
     if (mode === "replay" && replayTime === 0 && lastTime > 0 && !replayTo.done) {
       replayTo.done = true;
       document.getElementById("slider").value = lastTime;
       replayTo(lastTime);
     }
+    schedule();
   };
 }
 
@@ -672,4 +684,4 @@ setupReplay();
 // (which would repaint every frame)
 setInterval(() => document.body.classList.toggle("beat"), 600);
 connect();
-requestAnimationFrame(render);
+schedule();
