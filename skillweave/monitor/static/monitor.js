@@ -150,7 +150,7 @@ function fold(v, m) {
     if (r) r.rung = {rung, time: m.time, text: RUNG_NAMES[rung] + (m.path ? " at " + m.path : "")};
     dirty.add("recovery");
   }
-  dirty.add("log");
+  dirty.add("log"); dirty.add("timeline");
 }
 
 function receive(m, sent) {
@@ -249,6 +249,10 @@ function html(tag, attrs, parent, text) {
   if (parent) parent.appendChild(e);
   return e;
 }
+function setText(e, text) {
+  // unchanged text is not set again: setting it would lay out and paint the element anew
+  if (e.textContent !== text) e.textContent = text;
+}
 function clock(t) { t = Math.max(0, t); return Math.floor(t / 60) + ":" + String(Math.floor(t % 60)).padStart(2, "0"); }
 function colour(name, order) { const i = order.indexOf(name); return PALETTE[(i < 0 ? 0 : i) % PALETTE.length]; }
 const behaviourColours = {};
@@ -306,24 +310,34 @@ function drawStations() {
   }
 }
 
+function setAttrs(e, attrs) {
+  for (const [k, v] of Object.entries(attrs)) if (e.getAttribute(k) !== String(v)) e.setAttribute(k, v);
+}
+
 function drawMap() {
+  // each robot's marker and trail are made once and then only changed, so a frame paints
+  // what moved rather than the whole map
   if (!mapInfo) return;
   const trails = document.getElementById("map-trails"), robots = document.getElementById("map-robots");
-  trails.innerHTML = ""; robots.innerHTML = "";
   for (const name of view.order) {
     const r = view.robots[name];
     const c = colour(name, view.order);
+    let trail = trails.querySelector(`[data-robot="${name}"]`);
     if (r.trail.length > 1) {
-      el("polyline", {class: "trail", stroke: c, points: r.trail.map(p => `${p[0]},${-p[1]}`).join(" ")}, trails);
+      if (!trail) trail = el("polyline", {class: "trail", "data-robot": name}, trails);
+      setAttrs(trail, {stroke: c, points: r.trail.map(p => `${p[0]},${-p[1]}`).join(" ")});
+    } else if (trail) trail.remove();
+    const pose = r.pose || regionOf(r);
+    let g = robots.querySelector(`[data-robot="${name}"]`);
+    if (!pose) { if (g) g.remove(); continue; }
+    if (!g) {
+      g = el("g", {"data-robot": name}, robots);
+      el("circle", {r: 0.32}, g);
+      el("text", {x: 0.38, y: -0.3}, g, name);
     }
-    let pose = r.pose;
-    if (!pose) pose = regionOf(r);
-    if (!pose) continue;
     const cls = "robot" + (r.paused ? " paused" : "") + (Object.keys(r.requests).length ? " requesting" : "");
-    const g = el("g", {class: cls, "data-robot": name, "data-x": pose[0], "data-y": pose[1],
-                       transform: `translate(${pose[0]},${-pose[1]})`}, robots);
-    el("circle", {r: 0.32, fill: c}, g);
-    el("text", {x: 0.38, y: -0.3}, g, name);
+    setAttrs(g, {class: cls, "data-x": pose[0], "data-y": pose[1], transform: `translate(${pose[0]},${-pose[1]})`});
+    setAttrs(g.firstChild, {fill: c});
   }
 }
 
@@ -359,8 +373,39 @@ function layout(node) {
 }
 
 function drawGraph(svg, r) {
-  svg.innerHTML = "";
+  // the drawing is made once per behaviour (its structure does not change); a state change
+  // then only sets classes and labels on it
   const s = structures[r.behavior];
+  const shape = JSON.stringify([r.behavior, !!(s && s.root), r.root]);
+  if (svg.dataset.shape !== shape) {
+    svg.dataset.shape = shape;
+    buildGraph(svg, r, s);
+  }
+  if (!s || !s.root) return;
+  const taken = r.taken[r.root];
+  for (const e of svg.querySelectorAll(".edge")) {
+    const hit = !!taken && taken[0] === e.dataset.from && e.dataset.labels.split(",").includes(taken[1]);
+    e.classList.toggle("taken", hit);
+  }
+  for (const c of s.root.children) {
+    const g = svg.querySelector(`.node[data-path="${CSS.escape(r.root + "/" + c.name)}"]`);
+    const path = g.dataset.path;
+    const active = r.active.has(path);
+    const requesting = Object.keys(r.requests).some(p => p === path || p.startsWith(path + "/"));
+    const cls = "node" + (active ? " active" : "") + (requesting ? " requesting" : "") + (r.outcomes[path] ? " done" : "");
+    if (g.getAttribute("class") !== cls) g.setAttribute("class", cls);
+    let sub = c.type;
+    if (active && c.children) {
+      const inner = [...r.active].filter(p => p.startsWith(path + "/")).sort().pop();
+      if (inner) sub = "› " + inner.slice(path.length + 1);
+    } else if (r.outcomes[path] && !active) sub = "→ " + r.outcomes[path];
+    setText(g.querySelector(".type"), sub.length > 22 ? sub.slice(0, 21) + "…" : sub);
+  }
+  for (const g of svg.querySelectorAll(".outcome")) g.classList.toggle("reached", r.finished === g.dataset.outcome);
+}
+
+function buildGraph(svg, r, s) {
+  svg.innerHTML = "";
   if (!s || !s.root) {
     el("text", {x: 4, y: 14, class: "type"}, svg, r.behavior ? `${r.behavior} (structure unknown)` : "no behaviour running");
     svg.setAttribute("viewBox", "0 0 300 20");
@@ -376,7 +421,6 @@ function drawGraph(svg, r) {
   svg.style.maxHeight = Math.min(height, 220) + "px";
   el("defs", {}, svg).innerHTML = '<marker id="arrow" viewBox="0 0 8 8" refX="7" refY="4" markerWidth="6" ' +
     'markerHeight="6" orient="auto"><path d="M0,0 L8,4 L0,8 z" fill="#8a97a5"/></marker>';
-  const taken = r.taken[r.root];
   const edges = el("g", {}, svg), nodes = el("g", {}, svg);
   for (const c of root.children) {
     const targets = Object.entries(c.transitions || {}).map(([o, t]) => [o, t, false]);
@@ -389,9 +433,8 @@ function drawGraph(svg, r) {
     for (const [key, g] of Object.entries(grouped)) {
       const a = pos[c.name], b = pos[key];
       if (!a || !b) continue;
-      const hit = taken && taken[0] === c.name && g.labels.includes(taken[1]);
-      const cls = "edge" + (hit ? " taken" : "") + (g.rec ? " recovery" : "");
-      const e = el("g", {class: cls}, edges);
+      const e = el("g", {class: "edge" + (g.rec ? " recovery" : ""), "data-from": c.name,
+                         "data-labels": g.labels.join(",")}, edges);
       const x1 = a[0] + W, y1 = a[1] + H / 2, x2 = b[0], y2 = b[1] + H / 2;
       let d;
       if (x2 > x1) d = `M${x1},${y1} C${x1 + GX / 2},${y1} ${x2 - GX / 2},${y2} ${x2},${y2}`;
@@ -403,23 +446,14 @@ function drawGraph(svg, r) {
   }
   for (const c of root.children) {
     const [x, y] = pos[c.name];
-    const path = r.root + "/" + c.name;
-    const active = r.active.has(path);
-    const requesting = Object.keys(r.requests).some(p => p === path || p.startsWith(path + "/"));
-    const cls = "node" + (active ? " active" : "") + (requesting ? " requesting" : "") + (r.outcomes[path] ? " done" : "");
-    const g = el("g", {class: cls, "data-path": path}, nodes);
+    const g = el("g", {class: "node", "data-path": r.root + "/" + c.name}, nodes);
     el("rect", {x, y, width: W, height: H}, g);
     el("text", {x: x + 6, y: y + 14}, g, c.name);
-    let sub = c.type;
-    if (active && c.children) {
-      const inner = [...r.active].filter(p => p.startsWith(path + "/")).sort().pop();
-      if (inner) sub = "› " + inner.slice(path.length + 1);
-    } else if (r.outcomes[path] && !active) sub = "→ " + r.outcomes[path];
-    el("text", {x: x + 6, y: y + 27, class: "type"}, g, sub.length > 22 ? sub.slice(0, 21) + "…" : sub);
+    el("text", {x: x + 6, y: y + 27, class: "type"}, g, "");
   }
   for (const o of (root.outcomes || []).filter(o => o !== "preempted")) {
     const [x, y] = pos["#" + o];
-    const g = el("g", {class: "outcome" + (r.finished === o ? " reached" : "")}, nodes);
+    const g = el("g", {class: "outcome", "data-outcome": o}, nodes);
     el("ellipse", {cx: x + W / 2, cy: y + H / 2, rx: W / 2.6, ry: H / 2.4}, g);
     el("text", {x: x + W / 2, y: y + H / 2 + 4, "text-anchor": "middle"}, g, o);
   }
@@ -430,7 +464,8 @@ function drawGraph(svg, r) {
 function card(name) {
   let c = document.querySelector(`.card[data-robot="${name}"]`);
   if (c) return c;
-  c = html("div", {class: "card", "data-robot": name}, document.getElementById("robots"));
+  c = html("div", {class: "card", "data-robot": name, "data-view": name}, document.getElementById("robots"));
+  sight.observe(c);
   c.style.setProperty("--c", colour(name, view.order));
   c.innerHTML = `<div class="head"><span class="name"></span><span class="status"></span><span class="spacer"></span>
     <select class="autonomy" title="autonomy: transitions that need more ask the operator">${AUTONOMY.map((a, i) =>
@@ -440,7 +475,7 @@ function card(name) {
     <dt>skill</dt><dd class="skill"></dd><dt>option</dt><dd class="option"></dd>
     <dt>remaining</dt><dd class="remaining"></dd><dt>feedback</dt><dd class="feedback"></dd></dl>
     <div class="requests"></div><div class="rung-note"></div><svg class="graph"></svg>`;
-  c.querySelector(".name").textContent = name;
+  setText(c.querySelector(".name"), name);
   c.querySelector(".autonomy").addEventListener("change", e => send({command: "autonomy", robot: name, level: e.target.value}));
   c.querySelector(".pause").addEventListener("click", () =>
     send({command: view.robots[name].paused ? "resume" : "pause", robot: name}));
@@ -453,37 +488,32 @@ function drawCard(name) {
   const live = mode === "live";
   c.querySelectorAll("button, select").forEach(b => { b.disabled = !live; });
   const status = c.querySelector(".status");
-  status.textContent = r.paused ? "paused" : (r.active.size ? "running" : "idle");
+  setText(status, r.paused ? "paused" : (r.active.size ? "running" : "idle"));
   status.className = "status" + (r.paused ? " paused" : "");
-  c.querySelector(".pause").textContent = r.paused ? "resume" : "pause";
+  setText(c.querySelector(".pause"), r.paused ? "resume" : "pause");
   const sel = c.querySelector(".autonomy");
   if (document.activeElement !== sel) sel.value = AUTONOMY[r.autonomy] || "full";
-  c.querySelector(".behavior").textContent = r.behavior ? r.behavior + (r.finished ? ` (ended: ${r.finished})` : "") : "–";
+  setText(c.querySelector(".behavior"), r.behavior ? r.behavior + (r.finished ? ` (ended: ${r.finished})` : "") : "–");
   const leaves = [...r.active].filter(p => ![...r.active].some(q => q.startsWith(p + "/")));
-  c.querySelector(".active-state").textContent = leaves.join(", ") || "–";
-  c.querySelector(".skill").textContent = r.skill ? `${r.skill} (${r.action})` : "–";
-  c.querySelector(".option").textContent = r.option ? r.option + (r.optionStatus !== "running" ? ` [${r.optionStatus}]` : "") : "–";
+  setText(c.querySelector(".active-state"), leaves.join(", ") || "–");
+  setText(c.querySelector(".skill"), r.skill ? `${r.skill} (${r.action})` : "–");
+  setText(c.querySelector(".option"), r.option ? r.option + (r.optionStatus !== "running" ? ` [${r.optionStatus}]` : "") : "–");
   let remaining = "–";
   if (r.option && r.optionStatus === "running" && r.expected !== null) {
     const left = r.expected - (view.time - r.optionStart);
     remaining = left >= 0 ? `${left.toFixed(0)} s of ${r.expected.toFixed(0)} s expected` : `${(-left).toFixed(0)} s over the ${r.expected.toFixed(0)} s expected`;
   }
-  c.querySelector(".remaining").textContent = remaining;
+  setText(c.querySelector(".remaining"), remaining);
   const fb = leaves.map(p => r.feedback[p]).filter(Boolean);
-  c.querySelector(".feedback").textContent = fb.join("; ") || "–";
+  setText(c.querySelector(".feedback"), fb.join("; ") || "–");
   const box = c.querySelector(".requests");
   const key = JSON.stringify([mode, r.requests]);
   if (box.dataset.key !== key) drawRequests(box, name, r, key);
   const recent = r.rung && view.time - r.rung.time < 30;
-  c.className = "card" + (recent ? " rung" + r.rung.rung : "");
-  c.querySelector(".rung-note").textContent = recent ? `rung ${r.rung.rung}: ${r.rung.text} at ${clock(r.rung.time)}` : "";
-  const graph = c.querySelector(".graph");
-  const shape = JSON.stringify([r.behavior, !!structures[r.behavior], [...r.active], r.taken[r.root],
-                                r.outcomes, Object.keys(r.requests), r.finished]);
-  if (graph.dataset.key !== shape) {   // most events (bids, labels) leave the graph as it is
-    graph.dataset.key = shape;
-    drawGraph(graph, r);
-  }
+  const cls = "card" + (recent ? " rung" + r.rung.rung : "");
+  if (c.className !== cls) c.className = cls;
+  setText(c.querySelector(".rung-note"), recent ? `rung ${r.rung.rung}: ${r.rung.text} at ${clock(r.rung.time)}` : "");
+  drawGraph(c.querySelector(".graph"), r);
 }
 
 function drawRequests(box, name, r, key) {
@@ -515,25 +545,41 @@ function drawTask() {
     html("td", {}, tr, since !== undefined ? clock(since) : "");
   }
   const n = view.iterations.size;
-  document.getElementById("iterations").textContent = `${n} iteration${n === 1 ? "" : "s"} completed`;
+  setText(document.getElementById("iterations"), `${n} iteration${n === 1 ? "" : "s"} completed`);
 }
 
 function drawAuctions() {
+  // newest first; an auction whose bids did not change keeps its table (only the newest
+  // one grows), so a frame lays out what is new
   const box = document.getElementById("auctions");
-  box.innerHTML = "";
-  for (const a of view.auctions.slice(-6).reverse()) {
-    const div = html("div", {class: "auction"}, box);
-    html("div", {class: "when"}, div, `auction at ${clock(a.time)}: ${a.bids.length} bids, ${a.awards.length} awards`);
-    const t = html("table", {}, div);
-    t.innerHTML = "<tr><th>round</th><th>robot</th><th>option</th><th>value</th><th>expected</th></tr>";
-    for (const b of a.bids) {
-      const win = a.awards.some(w => w.robot === b.robot && w.round === b.round);
-      const tr = html("tr", {}, t);
-      html("td", {}, tr, b.round); html("td", {class: win ? "win" : ""}, tr, b.robot + (win ? " ✔" : ""));
-      html("td", {}, tr, b.words || ""); html("td", {}, tr, b.value !== undefined ? b.value.toFixed(1) : "");
-      html("td", {}, tr, b.expected !== undefined ? b.expected.toFixed(1) + " s" : "");
-    }
+  const want = view.auctions.slice(-6).reverse();
+  const keep = new Set(want);
+  for (const div of [...box.children]) if (!keep.has(div.auction)) div.remove();
+  let next = box.firstChild;
+  for (const a of want) {
+    const n = a.bids.length + a.awards.length;
+    const old = a.div && a.div.parentNode === box ? a.div : null;
+    if (old && old.n === n) { next = old.nextSibling; continue; }
+    const div = auctionTable(a);
+    div.auction = a; div.n = n; a.div = div;
+    if (old) box.replaceChild(div, old); else box.insertBefore(div, next);
+    next = div.nextSibling;
   }
+}
+
+function auctionTable(a) {
+  const div = html("div", {class: "auction"});
+  html("div", {class: "when"}, div, `auction at ${clock(a.time)}: ${a.bids.length} bids, ${a.awards.length} awards`);
+  const t = html("table", {}, div);
+  t.innerHTML = "<tr><th>round</th><th>robot</th><th>option</th><th>value</th><th>expected</th></tr>";
+  for (const b of a.bids) {
+    const win = a.awards.some(w => w.robot === b.robot && w.round === b.round);
+    const tr = html("tr", {}, t);
+    html("td", {}, tr, b.round); html("td", {class: win ? "win" : ""}, tr, b.robot + (win ? " ✔" : ""));
+    html("td", {}, tr, b.words || ""); html("td", {}, tr, b.value !== undefined ? b.value.toFixed(1) : "");
+    html("td", {}, tr, b.expected !== undefined ? b.expected.toFixed(1) + " s" : "");
+  }
+  return div;
 }
 
 function drawRecovery() {
@@ -592,7 +638,11 @@ function setupLog() {
   document.getElementById("log-robot").addEventListener("change", () => { dirty.add("log"); schedule(); });
 }
 
+let logDrawn = {key: null, view: null, upto: 0};
 function drawLog() {
+  // newest first, at most LOG_ROWS: rows already drawn stay, new ones go on top, so a frame
+  // lays out only the events since the last one (all of it when a filter or the replay's
+  // time changes)
   const shown = new Set([...document.querySelectorAll("#log-kinds input:checked")].map(b => b.value));
   const who = document.getElementById("log-robot").value, text = document.getElementById("log-text").value.toLowerCase();
   const select = document.getElementById("log-robot");
@@ -600,35 +650,70 @@ function drawLog() {
     select.innerHTML = '<option value="">all robots</option>' + view.order.map(n => `<option>${n}</option>`).join("");
     select.value = who;
   }
-  const rows = [];
-  for (let i = view.log.length - 1; i >= 0 && rows.length < LOG_ROWS; i--) {
+  const key = JSON.stringify([[...shown], who, text]);
+  const fresh = logDrawn.key !== key || logDrawn.view !== view;
+  const rows = html("tbody");
+  for (let i = view.log.length - 1; i >= (fresh ? 0 : logDrawn.upto) && rows.rows.length < LOG_ROWS; i--) {
     const m = view.log[i];
     if (!shown.has(m.kind.split(".")[0])) continue;
     if (who && m.source !== who) continue;
-    const line = `${m.kind} ${m.source} ${m.path} ${JSON.stringify(m.data)}`;
-    if (text && !line.toLowerCase().includes(text)) continue;
-    rows.push([m, line]);
-  }
-  const t = document.getElementById("log");
-  t.innerHTML = "";
-  for (const [m] of rows) {
-    const tr = html("tr", {class: "k-" + m.kind.split(".")[0] + " " + (m.data.level || "")}, t);
+    const data = JSON.stringify(m.data);
+    if (text && !`${m.kind} ${m.source} ${m.path} ${data}`.toLowerCase().includes(text)) continue;
+    const tr = html("tr", {class: "k-" + m.kind.split(".")[0] + " " + (m.data.level || "")}, rows);
     html("td", {}, tr, clock(m.time) + "." + String(Math.floor((m.time % 1) * 10)));
     html("td", {}, tr, m.kind); html("td", {}, tr, m.source); html("td", {}, tr, m.path);
-    html("td", {}, tr, JSON.stringify(m.data).slice(0, 200));
+    html("td", {}, tr, data.slice(0, 200));
   }
+  const t = document.getElementById("log");
+  if (fresh) t.innerHTML = "";
+  if (rows.rows.length) t.insertBefore(rows, t.firstChild);
+  let extra = t.rows.length - LOG_ROWS;
+  for (let b = t.tBodies.length - 1; extra > 0 && b >= 0; b--) {
+    const body = t.tBodies[b];
+    if (body.rows.length <= extra) { extra -= body.rows.length; body.remove(); }
+    else while (extra > 0) { body.deleteRow(-1); extra--; }
+  }
+  logDrawn = {key, view, upto: view.log.length};
 }
 
 // -- the render loop --------------------------------------------------------------------------
 
 let lastSlow = 0, lastFast = 0, scheduled = false;
 function schedule() {
-  // draw on demand, at most five times a second (the timeline and the log once): a run at
-  // full speed sends far more events than anyone can read, and the browser's time is the
-  // run's. No animation loop runs while nothing changes.
+  // draw on demand: the map and the robots' cards at most five times a second, the other
+  // panels once a second. A run at full speed sends far more events than anyone can
+  // read, and the browser's time is the run's; nothing is drawn while nothing changes.
   if (scheduled || !dirty.size) return;
   scheduled = true;
   setTimeout(() => requestAnimationFrame(render), Math.max(0, 200 - (performance.now() - lastFast)));
+}
+
+const SLOW = ["stations", "task", "auctions", "recovery", "log", "timeline"];
+
+// What is out of view (a panel scrolled away, a card below the robots list's fold) is not
+// drawn until it comes into view: at full speed the log alone would be rebuilt every second.
+const outOfView = new Set(), missed = new Map();   // what was not drawn -> where it is
+const sight = new IntersectionObserver(entries => {
+  for (const e of entries) {
+    const where = e.target.dataset.view;
+    if (!e.isIntersecting) { outOfView.add(where); continue; }
+    outOfView.delete(where);
+    for (const [key, at] of missed) if (at === where) { missed.delete(key); dirty.add(key); schedule(); }
+  }
+});
+for (const [id, key] of [["map-panel", "map"], ["task-panel", "task"], ["auction-panel", "auctions"],
+                         ["recovery-panel", "recovery"], ["timeline-panel", "timeline"], ["log-panel", "log"]]) {
+  document.getElementById(id).dataset.view = key;
+  sight.observe(document.getElementById(id));
+}
+
+function due(key, all, where = key) {
+  // draw ``key`` (shown in ``where``) now? A replay's jump redraws everything, seen or not.
+  if (all) return true;
+  if (!dirty.has(key)) return false;
+  if (!outOfView.has(where)) return true;
+  missed.set(key, where);
+  return false;
 }
 
 function render() {
@@ -636,26 +721,28 @@ function render() {
   const now = performance.now();
   lastFast = now;
   const all = dirty.has("all");
-  document.getElementById("clock").textContent = "t = " + clock(mode === "live" ? view.time : replayTime);
+  setText(document.getElementById("clock"), "t = " + clock(mode === "live" ? view.time : replayTime));
   if (mode === "replay") {
     const slider = document.getElementById("slider");
     if (parseFloat(slider.max) !== lastTime) slider.max = lastTime;
   }
-  if (all || dirty.has("map-base")) { drawMapBase(); dirty.add("map"); dirty.add("stations"); }
-  if (all || dirty.has("stations")) drawStations();
-  if (all || dirty.has("map")) drawMap();
-  for (const name of view.order) if (all || dirty.has(name)) drawCard(name);
-  if (all || dirty.has("task")) drawTask();
-  if (all || dirty.has("auctions")) drawAuctions();
-  if (all || dirty.has("recovery")) drawRecovery();
-  if (all || now - lastSlow > 1000) {
-    drawTimeline();
-    if (all || dirty.has("log")) drawLog();
-    lastSlow = now;
-    dirty = new Set();
-  } else {
-    dirty = new Set(dirty.has("log") ? ["log"] : ["slow"]);
+  if (all || dirty.has("map-base")) { drawMapBase(); drawStations(); dirty.add("map"); }
+  if (due("map", all)) drawMap();
+  const cards = document.getElementById("robots");
+  for (const name of view.order) {
+    if (due(name, all) || !cards.querySelector(`.card[data-robot="${name}"]`)) drawCard(name);
   }
+  const slow = all || now - lastSlow > 1000;
+  if (slow) {
+    if (due("stations", all, "map")) drawStations();
+    if (due("task", all)) drawTask();
+    if (due("auctions", all)) drawAuctions();
+    if (due("recovery", all)) drawRecovery();
+    if (due("log", all)) drawLog();
+    if (due("timeline", all)) drawTimeline();
+    lastSlow = now;
+  }
+  dirty = slow ? new Set() : new Set(SLOW.filter(k => dirty.has(k)));
   schedule();
 }
 
