@@ -1,13 +1,16 @@
 """What the monitor costs, and how late a page learns of a state change.
 
 1. Overhead: Experiment IV, 900 simulated s at full speed, with the monitor serving a
-   connected page against the same run without it, in this process, alternating, best
-   of ``REPEAT`` each: the page once a plain WebSocket reader (the monitor's own cost),
-   once headless Chromium drawing it (which also takes CPU on this 2-core machine).
-   Goal (issue 12): at most 10 % more wall time.
+   connected page against the same run without it, in this process, alternating,
+   ``--repeat`` times (5): the page once a plain WebSocket reader (a thread of this
+   process, so it also takes this process's time), once headless Chromium drawing it
+   (which takes CPU on this 2-core machine). Each repetition's ratio to its own run
+   without the monitor; printed: median [min, max]. Goal (issue 12): at most 10 % more
+   wall time.
 2. Latency: a team of 50 TIAGo bases at ``--realtime 1`` with a page connected; for
-   each ``state.entered`` the page measures the wall time from the event's emission (the
-   hub stamps it) to its arrival in the page's script. Goal: within 200 ms.
+   each ``state.entered`` the page measures the wall time from its frame's stamp (when
+   the frame's first message was emitted: at or before this event) to its arrival in the
+   page's script. Goal: within 200 ms.
 
 Needs Debian's chromium and chromedriver (``.ci/run`` installs them).
 """
@@ -28,7 +31,7 @@ sys.path.insert(0, ROOT)
 
 from skillweave.simulation import run_scenario  # noqa: E402
 
-REPEAT = 2
+REPEAT = 5
 TEAM = 50
 LATENCY_SECONDS = 30.0
 
@@ -102,26 +105,34 @@ def measured(path: str, extra: dict) -> tuple:
     return result, time.process_time() - cpu, browser_cpu() - page
 
 
-def overhead(driver) -> None:
+def spread(values: list[float]) -> str:
+    return f"median {statistics.median(values):5.3f} [{min(values):5.3f}, {max(values):5.3f}]"
+
+
+def overhead(driver, repeat: int) -> None:
     path = os.path.join(ROOT, "scenarios", "experiment4.yaml")
     configs = {"without monitor": {},
                "monitor, socket reader": {"monitor": "127.0.0.1:0", "announce": socket_reader},
                "monitor, Chromium page": {"monitor": "127.0.0.1:0", "announce": opener(driver)}}
     results: dict[str, list] = {name: [] for name in configs}
-    for _ in range(REPEAT):      # alternating, so a change in the machine's load hits all alike
+    for _ in range(repeat):      # alternating, so a change in the machine's load hits all alike
         for name, extra in configs.items():
             results[name].append(measured(path, extra))
     received = driver.execute_script("return window.monitorStats.received")
-    base = min(r.wall for r, _, _ in results["without monitor"])
-    base_cpu = min(c for _, c, _ in results["without monitor"])
-    print(f"Experiment IV, 900 s at full speed, best of {REPEAT} (the page received {received} messages);")
-    print("  wall time depends on the machine's load, CPU time of the run's process much less:")
+    base = results["without monitor"]
+    print(f"Experiment IV, 900 s at full speed, {repeat} repetitions, each a run without the monitor and")
+    print(f"one with each page, alternating (the page received {received} messages); ratios to the same")
+    print("repetition's run without the monitor, median [min, max]:")
     for name, runs in results.items():
-        wall, cpu = min(r.wall for r, _, _ in runs), min(c for _, c, _ in runs)
-        page = f"{min(p for _, _, p in runs):5.2f} s" if "Chromium" in name else "    –"
-        print(f"  {name:24} wall {wall:6.2f} s (ratio {wall / base:5.3f})  process CPU {cpu:6.2f} s "
-              f"(ratio {cpu / base_cpu:5.3f})  browser CPU {page}")
-    print("  goal: ratio <= 1.10")
+        walls = [r.wall for r, _, _ in runs]
+        line = f"  {name:24} wall {statistics.median(walls):6.2f} s"
+        if runs is not base:
+            line += (f"  wall ratio {spread([r.wall / b.wall for (r, _, _), (b, _, _) in zip(runs, base)])}"
+                     f"  CPU ratio {spread([c / bc for (_, c, _), (_, bc, _) in zip(runs, base)])}")
+        if "Chromium" in name:
+            line += f"  browser CPU {statistics.median(p for _, _, p in runs):5.2f} s"
+        print(line)
+    print("  goal: wall ratio <= 1.10")
 
 
 def latency(driver) -> None:
@@ -149,9 +160,14 @@ def latency(driver) -> None:
 
 
 def main() -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeat", type=int, default=REPEAT, help=f"repetitions of the overhead runs ({REPEAT})")
+    args = parser.parse_args()
     driver = browser()
     try:
-        overhead(driver)
+        overhead(driver, args.repeat)
         latency(driver)
     finally:
         driver.quit()

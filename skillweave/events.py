@@ -57,7 +57,8 @@ WORLD_PART_ASSEMBLED = "world.part_assembled"
 WORLD_FAULT = "world.fault"
 
 CATALOGUE: dict[str, str] = {
-    RUN_STARTED: "the run began: scenario, seed, duration (simulated s)",
+    RUN_STARTED: "the run began: scenario, seed, duration (simulated s), stations, map (its file), "
+                 "behaviors (the user's behaviour folders, searched before the package's)",
     RUN_POLICIES: "per robot at the end: policies planned, cached, bytes, hits, misses",
     RUN_VERDICT: "the trace check at the end: holds, letters, reader, accepting_visits[, violated_at]",
     RUN_INTERRUPTED: "a signal stopped the run before its duration: signal (SIGINT, SIGTERM)",

@@ -238,7 +238,9 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
         first = Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
                                                  "duration": duration,
                                                  "stations": list(scenario.stations),
-                                                 "map": os.path.abspath(scenario.map_file)})
+                                                 "map": os.path.abspath(scenario.map_file),
+                                                 "behaviors": [os.path.abspath(d) for d in
+                                                               scenario.behavior_dirs]})
         log_path = folder.start_log(first.to_json())
         run = Run(scenario, seed, cache=cache)
         sink = JsonlSink(log_path, fsync=False)

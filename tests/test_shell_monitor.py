@@ -257,3 +257,37 @@ def test_a_taken_port_is_one_line(capsys, tmp_path):
         assert main(["monitor", str(log), "--port", str(taken.port)]) == 1
     assert capsys.readouterr().out.strip() == \
         f"cannot serve the monitor on 127.0.0.1:{taken.port}: Address already in use"
+
+
+def _replayed_structures(log_path) -> dict:
+    from skillweave.monitor.live import replay_hub
+    from skillweave.report import load_log
+
+    frames, _ = replay_hub(load_log(str(log_path)).events, str(log_path)).since(0)
+    return {m["behavior"]: m for f in frames for m in json.loads(f)["m"] if m.get("t") == "structure"}
+
+
+def test_a_replay_draws_the_users_own_behaviours(tmp_path):
+    """``skillweave monitor LOG`` builds graphs from the scenario's ``behaviors:`` folders
+    (recorded in ``run.started``), also when the log and that folder moved together."""
+    import shutil
+
+    from test_shell_own_world import own_world
+
+    from skillweave.simulation import run_scenario
+
+    (tmp_path / "world").mkdir()
+    result = run_scenario(own_world(tmp_path / "world"), duration=60, out=str(tmp_path / "out"), progress=False)
+    own = _replayed_structures(result.log_path)["careful_navigate"]
+    assert [c["name"] for c in own["root"]["children"]] == ["go", "again"]
+
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    shutil.copy(result.log_path, moved / "mission.jsonl")
+    shutil.move(str(tmp_path / "world" / "behaviors"), str(moved / "behaviors"))
+    assert _replayed_structures(moved / "mission.jsonl")["careful_navigate"]["root"] == own["root"]
+
+    shutil.rmtree(moved / "behaviors")   # gone: that graph is unknown, the shipped ones are still drawn
+    gone = _replayed_structures(moved / "mission.jsonl")
+    assert "careful_navigate" in gone["careful_navigate"]["error"] and "root" not in gone["careful_navigate"]
+    assert all("root" in m for name, m in gone.items() if name != "careful_navigate")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 
 from skillweave.behaviors.containers import structure
-from skillweave.events import RUN_STARTED, Event
+from skillweave.events import BEHAVIOR_STARTED, EXECUTOR_ACTION, RUN_STARTED, Event
 from skillweave.monitor.control import Operator
 from skillweave.monitor.page import Structures, event_text, map_message
 from skillweave.monitor.server import Hub, MonitorServer
@@ -21,9 +21,9 @@ class LiveMonitor:
 
     def __init__(self, run, host: str = "127.0.0.1", port: int = 0, token: str | None = None):
         self.hub = Hub()
-        self.structures = Structures(run.library, structure)
-        self.operator = Operator({a.name: a.executor for a in run.agents}, run.events, run.clock,
-                                 self.hub.put)
+        self.structures = Structures(structure)
+        self.executors = {a.name: a.executor for a in run.agents}
+        self.operator = Operator(self.executors, run.events, run.clock, self.hub.put)
         self.hub.put({"t": "hello", "mode": "live", "scenario": run.scenario.name,
                       "robots": [a.name for a in run.agents]})
         self.hub.put(map_message(run.world.map))
@@ -31,9 +31,10 @@ class LiveMonitor:
         self.server = MonitorServer(self.hub, self.operator.submit, host, port, token)
 
     def _on_event(self, e: Event) -> None:
-        s = self.structures.message(e)
-        if s is not None:
-            self.hub.put(s)
+        if e.kind == BEHAVIOR_STARTED and e.source in self.executors:  # drawn from the running root
+            s = self.structures.message(e.data.get("behavior", ""), lambda: self.executors[e.source].runner.root)
+            if s is not None:
+                self.hub.put(s)
         self.hub.put_text(event_text(e))
 
     def apply(self) -> None:
@@ -64,17 +65,27 @@ def replay_hub(events: list[Event], log_path: str) -> Hub:
     robots = sorted({e.source for e in events if e.source and e.source != "world"})
     hub.put({"t": "hello", "mode": "replay", "robots": robots, "log": os.path.abspath(log_path),
              "scenario": started.data.get("scenario", "") if started else ""})
-    map_file = _map_file(started.data.get("map") if started else None, log_path)
+    recorded = started.data if started else {}
+    map_file = _map_file(recorded.get("map"), log_path)
     if map_file:
         hub.put(map_message(load_map(map_file)))
-    structures = Structures(BehaviorLibrary(), structure)
+    folders = [f for f in (_found(d, log_path) for d in recorded.get("behaviors") or []) if f]
+    library, structures = BehaviorLibrary(search_dirs=folders), Structures(structure)
     for e in events:
-        s = structures.message(e)
-        if s is not None:
-            hub.put(s)
+        if e.kind == EXECUTOR_ACTION:  # a fresh root of what the robot started
+            name, params = str(e.data.get("behavior", "")), e.data.get("params") or {}
+            s = structures.message(name, lambda: library.instantiate(name, params))
+            if s is not None:
+                hub.put(s)
         hub.put_text(event_text(e))
     hub.put({"t": "end"})
     return hub
+
+
+def _found(recorded: str, log_path: str) -> str | None:
+    """A file or folder the run used: where it was, else one of its name beside the log."""
+    beside = os.path.join(os.path.dirname(os.path.abspath(log_path)), os.path.basename(recorded))
+    return next((p for p in (recorded, beside) if os.path.exists(p)), None)
 
 
 def _map_file(recorded: str | None, log_path: str) -> str | None:
@@ -83,12 +94,8 @@ def _map_file(recorded: str | None, log_path: str) -> str | None:
 
     if not recorded:
         return None
-    name = os.path.basename(recorded)
-    for candidate in (recorded, os.path.join(os.path.dirname(os.path.abspath(log_path)), name),
-                      resolve_map(os.path.splitext(name)[0])):
-        if os.path.isfile(candidate):
-            return candidate
-    return None
+    shipped = resolve_map(os.path.splitext(os.path.basename(recorded))[0])
+    return _found(recorded, log_path) or (shipped if os.path.isfile(shipped) else None)
 
 
 def serve_log(log_path: str, host: str = "127.0.0.1", port: int = 8765, token: str | None = None,

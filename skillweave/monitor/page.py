@@ -9,8 +9,7 @@ from typing import Callable
 
 import numpy as np
 
-from skillweave.events import (AUCTION_AWARD, AUCTION_BID, EXECUTOR_ACTION, OPTION_STARTED,
-                               PROGRESS_CHANGED, Event)
+from skillweave.events import AUCTION_AWARD, AUCTION_BID, OPTION_STARTED, PROGRESS_CHANGED, Event
 
 _PATTERN = re.compile(r"([A-Za-z_][\w]*\([^()]*\)):\(([^()]*)\)")
 _TRANSITION = re.compile(r"^(.*?):\s*\(([^()]*)\)\s*->\s*\(([^()]*)\)$")
@@ -56,27 +55,22 @@ def event_text(e: Event) -> str:
 
 
 class Structures:
-    """Each behaviour's structure, built once from the behaviour library when a robot first
-    starts it (the executor's action event names the behaviour and its parameters)."""
+    """Each behaviour's structure, sent once per behaviour (as FlexBE does): ``message`` gets
+    its name and how to get a root of it (the running one live, a fresh one in a replay)."""
 
-    def __init__(self, library, describe: Callable):
-        self.library = library
+    def __init__(self, describe: Callable):
         self.describe = describe
         self.sent: set[str] = set()
 
-    def message(self, e: Event) -> dict | None:
-        if e.kind != EXECUTOR_ACTION:
-            return None
-        name = str(e.data.get("behavior", ""))
+    def message(self, name: str, root: Callable[[], object]) -> dict | None:
         if not name or name in self.sent:
             return None
         self.sent.add(name)
         try:
-            root = self.library.instantiate(name, e.data.get("params") or {})
+            node = self.describe(root())
         except Exception as exc:  # noqa: BLE001 -- a user's behaviour the page can do without
             return {"t": "structure", "behavior": name, "error": str(exc)}
-        root.name = name
-        return {"t": "structure", "behavior": name, "root": self.describe(root)}
+        return {"t": "structure", "behavior": name, "root": {**node, "name": name}}
 
 
 def map_message(factory_map, columns: int = 240) -> dict:
