@@ -716,10 +716,17 @@ function due(key, all, where = key) {
   return false;
 }
 
+let lastBeat = 0;
+function beat(now) {
+  document.body.classList.toggle("beat");
+  lastBeat = now;
+}
+
 function render() {
   scheduled = false;
   const now = performance.now();
   lastFast = now;
+  if (now - lastBeat >= 600) beat(now);
   const all = dirty.has("all");
   setText(document.getElementById("clock"), "t = " + clock(mode === "live" ? view.time : replayTime));
   if (mode === "replay") {
@@ -767,8 +774,8 @@ function connect() {
 
 setupLog();
 setupReplay();
-// the heartbeat of the active states: a class toggled twice a second, not a CSS animation
-// (which would repaint every frame)
-setInterval(() => document.body.classList.toggle("beat"), 600);
+// the heartbeat of the active states: a class toggled every 600 ms, not a CSS animation
+// (which would repaint every frame); while the page draws anyway, in a frame it draws
+setInterval(() => { if (performance.now() - lastBeat > 700) beat(performance.now()); }, 600);
 connect();
 schedule();
