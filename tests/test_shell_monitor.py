@@ -172,6 +172,22 @@ def _check_with_graphviz(text: str) -> None:
     assert "<svg" in result.stdout
 
 
+def test_the_hub_gathers_frames_and_a_late_page_gets_them_all():
+    hub = Hub()
+    assert len(hub) == 0 and hub.since(0) == ([], 0)
+    hub.put({"t": "hello"})
+    line = Event(1.0, "state.entered", "M1", "/a").to_json()
+    hub.put_text(line)
+    assert len(hub) == 1                         # the frame still gathering counts
+    frames, cursor = hub.since(0)
+    assert cursor == 1 and [m for f in frames for m in json.loads(f)["m"]] == [{"t": "hello"}, json.loads(line)]
+    assert hub.since(cursor) == ([], 1)          # nothing new: no empty frame
+    hub.put_text(line)
+    later, cursor = hub.since(cursor)
+    assert cursor == 2 and len(later) == 1 and json.loads(later[0])["w"] >= json.loads(frames[0])["w"]
+    assert hub.since(0) == (frames + later, 2)   # a page that connects late: the whole story
+
+
 def test_two_monitors_serve_side_by_side():
     """No global state: each server streams its own hub."""
     from websockets.sync.client import connect
