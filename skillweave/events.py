@@ -6,6 +6,7 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Callable, Iterator
 
 
@@ -56,7 +57,8 @@ WORLD_PART_ASSEMBLED = "world.part_assembled"
 WORLD_FAULT = "world.fault"
 
 CATALOGUE: dict[str, str] = {
-    RUN_STARTED: "the run began: scenario, seed, duration (simulated s)",
+    RUN_STARTED: "the run began: scenario, seed, duration (simulated s), stations, map (its file), "
+                 "behaviors (the user's behaviour folders, searched before the package's)",
     RUN_POLICIES: "per robot at the end: policies planned, cached, bytes, hits, misses",
     RUN_VERDICT: "the trace check at the end: holds, letters, reader, accepting_visits[, violated_at]",
     RUN_INTERRUPTED: "a signal stopped the run before its duration: signal (SIGINT, SIGTERM)",
@@ -118,6 +120,12 @@ class Event:
     data: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> str:
+        """The event as one log line. Encoded once: the log and the monitor's page are sent
+        the same text (the event is frozen, and ``data`` is not changed once emitted)."""
+        return self._line
+
+    @cached_property
+    def _line(self) -> str:
         return json.dumps(
             {"time": round(self.time, 6), "kind": self.kind, "source": self.source,
              "path": self.path, "data": self.data},

@@ -13,7 +13,7 @@ import pytest
 from skillweave.cli import main
 from skillweave.events import OPERATOR_COMMAND, OPERATOR_REQUEST, STATE_EXITED, STATE_FEEDBACK, Event
 from skillweave.monitor.control import Operator
-from skillweave.monitor.page import event_message, option_words, patterns
+from skillweave.monitor.page import event_text, option_words, patterns
 from skillweave.monitor.server import Hub, MonitorServer, parse_address
 from skillweave.scenario import load_scenario
 from skillweave.simulation import Run
@@ -121,8 +121,12 @@ def test_options_in_words_and_progress_pattern_by_pattern():
     assert patterns("(deliver(A1, F):(idle,free),supplies(A1, s1):(met))") == [
         ["deliver(A1, F)", "idle,free"], ["supplies(A1, s1)", "met"]]
     assert patterns("q3") == [["task", "q3"]]
-    m = event_message(Event(1.0, "option.started", "M1", "", {"option": "reach x", "transition": ""}))
-    assert m["words"] == "reach: x"
+    started = Event(1.0, "option.started", "M1", "", {"option": "reach x", "transition": ""})
+    assert json.loads(event_text(started)) == {**json.loads(started.to_json()), "words": "reach: x"}
+    moved = Event(2.0, "progress.changed", "M1", "", {"to": "(p(A1):(met))"})
+    assert json.loads(event_text(moved))["patterns"] == [["p(A1)", "met"]]
+    entered = Event(3.0, "state.entered", "M1", "/a/b")
+    assert event_text(entered) == entered.to_json()      # the log line itself
 
 
 def test_off_the_loopback_the_page_needs_its_token():
@@ -168,6 +172,22 @@ def _check_with_graphviz(text: str) -> None:
     assert "<svg" in result.stdout
 
 
+def test_the_hub_gathers_frames_and_a_late_page_gets_them_all():
+    hub = Hub()
+    assert len(hub) == 0 and hub.since(0) == ([], 0)
+    hub.put({"t": "hello"})
+    line = Event(1.0, "state.entered", "M1", "/a").to_json()
+    hub.put_text(line)
+    assert len(hub) == 1                         # the frame still gathering counts
+    frames, cursor = hub.since(0)
+    assert cursor == 1 and [m for f in frames for m in json.loads(f)["m"]] == [{"t": "hello"}, json.loads(line)]
+    assert hub.since(cursor) == ([], 1)          # nothing new: no empty frame
+    hub.put_text(line)
+    later, cursor = hub.since(cursor)
+    assert cursor == 2 and len(later) == 1 and json.loads(later[0])["w"] >= json.loads(frames[0])["w"]
+    assert hub.since(0) == (frames + later, 2)   # a page that connects late: the whole story
+
+
 def test_two_monitors_serve_side_by_side():
     """No global state: each server streams its own hub."""
     from websockets.sync.client import connect
@@ -179,7 +199,7 @@ def test_two_monitors_serve_side_by_side():
         assert a.port != b.port
         for k, server in enumerate((a, b)):
             with connect(f"ws://127.0.0.1:{server.port}/ws") as ws:
-                assert json.loads(ws.recv(timeout=10))[0]["scenario"] == f"run{k}"
+                assert json.loads(ws.recv(timeout=10))[0]["m"][0]["scenario"] == f"run{k}"
 
 
 def test_run_with_monitor_streams_the_run_and_takes_commands(tmp_path):
@@ -201,7 +221,8 @@ def test_run_with_monitor_streams_the_run_and_takes_commands(tmp_path):
                 up.set()
                 try:
                     while True:
-                        kinds.extend(m.get("kind", m["t"]) for m in json.loads(ws.recv(timeout=30)))
+                        kinds.extend(m.get("kind", m.get("t")) for frame in json.loads(ws.recv(timeout=30))
+                                     for m in frame["m"])
                 except (ConnectionClosed, TimeoutError):
                     pass
         readers.append(threading.Thread(target=read))
@@ -252,3 +273,37 @@ def test_a_taken_port_is_one_line(capsys, tmp_path):
         assert main(["monitor", str(log), "--port", str(taken.port)]) == 1
     assert capsys.readouterr().out.strip() == \
         f"cannot serve the monitor on 127.0.0.1:{taken.port}: Address already in use"
+
+
+def _replayed_structures(log_path) -> dict:
+    from skillweave.monitor.live import replay_hub
+    from skillweave.report import load_log
+
+    frames, _ = replay_hub(load_log(str(log_path)).events, str(log_path)).since(0)
+    return {m["behavior"]: m for f in frames for m in json.loads(f)["m"] if m.get("t") == "structure"}
+
+
+def test_a_replay_draws_the_users_own_behaviours(tmp_path):
+    """``skillweave monitor LOG`` builds graphs from the scenario's ``behaviors:`` folders
+    (recorded in ``run.started``), also when the log and that folder moved together."""
+    import shutil
+
+    from test_shell_own_world import own_world
+
+    from skillweave.simulation import run_scenario
+
+    (tmp_path / "world").mkdir()
+    result = run_scenario(own_world(tmp_path / "world"), duration=60, out=str(tmp_path / "out"), progress=False)
+    own = _replayed_structures(result.log_path)["careful_navigate"]
+    assert [c["name"] for c in own["root"]["children"]] == ["go", "again"]
+
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    shutil.copy(result.log_path, moved / "mission.jsonl")
+    shutil.move(str(tmp_path / "world" / "behaviors"), str(moved / "behaviors"))
+    assert _replayed_structures(moved / "mission.jsonl")["careful_navigate"]["root"] == own["root"]
+
+    shutil.rmtree(moved / "behaviors")   # gone: that graph is unknown, the shipped ones are still drawn
+    gone = _replayed_structures(moved / "mission.jsonl")
+    assert "careful_navigate" in gone["careful_navigate"]["error"] and "root" not in gone["careful_navigate"]
+    assert all("root" in m for name, m in gone.items() if name != "careful_navigate")
