@@ -321,6 +321,27 @@ class CompiledMDP:
         return g
 
     @cached_property
+    def _predecessors(self) -> sp.csr_matrix:
+        return self.graph.T.tocsr()
+
+    def reaching(self, target: np.ndarray, through: np.ndarray) -> np.ndarray:
+        """The states of ``through`` with a path inside ``through`` to a ``target`` state
+        (where an option's reach probability is positive), by backward search."""
+        pred = self._predecessors
+        through = through & ~target
+        found = np.zeros(self.n_states, dtype=bool)
+        frontier = np.flatnonzero(target)
+        while frontier.size:
+            lo, hi = pred.indptr[frontier], pred.indptr[frontier + 1]
+            counts = hi - lo
+            at = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
+            step = pred.indices[at]
+            step = np.unique(step[through[step] & ~found[step]])
+            found[step] = True
+            frontier = step
+        return found
+
+    @cached_property
     def digest(self) -> str:
         """Content hash of everything planning depends on."""
         h = hashlib.sha256()

@@ -93,6 +93,15 @@ class Solution:
     def duration(self) -> np.ndarray:
         return self.class_duration[self.projection.index]
 
+    def posed(self, goal, constraint) -> "Solution":
+        """This solution for an option with the same key (`option_key`) posed by other
+        conditions: the same figures, its options carry the conditions asked for (the
+        executor tests them)."""
+        if (goal, constraint) == (self.goal, self.constraint):
+            return self
+        return Solution(self.mdp, goal, constraint, self.variables, self.class_policy,
+                        self.class_success, self.class_duration)
+
     def can_start(self, state: int) -> bool:
         """The option reaches its goal from ``state`` with positive probability."""
         return bool(self.class_success[self.projection.index[state]] > 0.0)
@@ -131,12 +140,17 @@ class Solution:
 
 
 def option_key(mdp: CompiledMDP, goal, constraint) -> str:
-    """The cache key of an option: its MDP's content and the states of its goal and
-    constraint sets (no start; conditions written differently but true in the same
-    states are the same option)."""
+    """The cache key of an option: its MDP's content, the states of its goal set and
+    the states it acts in -- those of the constraint set, outside the goal, from which
+    a path inside the constraint set reaches the goal. No start. Everywhere else the
+    option ends at once (violation or dead end), so every solution is a function of
+    these two sets: conditions written differently, or constraint sets that differ only
+    in dead ends, are the same option."""
+    in_goal = mdp.mask(goal)
     h = hashlib.sha256(mdp.digest.encode())
-    for condition in (goal, constraint):
-        h.update(np.packbits(mdp.mask(condition)).tobytes())
+    h.update(b"goal, acting")
+    for states in (in_goal, mdp.reaching(in_goal, mdp.mask(constraint))):
+        h.update(np.packbits(states).tobytes())
     return h.hexdigest()
 
 
@@ -153,7 +167,7 @@ def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = f
         key = option_key(mdp, goal, constraint)
         found = cache.lookup(key, mdp)
         if found is not None:
-            return found
+            return found.posed(goal, constraint)
     solution = _solve(mdp, goal, constraint, blocked, project and not blocked)
     if key is not None:
         cache.store(key, solution)

@@ -8,6 +8,7 @@ from hypothesis import given, settings, strategies as st
 from coord_models import mobile
 from test_policy_planner import GOAL, SAFE, explicit_mdp, reference, small_mdps
 from skillweave.policy.mdp import Action, Duration, Effect, SkillMDP, Variable
+from skillweave.policy.cache import PolicyCache
 from skillweave.policy.planner import plan, solve
 
 
@@ -62,6 +63,27 @@ def test_projection_is_exact_on_a_factored_model(goal, constraint):
             assert a.success_probability == pytest.approx(b.success_probability, abs=1e-9)
             assert a.expected_duration == pytest.approx(b.expected_duration, rel=1e-8)
             assert sum(p for p, _ in a.outcomes) == pytest.approx(1.0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(conditions(1), conditions(0), conditions(0))
+def test_options_that_act_in_the_same_states_share_one_solve(goal, constraint, other):
+    """The cache key holds the goal and the states an option acts in (the constraint's
+    dead ends left out): an option found under another's key has its own figures,
+    and its own conditions for the executor."""
+    cache = PolicyCache()
+    first = solve(TWO, goal, constraint, cache)
+    second = solve(TWO, goal, other, cache)
+    alone = solve(TWO, goal, other)
+    acting = lambda c: TWO.reaching(TWO.mask(goal), TWO.mask(c))  # noqa: E731
+    assert (cache.misses == 1) == bool((acting(constraint) == acting(other)).all())
+    assert (second.goal, second.constraint) == (goal, other)
+    np.testing.assert_array_equal(alone.success > 0.0, acting(other) | TWO.mask(goal))
+    np.testing.assert_allclose(second.success, alone.success, atol=1e-9)
+    finite = np.isfinite(alone.duration)
+    assert (np.isfinite(second.duration) == finite).all()
+    np.testing.assert_allclose(second.duration[finite], alone.duration[finite], rtol=1e-8)
+    assert first.success.shape == second.success.shape
 
 
 def test_an_option_over_few_variables_is_planned_in_them():
