@@ -453,17 +453,6 @@ class Projection:
     row_action: np.ndarray
     row_duration: np.ndarray
 
-    @cached_property
-    def slots(self) -> np.ndarray:
-        """Class x choice table of row numbers, padded with ``len(rows)``: a value per
-        row extended by one neutral entry, indexed by this, is a table per class."""
-        counts = np.bincount(self.row_state, minlength=self.size)
-        table = np.full((self.size, int(counts.max(initial=0))), self.row_state.size, dtype=np.int64)
-        first = np.cumsum(counts) - counts
-        table[self.row_state, np.arange(self.row_state.size) - first[self.row_state]] = \
-            np.arange(self.row_state.size)
-        return table
-
     @property
     def size(self) -> int:
         return int(self.codes.size)

@@ -210,17 +210,17 @@ def _solve(mdp: CompiledMDP, goal, constraint, blocked, project: bool) -> Soluti
         width = len(mdp.actions)
         codes = np.array([s * width + a for s, a in blocked], dtype=np.int64)
         allowed &= ~np.isin(reps[row_state] * width + row_action, codes)
-    acting = np.flatnonzero(trans_l)
-    slots = proj.slots[acting]
-    values = np.zeros(row_state.size + 1)  # per row, and the neutral 0 of the padding
+    # every sweep runs on the allowed rows only (an option acts in few of the states)
+    rows = np.flatnonzero(allowed)
+    sub, sub_state = M[rows], row_state[rows]
+    acting, starts = _segments(sub_state)
 
     # 1. maximal reach probability by value iteration from below; it also finds the
     # states with no path to the goal: they stay at 0 once the positive set stops growing
     x = goal_l.astype(float)
     positive = int(np.count_nonzero(x))
     for _ in range(MAX_SWEEPS):
-        values[:-1] = np.where(allowed, M @ x, 0.0)
-        best = values[slots].max(axis=1, initial=0.0)
+        best = np.maximum.reduceat(sub @ x, starts) if rows.size else np.zeros(0)
         change = np.max(np.abs(best - x[acting]), initial=0.0)
         x[acting] = best
         grown, positive = np.count_nonzero(x) > positive, int(np.count_nonzero(x))
@@ -229,19 +229,18 @@ def _solve(mdp: CompiledMDP, goal, constraint, blocked, project: bool) -> Soluti
     live = trans_l & (x > 0.0)  # the rest end the option: goal, violation or dead end
     if not live.any():
         return Solution(mdp, goal, constraint, names, policy, success, duration)
-    optimal = allowed & live[row_state] & (M @ x >= x[row_state] - TOLERANCE)
+    optimal = rows[live[sub_state] & (sub @ x >= x[sub_state] - TOLERANCE)]
 
     # 2. minimal expected duration among those rows: value iteration, then the exact
     # figures of its greedy policy (proper, as every action takes time); policy
     # iteration on the optimal rows alone if that does not settle
-    policy_rows = _fastest_rows(M, dur, optimal, proj.slots, np.flatnonzero(live), k)
+    policy_rows = _fastest_rows(M, dur, row_state, optimal, k)
     figures = None if policy_rows is None else _figures(M, dur, policy_rows, live, goal_l)
     if figures is None:
-        rows = np.flatnonzero(optimal)  # sorted by state, as _improve wants
-        sub_state = row_state[rows]
+        sub_state = row_state[optimal]
         sub_starts = np.flatnonzero(np.diff(np.r_[-1, sub_state]))
-        chosen = _improve(M[rows], sub_state, dur[rows], sub_starts, live, k)
-        policy_rows = rows[chosen]
+        chosen = _improve(M[optimal], sub_state, dur[optimal], sub_starts, live, k)
+        policy_rows = optimal[chosen]
         figures = _figures(M, dur, policy_rows, live, goal_l)
 
     # 3. every state's figures from the final policy's chain
@@ -353,20 +352,23 @@ def _policy_dtype(n_actions: int):
     return np.int16 if n_actions < 2 ** 15 else np.int32
 
 
-def _fastest_rows(M, dur, optimal, slots, live, k) -> np.ndarray | None:
-    """Per live state, the row of least expected duration among the ``optimal`` ones,
-    by value iteration (``slots``: the rows of each state); None if it did not settle."""
+def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The states of some rows sorted by state, and where each state's rows begin."""
+    return np.unique(row_state, return_index=True)
+
+
+def _fastest_rows(M, dur, row_state, rows, k) -> np.ndarray | None:
+    """Per state of ``rows`` (sorted by state), the row of least expected duration among
+    them, by value iteration; None if it did not settle."""
+    sub, sub_dur = M[rows], dur[rows]
+    live, starts = _segments(row_state[rows])
     t = np.zeros(k)
-    slots = slots[live]
-    cost = np.full(optimal.size + 1, np.inf)  # per row, and the neutral inf of the padding
     for _ in range(TIME_SWEEPS):
-        cost[:-1] = np.where(optimal, dur + M @ t, np.inf)
-        best = cost[slots].min(axis=1)
+        best = np.minimum.reduceat(sub_dur + sub @ t, starts)
         change = np.max(np.abs(best - t[live]), initial=0.0)
         t[live] = best
         if change <= DURATION_TOLERANCE * max(1.0, float(t.max(initial=0.0))):
-            cost[:-1] = np.where(optimal, dur + M @ t, np.inf)
-            return slots[np.arange(live.size), np.argmin(cost[slots], axis=1)]
+            return rows[_argmin_rows(sub_dur + sub @ t, starts)]
     return None
 
 
