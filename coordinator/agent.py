@@ -91,10 +91,12 @@ class Agent:
     def __init__(self, name: str, robot_model, resources: Mapping[str, Any], task,
                  transport: Bus, clock: Clock, events: EventBus, library, cache=None,
                  settings: "Settings | Mapping | None" = None, initial: Mapping | None = None,
-                 rng=None):
+                 rng=None, compiled: dict | None = None):
+        """``compiled``: a memo of MDPs that the caller's team members share
+        (`SkillMDP.compile`)."""
         self.name, self.clock, self.events, self.bus = name, clock, events, transport
         self.settings = s = Settings.of(settings)
-        self.mdp = robot_model.mdp.compile(resources, initial)
+        self.mdp = robot_model.mdp.compile(resources, initial, compiled)
         self.automaton = task.automaton()
         self.values = ValueTable(self.automaton, s.typical_duration, s.learning_rate)
         self.model = TaskModel(name, self.automaton, self.mdp, self.values, cache,

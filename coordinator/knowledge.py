@@ -67,11 +67,10 @@ def tables(mdp, variables) -> dict[str, dict[str, frozenset]]:
     not constant; found from the label matrix grouped by v's value.
     """
     labels = np.asarray(mdp.label_matrix, dtype=bool)
-    states = mdp.states
     table: dict[str, dict[str, frozenset]] = {}
     for var in variables:
         domain = mdp.variables[var].domain
-        codes = np.fromiter((domain.index(s[var]) for s in states), dtype=np.int64, count=len(states))
+        codes = mdp.digits(var)
         function = np.ones(labels.shape[1], dtype=bool)
         truth = {}
         for k, value in enumerate(domain):

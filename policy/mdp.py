@@ -113,13 +113,22 @@ class SkillMDP:
     actions: tuple[Action, ...]
 
     def compile(self, resources: Mapping[str, Any] | None = None,
-                initial: Mapping[str, str] | None = None) -> "CompiledMDP":
+                initial: Mapping[str, str] | None = None, memo: dict | None = None) -> "CompiledMDP":
         """Enumerate the reachable states and build the sparse transition rows.
 
         ``resources`` are the robot's components, used by duration functions;
         ``initial`` overrides variables' initial values (e.g. a robot's start region).
+        ``memo`` (a dict the caller keeps, e.g. a team's) gives back the MDP compiled
+        before for the same model, initial state and duration tables: the members of
+        one robot file on one map share one MDP instead of compiling it each.
         """
-        return _Compiler(self, resources or {}, dict(initial or {})).run()
+        compiler = _Compiler(self, resources or {}, dict(initial or {}))
+        if memo is None:
+            return compiler.run()
+        key = (self, compiler.fingerprint())
+        if key not in memo:
+            memo[key] = compiler.run()
+        return memo[key]
 
 
 class CompiledMDP:
@@ -175,6 +184,11 @@ class CompiledMDP:
             out[name] = dom[(code // int(stride)) % len(dom)]
         return out
 
+    def digits(self, name: str) -> np.ndarray:
+        """Per state, the domain index of variable ``name``."""
+        j = self._order.index(name)
+        return (self._codes // int(self._strides[j])) % len(self.variables[name].domain)
+
     @cached_property
     def states(self) -> list[dict[str, str]]:
         return [self.state(i) for i in range(self.n_states)]
@@ -207,11 +221,9 @@ class CompiledMDP:
     def alike(self, i: int, names) -> np.ndarray:
         """The states that agree with state ``i`` on the variables ``names``."""
         mask = np.ones(self.n_states, dtype=bool)
-        code = int(self._codes[i])
         for name in names:
-            j = self._order.index(name)
-            stride, size = int(self._strides[j]), len(self.variables[name].domain)
-            mask &= (self._codes // stride) % size == (code // stride) % size
+            digits = self.digits(name)
+            mask &= digits == digits[i]
         return np.flatnonzero(mask)
 
     def context(self, action: int) -> tuple[str, ...]:
@@ -535,6 +547,14 @@ class _Compiler:
 
         table = self._table(names, call)
         return names, np.where(np.isfinite(table), np.maximum(table, MIN_DURATION), np.inf)
+
+    def fingerprint(self) -> tuple:
+        """The initial state and every duration table: with the model, all that the
+        compiled MDP depends on."""
+        terms = dict.fromkeys(t for a in self.model.actions for t in a.duration.terms())
+        return (tuple(self.init_idx.tolist()),
+                tuple((tuple(names), table.tobytes())
+                      for names, table in map(self.duration_table, terms)))
 
     @staticmethod
     def lookup(table: tuple[list[int], np.ndarray], idx: np.ndarray) -> np.ndarray:

@@ -240,9 +240,12 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
     from skillweave.policy.robotfile import load_robot
 
     producible: set[str] = set()
-    for member in scenario.team:
-        model = load_robot(member.robot_file, scenario.behavior_dirs, scenario.names)
-        initial = {"loc": member.start} if member.start and "loc" in {v.name for v in model.mdp.variables} else None
+    models: dict = {}
+    for path, start in dict.fromkeys((m.robot_file, m.start) for m in scenario.team):
+        if path not in models:  # members of one robot file and start are alike here
+            models[path] = load_robot(path, scenario.behavior_dirs, scenario.names)
+        model = models[path]
+        initial = {"loc": start} if start and "loc" in {v.name for v in model.mdp.variables} else None
         compiled = model.mdp.compile(_AnyDuration(), initial)
         producible |= {p for p, on in zip(compiled.propositions, compiled.label_matrix.any(axis=0)) if on}
     task_doc = load(scenario.task_file)

@@ -118,6 +118,7 @@ class Run:
         self.cache = PolicyCache(folder=cache)
         self.caches: dict = {}
         models: dict = {}  # robot file -> its model, loaded once for the team
+        compiled: dict = {}  # members alike share one MDP (`SkillMDP.compile`)
         for member in scenario.team:
             if member.robot_file not in models:
                 models[member.robot_file] = load_robot(member.robot_file, dirs, scenario.names)
@@ -131,7 +132,8 @@ class Run:
             initial = {"loc": member.start} if member.start and "loc" in names else None
             agents.append(Agent(member.name, model, resources, self.task, self.transport,
                                 self.clock, self.events, library, cache=view, settings=settings,
-                                initial=initial, rng=self.world.rng("robots/" + member.name)))
+                                initial=initial, rng=self.world.rng("robots/" + member.name),
+                                compiled=compiled))
         self.agents = agents
         self.team = Team(agents, self.transport)
         self._poses: dict[str, list[float]] = {}
