@@ -7,7 +7,8 @@ team's layers cost on top of the world.
 
 ``python benchmarks/simulation.py --setup``: the time before the first tick (validation,
 building the team, the first step) of Experiment IV and of its team grown to 8 bases,
-each in a fresh process (imports included). Goal (issue 10): at most 1.5 s.
+each in a fresh process (imports included), best of ``SETUP_REPEAT``. Goal (issue 10):
+at most 1.5 s.
 
 ``python benchmarks/simulation.py --baseline``: Experiment IV, 900 s, seed 1, run by the
 code of ``BASELINE`` (checked out into a temporary folder with ``git archive``) and by
@@ -33,6 +34,7 @@ from skillweave.simulation import Run, run_scenario  # noqa: E402
 
 DURATION = 900.0
 BASELINE = "ff8a39d"  # main before issue 10
+SETUP_REPEAT = 3  # fresh processes per scenario; the best counts (the machine is shared)
 PACKAGES = ("states", "behaviors", "policy", "coordinator", "robots")
 
 # one run in a fresh process: wall and loop time, and the policy figures of its log
@@ -76,9 +78,11 @@ def setup_times() -> None:
         with open(grown, "w") as f:
             f.write(head + team + rest)
         for label, scenario in (("experiment4 (2 bases, station)", path), ("8 bases and the station", grown)):
-            done = subprocess.run([sys.executable, "-c", SETUP, scenario], check=True,
-                                  capture_output=True, text=True)
-            print(f"{label:34} set-up before the first tick {float(done.stdout):.2f} s (goal <= 1.5)")
+            times = [float(subprocess.run([sys.executable, "-c", SETUP, scenario], check=True,
+                                          capture_output=True, text=True).stdout)
+                     for _ in range(SETUP_REPEAT)]
+            print(f"{label:34} set-up before the first tick {min(times):.2f} s, best of "
+                  f"{SETUP_REPEAT} ({', '.join(f'{t:.2f}' for t in times)}) (goal <= 1.5)")
 
 
 def idle_world(path: str, seed: int = 1) -> float:

@@ -11,7 +11,6 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from matplotlib.path import Path as Polygon
 
 from skillweave.userfiles import unknown_key
 
@@ -61,8 +60,7 @@ class GridMap:
             ys = self.origin[1] + (np.arange(rows) + 0.5) * self.resolution
             centres = np.column_stack([np.tile(xs, rows), np.repeat(ys, cols)])
             for poly in polygons:
-                inside = Polygon(np.asarray(poly, dtype=float)).contains_points(centres)
-                blocked |= inside.reshape(rows, cols)
+                blocked |= inside_polygon(np.asarray(poly, dtype=float), centres).reshape(rows, cols)
         return GridMap(blocked, self.resolution, self.origin)
 
     def inflated(self, radius: float) -> "GridMap":
@@ -332,3 +330,17 @@ def load_map(path: str | os.PathLike) -> FactoryMap:
     grid = _grid(data["map"], read_pgm(_beside(doc.file, data["map"]["image"]))).with_polygons(polygons)
     regions = {str(name): _region(name, spec) for name, spec in data["regions"].items()}
     return FactoryMap(grid, regions, polygons, os.fspath(path))
+
+
+def inside_polygon(vertices: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Which ``points`` (n x 2) lie inside the polygon ``vertices`` (m x 2), by the
+    even-odd rule: a ray to +x crosses its edges an odd number of times (matplotlib's
+    ``Path.contains_points`` gives the same and costs more to import than this to run)."""
+    x, y = points[:, 0], points[:, 1]
+    inside = np.zeros(points.shape[0], dtype=bool)
+    for (x1, y1), (x2, y2) in zip(vertices, np.roll(vertices, -1, axis=0)):
+        spans = (y1 > y) != (y2 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            crossing = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+        inside ^= spans & (x < crossing)
+    return inside
