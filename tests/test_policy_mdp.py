@@ -164,3 +164,28 @@ def test_context_and_alike():
     same_loc = {tuple(mdp.state(int(i)).values()) for i in mdp.alike(s, ("loc",))}
     assert same_loc == {("a", c, t) for c in ("n", "p") for t in ("u", "r")}
     assert list(mdp.alike(s, ())) == list(range(mdp.n_states))
+
+
+def test_members_alike_share_one_compiled_mdp():
+    """A team's memo gives the MDP compiled before only for the same model, initial
+    state and duration tables."""
+    v = (Variable("loc", ("a", "b"), "a"),)
+    go = Action("go_b", "s", "b", (), "loc == 'a'", (Effect(1.0, "ok", (("loc", "b"),)),),
+                Duration(function="base.t", args=(("origin", "loc"), ("goal", "b"))))
+    model = SkillMDP(v, (), (go,))
+
+    class Base:
+        def __init__(self, seconds):
+            self.seconds = seconds
+
+        def t(self, origin, goal):
+            return self.seconds
+
+    memo = {}
+    first = model.compile({"base": Base(2.0)}, memo=memo)
+    assert model.compile({"base": Base(2.0)}, memo=memo) is first
+    slower = model.compile({"base": Base(3.0)}, memo=memo)
+    elsewhere = model.compile({"base": Base(2.0)}, {"loc": "b"}, memo=memo)
+    assert len({id(first), id(slower), id(elsewhere)}) == 3 and len(memo) == 3
+    assert slower.duration(slower.initial, 0) == 3.0 and elsewhere.n_states == 1
+    assert first.digest == SkillMDP(v, (), (go,)).compile({"base": Base(2.0)}).digest
