@@ -334,7 +334,12 @@ class CompiledMDP:
 
     @cached_property
     def _predecessors(self) -> sp.csr_matrix:
-        return self.graph.T.tocsr()
+        """Row s': the states with a choice that may lead to s'."""
+        states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
+        m = self.choice_matrix
+        sources = np.repeat(states, np.diff(m.indptr))
+        return sp.csr_matrix((np.ones(m.indices.size, dtype=np.int8), (m.indices, sources)),
+                             shape=(self.n_states, self.n_states))
 
     def reaching(self, target: np.ndarray, through: np.ndarray) -> np.ndarray:
         """The states of ``through`` with a path inside ``through`` to a ``target`` state
