@@ -7,8 +7,8 @@ team's layers cost on top of the world.
 
 ``python benchmarks/simulation.py --setup``: the time before the first tick (validation,
 building the team, the first step) of Experiment IV and of its team grown to 8 bases,
-each in a fresh process (imports included), best of ``SETUP_REPEAT``. Goal (issue 10):
-at most 1.5 s.
+each in a fresh process (imports included), best of ``SETUP_REPEAT``, by this tree and
+by ``SETUP_BASELINE`` in the same run. Goal (issue 10): at most 1.5 s.
 
 ``python benchmarks/simulation.py --baseline``: Experiment IV, 900 s, seed 1, run by the
 code of ``BASELINE`` (checked out into a temporary folder with ``git archive``) and by
@@ -35,6 +35,7 @@ from skillweave.simulation import Run, run_scenario  # noqa: E402
 DURATION = 900.0
 BASELINE = "ff8a39d"  # main before issue 10
 SETUP_REPEAT = 3  # fresh processes per scenario; the best counts (the machine is shared)
+SETUP_BASELINE = "fa4f078"  # main before this round's set-up work
 PACKAGES = ("states", "behaviors", "policy", "coordinator", "robots")
 
 # one run in a fresh process: wall and loop time, and the policy figures of its log
@@ -65,24 +66,41 @@ print(time.perf_counter() - started)
 """
 
 
-def setup_times() -> None:
-    path = os.path.join(ROOT, "scenarios", "experiment4.yaml")
-    with open(path) as f:
+def grown_scenario(source: str, folder: str) -> str:
+    """Experiment IV of the tree in ``source`` with its team grown to 8 bases, in ``folder``."""
+    with open(os.path.join(source, "scenarios", "experiment4.yaml")) as f:
         text = f.read()
     team = "team:\n" + "".join(f"  - {{name: M{i + 1}, robot: tiago_base, start: home}}\n"
                                for i in range(8)) + "  - {name: AS, robot: hebi_station}\n"
     head, _, rest = text.partition("team:\n")
-    rest = rest[rest.index("task:"):].replace("task: tasks/", f"task: {ROOT}/scenarios/tasks/")
+    rest = rest[rest.index("task:"):].replace("task: tasks/", f"task: {source}/scenarios/tasks/")
+    grown = os.path.join(folder, "experiment4_8bases.yaml")
+    with open(grown, "w") as f:
+        f.write(head + team + rest)
+    return grown
+
+
+def setup_times() -> None:
+    """Each scenario's set-up by this tree and by ``SETUP_BASELINE``, alternating, in fresh
+    processes: the best of ``SETUP_REPEAT`` each, and their ratio in the same run."""
     with tempfile.TemporaryDirectory() as tmp:
-        grown = os.path.join(tmp, "experiment4_8bases.yaml")
-        with open(grown, "w") as f:
-            f.write(head + team + rest)
-        for label, scenario in (("experiment4 (2 bases, station)", path), ("8 bases and the station", grown)):
-            times = [float(subprocess.run([sys.executable, "-c", SETUP, scenario], check=True,
-                                          capture_output=True, text=True).stdout)
-                     for _ in range(SETUP_REPEAT)]
-            print(f"{label:34} set-up before the first tick {min(times):.2f} s, best of "
-                  f"{SETUP_REPEAT} ({', '.join(f'{t:.2f}' for t in times)}) (goal <= 1.5)")
+        trees = {"this tree": ROOT,
+                 f"main {SETUP_BASELINE}": checkout(SETUP_BASELINE, os.path.join(tmp, "old"))}
+        scenarios = {who: (("experiment4 (2 bases, station)", os.path.join(src, "scenarios", "experiment4.yaml")),
+                           ("8 bases and the station", grown_scenario(src, tmp if src == ROOT else src)))
+                     for who, src in trees.items()}
+        for k, (label, _) in enumerate(scenarios["this tree"]):
+            times: dict = {who: [] for who in trees}
+            for _ in range(SETUP_REPEAT):
+                for who, src in trees.items():
+                    done = subprocess.run([sys.executable, "-c", SETUP, scenarios[who][k][1]], check=True,
+                                          cwd=src, env={**os.environ, "PYTHONPATH": src},
+                                          capture_output=True, text=True)
+                    times[who].append(float(done.stdout))
+            mine, old = min(times["this tree"]), min(times[f"main {SETUP_BASELINE}"])
+            print(f"{label:34} set-up before the first tick: this tree {mine:.2f} s, main "
+                  f"{SETUP_BASELINE} {old:.2f} s (best of {SETUP_REPEAT}; {old / mine:.2f}x less) "
+                  "(goal <= 1.5)")
 
 
 def idle_world(path: str, seed: int = 1) -> float:
