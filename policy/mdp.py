@@ -158,6 +158,7 @@ class CompiledMDP:
         self._prop_index = {p: j for j, p in enumerate(label_names)}
         self._masks = Memo(1024)  # Condition -> state mask
         self._projections = Memo(64)  # variable names -> Projection
+        self._closures = Memo(256)  # variables labels read -> `depends`
         self.shared_variables: tuple[str, ...] = tuple(v.name for v in variables if v.shared)
 
     # -- states -----------------------------------------------------------------
@@ -403,7 +404,10 @@ class CompiledMDP:
         but by resetting transient ones, which `planner` checks is harmless; a
         transient variable read by a usable action makes every variable count.
         """
-        names = set().union(*(self._label_reads.get(p, frozenset()) for p in propositions))
+        names = frozenset().union(*(self._label_reads.get(p, frozenset()) for p in propositions))
+        return self._closures.get(names, lambda: self._closure(names))
+
+    def _closure(self, names: frozenset) -> tuple[tuple[str, ...], np.ndarray]:
         while True:
             usable = np.array([bool(w & names) for w in self._writes], dtype=bool)
             grown = names.union(*(self._reads[a] for a in np.flatnonzero(usable)))
@@ -412,7 +416,8 @@ class CompiledMDP:
             names = grown
         transient = {n for n in names if self.variables[n].transient}
         if any(self._reads[a] & transient for a in np.flatnonzero(usable)):
-            return self._order, np.ones(len(self.actions), dtype=bool)
+            names, usable = frozenset(self._order), np.ones(len(self.actions), dtype=bool)
+        usable.flags.writeable = False
         return tuple(n for n in self._order if n in names), usable
 
     def projection(self, names) -> "Projection":
