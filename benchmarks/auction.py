@@ -7,7 +7,7 @@ own task model, as on separate machines; the auction runs in one process.
 
 Reported per team size: the first selection (cold: every option planned; ``plans``
 counts the options solved, each once for every start state, in a policy cache the
-team shares) and a re-selection after the progress moved (warm, best of 7: the
+team shares; best of ``COLD_REPEAT`` fresh teams) and a re-selection after the progress moved (warm, best of 7: the
 realistic case during a run, options come from the robots' memo and are re-valued).
 Goal (issue 10): the first selection of 10 robots at most 5x the warm one. An auction of N robots
 has N rounds with one bid per unassigned robot, N(N+1)/2 bids in all, so each
@@ -32,6 +32,7 @@ from skillweave.policy.cache import PolicyCache  # noqa: E402
 
 SIZES = (2, 5, 10, 20, 50)
 REPEAT = 7
+COLD_REPEAT = 3
 
 
 def build(n: int):
@@ -60,10 +61,13 @@ def main() -> None:
           f"{'ratio':>6} {'per robot ms':>12} {'cold/warm':>10}")
     base = None
     for n in SIZES:
-        models, ctx = build(n)
-        t0 = time.perf_counter()
-        first = select(models, ctx)
-        cold = time.perf_counter() - t0
+        colds = []
+        for _ in range(COLD_REPEAT):  # each on a fresh team and cache
+            models, ctx = build(n)
+            t0 = time.perf_counter()
+            first = select(models, ctx)
+            colds.append(time.perf_counter() - t0)
+        cold = min(colds)
         plans = sum(m.cache.misses for m in models.values())
         # the progress moves by the first award's expected outcome: a re-auction
         moved = ctx.after(min(first.awards.values(), key=lambda b: b.round))
