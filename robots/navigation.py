@@ -21,6 +21,7 @@ limit, the same profile the mobile base executes (``Trajectory``).
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 import scipy.sparse as sp
@@ -192,14 +193,19 @@ class Trajectory:
                     phases.append((t, s, (v0 if a > 0 else peak), a))
                     t += dt
                     s += dist
-        self._phases = np.array(phases).reshape(-1, 4)
+        # plain floats and lists: at() and point() run every tick, where numpy's cost per
+        # call is many times the lookup's (same values: the same double arithmetic)
+        self._phases = [tuple(map(float, phase)) for phase in phases]
+        self._phase_starts = [phase[0] for phase in self._phases]
+        self._arc = self.arc.tolist()
+        self._points = [tuple(p) for p in pts.tolist()]
         self.duration = t
 
     def at(self, t: float) -> tuple[float, float]:
         """Arc length and speed at time t after the start (clamped to the end)."""
-        if t >= self.duration or not len(self._phases):
+        if t >= self.duration or not self._phases:
             return self.length, 0.0
-        k = int(np.searchsorted(self._phases[:, 0], t, side="right")) - 1
+        k = bisect_right(self._phase_starts, t) - 1
         t0, s0, v0, a = self._phases[max(k, 0)]
         tau = t - t0
         return min(self.length, s0 + v0 * tau + 0.5 * a * tau * tau), max(0.0, v0 + a * tau)
@@ -207,12 +213,13 @@ class Trajectory:
     def point(self, s: float) -> tuple[float, float]:
         """The position at arc length s."""
         s = min(max(s, 0.0), self.length)
-        k = min(int(np.searchsorted(self.arc, s, side="right")) - 1, len(self.arc) - 2)
+        arc = self._arc
+        k = min(bisect_right(arc, s) - 1, len(arc) - 2)
         if k < 0:
-            return tuple(self.waypoints[0])
-        frac = (s - self.arc[k]) / (self.arc[k + 1] - self.arc[k])
-        p = self.waypoints[k] + frac * (self.waypoints[k + 1] - self.waypoints[k])
-        return float(p[0]), float(p[1])
+            return self._points[0]
+        frac = (s - arc[k]) / (arc[k + 1] - arc[k])
+        (x0, y0), (x1, y1) = self._points[k], self._points[k + 1]
+        return x0 + frac * (x1 - x0), y0 + frac * (y1 - y0)
 
 
 class Navigation:
