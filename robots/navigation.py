@@ -27,8 +27,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from skillweave.memo import Memo
 from skillweave.robots.gridmap import GridMap
 
+PATHS_KEPT = 256  # paths remembered per navigation: bases shuttle between the same points
 _STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 
 
@@ -226,14 +228,14 @@ class Navigation:
     """Routes between the regions of one map for robots of one footprint radius.
 
     One factorization and one field per goal region, shared by every base of that size
-    in the world; routes between region centres are cached as well.
+    in the world; the paths planned are remembered as well.
     """
 
     def __init__(self, factory_map, radius: float):
         self.regions = factory_map.regions
         self.planner = HarmonicPlanner(factory_map.grid.inflated(radius))
         self.radius = radius
-        self._routes: dict[tuple[str, str], np.ndarray] = {}
+        self._paths = Memo(PATHS_KEPT)  # (point, region) -> waypoints, read-only
 
     def goal(self, region: str) -> tuple[float, float]:
         """The centre of a region; an unknown name is a KeyError that lists the known ones."""
@@ -242,15 +244,19 @@ class Navigation:
         return self.regions[region].center
 
     def path_from(self, point: tuple[float, float], region: str) -> np.ndarray:
-        """Waypoints from any free point to the centre of a region."""
-        return self.planner.path(point, self.goal(region))
+        """Waypoints (read-only) from any free point to the centre of a region;
+        remembered, since a base that arrived somewhere leaves from the same point."""
+        start = (float(point[0]), float(point[1]))
+        return self._paths.get((start, region), lambda: self._plan(start, region))
+
+    def _plan(self, start: tuple[float, float], region: str) -> np.ndarray:
+        path = self.planner.path(start, self.goal(region))
+        path.setflags(write=False)
+        return path
 
     def route(self, origin: str, goal: str) -> np.ndarray:
-        """Waypoints from the centre of one region to the centre of another (cached)."""
-        key = (origin, goal)
-        if key not in self._routes:
-            self._routes[key] = self.path_from(self.goal(origin), goal)
-        return self._routes[key]
+        """Waypoints from the centre of one region to the centre of another."""
+        return self.path_from(self.goal(origin), goal)
 
     def travel_time(self, origin: str, goal: str, max_speed: float, max_acceleration: float) -> float:
         """Seconds from region centre to region centre along the planned path, from rest to rest."""

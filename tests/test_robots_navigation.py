@@ -260,3 +260,21 @@ def test_a_new_goal_while_driving_brakes_first_then_goes_there():
     speeds, _ = drive(sim, base)
     assert base.status == "arrived" and base.region == "A2"
     assert np.abs(np.diff(speeds)).max() <= base.max_acceleration * 0.1 + 1e-9
+
+
+def test_remembered_paths_are_the_planners_and_cannot_be_changed():
+    sim = Sim()
+    nav = sim.world.navigation(0.3)
+    grid = nav.planner.grid
+    rng = np.random.default_rng(1)
+    free = np.argwhere(~grid.blocked)
+    starts = [grid.point(r, c) for r, c in free[rng.choice(len(free), 5, replace=False)]]
+    for _ in range(2):  # the second round is answered from memory
+        for start in starts:
+            for goal in sim.world.regions:
+                path = nav.path_from(start, goal)
+                assert np.array_equal(path, nav.planner.path(start, nav.goal(goal)))
+                with pytest.raises(ValueError):
+                    path[0, 0] = 0.0
+    with pytest.raises(KeyError):
+        nav.path_from(starts[0], "no such region")
