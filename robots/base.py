@@ -122,7 +122,7 @@ class MobileBase:
         self._blocking = {}
         n = max(2, int(math.ceil(trajectory.length / SAMPLE)) + 1)
         arcs = np.linspace(0.0, trajectory.length, n)
-        self._samples = (arcs, np.array([trajectory.point(s) for s in arcs]))
+        self._samples = (arcs, trajectory.points(arcs))
         self.speed = 0.0
         self.status = "moving" if trajectory.length > 1e-6 else "arrived"
 

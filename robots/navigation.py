@@ -223,6 +223,17 @@ class Trajectory:
         (x0, y0), (x1, y1) = self._points[k], self._points[k + 1]
         return x0 + frac * (x1 - x0), y0 + frac * (y1 - y0)
 
+    def points(self, s: np.ndarray) -> np.ndarray:
+        """The positions (n, 2) at the arc lengths ``s``: ``point`` for many at once, by
+        the same arithmetic (so the very same values)."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        if len(self.arc) < 2:
+            return np.repeat(self.waypoints[:1], len(s), axis=0)
+        k = np.minimum(np.searchsorted(self.arc, s, side="right") - 1, len(self.arc) - 2)
+        frac = (s - self.arc[k]) / (self.arc[k + 1] - self.arc[k])
+        a = self.waypoints[k]
+        return a + frac[:, None] * (self.waypoints[k + 1] - a)
+
 
 class Navigation:
     """Routes between the regions of one map for robots of one footprint radius.

@@ -278,3 +278,14 @@ def test_remembered_paths_are_the_planners_and_cannot_be_changed():
                     path[0, 0] = 0.0
     with pytest.raises(KeyError):
         nav.path_from(starts[0], "no such region")
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-5, 5), st.floats(-5, 5)), min_size=1, max_size=6),
+       st.lists(st.floats(-1.0, 30.0), min_size=1, max_size=20))
+def test_points_are_point_at_each_arc_length(corners, arcs):
+    t = Trajectory(np.array(corners), 0.8, 0.5)
+    many = t.points(np.array(arcs))
+    assert many.shape == (len(arcs), 2)
+    for s, p in zip(arcs, many):
+        assert tuple(p) == t.point(s)  # exactly: the same arithmetic
