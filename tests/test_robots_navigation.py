@@ -137,15 +137,20 @@ def test_field_is_discrete_harmonic():
     assert np.allclose(mean[interior], phi[interior], rtol=1e-9, atol=0)
 
 
+def free_points(nav, n: int, rng) -> list[tuple[float, float]]:
+    """``n`` random points of free cells of the navigation's (inflated) grid."""
+    grid = nav.planner.grid
+    free = np.argwhere(~grid.blocked)
+    return [grid.point(r, c) for r, c in free[rng.choice(len(free), n, replace=False)]]
+
+
 def test_lab_paths_avoid_inflated_obstacles():
     sim = Sim()
     nav = sim.world.navigation(0.3)
-    grid = nav.planner.grid
     rng = np.random.default_rng(0)
-    free = np.argwhere(~grid.blocked)
     for goal in sim.world.regions:
-        for r, c in free[rng.choice(len(free), 40, replace=False)]:
-            path = nav.path_from(grid.point(r, c), goal)
+        for start in free_points(nav, 40, rng):
+            path = nav.path_from(start, goal)
             assert np.allclose(path[-1], sim.world.regions[goal].center)
             for a, b in zip(path, path[1:]):
                 assert nav.planner.visible(a, b)
@@ -265,10 +270,7 @@ def test_a_new_goal_while_driving_brakes_first_then_goes_there():
 def test_remembered_paths_are_the_planners_and_cannot_be_changed():
     sim = Sim()
     nav = sim.world.navigation(0.3)
-    grid = nav.planner.grid
-    rng = np.random.default_rng(1)
-    free = np.argwhere(~grid.blocked)
-    starts = [grid.point(r, c) for r, c in free[rng.choice(len(free), 5, replace=False)]]
+    starts = free_points(nav, 5, np.random.default_rng(1))
     for _ in range(2):  # the second round is answered from memory
         for start in starts:
             for goal in sim.world.regions:
