@@ -113,13 +113,22 @@ class SkillMDP:
     actions: tuple[Action, ...]
 
     def compile(self, resources: Mapping[str, Any] | None = None,
-                initial: Mapping[str, str] | None = None) -> "CompiledMDP":
+                initial: Mapping[str, str] | None = None, memo: dict | None = None) -> "CompiledMDP":
         """Enumerate the reachable states and build the sparse transition rows.
 
         ``resources`` are the robot's components, used by duration functions;
         ``initial`` overrides variables' initial values (e.g. a robot's start region).
+        ``memo`` (a dict the caller keeps, e.g. a team's) gives back the MDP compiled
+        before for the same model, initial state and duration tables: the members of
+        one robot file on one map share one MDP instead of compiling it each.
         """
-        return _Compiler(self, resources or {}, dict(initial or {})).run()
+        compiler = _Compiler(self, resources or {}, dict(initial or {}))
+        if memo is None:
+            return compiler.run()
+        key = (self, compiler.fingerprint())
+        if key not in memo:
+            memo[key] = compiler.run()
+        return memo[key]
 
 
 class CompiledMDP:
@@ -149,6 +158,7 @@ class CompiledMDP:
         self._prop_index = {p: j for j, p in enumerate(label_names)}
         self._masks = Memo(1024)  # Condition -> state mask
         self._projections = Memo(64)  # variable names -> Projection
+        self._closures = Memo(256)  # variables labels read -> `depends`
         self.shared_variables: tuple[str, ...] = tuple(v.name for v in variables if v.shared)
 
     # -- states -----------------------------------------------------------------
@@ -174,6 +184,11 @@ class CompiledMDP:
             dom = self.variables[name].domain
             out[name] = dom[(code // int(stride)) % len(dom)]
         return out
+
+    def digits(self, name: str) -> np.ndarray:
+        """Per state, the domain index of variable ``name``."""
+        j = self._order.index(name)
+        return (self._codes // int(self._strides[j])) % len(self.variables[name].domain)
 
     @cached_property
     def states(self) -> list[dict[str, str]]:
@@ -207,11 +222,9 @@ class CompiledMDP:
     def alike(self, i: int, names) -> np.ndarray:
         """The states that agree with state ``i`` on the variables ``names``."""
         mask = np.ones(self.n_states, dtype=bool)
-        code = int(self._codes[i])
         for name in names:
-            j = self._order.index(name)
-            stride, size = int(self._strides[j]), len(self.variables[name].domain)
-            mask &= (self._codes // stride) % size == (code // stride) % size
+            digits = self.digits(name)
+            mask &= digits == digits[i]
         return np.flatnonzero(mask)
 
     def context(self, action: int) -> tuple[str, ...]:
@@ -321,6 +334,32 @@ class CompiledMDP:
         return g
 
     @cached_property
+    def _predecessors(self) -> sp.csr_matrix:
+        """Row s': the states with a choice that may lead to s'."""
+        states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
+        m = self.choice_matrix
+        sources = np.repeat(states, np.diff(m.indptr))
+        return sp.csr_matrix((np.ones(m.indices.size, dtype=np.int8), (m.indices, sources)),
+                             shape=(self.n_states, self.n_states))
+
+    def reaching(self, target: np.ndarray, through: np.ndarray) -> np.ndarray:
+        """The states of ``through`` with a path inside ``through`` to a ``target`` state
+        (where an option's reach probability is positive), by backward search."""
+        pred = self._predecessors
+        through = through & ~target
+        found = np.zeros(self.n_states, dtype=bool)
+        frontier = np.flatnonzero(target)
+        while frontier.size:
+            lo, hi = pred.indptr[frontier], pred.indptr[frontier + 1]
+            counts = hi - lo
+            at = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
+            step = pred.indices[at]
+            step = np.unique(step[through[step] & ~found[step]])
+            found[step] = True
+            frontier = step
+        return found
+
+    @cached_property
     def digest(self) -> str:
         """Content hash of everything planning depends on."""
         h = hashlib.sha256()
@@ -365,7 +404,10 @@ class CompiledMDP:
         but by resetting transient ones, which `planner` checks is harmless; a
         transient variable read by a usable action makes every variable count.
         """
-        names = set().union(*(self._label_reads.get(p, frozenset()) for p in propositions))
+        names = frozenset().union(*(self._label_reads.get(p, frozenset()) for p in propositions))
+        return self._closures.get(names, lambda: self._closure(names))
+
+    def _closure(self, names: frozenset) -> tuple[tuple[str, ...], np.ndarray]:
         while True:
             usable = np.array([bool(w & names) for w in self._writes], dtype=bool)
             grown = names.union(*(self._reads[a] for a in np.flatnonzero(usable)))
@@ -374,7 +416,8 @@ class CompiledMDP:
             names = grown
         transient = {n for n in names if self.variables[n].transient}
         if any(self._reads[a] & transient for a in np.flatnonzero(usable)):
-            return self._order, np.ones(len(self.actions), dtype=bool)
+            names, usable = frozenset(self._order), np.ones(len(self.actions), dtype=bool)
+        usable.flags.writeable = False
         return tuple(n for n in self._order if n in names), usable
 
     def projection(self, names) -> "Projection":
@@ -431,17 +474,6 @@ class Projection:
     row_state: np.ndarray
     row_action: np.ndarray
     row_duration: np.ndarray
-
-    @cached_property
-    def slots(self) -> np.ndarray:
-        """Class x choice table of row numbers, padded with ``len(rows)``: a value per
-        row extended by one neutral entry, indexed by this, is a table per class."""
-        counts = np.bincount(self.row_state, minlength=self.size)
-        table = np.full((self.size, int(counts.max(initial=0))), self.row_state.size, dtype=np.int64)
-        first = np.cumsum(counts) - counts
-        table[self.row_state, np.arange(self.row_state.size) - first[self.row_state]] = \
-            np.arange(self.row_state.size)
-        return table
 
     @property
     def size(self) -> int:
@@ -525,6 +557,14 @@ class _Compiler:
 
         table = self._table(names, call)
         return names, np.where(np.isfinite(table), np.maximum(table, MIN_DURATION), np.inf)
+
+    def fingerprint(self) -> tuple:
+        """The initial state and every duration table: with the model, all that the
+        compiled MDP depends on."""
+        terms = dict.fromkeys(t for a in self.model.actions for t in a.duration.terms())
+        return (tuple(self.init_idx.tolist()),
+                tuple((tuple(names), table.tobytes())
+                      for names, table in map(self.duration_table, terms)))
 
     @staticmethod
     def lookup(table: tuple[list[int], np.ndarray], idx: np.ndarray) -> np.ndarray:

@@ -21,13 +21,16 @@ limit, the same profile the mobile base executes (``Trajectory``).
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from skillweave.memo import Memo
 from skillweave.robots.gridmap import GridMap
 
+PATHS_KEPT = 256  # paths remembered per navigation: bases shuttle between the same points
 _STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 
 
@@ -192,14 +195,19 @@ class Trajectory:
                     phases.append((t, s, (v0 if a > 0 else peak), a))
                     t += dt
                     s += dist
-        self._phases = np.array(phases).reshape(-1, 4)
+        # plain floats and lists: at() and point() run every tick, where numpy's cost per
+        # call is many times the lookup's (same values: the same double arithmetic)
+        self._phases = [tuple(map(float, phase)) for phase in phases]
+        self._phase_starts = [phase[0] for phase in self._phases]
+        self._arc = self.arc.tolist()
+        self._points = [tuple(p) for p in pts.tolist()]
         self.duration = t
 
     def at(self, t: float) -> tuple[float, float]:
         """Arc length and speed at time t after the start (clamped to the end)."""
-        if t >= self.duration or not len(self._phases):
+        if t >= self.duration or not self._phases:
             return self.length, 0.0
-        k = int(np.searchsorted(self._phases[:, 0], t, side="right")) - 1
+        k = bisect_right(self._phase_starts, t) - 1
         t0, s0, v0, a = self._phases[max(k, 0)]
         tau = t - t0
         return min(self.length, s0 + v0 * tau + 0.5 * a * tau * tau), max(0.0, v0 + a * tau)
@@ -207,26 +215,38 @@ class Trajectory:
     def point(self, s: float) -> tuple[float, float]:
         """The position at arc length s."""
         s = min(max(s, 0.0), self.length)
-        k = min(int(np.searchsorted(self.arc, s, side="right")) - 1, len(self.arc) - 2)
+        arc = self._arc
+        k = min(bisect_right(arc, s) - 1, len(arc) - 2)
         if k < 0:
-            return tuple(self.waypoints[0])
+            return self._points[0]
+        frac = (s - arc[k]) / (arc[k + 1] - arc[k])
+        (x0, y0), (x1, y1) = self._points[k], self._points[k + 1]
+        return x0 + frac * (x1 - x0), y0 + frac * (y1 - y0)
+
+    def points(self, s: np.ndarray) -> np.ndarray:
+        """The positions (n, 2) at the arc lengths ``s``: ``point`` for many at once, by
+        the same arithmetic (so the very same values)."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        if len(self.arc) < 2:
+            return np.repeat(self.waypoints[:1], len(s), axis=0)
+        k = np.minimum(np.searchsorted(self.arc, s, side="right") - 1, len(self.arc) - 2)
         frac = (s - self.arc[k]) / (self.arc[k + 1] - self.arc[k])
-        p = self.waypoints[k] + frac * (self.waypoints[k + 1] - self.waypoints[k])
-        return float(p[0]), float(p[1])
+        a = self.waypoints[k]
+        return a + frac[:, None] * (self.waypoints[k + 1] - a)
 
 
 class Navigation:
     """Routes between the regions of one map for robots of one footprint radius.
 
     One factorization and one field per goal region, shared by every base of that size
-    in the world; routes between region centres are cached as well.
+    in the world; the paths planned are remembered as well.
     """
 
     def __init__(self, factory_map, radius: float):
         self.regions = factory_map.regions
         self.planner = HarmonicPlanner(factory_map.grid.inflated(radius))
         self.radius = radius
-        self._routes: dict[tuple[str, str], np.ndarray] = {}
+        self._paths = Memo(PATHS_KEPT)  # (point, region) -> waypoints, read-only
 
     def goal(self, region: str) -> tuple[float, float]:
         """The centre of a region; an unknown name is a KeyError that lists the known ones."""
@@ -235,15 +255,19 @@ class Navigation:
         return self.regions[region].center
 
     def path_from(self, point: tuple[float, float], region: str) -> np.ndarray:
-        """Waypoints from any free point to the centre of a region."""
-        return self.planner.path(point, self.goal(region))
+        """Waypoints (read-only) from any free point to the centre of a region;
+        remembered, since a base that arrived somewhere leaves from the same point."""
+        start = (float(point[0]), float(point[1]))
+        return self._paths.get((start, region), lambda: self._plan(start, region))
+
+    def _plan(self, start: tuple[float, float], region: str) -> np.ndarray:
+        path = self.planner.path(start, self.goal(region))
+        path.setflags(write=False)
+        return path
 
     def route(self, origin: str, goal: str) -> np.ndarray:
-        """Waypoints from the centre of one region to the centre of another (cached)."""
-        key = (origin, goal)
-        if key not in self._routes:
-            self._routes[key] = self.path_from(self.goal(origin), goal)
-        return self._routes[key]
+        """Waypoints from the centre of one region to the centre of another."""
+        return self.path_from(self.goal(origin), goal)
 
     def travel_time(self, origin: str, goal: str, max_speed: float, max_acceleration: float) -> float:
         """Seconds from region centre to region centre along the planned path, from rest to rest."""
