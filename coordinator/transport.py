@@ -23,7 +23,8 @@ from __future__ import annotations
 
 import heapq
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
@@ -33,7 +34,11 @@ from skillweave.clock import Clock
 
 @dataclass(frozen=True)
 class Message:
-    """One datagram. ``kind``: ``data`` (ordered broadcast), ``beat``, ``request``, ``reply``."""
+    """One datagram. ``kind``: ``data`` (ordered broadcast), ``beat``, ``request``, ``reply``,
+    and for membership ``hello`` (a joiner asks in) and ``welcome`` (the team's state for it).
+
+    Its text is made once (``text``) however often it is sent, and leaves out every
+    field that holds its default."""
 
     kind: str
     sender: str
@@ -43,20 +48,42 @@ class Message:
     body: Any = None
     seq: int = 0                      # position in the sender's ordered stream (data)
     to: str = ""                      # "" = every peer
-    acks: dict = field(default_factory=dict)   # beat: sender -> last contiguous seq received
+    acks: dict = field(default_factory=dict)   # beat, data: stream -> last contiguous seq received
     sync: bool = False                # beat: please answer with a beat
     reply_to: str = ""                # reply: id of the request
 
+    @cached_property
+    def text(self) -> str:
+        out = {"kind": self.kind, "sender": self.sender, "id": self.id, "time": self.time}
+        for name, default in _DEFAULTS:
+            value = getattr(self, name)
+            if value != default:
+                out[name] = value
+        return _encode(out)
+
     def to_json(self) -> str:
-        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        return self.text
 
     @staticmethod
     def from_json(text: str) -> "Message":
         return Message(**json.loads(text))
 
+    @property
+    def stream(self) -> str:
+        """The sender's incarnation: what its ids start with (a restarted robot has a new one)."""
+        return self.id.rpartition(":")[0]
+
+
+_DEFAULTS = (("topic", ""), ("body", None), ("seq", 0), ("to", ""), ("acks", {}), ("sync", False),
+             ("reply_to", ""))
+_encode = json.JSONEncoder(separators=(",", ":"), check_circular=False).encode
+
 
 class Bus(Protocol):
-    """What an endpoint needs of a network: named members and datagrams of text."""
+    """What an endpoint needs of a network: named members and datagrams of text.
+
+    A bus may also say which members are alive now (``alive() -> frozenset``): an
+    endpoint then notices a peer that is gone and the team goes on without it."""
 
     def join(self, name: str) -> None: ...
 
@@ -76,19 +103,23 @@ class LocalBus:
     def members(self) -> list[str]:
         return sorted(self._inbox)
 
+    def alive(self) -> frozenset[str]:
+        return frozenset(self._inbox)
+
     def join(self, name: str) -> None:
         if name in self._inbox:
             raise ValueError(f"a robot named {name!r} already joined the bus")
         self._inbox[name] = []
 
+    def leave(self, name: str) -> None:
+        """``name`` is gone, as if its process died: what was on its way to it is lost."""
+        del self._inbox[name]
+
     def send(self, sender: str, to: str, text: str) -> None:
         for name in ([to] if to else self._inbox):
             if name != sender and name in self._inbox:
                 self.sent += 1
-                self._deliver(name, text)
-
-    def _deliver(self, name: str, text: str) -> None:
-        self._inbox[name].append(text)
+                self._inbox[name].append(text)
 
     def receive(self, name: str) -> list[str]:
         inbox = self._inbox[name]
@@ -98,35 +129,76 @@ class LocalBus:
         return inbox
 
 
-class LossyBus(LocalBus):
-    """An unreliable in-process bus on a clock: loses, duplicates, delays and so reorders."""
+class Faults:
+    """Loss, duplication and delay of datagrams on their way in, on a clock (``now()``)."""
 
-    def __init__(self, clock: Clock, loss: float = 0.2, duplicate: float = 0.1,
-                 delay: tuple[float, float] = (0.0, 0.5), seed: int = 0):
-        super().__init__()
-        self.clock = clock
-        self.loss, self.duplicate, self.delay = loss, duplicate, delay
+    def __init__(self, now: Callable[[], float], loss: float = 0.0, duplicate: float = 0.0,
+                 delay: tuple[float, float] = (0.0, 0.0), seed: int = 0):
+        for what, p in (("loss", loss), ("duplicate", duplicate)):
+            if not 0.0 <= p < 1.0:
+                raise ValueError(f"{what} must be a probability from 0 to below 1, not {p!r}")
+        if not 0.0 <= delay[0] <= delay[1]:
+            raise ValueError(f"delay must be (low, high) seconds with 0 <= low <= high, not {delay!r}")
+        self.now = now
+        self.loss, self.duplicate, self.delay = loss, duplicate, tuple(delay)
         self.rng = np.random.default_rng(seed)
-        self._flight: list[tuple[float, int, str, str]] = []
+        self._flight: dict[str, list[tuple[float, int, str]]] = {}
         self._n = 0
         self.lost = 0
 
-    def _deliver(self, name: str, text: str) -> None:
-        copies = 2 if self.rng.random() < self.duplicate else 1
-        for _ in range(copies):
-            if self.rng.random() < self.loss:
-                self.lost += 1
-                continue
-            self._n += 1
-            at = self.clock.now() + self.rng.uniform(*self.delay)
-            heapq.heappush(self._flight, (at, self._n, name, text))
+    def filter(self, name: str, texts: list[str]) -> list[str]:
+        """What of ``texts`` (just arrived for ``name``) and of the delayed ones is due now."""
+        flight = self._flight.setdefault(name, [])
+        now = self.now()
+        for text in texts:
+            copies = 2 if self.duplicate and self.rng.random() < self.duplicate else 1
+            for _ in range(copies):
+                if self.rng.random() < self.loss:
+                    self.lost += 1
+                    continue
+                self._n += 1
+                heapq.heappush(flight, (now + self.rng.uniform(*self.delay), self._n, text))
+        out = []
+        while flight and flight[0][0] <= now:
+            out.append(heapq.heappop(flight)[2])
+        return out
+
+    def held(self, name: str) -> bool:
+        return bool(self._flight.get(name))
+
+
+class LossyBus:
+    """An unreliable bus on a clock: loses, duplicates, delays and so reorders what another
+    bus (by default a perfect `LocalBus`) carries, on the receiving side."""
+
+    def __init__(self, clock: Clock, loss: float = 0.2, duplicate: float = 0.1,
+                 delay: tuple[float, float] = (0.0, 0.5), seed: int = 0, bus: Bus | None = None):
+        self.bus = bus if bus is not None else LocalBus()
+        self.faults = Faults(clock.now, loss, duplicate, delay, seed)
+
+    @property
+    def lost(self) -> int:
+        return self.faults.lost
+
+    @property
+    def sent(self) -> int:
+        return getattr(self.bus, "sent", 0)
+
+    def alive(self) -> frozenset[str]:
+        alive = getattr(self.bus, "alive", None)
+        return alive() if alive is not None else frozenset()
+
+    def join(self, name: str) -> None:
+        self.bus.join(name)
+
+    def leave(self, name: str) -> None:
+        self.bus.leave(name)
+
+    def send(self, sender: str, to: str, text: str) -> None:
+        self.bus.send(sender, to, text)
 
     def receive(self, name: str) -> list[str]:
-        now = self.clock.now()
-        while self._flight and self._flight[0][0] <= now:
-            _, _, to, text = heapq.heappop(self._flight)
-            self._inbox[to].append(text)
-        return super().receive(name)
+        return self.faults.filter(name, self.bus.receive(name))
 
 
 Handler = Callable[[Message], None]
