@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import heapq
 import json
+import math
+import secrets
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, Callable, Protocol, Sequence
@@ -212,36 +214,99 @@ class _Pending:
     tries: int
 
 
+CONTROL = "~team"   # the ordered topic of membership changes (not handed to subscribers)
+
+
 class Endpoint:
-    """One robot's connection to its team: ordered broadcast, request/reply, idempotent handlers."""
+    """One robot's connection to its team: ordered broadcast, request/reply, idempotent
+    handlers, and membership.
+
+    **Membership.** A peer the bus no longer reports alive (after it was once) is *lost*.
+    The lowest-named live member then publishes, in its ordered stream, that the peer
+    leaves after the first ``cut`` messages of its stream (those it holds itself), and
+    relays them to whoever lacks them. Every endpoint that receives the cut delivers the
+    lost peer's messages up to it, drops the rest, stops waiting for the lost peer's
+    clock, and removes it where the leave falls in the total order, so delivery goes on
+    and every member changes its team at the same point. This is consistent because a
+    message of another sender is delivered only once every live peer acknowledged it:
+    whatever any member delivered of the lost peer, every survivor holds.
+
+    A restarted robot's endpoint is made with ``joining=True``: it says hello until the
+    lowest-named member *admits* it (an ordered message too) and sends it a welcome: where
+    every stream stands at that point and ``state_for()``, the team's state for it, which
+    ``on_welcome(state)`` receives. ``on_member(change, name)`` (``left``, ``joined``) is
+    called at the point of the total order where the membership changed."""
 
     def __init__(self, name: str, team: Sequence[str], bus: Bus, clock: Clock,
-                 retry: float = 0.5, retries: int = 5):
+                 retry: float = 0.5, retries: int = 5, joining: bool = False):
         if name not in team:
             raise ValueError(f"{name!r} is not a member of the team {list(team)}")
         self.name, self.bus, self.clock = name, bus, clock
-        self.peers = sorted(p for p in team if p != name)
+        self.team = frozenset(team)                    # who may ever be a member
         self.retry, self.retries = retry, retries
+        self.on_member: Callable[[str, str], None] | None = None
+        self.state_for: Callable[[], Any] | None = None
+        self.on_welcome: Callable[[Any], None] | None = None
+        self._subscribers: dict[str, list[Handler]] = {}
+        self._servers: dict[str, Callable[[Any, str], Any]] = {}
+        self._alive = getattr(bus, "alive", None)
+        self._reset(joining)
+        bus.join(name)
+
+    def _reset(self, joining: bool) -> None:
+        """Empty streams: the whole team (``joining`` False), or none until the welcome."""
+        self.joining = joining
+        self.incarnation = secrets.token_hex(4) if joining else "0"
+        self.stream = f"{self.name}:{self.incarnation}"
+        self.peers: list[str] = []
         self.time = 0                                  # Lamport clock
         self._n = 0                                    # ids
         self._seq = 0                                  # own ordered stream
-        self._subscribers: dict[str, list[Handler]] = {}
-        self._servers: dict[str, Callable[[Any, str], Any]] = {}
-        # ordered broadcast
-        self._got: dict[str, dict[int, Message]] = {p: {} for p in team}
-        self._contig: dict[str, int] = {p: 0 for p in team}
-        self._claims: dict[str, list[tuple[int, int]]] = {p: [] for p in self.peers}  # (seq, time)
-        self._horizon: dict[str, int] = {p: -1 for p in self.peers}
+        self._got: dict[str, dict[int, Message]] = {}
+        self._contig: dict[str, int] = {}
+        self._done: dict[str, int] = {}                # last delivered seq per stream
+        self._claims: dict[str, list[tuple[int, int]]] = {}    # (seq, time)
+        self._horizon: dict[str, int] = {}
+        self._heard: dict[str, dict[str, int]] = {}    # peer -> what it acknowledged of each stream
+        self._streams: dict[str, str | None] = {}      # peer -> its incarnation, once known
         self._ready: list[tuple[int, str, int]] = []   # heap of (time, sender, seq) contiguous
         self._unacked: dict[int, tuple[Message, set[str], float]] = {}
-        self._beat_due = False
-        self._sync_due = False
+        self._beat_due = self._sync_due = False
         self._stuck_since: float | None = None
         self._delivering = False
-        # request / reply
+        self._seen: set[str] = set()                   # peers the bus once reported alive
+        self._lost: set[str] = set()
+        self._cuts: dict[str, int] = {}
+        self._relay: dict[str, dict[int, Message]] = {}    # what we cut and relay
+        self._relay_at = -math.inf
+        self._admitting: set[str] = set()
+        self._welcomes: dict[str, Message] = {}
+        self._hello_at = -math.inf
         self._pending: dict[str, _Pending] = {}
         self._replies: dict[str, Message] = {}
-        bus.join(name)
+        self._add(self.name, self.stream)
+        if not joining:
+            for p in sorted(self.team - {self.name}):
+                self._add(p, None)
+
+    def _add(self, peer: str, stream: str | None, done: int = 0) -> None:
+        self._got[peer], self._contig[peer], self._done[peer] = {}, done, done
+        if peer != self.name:
+            self.peers = sorted({*self.peers, peer})
+            self._claims[peer], self._horizon[peer], self._heard[peer] = [], -1, {}
+            self._streams[peer] = stream
+
+    def _remove(self, peer: str) -> None:
+        self.peers.remove(peer)
+        for table in (self._got, self._contig, self._done, self._claims, self._horizon, self._heard,
+                      self._streams, self._cuts, self._relay):
+            table.pop(peer, None)
+        self._lost.discard(peer)
+        self._seen.discard(peer)
+        for pid, p in list(self._pending.items()):
+            if p.message.to == peer:
+                del self._pending[pid]
+                p.on_reply(None)
 
     # ---- public API -------------------------------------------------------------
 
@@ -251,12 +316,16 @@ class Endpoint:
         return lambda: self._subscribers[topic].remove(handler)
 
     def publish(self, topic: str, body: Any) -> Message:
-        """Broadcast ``body`` reliably; it reaches every subscriber of the team (ours too)."""
+        """Broadcast ``body`` reliably; it reaches every subscriber of the team (ours too).
+        The body is shared, not copied: nobody may change it once published."""
+        if self.joining:
+            raise RuntimeError(f"{self.name} publishes before the team admitted it")
         self._seq += 1
         m = self._make("data", topic=topic, body=body, seq=self._seq)
         self._accept(m)
-        if self.peers:
-            self._unacked[m.seq] = (m, set(self.peers), self.clock.now())
+        live = set(self.peers) - self._lost
+        if live:
+            self._unacked[m.seq] = (m, live, self.clock.now())
             self._send(m)
         self._deliver_ready()
         return m
@@ -267,7 +336,8 @@ class Endpoint:
 
     def request(self, to: str, topic: str, body: Any, on_reply: Callable[[Any], None],
                 timeout: float | None = None) -> str:
-        """Ask ``to``; ``on_reply(body)`` once the reply came, ``on_reply(None)`` after the retries."""
+        """Ask ``to``; ``on_reply(body)`` once the reply came, ``on_reply(None)`` after the
+        retries or when ``to`` left the team."""
         m = self._make("request", topic=topic, body=body, to=to)
         self._pending[m.id] = _Pending(m, on_reply, self.clock.now() + (timeout or self.retry), 0)
         self._send(m)
@@ -279,12 +349,24 @@ class Endpoint:
         if not texts:
             return
         for text in texts:
-            self._receive(Message.from_json(text))
+            try:
+                m = Message.from_json(text)
+            except (ValueError, TypeError):
+                continue                               # not one of ours: nothing to do with it
+            self._receive(m)
         self._deliver_ready()
 
     def flush(self) -> None:
-        """Send the heartbeat if one is due; re-send what was not acknowledged or answered."""
+        """Send the heartbeat if one is due; re-send what was not acknowledged or answered;
+        notice lost peers."""
         now = self.clock.now()
+        if self.joining:
+            if now - self._hello_at >= self.retry:
+                self._hello_at = now
+                self._send(self._make("hello"))
+            return
+        if self._alive is not None:
+            self._watch(self._alive())
         if self._got_undelivered():
             if self._stuck_since is None:
                 self._stuck_since = now
@@ -299,8 +381,11 @@ class Endpoint:
         for seq, (m, waiting, sent_at) in list(self._unacked.items()):
             if now - sent_at >= self.retry:
                 for peer in sorted(waiting):
-                    self.bus.send(self.name, peer, m.to_json())
+                    self.bus.send(self.name, peer, m.text)
                 self._unacked[seq] = (m, waiting, now)
+        if self._relay and now - self._relay_at >= self.retry:
+            self._relay_at = now
+            self._relay_cut()
         for pid, p in list(self._pending.items()):
             if now >= p.deadline:
                 if p.tries >= self.retries:
@@ -314,33 +399,153 @@ class Endpoint:
     @property
     def idle(self) -> bool:
         """Nothing in flight: every own message acknowledged, nothing waiting for order."""
-        return not (self._unacked or self._pending or self._got_undelivered()
+        return not (self.joining or self._unacked or self._pending or self._got_undelivered()
                     or self._beat_due)
+
+    # ---- membership -------------------------------------------------------------
+
+    def _leader(self) -> str:
+        return min({self.name, *(p for p in self.peers if p not in self._lost)})
+
+    def _watch(self, alive: frozenset) -> None:
+        """Peers the bus once had and has no more are lost; the leader cuts them out."""
+        for p in self.peers:
+            if p in alive:
+                self._seen.add(p)
+            elif p in self._seen and p not in self._lost:
+                self._lose(p)
+        if self._lost and self._leader() == self.name:
+            for p in sorted(self._lost - self._cuts.keys()):
+                k = self._contig[p]
+                self._relay[p] = {s: m for s, m in self._got[p].items() if s <= k}
+                self.publish(CONTROL, {"leave": p, "cut": k})
+
+    def _lose(self, peer: str) -> None:
+        self._lost.add(peer)
+        for seq, (m, waiting, sent_at) in list(self._unacked.items()):
+            waiting.discard(peer)
+            if not waiting:
+                del self._unacked[seq]
+
+    def _cut(self, peer: str, k: int) -> None:
+        """``peer`` leaves after its first ``k`` messages: the rest will never be delivered."""
+        if peer not in self._got or peer in self._cuts or peer == self.name:
+            return
+        self._cuts[peer] = k
+        if peer not in self._lost:
+            self._lose(peer)
+        got = self._got[peer]
+        for s in [s for s in got if s > k]:
+            del got[s]
+        self._contig[peer] = min(self._contig[peer], k)
+
+    def _relay_cut(self) -> None:
+        """Send a cut peer's messages to the live peers that did not acknowledge them."""
+        for lost, held in self._relay.items():
+            k = self._cuts.get(lost, 0)
+            for q in self.peers:
+                if q == lost or q in self._lost:
+                    continue
+                for s in range(self._heard[q].get(lost, 0) + 1, k + 1):
+                    if s in held:
+                        self.bus.send(self.name, q, held[s].text)
+
+    def _hello(self, m: Message) -> None:
+        joiner = m.sender
+        welcome = self._welcomes.get(joiner)
+        if welcome is not None and welcome.body["stream"] == m.stream:
+            self._send(welcome)
+        elif joiner in self.team and joiner not in self.peers and joiner not in self._admitting \
+                and self._leader() == self.name:
+            self._admitting.add(joiner)
+            self.publish(CONTROL, {"admit": joiner, "stream": m.stream})
+
+    def _change(self, m: Message) -> None:
+        """A membership change, at its point of the total order."""
+        body = m.body
+        if "leave" in body:
+            peer = body["leave"]
+            if peer == self.name:                      # the team went on without us
+                self._reset(joining=True)
+                self._tell("left", peer)
+            elif peer in self._got:
+                self._remove(peer)
+                self._tell("left", peer)
+            return
+        joiner = body["admit"]
+        self._admitting.discard(joiner)
+        if joiner == self.name or joiner in self._got:
+            return
+        self._add(joiner, body["stream"])
+        now = self.clock.now()
+        for seq, own in self._got[self.name].items():  # all of them come after this point
+            waiting = self._unacked.setdefault(seq, (own, set(), now))[1]
+            waiting.add(joiner)
+            self.bus.send(self.name, joiner, own.text)
+        if m.sender == self.name:
+            state = self.state_for() if self.state_for is not None else None
+            welcome = self._make("welcome", to=joiner, body={
+                "stream": body["stream"], "time": self.time, "streams": dict(self._done),
+                "cuts": dict(self._cuts), "state": state})
+            self._welcomes[joiner] = welcome
+            self._send(welcome)
+        self._tell("joined", joiner)
+
+    def _welcomed(self, m: Message) -> None:
+        body = m.body
+        if not self.joining or body["stream"] != self.stream:
+            return
+        self.joining = False
+        for peer, done in body["streams"].items():
+            if peer != self.name:
+                self._add(peer, m.stream if peer == m.sender else None, done)
+        for peer, k in body["cuts"].items():
+            self._cut(peer, k)
+        self.time = max(self.time, body["time"])
+        self._sync_due = True
+        if self.on_welcome is not None:
+            self.on_welcome(body["state"])
+
+    def _tell(self, change: str, name: str) -> None:
+        if self.on_member is not None:
+            self.on_member(change, name)
 
     # ---- internals --------------------------------------------------------------
 
     def _make(self, kind: str, **fields) -> Message:
         self.time += 1
         self._n += 1
-        return Message(kind, self.name, f"{self.name}:{self._n}", self.time, **fields)
+        return Message(kind, self.name, f"{self.stream}:{self._n}", self.time, **fields)
 
     def _send(self, m: Message) -> None:
-        self.bus.send(self.name, m.to, m.to_json())
+        self.bus.send(self.name, m.to, m.text)
 
     def _receive(self, m: Message) -> None:
-        if m.sender == self.name or (m.kind in ("data", "beat") and m.sender not in self._got):
+        if m.sender == self.name:
             return
+        kind = m.kind
+        if self.joining:
+            if kind == "welcome":
+                self._welcomed(m)
+            return
+        if kind in ("data", "beat"):
+            known = self._streams.get(m.sender, "")
+            if known is None:
+                self._streams[m.sender] = known = m.stream
+            if known != m.stream:                      # not a member, or an earlier life of one
+                return
         self.time = max(self.time, m.time)
-        if m.kind == "data":
+        if kind == "data":
             self._beat_due = True                      # acknowledge, even a duplicate
-            if m.seq > self._contig[m.sender] and m.seq not in self._got[m.sender]:
+            got, cut = self._got[m.sender], self._cuts.get(m.sender, math.inf)
+            if self._contig[m.sender] < m.seq <= cut and m.seq not in got:
                 self._accept(m)
             self._claim(m.sender, m.seq, m.time)
-        elif m.kind == "beat":
+        elif kind == "beat":
             self._claim(m.sender, self._acked_own(m), m.time)
             if m.sync:
                 self._beat_due = True
-        elif m.kind == "request":
+        elif kind == "request":
             reply = self._replies.get(m.id)
             if reply is None:
                 handler = self._servers.get(m.topic)
@@ -348,13 +553,19 @@ class Endpoint:
                 reply = self._make("reply", topic=m.topic, body=body, to=m.sender, reply_to=m.id)
                 self._replies[m.id] = reply
             self._send(reply)
-        elif m.kind == "reply":
+        elif kind == "reply":
             p = self._pending.pop(m.reply_to, None)
             if p is not None:
                 p.on_reply(m.body)
+        elif kind == "hello":
+            self._hello(m)
 
     def _acked_own(self, beat: Message) -> int:
         """Process a heartbeat's acknowledgements; return the sender's own stream length."""
+        heard = self._heard[beat.sender]
+        for stream, n in beat.acks.items():
+            if n > heard.get(stream, 0):
+                heard[stream] = n
         upto = beat.acks.get(self.name, 0)
         for seq in [s for s in self._unacked if s <= upto]:
             m, waiting, sent_at = self._unacked[seq]
@@ -369,7 +580,10 @@ class Endpoint:
         while self._contig[m.sender] + 1 in got:
             self._contig[m.sender] += 1
             s = self._contig[m.sender]
-            heapq.heappush(self._ready, (got[s].time, m.sender, s))
+            head = got[s]
+            heapq.heappush(self._ready, (head.time, m.sender, s))
+            if head.topic == CONTROL and "leave" in head.body:
+                self._cut(head.body["leave"], head.body["cut"])
 
     def _claim(self, peer: str, seq: int, time: int) -> None:
         """``peer`` had sent ``seq`` ordered messages when its clock read ``time``."""
@@ -384,10 +598,22 @@ class Endpoint:
                 keep.append((s, t))
         self._claims[peer] = keep
 
-    def _stable(self, time: int, sender: str) -> bool:
+    def _stable(self, time: int, sender: str, seq: int) -> bool:
+        """Every peer moved past the message's time (a cut peer, once we hold its messages
+        up to the cut, no longer counts), and every live peer acknowledged it (unless its
+        sender was cut: that is decided)."""
         for peer in self.peers:
-            if peer != sender and (self._horizon[peer], peer) <= (time, sender):
+            if peer == sender:
+                continue
+            cut = self._cuts.get(peer)
+            if cut is not None and self._contig[peer] >= cut:
+                continue
+            if (self._horizon[peer], peer) <= (time, sender):
                 return False
+        if sender != self.name and sender not in self._cuts:
+            for peer in self.peers:
+                if peer != sender and peer not in self._lost and self._heard[peer].get(sender, 0) < seq:
+                    return False
         return True
 
     def _deliver_ready(self) -> None:
@@ -399,10 +625,20 @@ class Endpoint:
         try:
             while self._ready:
                 time, sender, seq = self._ready[0]
-                if not self._stable(time, sender):
+                got = self._got.get(sender)
+                if got is None or seq not in got:      # cut away, or its sender left
+                    heapq.heappop(self._ready)
+                    continue
+                if not self._stable(time, sender, seq):
                     return
                 heapq.heappop(self._ready)
-                m = self._got[sender].pop(seq)
+                m = got.pop(seq)
+                self._done[sender] = seq
+                if m.topic == CONTROL:
+                    self._change(m)
+                    if self.joining:                   # we were cut out: start again
+                        return
+                    continue
                 for handler in list(self._subscribers.get(m.topic, ())):
                     handler(m)
         finally:
