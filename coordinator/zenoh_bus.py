@@ -11,15 +11,26 @@ Two teams on one network never see each other: every key is under its team's pre
 Multicast scouting is off: sessions find each other through the endpoints given
 (``listen`` / ``connect``; loopback by default) and Zenoh's gossip.
 
-Datagrams arrive on Zenoh's threads; they wait in a deque until the owner's ``receive``.
+Every datagram is sealed with the team key (`signing.Signer`) and opened on arrival:
+what fails is dropped and reported as a ``transport.rejected`` event. Loss and delay
+(`transport.Faults`, on the wall clock) can be injected into the team's datagrams, those
+of members whose name has no dot (``M1``; ``M1.body`` or a world link are not the team's).
+
+Datagrams arrive on Zenoh's threads; they wait in a deque until the owner's ``receive``
+(``wait`` blocks until one is there).
 """
 
 from __future__ import annotations
 
 import json
 import threading
+import time
 from collections import deque
-from typing import Sequence
+from typing import Callable, Sequence
+
+from skillweave.coordinator.signing import Rejected, Signer
+from skillweave.coordinator.transport import Faults
+from skillweave.events import TRANSPORT_REJECTED, Event, EventBus
 
 LOOPBACK = "tcp/127.0.0.1:7447"   # where a world listens and its robots connect by default
 _BAD_CHUNK = set("/*$?#")
@@ -47,12 +58,24 @@ def config(listen: Sequence[str] = (), connect: Sequence[str] = ()):
 
 
 class ZenohBus:
-    """A `transport.Bus` over one Zenoh session, for the team ``team``."""
+    """A `transport.Bus` over one Zenoh session, for the team ``team``.
 
-    def __init__(self, team: str, listen: Sequence[str] = (), connect: Sequence[str] = ()):
+    ``key``: the team key (None: unsigned, loopback only: see `signing.require_loopback`);
+    ``events`` gets the ``transport.rejected`` events, timed by ``now`` (e.g. the run's
+    clock); ``loss`` and ``delay`` (low, high) s are injected into the team's datagrams."""
+
+    def __init__(self, team: str, listen: Sequence[str] = (), connect: Sequence[str] = (),
+                 key: bytes | None = None, events: EventBus | None = None,
+                 now: Callable[[], float] = lambda: 0.0, loss: float = 0.0,
+                 delay: tuple[float, float] = (0.0, 0.0), seed: int = 0):
         import zenoh
 
         self.team = key_chunk(team, "team name")
+        self.signer = Signer(key)
+        self.events, self.now = events, now
+        self.faults = Faults(time.monotonic, loss, 0.0, delay, seed) if loss or delay[1] else None
+        self.rejected = 0
+        self._arrived = threading.Condition()
         self.prefix = f"skillweave/{team}"
         try:
             self.session = zenoh.open(config(listen, connect))
@@ -88,10 +111,14 @@ class ZenohBus:
         inbox = self._inbox[name] = deque()
 
         def arrived(sample, inbox=inbox, name=name):
-            if str(sample.key_expr).rsplit("/", 1)[-1] != name:
-                inbox.append(sample.payload.to_bytes().decode())
+            sender = str(sample.key_expr).rsplit("/", 1)[-1]
+            if sender != name:
+                inbox.append((sender, sample.payload.to_bytes()))
+                with self._arrived:
+                    self._arrived.notify_all()
 
-        for key in (f"{self.prefix}/to/{name}/*", f"{self.prefix}/all/*"):
+        keys = [f"{self.prefix}/to/{name}/*"] + ([] if "." in name else [f"{self.prefix}/all/*"])
+        for key in keys:
             self._keep.append(self.session.declare_subscriber(key, arrived))
         self._keep.append(self.session.liveliness().declare_token(f"{self.prefix}/alive/{name}"))
         with self._lock:
@@ -99,14 +126,48 @@ class ZenohBus:
 
     def send(self, sender: str, to: str, text: str) -> None:
         where = f"to/{to}" if to else "all"
-        self.session.put(f"{self.prefix}/{where}/{sender}", text.encode())
+        self.session.put(f"{self.prefix}/{where}/{sender}",
+                         self.signer.seal(sender, to, text.encode()))
 
     def receive(self, name: str) -> list[str]:
+        """What arrived for ``name``, opened; the rejected ones are dropped and reported."""
         inbox = self._inbox[name]
-        out = []
+        out, rejected = [], {}
         while inbox:
-            out.append(inbox.popleft())
+            sender, data = inbox.popleft()
+            try:
+                out.append(self.signer.open(data, name)[1].decode())
+            except (Rejected, UnicodeDecodeError) as e:
+                why = (e.reason, e.sender or sender) if isinstance(e, Rejected) else ("not text", sender)
+                rejected[why] = rejected.get(why, 0) + 1
+        if rejected:
+            self._report(name, rejected)
+        if self.faults is not None and "." not in name:
+            out = self.faults.filter(name, out)
         return out
+
+    def wait(self, name: str, timeout: float) -> bool:
+        """Block until something arrived for ``name`` (True) or ``timeout`` s passed."""
+        deadline = time.monotonic() + timeout
+        with self._arrived:
+            while not self._inbox[name]:
+                left = deadline - time.monotonic()
+                if self.faults is not None and self.faults.held(name):
+                    left = min(left, self.faults.next_due(name) - time.monotonic())
+                    if left <= 0:
+                        return True
+                if left <= 0:
+                    return False
+                self._arrived.wait(left)
+        return True
+
+    def _report(self, name: str, rejected: dict) -> None:
+        self.rejected += sum(rejected.values())
+        if self.events is None:
+            return
+        for (reason, sender), count in sorted(rejected.items()):
+            self.events.emit(Event(self.now(), TRANSPORT_REJECTED, name, "",
+                                   {"reason": reason, "sender": sender, "count": count}))
 
     def close(self) -> None:
         """Leave the team: the tokens go (peers see this member lost), the session closes."""

@@ -54,6 +54,9 @@ WORLD_BLOCKED = "world.blocked"
 WORLD_BASE_STOPPED = "world.base_stopped"
 WORLD_PART_ASSEMBLED = "world.part_assembled"
 WORLD_FAULT = "world.fault"
+TEAM_MEMBER_LOST = "team.member_lost"
+TEAM_MEMBER_JOINED = "team.member_joined"
+TRANSPORT_REJECTED = "transport.rejected"
 
 CATALOGUE: dict[str, str] = {
     RUN_STARTED: "the run began: scenario, seed, duration (simulated s)",
@@ -100,6 +103,11 @@ CATALOGUE: dict[str, str] = {
     WORLD_BASE_STOPPED: "a mobile base stopped before its goal: robot, status, x, y",
     WORLD_PART_ASSEMBLED: "an arm assembled a part: robot, completed",
     WORLD_FAULT: "an injected fault: robot, fault",
+    TEAM_MEMBER_LOST: "a robot left the team (its process is gone): member; its option goes back "
+                      "to the auction",
+    TEAM_MEMBER_JOINED: "a robot (re)joined the team with the team's state: member",
+    TRANSPORT_REJECTED: "datagrams dropped on arrival: reason (unsigned, bad signature, misaddressed, "
+                        "replayed, stale), sender (as claimed), count",
 }
 
 # Which kinds belong to which rung of the recovery ladder (DESIGN.md section 3).
