@@ -16,6 +16,11 @@ same auctions, without a leader.
   penalizes that option in its later bids, so another robot may take over.
 - When a task iteration completes, every agent resets the shared variables that
   reset per iteration to their initial values.
+- A robot that is lost (its process died) leaves the team at one point of the total
+  order: every agent drops its labels from the team's letter and starts a new auction
+  without it, so its option goes to another robot. A restarted robot joins with
+  ``rejoin=True``: it takes the team's state (progress, knowledge, learned values) from
+  the welcome, reports its own labels, and the auction that follows includes it.
 
 Before any of it, the team checks that the task is feasible (`feasibility.check`).
 """
@@ -37,7 +42,8 @@ from skillweave.coordinator.values import ValueTable
 from skillweave.coordinator.transport import Bus, Endpoint, Message
 from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, EventBus, ITERATION_COMPLETED,
                                KNOWLEDGE_OBSERVED, LABELS_CHANGED, LOG, OPTION_FAILED,
-                               OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, TASK_LETTER)
+                               OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, TASK_LETTER,
+                               TEAM_MEMBER_JOINED, TEAM_MEMBER_LOST)
 from skillweave.policy.executor import PolicyExecutor
 
 TOPIC = "team"
@@ -134,40 +140,95 @@ class Agent:
         return frozenset(p for p, on in zip(self.mdp.propositions, self.mdp.label_matrix.any(axis=0))
                          if on)
 
-    def join(self, team: Sequence[str]) -> None:
-        """Connect to the team's bus; called by `Team`."""
-        self.team = tuple(sorted(team))
-        self.endpoint = Endpoint(self.name, self.team, self.bus, self.clock,
-                                 retry=self.settings.retry, retries=self.settings.retries)
-        self.endpoint.subscribe(TOPIC, self._deliver)
-        self.endpoint.serve(PROFILE, lambda body, sender: {
+    def join(self, team: Sequence[str], rejoin: bool = False) -> None:
+        """Connect to the team's bus (called by `Team`); ``rejoin``: the team runs already,
+        this robot (restarted) asks to be let in and takes the team's state."""
+        self.team = () if rejoin else tuple(sorted(team))
+        ep = self.endpoint = Endpoint(self.name, sorted(team), self.bus, self.clock,
+                                      retry=self.settings.retry, retries=self.settings.retries,
+                                      joining=rejoin)
+        ep.subscribe(TOPIC, self._deliver)
+        ep.serve(PROFILE, lambda body, sender: {
             "profile": self.profile.to_body(), "transient": sorted(self.model.transient_props)})
+        ep.on_member = lambda change, name: self._deliver((change, name))
+        ep.state_for = self._state
+        ep.on_welcome = self._welcome
 
     def start(self) -> None:
-        """Ask every peer for its knowledge profile and report the initial labels."""
+        """Ask every peer for its knowledge profile and report the initial labels (a
+        rejoining robot does so once the team's welcome came)."""
+        if self.endpoint.joining:
+            return
         for peer in self.endpoint.peers:
             self._ask_profile(peer)
+        self._report_labels()
+
+    def _report_labels(self) -> None:
         self._private_sent = sorted(self.model.private(self.executor.state))
         self._report = {"labels": self._private_sent, "observed": {}}
         self._flush_report()
 
     def _ask_profile(self, peer: str) -> None:
         def got(body, peer=peer):
-            if body is None:  # no answer after the retries: keep asking
-                self._ask_profile(peer)
+            if body is None:  # no answer after the retries: keep asking, while it is a member
+                if peer in self.team:
+                    self._ask_profile(peer)
                 return
             self.profiles[peer] = Profile.from_body(body["profile"])
             self.replica.transients |= frozenset(body["transient"])
-            if self.ready:
-                self.model.team = self.replica.team = merge(self.profiles[r] for r in self.team)
-                for v, x in self.model.team.initial.items():
-                    self.replica.knowledge.setdefault(v, x)
-                self._drain()
+            self._on_ready()
         self.endpoint.request(peer, PROFILE, {}, got)
+
+    def _on_ready(self) -> None:
+        if self.ready:
+            self.model.team = self.replica.team = merge(self.profiles[r] for r in self.team)
+            for v, x in self.model.team.initial.items():
+                self.replica.knowledge.setdefault(v, x)
+            self._drain()
 
     @property
     def ready(self) -> bool:
-        return len(self.profiles) == len(self.team)
+        return bool(self.team) and all(r in self.profiles for r in self.team)
+
+    # -- membership -----------------------------------------------------------
+
+    def _member(self, change: str, name: str) -> None:
+        """A robot left or joined, at the same point of the total order for every agent."""
+        if change == "left" and name == self.name:    # the team went on without us
+            self._emit(LOG, level="error", message="the team lost this robot; it asks to rejoin")
+            self.team, self.auction, self._next = (), None, None
+            if self.running is not None and not self._stopping:
+                self._stopping = True
+                self.executor.stop()
+        elif change == "left" and name in self.team:
+            self.team = tuple(r for r in self.team if r != name)
+            self.replica.leave(name)
+            self._emit(TEAM_MEMBER_LOST, member=name)
+            self._new_auction()          # its option goes to whoever bids best for it
+        elif change == "joined" and name not in self.team:
+            self.team = tuple(sorted((*self.team, name)))
+            self.replica.join(name)      # its labels come with its first report
+            self._emit(TEAM_MEMBER_JOINED, member=name)
+
+    def _state(self) -> dict:
+        """What a joining robot needs of this one's replica, at the point it is admitted."""
+        return {"team": list(self.team), "epoch": self.epoch, "replica": self.replica.snapshot(),
+                "profiles": {r: p.to_body() for r, p in self.profiles.items()},
+                "transient": sorted(self.replica.transients)}
+
+    def _welcome(self, state: dict) -> None:
+        """The team let this robot in: take its state, then report where this robot is."""
+        self.team = tuple(sorted({*state["team"], self.name}))
+        self.epoch, self.auction = state["epoch"], None
+        self.profiles = {r: Profile.from_body(b) for r, b in state["profiles"].items()}
+        self.profiles[self.name] = self.profile
+        self.replica.transients |= frozenset(state["transient"])
+        self.model.team = self.replica.team = merge(self.profiles[r] for r in self.team)
+        self.replica.restore(state["replica"])
+        self.replica.join(self.name)
+        self._emit(TEAM_MEMBER_JOINED, member=self.name)
+        self._observe(self.replica.knowledge)
+        self._report_labels()
 
     # -- the tick -------------------------------------------------------------
 
@@ -239,7 +300,7 @@ class Agent:
 
     # -- the replicated state machine ----------------------------------------
 
-    def _deliver(self, m: Message) -> None:
+    def _deliver(self, m: "Message | tuple[str, str]") -> None:
         self._backlog.append(m)
         if self.ready:
             self._drain()
@@ -247,7 +308,10 @@ class Agent:
     def _drain(self) -> None:
         while self._backlog:
             m = self._backlog.pop(0)
-            if m.body["type"] == "report":
+            if isinstance(m, tuple):
+                self._member(*m)
+                self._on_ready()         # a lost robot may have been the one not heard yet
+            elif m.body["type"] == "report":
                 self._apply_report(m.sender, m.body)
             elif m.body["type"] == "bid":
                 self._apply_bid(m.body)

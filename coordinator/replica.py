@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Callable, Mapping
 
-from skillweave.coordinator.auction import Context, decode
+from skillweave.coordinator.auction import Context, decode, encode
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.knowledge import Profile, derived
 from skillweave.coordinator.values import ValueTable
@@ -34,6 +34,7 @@ class Replica:
         self.transients = transients         # propositions that belong to one letter only
         self.knowledge: dict[str, str] = dict(profile.initial)
         self.labels: dict[str, frozenset] = {}   # robot -> its reported private labels
+        self.joining: set[str] = set()           # robots let in whose first report is due
         self._emit, self._observe, self._moved = emit, observe, moved
 
     @property
@@ -48,7 +49,8 @@ class Replica:
 
     def apply(self, robot: str, body: dict, team_size: int) -> bool:
         """Apply one robot's report; True when a new auction is due."""
-        first = robot not in self.labels
+        first = robot not in self.labels or robot in self.joining
+        self.joining.discard(robot)
         if "labels" in body:
             self.labels[robot] = frozenset(body["labels"])
         observed = body.get("observed", {})
@@ -66,6 +68,40 @@ class Replica:
         # news that changes no label still changes where plans start (a product seen
         # ready is now loaded): the options awarded from the old facts may not start
         return complete and (first or moved or "ended" in body or bool(observed))
+
+    def leave(self, robot: str) -> None:
+        """``robot`` is gone: nothing it held counts in the team's letter any more."""
+        self.labels.pop(robot, None)
+        self.joining.discard(robot)
+
+    def join(self, robot: str) -> None:
+        """``robot`` is let in: it holds nothing until its first report, which starts an auction."""
+        self.labels[robot] = frozenset()
+        self.joining.add(robot)
+
+    def snapshot(self) -> dict:
+        """Everything a robot that joins needs to replicate from here on (JSON data)."""
+        m = self.monitor
+        return {"progress": encode(m.state), "iterations": m.iterations, "violated": m.violated,
+                "pending": sorted(m.pending), "knowledge": dict(self.knowledge),
+                "labels": {r: sorted(ls) for r, ls in self.labels.items()},
+                "joining": sorted(self.joining),
+                "values": [[encode(q), None if p is None else sorted(p), v]
+                           for (q, p), v in self.values.learned.items()],
+                "values_pending": None if self.values.pending is None else sorted(self.values.pending)}
+
+    def restore(self, body: dict) -> None:
+        """Take over a `snapshot` of another replica."""
+        m = self.monitor
+        m.state, m.iterations, m.violated = decode(body["progress"]), body["iterations"], body["violated"]
+        m._visited = set(range(len(self.automaton.acceptance))) - set(body["pending"])
+        self.knowledge = dict(body["knowledge"])
+        self.labels = {r: frozenset(ls) for r, ls in body["labels"].items()}
+        self.joining = set(body["joining"])
+        self.values.learned = {(decode(q), None if p is None else frozenset(p)): v
+                               for q, p, v in body["values"]}
+        if body["values_pending"] is not None:
+            self.values.set_pending(body["values_pending"])
 
     def _step(self) -> bool:
         """Feed the team's letter to the monitor; True if progress changed."""

@@ -281,7 +281,7 @@ class Endpoint:
         self._seen: set[str] = set()                   # peers the bus once reported alive
         self._lost: set[str] = set()
         self._cuts: dict[str, int] = {}
-        self._relay: dict[str, dict[int, Message]] = {}    # what we cut and relay
+        self._relay: dict[str, tuple[int, dict[int, Message]]] = {}   # what we cut: (cut, held)
         self._relay_at = -math.inf
         self._admitting: set[str] = set()
         self._welcomes: dict[str, Message] = {}
@@ -303,7 +303,7 @@ class Endpoint:
     def _remove(self, peer: str) -> None:
         self.peers.remove(peer)
         for table in (self._got, self._contig, self._done, self._claims, self._horizon, self._heard,
-                      self._streams, self._cuts, self._relay):
+                      self._streams, self._cuts):
             table.pop(peer, None)
         self._lost.discard(peer)
         self._seen.discard(peer)
@@ -421,7 +421,7 @@ class Endpoint:
         if self._lost and self._leader() == self.name:
             for p in sorted(self._lost - self._cuts.keys()):
                 k = self._contig[p]
-                self._relay[p] = {s: m for s, m in self._got[p].items() if s <= k}
+                self._relay[p] = (k, {s: m for s, m in self._got[p].items() if s <= k})
                 self.publish(CONTROL, {"leave": p, "cut": k})
 
     def _lose(self, peer: str) -> None:
@@ -444,12 +444,14 @@ class Endpoint:
         self._contig[peer] = min(self._contig[peer], k)
 
     def _relay_cut(self) -> None:
-        """Send a cut peer's messages to the live peers that did not acknowledge them."""
-        for lost, held in self._relay.items():
-            k = self._cuts.get(lost, 0)
-            for q in self.peers:
-                if q == lost or q in self._lost:
-                    continue
+        """Send a cut peer's messages to the live peers that did not acknowledge them
+        (also after it left here: the others may not have got as far)."""
+        for lost, (k, held) in list(self._relay.items()):
+            behind = [q for q in self.peers if q != lost and q not in self._lost
+                      and self._heard[q].get(lost, 0) < k]
+            if not behind:
+                del self._relay[lost]
+            for q in behind:
                 for s in range(self._heard[q].get(lost, 0) + 1, k + 1):
                     if s in held:
                         self.bus.send(self.name, q, held[s].text)
