@@ -87,6 +87,42 @@ class StopSignals:
             signal.signal(s, handler)
 
 
+class Poses:
+    """Where the robots stand, for views and replays: every `POSE_PERIOD` simulated
+    seconds, a ``run.poses`` event with those that moved since the last."""
+
+    def __init__(self, world, events: EventBus, clock: SimClock):
+        self.world, self.events, self.clock = world, events, clock
+        self._last: dict[str, list[float]] = {}
+        self._next = 0.0
+
+    def sample(self) -> None:
+        if self.clock.now() < self._next - 1e-9:
+            return
+        self._next += POSE_PERIOD
+        moved = {}
+        for name, (x, y) in self.world.poses().items():
+            pose = [round(x, 2), round(y, 2)]
+            if self._last.get(name) != pose:
+                self._last[name] = moved[name] = pose
+        if moved:
+            self.events.emit(Event(self.clock.now(), RUN_POSES, "", "", {"poses": moved}))
+
+
+def first_event(scenario: Scenario, seed: int, duration: float) -> Event:
+    """The first line of a run's log."""
+    return Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
+                                            "duration": duration, "stations": list(scenario.stations),
+                                            "map": os.path.abspath(scenario.map_file)})
+
+
+def run_problems(path: str, duration, seed, out: str) -> list[str]:
+    """Why a run of the scenario at ``path`` cannot start with these settings, one line each."""
+    problems = [f"{path}: run.{key}: {p}" for key, p in (("duration", duration_problem(duration)),
+                                                          ("seed", seed_problem(seed))) if p]
+    return problems + refusals(out)
+
+
 class Run:
     """Builds the team of a scenario and steps it; ``events`` sees everything that happens."""
 
@@ -134,40 +170,29 @@ class Run:
                                 initial=initial, rng=self.world.rng("robots/" + member.name)))
         self.agents = agents
         self.team = Team(agents, self.transport)
-        self._poses: dict[str, list[float]] = {}
-        self._next_poses = 0.0
+        self.poses = Poses(self.world, self.events, self.clock)
 
     def step(self) -> None:
         self.clock.advance(self.tick)
         self.world.step(self.tick)
         self.team.tick()
-        if self.clock.now() >= self._next_poses - 1e-9:
-            self._next_poses += POSE_PERIOD
-            self._emit_poses()
-
-    def _emit_poses(self) -> None:
-        """Where the robots stand, for views and replays: those that moved since the last."""
-        moved = {}
-        for name, (x, y) in self.world.poses().items():
-            pose = [round(x, 2), round(y, 2)]
-            if self._poses.get(name) != pose:
-                self._poses[name] = moved[name] = pose
-        if moved:
-            self.events.emit(Event(self.clock.now(), RUN_POSES, "", "", {"poses": moved}))
+        self.poses.sample()
 
     def policy_stats(self) -> None:
-        """One ``run.policies`` event per robot, so a saved log rebuilds the report
-        (``cached`` and ``bytes`` are the team's shared cache)."""
-        self.cache.close()
-        if self.cache.disk_error:
-            self.events.emit(Event(self.clock.now(), LOG, "", "", {
-                "level": "warning",
-                "message": f"policy cache: {self.cache.disk_error}; plans were kept in memory"}))
-        for name, view in self.caches.items():
-            self.events.emit(Event(self.clock.now(), RUN_POLICIES, name, "",
-                                   {"planned": view.misses, "cached": self.cache.count,
-                                    "bytes": self.cache.bytes, "hits": view.hits,
-                                    "misses": view.misses}))
+        policy_stats(self.cache, self.caches, self.events, self.clock.now())
+
+
+def policy_stats(cache, views: dict, events: EventBus, now: float) -> None:
+    """Close ``cache`` and emit one ``run.policies`` event per robot's view of it, so a
+    saved log rebuilds the report (``cached`` and ``bytes`` are the shared cache's)."""
+    cache.close()
+    if cache.disk_error:
+        events.emit(Event(now, LOG, "", "", {
+            "level": "warning", "message": f"policy cache: {cache.disk_error}; plans were kept in memory"}))
+    for name, view in views.items():
+        events.emit(Event(now, RUN_POLICIES, name, "",
+                          {"planned": view.misses, "cached": cache.count, "bytes": cache.bytes,
+                           "hits": view.hits, "misses": view.misses}))
 
 
 def check_trace(task, events: list[Event]) -> dict:
@@ -194,6 +219,15 @@ def check_trace(task, events: list[Event]) -> dict:
     return {"holds": violated_at is None, "letters": letters, "reader": reader,
             "accepting_visits": monitor.iterations,
             **({"violated_at": violated_at} if violated_at is not None else {})}
+
+
+def judge(task, log_path: str, events: EventBus, now: float) -> tuple[list[Event], Event]:
+    """The log's events and the trace's verdict, which is emitted as the log's last line."""
+    logged = list(read_jsonl(log_path))
+    verdict = Event(now, RUN_VERDICT, "", "", check_trace(task, logged))
+    events.emit(verdict)
+    logged.append(verdict)  # the log now ends with it: no need to read the file again
+    return logged, verdict
 
 
 def run_scenario(path: str, duration: float | None = None, seed: int | None = None,
@@ -226,19 +260,14 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
     scenario = load_scenario(path, behavior_dirs)
     duration = duration if duration is not None else scenario.run["duration"]
     seed = seed if seed is not None else scenario.run["seed"]
-    problems = [f"{path}: run.{key}: {p}" for key, p in (("duration", duration_problem(duration)),
-                                                          ("seed", seed_problem(seed))) if p]
-    problems += refusals(out)
+    problems = run_problems(path, duration, seed, out)
     if problems:
         raise Refused(problems)
     if stop.signum is not None:
         raise StoppedEarly(stop.signum)
     duration, seed = float(duration), int(seed)
     with OutFolder(out) as folder:
-        first = Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
-                                                 "duration": duration,
-                                                 "stations": list(scenario.stations),
-                                                 "map": os.path.abspath(scenario.map_file)})
+        first = first_event(scenario, seed, duration)
         log_path = folder.start_log(first.to_json())
         run = Run(scenario, seed, cache=cache)
         sink = JsonlSink(log_path, fsync=False)
@@ -277,10 +306,7 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
                 run.events.emit(Event(run.clock.now(), RUN_INTERRUPTED, "", "",
                                       {"signal": signal.Signals(interrupted).name}))
             run.policy_stats()
-            events = list(read_jsonl(log_path))
-            verdict = Event(run.clock.now(), RUN_VERDICT, "", "", check_trace(run.task, events))
-            run.events.emit(verdict)
-            events.append(verdict)  # the log now ends with it: no need to read the file again
+            events, verdict = judge(run.task, log_path, run.events, run.clock.now())
         finally:
             if live is not None:  # after the verdict, so that pages see it
                 live.close()

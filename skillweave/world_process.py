@@ -1,0 +1,141 @@
+"""``skillweave world``: the simulator of a team whose robots run in processes of their own.
+
+It holds what a real team would not carry: the pybullet world, its products, workers
+and faults, every robot's body and sensors (served to the robots by `skillweave.bodies`),
+and the simulated clock, which it publishes tick by tick (`skillweave.lockstep`). It
+writes the team's mission log — its own events and those every robot sends it — and at
+the end the report, the timeline and the trace's verdict, as ``skillweave run`` does,
+into an output folder held the same way.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import time
+
+from skillweave.clock import SimClock
+from skillweave.events import Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED
+from skillweave.lockstep import Lockstep
+from skillweave.outfolder import OutFolder, Refused
+from skillweave.scenario import load_scenario
+from skillweave.simulation import (Poses, RunResult, StopSignals, StoppedEarly, first_event, judge,
+                                   run_problems)
+
+BYE_WAIT = 10.0       # wall s the world waits for the robots' last events
+
+
+def bodies_of(scenario, world) -> tuple[dict, dict]:
+    """Every member's components in ``world`` and its robot model, by name, as the
+    in-process run builds them."""
+    from skillweave.policy.robotfile import load_robot
+    from skillweave.robots import build_components, component_schema
+
+    components, models = {}, {}
+    for member in scenario.team:
+        if member.robot_file not in models:
+            models[member.robot_file] = load_robot(member.robot_file, scenario.behavior_dirs,
+                                                   scenario.names)
+        model = models[member.robot_file]
+        config = {**model.components, **member.components}
+        if member.start and "start" in component_schema(model.kind):
+            config["start"] = member.start
+        components[member.name] = build_components(model.kind, member.name, world, config)
+    return components, models
+
+
+def run_world(path: str, connection, duration: float | None = None, seed: int | None = None,
+              out: str = "out", progress: bool = True, behavior_dirs=(), exact: bool = True,
+              waiting=None) -> RunResult:
+    """Validate, wait for the team, simulate in lockstep, then write log, report, timeline.
+
+    ``connection(events, clock)`` opens the bus once everything is checked (a
+    `lockstep.Connection`); ``waiting(names)`` is told which robots are awaited
+    (default: a line on stderr). ``exact``: robots wait for every datagram due (no loss
+    or delay injected)."""
+    with StopSignals() as stop:
+        return _world(path, connection, duration, seed, out, progress, behavior_dirs, exact,
+                      waiting, stop)
+
+
+def _world(path, connection, duration, seed, out, progress, behavior_dirs, exact, waiting,
+           stop: StopSignals) -> RunResult:
+    from skillweave.bodies import Bodies
+    from skillweave.coordinator import feasibility
+    from skillweave.coordinator.taskspec import load_task
+    from skillweave.report import write_report
+    from skillweave.robots.world import World
+    from skillweave.watch import Display
+
+    began = time.perf_counter()
+    scenario = load_scenario(path, behavior_dirs)
+    duration = duration if duration is not None else scenario.run["duration"]
+    seed = seed if seed is not None else scenario.run["seed"]
+    problems = run_problems(path, duration, seed, out)
+    if problems:
+        raise Refused(problems)
+    if stop.signum is not None:
+        raise StoppedEarly(stop.signum)
+    duration, seed, tick = float(duration), int(seed), float(scenario.run["tick"])
+    task = load_task(scenario.task_file)
+    team = [m.name for m in scenario.team]
+    settings = {"executor_retries": scenario.run["retries"],
+                "failure_penalty": scenario.run["failure_penalty"]}
+    with OutFolder(out) as folder:
+        first = first_event(scenario, seed, duration)
+        log_path = folder.start_log(first.to_json())
+        events, clock = EventBus(), SimClock()
+        world = World(scenario.map_file, seed=seed, config=scenario.world, events=events)
+        sink = JsonlSink(log_path, fsync=False)
+        link = None
+        try:
+            components, _ = bodies_of(scenario, world)
+            bodies = Bodies(components)
+            link = connection(events, clock)
+            lockstep = Lockstep(link.bus, link.wait, team, bodies, events, clock,
+                                alive=lambda r: r in link.alive(),
+                                exact=exact, welcome=lambda r: {
+                                    "scenario": scenario.name, "seed": seed, "tick": tick,
+                                    "settings": settings, "shape": bodies.shape(r)})
+            events.emit(first)  # already the log's first line: the sink subscribes after it
+            events.subscribe(sink)
+            say = waiting or (lambda names: print(f"waiting for {', '.join(names)}", file=sys.stderr))
+            gathered = lockstep.gather(lambda: stop.signum is not None, say)
+            if gathered:
+                producible = frozenset().union(*(frozenset(v) for v in lockstep.ready.values()))
+                try:
+                    feasibility.check(task.automaton(), producible)
+                except feasibility.TaskInfeasible as e:
+                    lockstep.abort(str(e))
+                    raise
+            poses = Poses(world, events, clock)
+            display = Display(duration, watch=False, enabled=progress)
+            interrupted = None if gathered else stop.signum
+            with display:
+                loop_started = time.perf_counter()
+                if gathered:
+                    lockstep.tick(bodies.changes, start=True)
+                for _ in range(int(round(duration / tick)) if gathered else 0):
+                    if stop.signum is not None:
+                        interrupted = stop.signum
+                        break
+                    clock.advance(tick)
+                    world.step(tick)
+                    lockstep.tick(bodies.changes)
+                    poses.sample()
+                    display.update(clock.now())
+                loop = time.perf_counter() - loop_started
+            if interrupted is not None:
+                events.emit(Event(clock.now(), RUN_INTERRUPTED, "", "",
+                                  {"signal": signal.Signals(interrupted).name}))
+            lockstep.finish(BYE_WAIT)
+            logged, verdict = judge(task, log_path, events, clock.now())
+        finally:
+            sink.close()
+            world.close()
+            if link is not None:
+                link.close()
+        report_path, timeline_path = write_report(logged, out)
+    iterations = len({e.data.get("iteration") for e in logged if e.kind == ITERATION_COMPLETED})
+    return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
+                     verdict.data["holds"], clock.now(), time.perf_counter() - began, loop, interrupted)
