@@ -27,6 +27,11 @@ EXIT_CODES = """exit codes:
   143  run: stopped by SIGTERM; the report says "interrupted at m:ss"
 """
 INCOMPLETE = 3
+ROBOT_EXIT_CODES = """exit codes:
+  0    the world ended the run
+  1    bad input, or the world left before the end of the run: one line
+  130  stopped by Ctrl-C (SIGINT); 143: by SIGTERM
+"""
 
 
 def _cmd_validate(args) -> int:
@@ -58,7 +63,6 @@ def _cmd_spec(args) -> int:
 
 def _cmd_run(args) -> int:
     from skillweave.policy.cache import default_folder
-    from skillweave.report import clock_text
     from skillweave.simulation import StoppedEarly, run_scenario
 
     if args.monitor is not None:
@@ -72,6 +76,10 @@ def _cmd_run(args) -> int:
     if args.realtime is not None and not args.realtime > 0:
         print(f"--realtime: expected a positive factor, got {args.realtime:g}")
         return 1
+    if args.processes:
+        from skillweave.processes import processes_command
+
+        return processes_command(args)
     cache = None if args.no_cache else (args.cache or str(default_folder()))
     try:
         result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,
@@ -81,8 +89,15 @@ def _cmd_run(args) -> int:
     except StoppedEarly as e:
         print(f"{args.scenario}: stopped by {e} before the run started; {args.out} is untouched")
         return 128 + e.signum
+    return print_run_result(args.scenario, result)
+
+
+def print_run_result(scenario: str, result) -> int:
+    """Where a run's outputs are, and its exit code (see EXIT_CODES)."""
+    from skillweave.report import clock_text
+
     if result.interrupted is not None:
-        print(f"{args.scenario}: interrupted at {clock_text(result.simulated)} by "
+        print(f"{scenario}: interrupted at {clock_text(result.simulated)} by "
               f"{signal.Signals(result.interrupted).name}; the report says so")
     print(f"report:   {result.report_path}")
     print(f"timeline: {result.timeline_path}")
@@ -90,6 +105,66 @@ def _cmd_run(args) -> int:
     if result.interrupted is not None:
         return 128 + result.interrupted
     return 0 if result.task_holds else 2
+
+
+def _cmd_world(args) -> int:
+    from skillweave.processes import world_command
+    from skillweave.simulation import StoppedEarly
+
+    try:
+        return world_command(args)
+    except StoppedEarly as e:
+        print(f"{args.scenario}: stopped by {e} before the run started; {args.out} is untouched")
+        return 128 + e.signum
+
+
+def _cmd_robot(args) -> int:
+    from skillweave.processes import robot_command
+
+    return robot_command(args)
+
+
+def _endpoint(text: str) -> str:
+    from skillweave.processes import endpoint_problem
+
+    problem = endpoint_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return text
+
+
+def _fraction(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a probability from 0 to below 1, not {text!r}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0.0 <= value < float("inf"):
+        raise argparse.ArgumentTypeError(f"expected seconds >= 0, not {text!r}")
+    return value
+
+
+def _team_options(p, connect: bool) -> None:
+    """The options of a process that joins a team over Zenoh."""
+    from skillweave.coordinator.zenoh_bus import LOOPBACK
+
+    if connect:
+        p.add_argument("--connect", metavar="ENDPOINT", type=_endpoint, default=LOOPBACK,
+                       help=f"the world's Zenoh endpoint (default {LOOPBACK})")
+    else:
+        p.add_argument("--listen", metavar="ENDPOINT", type=_endpoint, default=None,
+                       help=f"Zenoh endpoint the robots connect to (default {LOOPBACK})")
+    p.add_argument("--team-key", metavar="FILE", default=None,
+                   help="the team's signing key (default: $SKILLWEAVE_TEAM_KEY; without: loopback only)")
 
 
 def _cmd_monitor(args) -> int:
@@ -177,6 +252,22 @@ def _cmd_test(args) -> int:
     return run_paths(args.paths, junit_file=args.junit, behavior_dirs=args.behaviors)
 
 
+def _cache_options(p) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--cache", metavar="DIR", default=None,
+                   help="policy cache folder, kept across runs "
+                        "(default: $XDG_CACHE_HOME/skillweave/policies, ~/.cache/...)")
+    g.add_argument("--no-cache", action="store_true", help="plan everything afresh, keep nothing")
+
+
+def _fault_options(p) -> None:
+    p.add_argument("--loss", type=_fraction, default=0.0, metavar="P",
+                   help="drop this fraction of the team's datagrams on arrival (testing)")
+    p.add_argument("--delay", type=_seconds, default=0.0, metavar="S",
+                   help="delay each team datagram by up to S wall seconds (testing)")
+    p.add_argument("--fault-seed", type=int, default=0, metavar="N", help=argparse.SUPPRESS)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="skillweave", description=__doc__.splitlines()[0], epilog=EXIT_CODES,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -212,12 +303,36 @@ def build_parser() -> argparse.ArgumentParser:
                    help="serve the live monitor page (127.0.0.1 unless a host is given)")
     p.add_argument("--realtime", metavar="FACTOR", type=float, nargs="?", const=1.0, default=None,
                    help="pace simulated time at FACTOR x wall time (default 1; without: full speed)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--cache", metavar="DIR", default=None,
-                   help="policy cache folder, kept across runs "
-                        "(default: $XDG_CACHE_HOME/skillweave/policies, ~/.cache/...)")
-    g.add_argument("--no-cache", action="store_true", help="plan everything afresh, keep nothing")
+    _cache_options(p)
+    p.add_argument("--processes", action="store_true",
+                   help="the world and each robot in a process of its own, on Zenoh over loopback")
+    _team_options(p, connect=False)
+    _fault_options(p)
     p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("world", help="simulate a scenario for robots in other processes (Zenoh)",
+                       epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scenario")
+    p.add_argument("--duration", type=_checked(float, "duration_problem"), default=None,
+                   help="simulated seconds (> 0)")
+    p.add_argument("--seed", type=_checked(int, "seed_problem"), default=None, help="0 to 2**64-1")
+    p.add_argument("--out", default="out", help="output folder, locked while the run writes")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--behaviors", action="append", default=[], metavar="DIR",
+                   help="extra folder of behaviours, after the scenario's own (repeatable)")
+    _team_options(p, connect=False)
+    p.set_defaults(func=_cmd_world)
+
+    p = sub.add_parser("robot", help="one robot of a scenario's team, connected to its world (Zenoh)",
+                       epilog=ROBOT_EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scenario")
+    p.add_argument("name", help="the robot's name in the scenario's team")
+    p.add_argument("--behaviors", action="append", default=[], metavar="DIR",
+                   help="extra folder of behaviours, after the scenario's own (repeatable)")
+    _team_options(p, connect=True)
+    _cache_options(p)
+    _fault_options(p)
+    p.set_defaults(func=_cmd_robot)
 
     p = sub.add_parser("test", help="run recovery test cases (*.test.yaml files, or folders of them)")
     p.add_argument("paths", nargs="+", metavar="PATH")

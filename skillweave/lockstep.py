@@ -29,7 +29,7 @@ from typing import Any, Callable, NamedTuple, Sequence
 
 from skillweave.events import Event, EventBus, LOG
 
-WORLD = "world"
+WORLD = "world.sim"   # a dotted name: not a team member, no broadcasts, no injected faults
 Wait = Callable[[str, float], bool]   # wait(name, timeout): block until name's inbox holds something
 POLL = 0.05          # s of wall time between checks of a silent robot's liveliness
 
@@ -242,6 +242,11 @@ class LockstepBus:
 
     def begin(self, grant: int, expect: int) -> None:
         self.grant, self.expect, self._seq = grant, expect, 0
+
+    def alive(self) -> frozenset:
+        """The inner bus's liveliness, for the endpoint's membership."""
+        alive = getattr(self.inner, "alive", None)
+        return alive() if alive is not None else frozenset()
 
     def join(self, name: str) -> None:
         if name != self.name:

@@ -45,11 +45,14 @@ class RobotProcess:
     """One robot, built from its scenario once the world welcomed it, then ticked by it.
 
     ``bus`` carries the team and the world link; ``team_bus`` (default ``bus``) is what
-    the agent's endpoint uses (a signed or lossy wrapper of it); ``wait`` blocks on the
-    bus's inboxes; ``alive()``, the bus's liveliness, tells when the world is gone."""
+    the agent's endpoint uses (a lossy wrapper of it); ``wait`` blocks on the bus's
+    inboxes; ``alive()``, the bus's liveliness, tells when the world is gone. ``exact``:
+    False when faults are injected into this robot's datagrams (none can be awaited);
+    ``events`` and ``clock``: the robot's, if its bus already reports to them."""
 
     def __init__(self, scenario, name: str, bus, wait, team_bus=None, cache: str | None = None,
-                 alive=None, settle: float = 5.0):
+                 alive=None, settle: float = 5.0, exact: bool = True, events: EventBus | None = None,
+                 clock: SimClock | None = None):
         from skillweave.policy.robotfile import load_robot
 
         self.scenario, self.name = scenario, name
@@ -60,8 +63,10 @@ class RobotProcess:
         self.team_bus = LockstepBus(team_bus if team_bus is not None else bus, name, wait, settle)
         self.alive = alive
         self.cache_folder = cache
+        self.exact = exact
         self.agent = None
-        self.clock: SimClock | None = None
+        self.events = events if events is not None else EventBus()
+        self.clock = clock if clock is not None else SimClock()
 
     def _world_alive(self) -> bool:
         return self.alive is None or WORLD in self.alive()
@@ -112,8 +117,7 @@ class RobotProcess:
             raise Refused([f"{s.file}: the world runs scenario {welcome['scenario']!r} with the team "
                            f"{', '.join(welcome['team'])}; this file describes {s.name!r} with "
                            f"{', '.join(m.name for m in s.team)}"])
-        self.clock = SimClock(welcome["time"])
-        self.events = EventBus()
+        self.clock.set(welcome["time"])
         self.events.subscribe(self.link.forward)
         self.body = BodyLink(self.link.send, lambda n: self.link.reply(n, self._world_alive))
         resources = self.body.components(welcome["shape"])
@@ -125,7 +129,7 @@ class RobotProcess:
                            cache=self.view, settings=welcome["settings"],
                            initial=self._initial(resources, rejoin),
                            rng=robot_rng(welcome["seed"], self.name))
-        self.team_bus.welcome(welcome["since"], welcome["exact"])
+        self.team_bus.welcome(welcome["since"], welcome["exact"] and self.exact)
         if rejoin:
             self.agent.join(welcome["team"], rejoin=True)
         else:

@@ -49,8 +49,8 @@ def run_world(path: str, connection, duration: float | None = None, seed: int | 
               waiting=None) -> RunResult:
     """Validate, wait for the team, simulate in lockstep, then write log, report, timeline.
 
-    ``connection(events, clock)`` opens the bus once everything is checked (a
-    `lockstep.Connection`); ``waiting(names)`` is told which robots are awaited
+    ``connection(team, events, clock)`` opens the bus once everything is checked (a
+    `lockstep.Connection`; ``team`` is the scenario's name); ``waiting(names)`` is told which robots are awaited
     (default: a line on stderr). ``exact``: robots wait for every datagram due (no loss
     or delay injected)."""
     with StopSignals() as stop:
@@ -81,17 +81,16 @@ def _world(path, connection, duration, seed, out, progress, behavior_dirs, exact
     team = [m.name for m in scenario.team]
     settings = {"executor_retries": scenario.run["retries"],
                 "failure_penalty": scenario.run["failure_penalty"]}
+    events, clock = EventBus(), SimClock()
+    link = connection(scenario.name, events, clock)  # before the folder: a busy port leaves it as it was
     with OutFolder(out) as folder:
         first = first_event(scenario, seed, duration)
         log_path = folder.start_log(first.to_json())
-        events, clock = EventBus(), SimClock()
         world = World(scenario.map_file, seed=seed, config=scenario.world, events=events)
         sink = JsonlSink(log_path, fsync=False)
-        link = None
         try:
             components, _ = bodies_of(scenario, world)
             bodies = Bodies(components)
-            link = connection(events, clock)
             lockstep = Lockstep(link.bus, link.wait, team, bodies, events, clock,
                                 alive=lambda r: r in link.alive(),
                                 exact=exact, welcome=lambda r: {
@@ -133,8 +132,7 @@ def _world(path, connection, duration, seed, out, progress, behavior_dirs, exact
         finally:
             sink.close()
             world.close()
-            if link is not None:
-                link.close()
+            link.close()
         report_path, timeline_path = write_report(logged, out)
     iterations = len({e.data.get("iteration") for e in logged if e.kind == ITERATION_COMPLETED})
     return RunResult(scenario.name, log_path, report_path, timeline_path, iterations,
