@@ -10,7 +10,9 @@ the unreliable one the tests use, and a network bus (Zenoh) needs only ``join``,
   of (logical time, sender), whatever the bus did. This is Lamport's total order:
   a message is delivered once every peer is known to have moved past its logical
   time; peers say so in heartbeats, which also acknowledge what they received.
-  Unacknowledged messages are re-sent; duplicates are dropped by id.
+  Unacknowledged messages are re-sent; duplicates are dropped by id. An ordered message
+  carries the sender's acknowledgements too, so a robot that answers news with news
+  sends no separate heartbeat.
 - ``request(to, topic, body, on_reply)`` / ``serve(topic, handler)``: request and
   reply with timeouts and retries; a server answers a repeated request with its
   cached reply, so handlers run once per request.
@@ -95,11 +97,25 @@ class Bus(Protocol):
 
 
 class LocalBus:
-    """A perfect in-process bus: every datagram arrives, in order, at the next ``receive``."""
+    """A perfect in-process bus: every datagram arrives, in order, at the next ``receive``.
+
+    Its members share one process, so a text is decoded once for all of them (`decode`):
+    they get the same message, which nobody changes (`Endpoint.publish`)."""
+
+    MEMO = 4096   # decoded texts kept; every member polls each tick, so a few ticks' worth
 
     def __init__(self):
         self._inbox: dict[str, list[str]] = {}
+        self._decoded: dict[str, Message] = {}
         self.sent = 0
+
+    def decode(self, text: str) -> "Message":
+        m = self._decoded.get(text)
+        if m is None:
+            if len(self._decoded) >= self.MEMO:
+                self._decoded.clear()
+            m = self._decoded[text] = Message.from_json(text)
+        return m
 
     @property
     def members(self) -> list[str]:
@@ -254,6 +270,7 @@ class Endpoint:
         self._subscribers: dict[str, list[Handler]] = {}
         self._servers: dict[str, Callable[[Any, str], Any]] = {}
         self._alive = getattr(bus, "alive", None)
+        self._decode = getattr(bus, "decode", Message.from_json)
         self._reset(joining)
         bus.join(name)
 
@@ -325,7 +342,10 @@ class Endpoint:
         if self.joining:
             raise RuntimeError(f"{self.name} publishes before the team admitted it")
         self._seq += 1
-        m = self._make("data", topic=topic, body=body, seq=self._seq)
+        # it acknowledges what we hold, as a heartbeat would: none is due for it
+        m = self._make("data", topic=topic, body=body, seq=self._seq,
+                       acks={p: self._contig[p] for p in self.peers})
+        self._beat_due = False
         self._accept(m)
         live = set(self.peers) - self._lost
         if live:
@@ -352,9 +372,10 @@ class Endpoint:
         texts = self.bus.receive(self.name)
         if not texts:
             return
+        decode = self._decode
         for text in texts:
             try:
-                m = Message.from_json(text)
+                m = decode(text)
             except (ValueError, TypeError):
                 continue                               # not one of ours: nothing to do with it
             self._receive(m)
@@ -546,9 +567,11 @@ class Endpoint:
             got, cut = self._got[m.sender], self._cuts.get(m.sender, math.inf)
             if self._contig[m.sender] < m.seq <= cut and m.seq not in got:
                 self._accept(m)
+            self._acked(m)
             self._claim(m.sender, m.seq, m.time)
         elif kind == "beat":
-            self._claim(m.sender, self._acked_own(m), m.time)
+            self._acked(m)
+            self._claim(m.sender, m.body if isinstance(m.body, int) else 0, m.time)
             if m.sync:
                 self._beat_due = True
         elif kind == "request":
@@ -566,19 +589,18 @@ class Endpoint:
         elif kind == "hello":
             self._hello(m)
 
-    def _acked_own(self, beat: Message) -> int:
-        """Process a heartbeat's acknowledgements; return the sender's own stream length."""
-        heard = self._heard[beat.sender]
-        for stream, n in beat.acks.items():
+    def _acked(self, m: Message) -> None:
+        """Take the acknowledgements a heartbeat or an ordered message carries."""
+        heard = self._heard[m.sender]
+        for stream, n in m.acks.items():
             if n > heard.get(stream, 0):
                 heard[stream] = n
-        upto = beat.acks.get(self.name, 0)
+        upto = m.acks.get(self.name, 0)
         for seq in [s for s in self._unacked if s <= upto]:
-            m, waiting, sent_at = self._unacked[seq]
-            waiting.discard(beat.sender)
+            waiting = self._unacked[seq][1]
+            waiting.discard(m.sender)
             if not waiting:
                 del self._unacked[seq]
-        return beat.body if isinstance(beat.body, int) else 0
 
     def _accept(self, m: Message) -> None:
         got = self._got[m.sender]
