@@ -1,6 +1,7 @@
 """The Zenoh bus on loopback, with a second process: one total order across processes, a
 member killed with SIGKILL leaves it, and datagrams without the team key are rejected."""
 
+import json
 import signal
 import socket
 import subprocess
@@ -9,19 +10,22 @@ import time
 
 import pytest
 
+from coord_models import check_and_deliver, mobile
 from skillweave.clock import SimClock
 from skillweave.coordinator.signing import Rejected, Signer, is_loopback, require_loopback, team_key
-from skillweave.coordinator.transport import Endpoint
+from skillweave.coordinator.transport import Endpoint, LocalBus
 from skillweave.coordinator.zenoh_bus import ZenohBus
 from skillweave.events import TRANSPORT_REJECTED, EventBus
+from test_coord_team import first_allocation, make_team, of
 
 KEY = b"a team key of some length"
 
 # the other process: member B publishes 5 facts, prints what it delivered, then idles
 PEER = """
 import sys, time
+from coord_models import check_and_deliver, mobile
 from skillweave.clock import SimClock
-from skillweave.coordinator.transport import Endpoint
+from skillweave.coordinator.transport import Endpoint, LocalBus
 from skillweave.coordinator.zenoh_bus import ZenohBus
 bus = ZenohBus("t", connect=[sys.argv[1]], key=sys.argv[2].encode())
 clock = SimClock()
@@ -148,3 +152,39 @@ def test_the_team_key_and_loopback_rule(tmp_path):
 def test_names_that_cannot_be_keys_are_refused():
     with pytest.raises(ValueError, match="team name"):
         ZenohBus("a/b")
+
+
+def test_a_forged_bid_changes_no_award_and_is_reported():
+    perfect, _ = first_allocation(lambda clock: LocalBus())
+    where = f"tcp/127.0.0.1:{free_port()}"
+    events = EventBus()
+    with ZenohBus("t", listen=[where], key=KEY, events=events) as bus, \
+            ZenohBus("t", connect=[where], key=b"not the team's key, but as long") as forger:
+        clock = SimClock()
+        team, clock, log = make_team(check_and_deliver("A1", "A2"),
+                                     {"M1": mobile(("A1", "A2"), travel=5.0),
+                                      "M2": mobile(("A1", "A2"), travel=6.0),
+                                      "M3": mobile(("A1", "A2"), travel=7.0)}, bus=bus, clock=clock)
+        events.subscribe(log.append)
+        forger.join("X")
+        team.start()
+        deadline = time.monotonic() + 30
+        while len(of(log, "option.started")) < 2 and time.monotonic() < deadline:
+            clock.advance(0.05)
+            # a process without the key bids for M3 in the first rounds, lower than anyone
+            for epoch in range(1, 4):
+                for round_ in (1, 2):
+                    bid = {"type": "bid", "epoch": epoch, "robot": "M3", "round": round_, "value": -1e9,
+                           "option": "forged", "transition": "", "expected_duration": 0.0,
+                           "outcomes": [], "next_progress": None, "labels": [], "knowledge": {}}
+                    forger.send("M3", "", '{"kind":"data","sender":"M3","id":"M3:0:%d","time":%d,'
+                                          '"topic":"team","body":%s,"seq":%d}'
+                                % (round_, round_, json.dumps(bid), round_))
+            team.tick()
+            time.sleep(0.003)
+        awards = sorted((e.data["round"], e.data["winner"], e.data["option"])
+                        for e in of(log, "auction.award"))
+    assert awards == perfect
+    rejected = of(log, TRANSPORT_REJECTED)
+    assert rejected and {e.data["reason"] for e in rejected} == {"bad signature"}
+    assert {e.data["sender"] for e in rejected} == {"M3"}
