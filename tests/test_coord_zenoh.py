@@ -23,9 +23,8 @@ KEY = b"a team key of some length"
 # the other process: member B publishes 5 facts, prints what it delivered, then idles
 PEER = """
 import sys, time
-from coord_models import check_and_deliver, mobile
 from skillweave.clock import SimClock
-from skillweave.coordinator.transport import Endpoint, LocalBus
+from skillweave.coordinator.transport import Endpoint
 from skillweave.coordinator.zenoh_bus import ZenohBus
 bus = ZenohBus("t", connect=[sys.argv[1]], key=sys.argv[2].encode())
 clock = SimClock()
