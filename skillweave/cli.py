@@ -264,8 +264,7 @@ def _fault_options(p) -> None:
     p.add_argument("--loss", type=_fraction, default=0.0, metavar="P",
                    help="drop this fraction of the team's datagrams on arrival (testing)")
     p.add_argument("--delay", type=_seconds, default=0.0, metavar="S",
-                   help="delay each team datagram by up to S wall seconds (testing)")
-    p.add_argument("--fault-seed", type=int, default=0, metavar="N", help=argparse.SUPPRESS)
+                   help="delay each team datagram by up to S simulated seconds (testing)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -320,6 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--behaviors", action="append", default=[], metavar="DIR",
                    help="extra folder of behaviours, after the scenario's own (repeatable)")
+    p.add_argument("--realtime", metavar="FACTOR", type=_seconds, nargs="?", const=1.0, default=None,
+                   help="pace simulated time at FACTOR x wall time, at most (without: as fast as the team)")
     _team_options(p, connect=False)
     p.set_defaults(func=_cmd_world)
 

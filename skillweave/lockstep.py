@@ -9,8 +9,8 @@ grant it was sent in, and the world tells each robot, with its grant, how many
 datagrams its peers have sent it so far. The robot's `LockstepBus` waits until all of
 them arrived and hands them to its endpoint in the order they were sent. So a run in
 processes decides what the same run in one process decides, whatever the network's
-timing (``exact``). With loss or delay injected in the bus no count can be trusted:
-then a robot takes what has arrived (``exact=False``).
+timing. Loss and delay for tests are injected above it (a `LossyBus` on the robot's
+simulated clock), so even they are drawn the same in every run.
 
 A robot whose process is gone (``alive(name)`` turns false) is dropped from the
 lockstep and its body is braked; a robot that says hello again is welcomed back at
@@ -65,10 +65,10 @@ class Lockstep:
     its process is still there (the bus's liveliness)."""
 
     def __init__(self, bus, wait: Wait, team: Sequence[str], bodies, events: EventBus, clock,
-                 welcome: Callable[[str], dict], alive: Callable[[str], bool], exact: bool = True):
+                 welcome: Callable[[str], dict], alive: Callable[[str], bool]):
         self.bus, self.wait, self.team, self.bodies = bus, wait, list(team), bodies
         self.events, self.clock = events, clock
-        self._welcome, self.alive, self.exact = welcome, alive, exact
+        self._welcome, self.alive = welcome, alive
         self.grant = 0
         self.ready: dict[str, list[str]] = {}       # robot -> its vocabulary, once it is ready
         self.fresh: set[str] = set()                # ready, not yet started
@@ -128,8 +128,7 @@ class Lockstep:
         if robot in self.lost:
             self.lost.discard(robot)
             self._log("info", f"{robot} is back: it joins the lockstep at {self.clock.now():.1f} s")
-        self._send(robot, {"w": "welcome", "time": self.clock.now(), "exact": self.exact,
-                           "since": self.grant, "team": self.team, **self._welcome(robot)})
+        self._send(robot, {"w": "welcome", "time": self.clock.now(), "since": self.grant, "team": self.team, **self._welcome(robot)})
 
     def _count(self, robot: str, sent: dict) -> None:
         """What ``robot`` sent during its turn will be awaited by its receivers."""
@@ -227,7 +226,6 @@ class LockstepBus:
 
     def __init__(self, inner, name: str, wait: Wait, settle: float = 5.0):
         self.inner, self.name, self.wait, self.settle = inner, name, wait, settle
-        self.exact = True
         self.since = 0            # datagrams of later grants are awaited (see `Lockstep._greet`)
         self.grant = 0
         self.expect = 0
@@ -237,8 +235,8 @@ class LockstepBus:
         self._held: list[tuple[int, int, str]] = []
         inner.join(name)          # before the robot says hello to the world
 
-    def welcome(self, since: int, exact: bool) -> None:
-        self.since, self.exact = since, exact
+    def welcome(self, since: int) -> None:
+        self.since = since
 
     def begin(self, grant: int, expect: int) -> None:
         self.grant, self.expect, self._seq = grant, expect, 0
@@ -259,7 +257,7 @@ class LockstepBus:
 
     def receive(self, name: str) -> list[str]:
         self._take(self.inner.receive(name))
-        if self.exact and self._got < self.expect:
+        if self._got < self.expect:
             deadline = time.monotonic() + self.settle
             while self._got < self.expect and time.monotonic() < deadline:
                 if self.wait(name, min(POLL, max(0.0, deadline - time.monotonic()))):

@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import time
+import zlib
 
 from skillweave.lockstep import Connection
 from skillweave.outfolder import Refused
@@ -51,16 +52,14 @@ def team_key_of(path: str | None, endpoints) -> bytes | None:
     return key
 
 
-def zenoh_connection(listen=(), connect=(), key: bytes | None = None,
-                     loss: float = 0.0, delay: float = 0.0, seed: int = 0):
+def zenoh_connection(listen=(), connect=(), key: bytes | None = None):
     """The way onto a team's Zenoh network (``open_(team, events, clock)``), opened when
     the process is ready to use it."""
     def open_(team: str, events, clock) -> Connection:
         from skillweave.coordinator.zenoh_bus import ZenohBus
 
         try:
-            bus = ZenohBus(team, list(listen), list(connect), key=key, events=events, now=clock.now,
-                           loss=loss, delay=(0.0, delay), seed=seed)
+            bus = ZenohBus(team, list(listen), list(connect), key=key, events=events, now=clock.now)
         except ValueError as e:
             raise Refused([str(e)]) from None
         return Connection(bus, bus.wait, bus.alive, bus.close)
@@ -78,7 +77,8 @@ def world_command(args) -> int:
     key = team_key_of(args.team_key, [listen])
     result = run_world(args.scenario, zenoh_connection(listen=[listen], key=key),
                        duration=args.duration, seed=args.seed, out=args.out,
-                       progress=not args.quiet, behavior_dirs=args.behaviors)
+                       progress=not args.quiet, behavior_dirs=args.behaviors,
+                       realtime=args.realtime or None)
     return print_run_result(args.scenario, result)
 
 
@@ -96,13 +96,14 @@ def robot_command(args) -> int:
     key = team_key_of(args.team_key, [args.connect])
     # rejected datagrams go to the robot's events, which the world logs (see RobotProcess)
     events, clock = EventBus(), SimClock()
-    link = zenoh_connection(connect=[args.connect], key=key, loss=args.loss, delay=args.delay,
-                            seed=args.fault_seed)(scenario.name, events, clock)
+    link = zenoh_connection(connect=[args.connect], key=key)(scenario.name, events, clock)
+    faults = {"loss": args.loss, "delay": args.delay, "seed": zlib.crc32(args.name.encode())} \
+        if args.loss or args.delay else None
     try:
         with StopSignals() as stop:
             robot = RobotProcess(scenario, args.name, link.bus, link.wait, alive=link.alive,
                                  cache=None if args.no_cache else (args.cache or str(default_folder())),
-                                 exact=not (args.loss or args.delay), events=events, clock=clock)
+                                 faults=faults, events=events, clock=clock)
             try:
                 how = robot.run(lambda: stop.signum is not None)
             except WorldGone:
@@ -127,6 +128,9 @@ def processes_command(args) -> int:
     from skillweave.scenario import load_scenario
     from skillweave.simulation import run_problems
 
+    if args.monitor is not None or args.watch:
+        raise Refused(["--processes: --monitor and --watch need the team in this process; "
+                       "replay the log with `skillweave monitor LOG`"])
     scenario = load_scenario(args.scenario, args.behaviors)
     problems = run_problems(args.scenario,
                             args.duration if args.duration is not None else scenario.run["duration"],
@@ -141,7 +145,8 @@ def processes_command(args) -> int:
     world = [*python, "world", args.scenario, "--listen", endpoint, "--out", args.out, *shared,
              *(["--duration", repr(args.duration)] if args.duration is not None else []),
              *(["--seed", str(args.seed)] if args.seed is not None else []),
-             *(["--quiet"] if args.quiet else [])]
+             *(["--quiet"] if args.quiet else []),
+             *(["--realtime", repr(args.realtime)] if args.realtime else [])]
     cache = ["--no-cache"] if args.no_cache else (["--cache", args.cache] if args.cache else [])
     robots = [[*python, "robot", args.scenario, m.name, "--connect", endpoint, *shared, *cache,
                *(["--loss", repr(args.loss), "--delay", repr(args.delay)]

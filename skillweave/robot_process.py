@@ -44,14 +44,13 @@ def find_member(scenario, name: str):
 class RobotProcess:
     """One robot, built from its scenario once the world welcomed it, then ticked by it.
 
-    ``bus`` carries the team and the world link; ``team_bus`` (default ``bus``) is what
-    the agent's endpoint uses (a lossy wrapper of it); ``wait`` blocks on the bus's
-    inboxes; ``alive()``, the bus's liveliness, tells when the world is gone. ``exact``:
-    False when faults are injected into this robot's datagrams (none can be awaited);
+    ``bus`` carries the team and the world link; ``wait`` blocks on its inboxes;
+    ``faults`` (``loss``, ``delay``, ``seed``: a `LossyBus` on the simulated clock) are
+    injected into the team's datagrams as they reach the agent; ``alive()``, the bus's liveliness, tells when the world is gone;
     ``events`` and ``clock``: the robot's, if its bus already reports to them."""
 
-    def __init__(self, scenario, name: str, bus, wait, team_bus=None, cache: str | None = None,
-                 alive=None, settle: float = 5.0, exact: bool = True, events: EventBus | None = None,
+    def __init__(self, scenario, name: str, bus, wait, faults: dict | None = None, cache: str | None = None,
+                 alive=None, settle: float = 5.0, events: EventBus | None = None,
                  clock: SimClock | None = None):
         from skillweave.policy.robotfile import load_robot
 
@@ -60,13 +59,18 @@ class RobotProcess:
         dirs = scenario.behavior_dirs
         self.model = load_robot(self.member.robot_file, dirs, scenario.names)
         self.link = RobotLink(bus, wait, name)
-        self.team_bus = LockstepBus(team_bus if team_bus is not None else bus, name, wait, settle)
+        self.lockstep = LockstepBus(bus, name, wait, settle)
         self.alive = alive
         self.cache_folder = cache
-        self.exact = exact
         self.agent = None
         self.events = events if events is not None else EventBus()
         self.clock = clock if clock is not None else SimClock()
+        self.team_bus = self.lockstep
+        if faults:
+            from skillweave.coordinator.transport import LossyBus
+
+            self.team_bus = LossyBus(self.clock, faults["loss"], 0.0, (0.0, faults["delay"]),
+                                     faults.get("seed", 0), bus=self.lockstep)
 
     def _world_alive(self) -> bool:
         return self.alive is None or WORLD in self.alive()
@@ -94,7 +98,10 @@ class RobotProcess:
         return "stopped"
 
     def _hello(self, stop) -> dict | None:
+        """Say hello until the world answers; a robot may start before its world, but
+        once the world was there and is gone, it will not answer (WorldGone)."""
         incarnation = f"{os.getpid()}-{secrets.token_hex(4)}"
+        seen = False
         while not stop():
             self.link.send({"w": "hello", "incarnation": incarnation})
             for _ in range(int(HELLO_EVERY / POLL)):
@@ -103,6 +110,10 @@ class RobotProcess:
                     return order
                 if stop():
                     return None
+                alive = self._world_alive()
+                if seen and not alive:
+                    raise WorldGone()
+                seen = seen or (alive and self.alive is not None)
         return None
 
     def _build(self, welcome: dict) -> None:
@@ -129,7 +140,7 @@ class RobotProcess:
                            cache=self.view, settings=welcome["settings"],
                            initial=self._initial(resources, rejoin),
                            rng=robot_rng(welcome["seed"], self.name))
-        self.team_bus.welcome(welcome["since"], welcome["exact"] and self.exact)
+        self.lockstep.welcome(welcome["since"])
         if rejoin:
             self.agent.join(welcome["team"], rejoin=True)
         else:
@@ -155,12 +166,12 @@ class RobotProcess:
     def _turn(self, grant: dict) -> None:
         self.body.apply(grant["changes"])
         self.clock.set(max(self.clock.now(), grant["t"]))
-        self.team_bus.begin(grant["g"], grant["expect"])
+        self.lockstep.begin(grant["g"], grant["expect"])
         if grant["phase"] == "start":
             self.agent.start()
         else:
             self.agent.tick()
-        self.link.send({"w": "done", "g": grant["g"], "sent": dict(self.team_bus.sent)})
+        self.link.send({"w": "done", "g": grant["g"], "sent": dict(self.lockstep.sent)})
 
     def _end(self) -> None:
         from skillweave.simulation import policy_stats

@@ -221,6 +221,16 @@ def check_trace(task, events: list[Event]) -> dict:
             **({"violated_at": violated_at} if violated_at is not None else {})}
 
 
+def pace(started: float, simulated: float, realtime: float) -> None:
+    """Sleep until ``simulated`` s at ``realtime`` simulated s per wall s have passed
+    since the wall time ``started`` (``time.perf_counter``)."""
+    import time
+
+    ahead = started + simulated / realtime - time.perf_counter()
+    if ahead > 0:
+        time.sleep(ahead)
+
+
 def judge(task, log_path: str, events: EventBus, now: float) -> tuple[list[Event], Event]:
     """The log's events and the trace's verdict, which is emitted as the log's last line."""
     logged = list(read_jsonl(log_path))
@@ -298,9 +308,7 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
                     if live is not None:
                         live.apply()
                     if realtime:
-                        ahead = loop_started + run.clock.now() / realtime - time.perf_counter()
-                        if ahead > 0:
-                            time.sleep(ahead)
+                        pace(loop_started, run.clock.now(), realtime)
                 loop = time.perf_counter() - loop_started
             if interrupted is not None:
                 run.events.emit(Event(run.clock.now(), RUN_INTERRUPTED, "", "",

@@ -20,7 +20,7 @@ from skillweave.lockstep import Lockstep
 from skillweave.outfolder import OutFolder, Refused
 from skillweave.scenario import load_scenario
 from skillweave.simulation import (Poses, RunResult, StopSignals, StoppedEarly, first_event, judge,
-                                   run_problems)
+                                   pace, run_problems)
 
 BYE_WAIT = 10.0       # wall s the world waits for the robots' last events
 
@@ -45,20 +45,20 @@ def bodies_of(scenario, world) -> tuple[dict, dict]:
 
 
 def run_world(path: str, connection, duration: float | None = None, seed: int | None = None,
-              out: str = "out", progress: bool = True, behavior_dirs=(), exact: bool = True,
-              waiting=None) -> RunResult:
+              out: str = "out", progress: bool = True, behavior_dirs=(), waiting=None,
+              realtime: float | None = None) -> RunResult:
     """Validate, wait for the team, simulate in lockstep, then write log, report, timeline.
 
     ``connection(team, events, clock)`` opens the bus once everything is checked (a
     `lockstep.Connection`; ``team`` is the scenario's name); ``waiting(names)`` is told which robots are awaited
-    (default: a line on stderr). ``exact``: robots wait for every datagram due (no loss
-    or delay injected)."""
+    (default: a line on stderr). ``realtime``: simulated seconds per wall second, at
+    most (default: as fast as the team goes)."""
     with StopSignals() as stop:
-        return _world(path, connection, duration, seed, out, progress, behavior_dirs, exact,
-                      waiting, stop)
+        return _world(path, connection, duration, seed, out, progress, behavior_dirs, waiting,
+                      realtime, stop)
 
 
-def _world(path, connection, duration, seed, out, progress, behavior_dirs, exact, waiting,
+def _world(path, connection, duration, seed, out, progress, behavior_dirs, waiting, realtime,
            stop: StopSignals) -> RunResult:
     from skillweave.bodies import Bodies
     from skillweave.coordinator import feasibility
@@ -93,7 +93,7 @@ def _world(path, connection, duration, seed, out, progress, behavior_dirs, exact
             bodies = Bodies(components)
             lockstep = Lockstep(link.bus, link.wait, team, bodies, events, clock,
                                 alive=lambda r: r in link.alive(),
-                                exact=exact, welcome=lambda r: {
+                                welcome=lambda r: {
                                     "scenario": scenario.name, "seed": seed, "tick": tick,
                                     "settings": settings, "shape": bodies.shape(r)})
             events.emit(first)  # already the log's first line: the sink subscribes after it
@@ -123,6 +123,8 @@ def _world(path, connection, duration, seed, out, progress, behavior_dirs, exact
                     lockstep.tick(bodies.changes)
                     poses.sample()
                     display.update(clock.now())
+                    if realtime:
+                        pace(loop_started, clock.now(), realtime)
                 loop = time.perf_counter() - loop_started
             if interrupted is not None:
                 events.emit(Event(clock.now(), RUN_INTERRUPTED, "", "",
