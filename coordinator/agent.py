@@ -237,7 +237,7 @@ class Agent:
         ep = self.endpoint
         ep.poll()
         self.executor.tick()
-        if self._report is not None:
+        if self._report is not None and not ep.joining:   # joining: the welcome's state first
             self._flush_report()
         ep.flush()
 

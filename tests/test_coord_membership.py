@@ -154,3 +154,40 @@ def test_a_lost_robot_s_work_goes_to_the_other_and_a_restarted_one_gets_work_aga
     letters = {n: [e.data["letter"] for e in of(log, "task.letter", n) if e.time > back_at + 5]
                for n in ("M1", "M2")}
     assert letters["M1"] and letters["M1"] == letters["M2"]
+
+
+class Flaky(LocalBus):
+    """A bus whose liveliness misses one member for a while, though it keeps running."""
+
+    def __init__(self):
+        super().__init__()
+        self.hidden = set()
+
+    def alive(self):
+        return super().alive() - self.hidden
+
+
+def test_a_member_cut_out_by_mistake_rejoins_and_the_order_stays_one():
+    clock = SimClock()
+    bus = Flaky()
+    members = [Member(n, bus, clock) for n in NAMES]
+    count = [0]
+
+    def publish(i, m):
+        if i % 3 == int(m.endpoint.name[1]) and i < 200:
+            count[0] += 1
+            m.endpoint.publish("fact", count[0])
+
+    step(members, clock, 20, publish)
+    bus.hidden.add("r1")
+    step(members, clock, 10, publish)
+    bus.hidden.clear()
+    step(members, clock, 400, publish)
+    a, r, b = members
+    assert a.log == b.log and ("left", "r1") in a.log and ("joined", "r1") in a.log
+    # r1 saw itself cut out, asked in again and took the state at its admission
+    assert ("left", "r1") in r.log
+    welcome = next(i for i, x in enumerate(r.log) if x[0] == "welcome")
+    joined = a.log.index(("joined", "r1"))
+    assert r.log[welcome + 1:] == a.log[joined + 1:]
+    assert all(m.endpoint.idle for m in members)
