@@ -107,6 +107,7 @@ class LocalBus:
     def __init__(self):
         self._inbox: dict[str, list[str]] = {}
         self._decoded: dict[str, Message] = {}
+        self._alive: frozenset[str] = frozenset()
         self.sent = 0
 
     def decode(self, text: str) -> "Message":
@@ -122,16 +123,19 @@ class LocalBus:
         return sorted(self._inbox)
 
     def alive(self) -> frozenset[str]:
-        return frozenset(self._inbox)
+        """The members now; the same object until one joins or leaves."""
+        return self._alive
 
     def join(self, name: str) -> None:
         if name in self._inbox:
             raise ValueError(f"a robot named {name!r} already joined the bus")
         self._inbox[name] = []
+        self._alive = frozenset(self._inbox)
 
     def leave(self, name: str) -> None:
         """``name`` is gone, as if its process died: what was on its way to it is lost."""
         del self._inbox[name]
+        self._alive = frozenset(self._inbox)
 
     def send(self, sender: str, to: str, text: str) -> None:
         for name in ([to] if to else self._inbox):
@@ -296,6 +300,7 @@ class Endpoint:
         self._stuck_since: float | None = None
         self._delivering = False
         self._seen: set[str] = set()                   # peers the bus once reported alive
+        self._watched: frozenset | None = None         # the bus's members when last looked at
         self._lost: set[str] = set()
         self._cuts: dict[str, int] = {}
         self._relay: dict[str, tuple[int, dict[int, Message]]] = {}   # what we cut: (cut, held)
@@ -311,6 +316,7 @@ class Endpoint:
                 self._add(p, None)
 
     def _add(self, peer: str, stream: str | None, done: int = 0) -> None:
+        self._watched = None
         self._got[peer], self._contig[peer], self._done[peer] = {}, done, done
         if peer != self.name:
             self.peers = sorted({*self.peers, peer})
@@ -318,6 +324,7 @@ class Endpoint:
             self._streams[peer] = stream
 
     def _remove(self, peer: str) -> None:
+        self._watched = None
         self.peers.remove(peer)
         for table in (self._got, self._contig, self._done, self._claims, self._horizon, self._heard,
                       self._streams, self._cuts):
@@ -433,7 +440,11 @@ class Endpoint:
         return min({self.name, *(p for p in self.peers if p not in self._lost)})
 
     def _watch(self, alive: frozenset) -> None:
-        """Peers the bus once had and has no more are lost; the leader cuts them out."""
+        """Peers the bus once had and has no more are lost; the leader cuts them out.
+        (Only when the bus's members or ours changed: a bus returns the same set till then.)"""
+        if alive is self._watched:
+            return
+        self._watched = alive
         for p in self.peers:
             if p in alive:
                 self._seen.add(p)

@@ -83,7 +83,7 @@ class ZenohBus:
             raise ValueError(f"cannot open the team's Zenoh session "
                              f"(listen {list(listen)}, connect {list(connect)}): {e}") from None
         self._inbox: dict[str, deque] = {}
-        self._alive: set[str] = set()
+        self._alive: frozenset[str] = frozenset()
         self._lock = threading.Lock()
         self._keep: list = []          # subscribers and tokens: undeclared when dropped
         self._keep.append(self.session.liveliness().declare_subscriber(
@@ -95,14 +95,14 @@ class ZenohBus:
         name = str(sample.key_expr).rsplit("/", 1)[-1]
         with self._lock:
             if sample.kind == zenoh.SampleKind.PUT:
-                self._alive.add(name)
+                self._alive = self._alive | {name}
             else:
-                self._alive.discard(name)
+                self._alive = self._alive - {name}
 
     def alive(self) -> frozenset[str]:
-        """The members whose liveliness token is present now (ours included)."""
-        with self._lock:
-            return frozenset(self._alive)
+        """The members whose liveliness token is present now (ours included); the same
+        object until that changes."""
+        return self._alive
 
     def join(self, name: str) -> None:
         key_chunk(name, "member name")
@@ -122,7 +122,7 @@ class ZenohBus:
             self._keep.append(self.session.declare_subscriber(key, arrived))
         self._keep.append(self.session.liveliness().declare_token(f"{self.prefix}/alive/{name}"))
         with self._lock:
-            self._alive.add(name)
+            self._alive = self._alive | {name}
 
     def send(self, sender: str, to: str, text: str) -> None:
         where = f"to/{to}" if to else "all"
