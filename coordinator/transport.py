@@ -185,13 +185,6 @@ class Faults:
             out.append(heapq.heappop(flight)[2])
         return out
 
-    def held(self, name: str) -> bool:
-        return bool(self._flight.get(name))
-
-    def next_due(self, name: str) -> float:
-        """When the first delayed datagram for ``name`` is due (``held`` must be true)."""
-        return self._flight[name][0][0]
-
 
 class LossyBus:
     """An unreliable bus on a clock: loses, duplicates, delays and so reorders what another

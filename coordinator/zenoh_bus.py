@@ -12,9 +12,9 @@ Multicast scouting is off: sessions find each other through the endpoints given
 (``listen`` / ``connect``; loopback by default) and Zenoh's gossip.
 
 Every datagram is sealed with the team key (`signing.Signer`) and opened on arrival:
-what fails is dropped and reported as a ``transport.rejected`` event. Loss and delay
-(`transport.Faults`, on the wall clock) can be injected into the team's datagrams, those
-of members whose name has no dot (``M1``; ``M1.body`` or a world link are not the team's).
+what fails is dropped and reported as a ``transport.rejected`` event. Members whose name
+has a dot (``M1.body``, a world link) are not of the team: they get no broadcasts. Loss
+and delay are injected above the bus (`transport.LossyBus`).
 
 Datagrams arrive on Zenoh's threads; they wait in a deque until the owner's ``receive``
 (``wait`` blocks until one is there).
@@ -29,7 +29,6 @@ from collections import deque
 from typing import Callable, Sequence
 
 from skillweave.coordinator.signing import Rejected, Signer
-from skillweave.coordinator.transport import Faults
 from skillweave.events import TRANSPORT_REJECTED, Event, EventBus
 
 LOOPBACK = "tcp/127.0.0.1:7447"   # where a world listens and its robots connect by default
@@ -62,18 +61,16 @@ class ZenohBus:
 
     ``key``: the team key (None: unsigned, loopback only: see `signing.require_loopback`);
     ``events`` gets the ``transport.rejected`` events, timed by ``now`` (e.g. the run's
-    clock); ``loss`` and ``delay`` (low, high) s are injected into the team's datagrams."""
+    clock)."""
 
     def __init__(self, team: str, listen: Sequence[str] = (), connect: Sequence[str] = (),
                  key: bytes | None = None, events: EventBus | None = None,
-                 now: Callable[[], float] = lambda: 0.0, loss: float = 0.0,
-                 delay: tuple[float, float] = (0.0, 0.0), seed: int = 0):
+                 now: Callable[[], float] = lambda: 0.0):
         import zenoh
 
         self.team = key_chunk(team, "team name")
         self.signer = Signer(key)
         self.events, self.now = events, now
-        self.faults = Faults(time.monotonic, loss, 0.0, delay, seed) if loss or delay[1] else None
         self.rejected = 0
         self._arrived = threading.Condition()
         self.prefix = f"skillweave/{team}"
@@ -142,8 +139,6 @@ class ZenohBus:
                 rejected[why] = rejected.get(why, 0) + 1
         if rejected:
             self._report(name, rejected)
-        if self.faults is not None and "." not in name:
-            out = self.faults.filter(name, out)
         return out
 
     def wait(self, name: str, timeout: float) -> bool:
@@ -152,10 +147,6 @@ class ZenohBus:
         with self._arrived:
             while not self._inbox[name]:
                 left = deadline - time.monotonic()
-                if self.faults is not None and self.faults.held(name):
-                    left = min(left, self.faults.next_due(name) - time.monotonic())
-                    if left <= 0:
-                        return True
                 if left <= 0:
                     return False
                 self._arrived.wait(left)
