@@ -181,10 +181,15 @@ class Agent:
 
     def _on_ready(self) -> None:
         if self.ready:
-            self.model.team = self.replica.team = merge(self.profiles[r] for r in self.team)
+            self._merge_profiles()
             for v, x in self.model.team.initial.items():
                 self.replica.knowledge.setdefault(v, x)
             self._drain()
+
+    def _merge_profiles(self) -> None:
+        """The team's knowledge profile: of every robot ever in it (what a lost robot
+        knew of the world stays knowledge), the same in every agent."""
+        self.model.team = self.replica.team = merge(self.profiles[r] for r in sorted(self.profiles))
 
     @property
     def ready(self) -> bool:
@@ -223,7 +228,7 @@ class Agent:
         self.profiles = {r: Profile.from_body(b) for r, b in state["profiles"].items()}
         self.profiles[self.name] = self.profile
         self.replica.transients |= frozenset(state["transient"])
-        self.model.team = self.replica.team = merge(self.profiles[r] for r in self.team)
+        self._merge_profiles()
         self.replica.restore(state["replica"])
         self.replica.join(self.name)
         self._emit(TEAM_MEMBER_JOINED, member=self.name)
