@@ -6,6 +6,7 @@ User mistakes end as one line per problem and exit code 1, never a traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -133,24 +134,21 @@ def _endpoint(text: str) -> str:
     return text
 
 
-def _fraction(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not 0.0 <= value < 1.0:
-        raise argparse.ArgumentTypeError(f"expected a probability from 0 to below 1, not {text!r}")
-    return value
+def _between(low: float, high: float, what: str):
+    """An argparse type: a number from ``low`` to below ``high``."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not low <= value < high:
+            raise argparse.ArgumentTypeError(f"expected {what}, not {text!r}")
+        return value
+    return parse
 
 
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not 0.0 <= value < float("inf"):
-        raise argparse.ArgumentTypeError(f"expected seconds >= 0, not {text!r}")
-    return value
+_fraction = _between(0.0, 1.0, "a probability from 0 to below 1")
+_seconds = _between(0.0, math.inf, "seconds >= 0")
 
 
 def _team_options(p, connect: bool) -> None:

@@ -125,18 +125,17 @@ def free_endpoint() -> str:
 
 def processes_command(args) -> int:
     """``run --processes``: check, start the world and the robots, wait, exit as the world."""
-    from skillweave.scenario import load_scenario
-    from skillweave.simulation import run_problems
+    from skillweave.coordinator.zenoh_bus import key_chunk
+    from skillweave.simulation import checked
 
     if args.monitor is not None or args.watch:
         raise Refused(["--processes: --monitor and --watch need the team in this process; "
                        "replay the log with `skillweave monitor LOG`"])
-    scenario = load_scenario(args.scenario, args.behaviors)
-    problems = run_problems(args.scenario,
-                            args.duration if args.duration is not None else scenario.run["duration"],
-                            args.seed if args.seed is not None else scenario.run["seed"], args.out)
-    if problems:
-        raise Refused(problems)
+    scenario = checked(args.scenario, args.duration, args.seed, args.out, args.behaviors)[0]
+    try:
+        key_chunk(scenario.name, f"{args.scenario}: scenario:")
+    except ValueError as e:
+        raise Refused([str(e)]) from None
     endpoint = args.listen or free_endpoint()
     team_key_of(args.team_key, [endpoint])  # the children read it again; a mistake stops here
     python = [sys.executable, "-m", "skillweave.cli"]
@@ -175,7 +174,9 @@ def supervise(world: list[str], robots: list[list[str]]) -> int:
         children.append(subprocess.Popen(world, env=env, start_new_session=True))
         children += [subprocess.Popen(r, env=env, start_new_session=True) for r in robots]
         code = children[0].wait()
-        deadline = time.monotonic() + CHILDREN_WAIT
+        # a world that ran (0, 2, or a signal's code) told its robots to end; one that
+        # refused to start never greeted them
+        deadline = time.monotonic() + (CHILDREN_WAIT if code in (0, 2) or code >= 128 else 0.0)
         for child in children[1:]:
             try:
                 child.wait(max(0.0, deadline - time.monotonic()))

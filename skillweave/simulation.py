@@ -116,11 +116,21 @@ def first_event(scenario: Scenario, seed: int, duration: float) -> Event:
                                             "map": os.path.abspath(scenario.map_file)})
 
 
-def run_problems(path: str, duration, seed, out: str) -> list[str]:
-    """Why a run of the scenario at ``path`` cannot start with these settings, one line each."""
+def checked(path: str, duration, seed, out: str, behavior_dirs=(), stop: "StopSignals | None" = None):
+    """The scenario at ``path`` with its run's duration and seed (the scenario's unless
+    given), once every check passed: Refused with one line per problem, else StoppedEarly
+    if a signal came meanwhile. Nothing is touched before."""
+    scenario = load_scenario(path, behavior_dirs)
+    duration = duration if duration is not None else scenario.run["duration"]
+    seed = seed if seed is not None else scenario.run["seed"]
     problems = [f"{path}: run.{key}: {p}" for key, p in (("duration", duration_problem(duration)),
                                                           ("seed", seed_problem(seed))) if p]
-    return problems + refusals(out)
+    problems += refusals(out)
+    if problems:
+        raise Refused(problems)
+    if stop is not None and stop.signum is not None:
+        raise StoppedEarly(stop.signum)
+    return scenario, float(duration), int(seed)
 
 
 class Run:
@@ -267,15 +277,7 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
     from skillweave.watch import Display
 
     started = time.perf_counter()
-    scenario = load_scenario(path, behavior_dirs)
-    duration = duration if duration is not None else scenario.run["duration"]
-    seed = seed if seed is not None else scenario.run["seed"]
-    problems = run_problems(path, duration, seed, out)
-    if problems:
-        raise Refused(problems)
-    if stop.signum is not None:
-        raise StoppedEarly(stop.signum)
-    duration, seed = float(duration), int(seed)
+    scenario, duration, seed = checked(path, duration, seed, out, behavior_dirs, stop)
     with OutFolder(out) as folder:
         first = first_event(scenario, seed, duration)
         log_path = folder.start_log(first.to_json())

@@ -17,10 +17,8 @@ import time
 from skillweave.clock import SimClock
 from skillweave.events import Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED
 from skillweave.lockstep import Lockstep
-from skillweave.outfolder import OutFolder, Refused
-from skillweave.scenario import load_scenario
-from skillweave.simulation import (Poses, RunResult, StopSignals, StoppedEarly, first_event, judge,
-                                   pace, run_problems)
+from skillweave.outfolder import OutFolder
+from skillweave.simulation import Poses, RunResult, StopSignals, checked, first_event, judge, pace
 
 BYE_WAIT = 10.0       # wall s the world waits for the robots' last events
 
@@ -68,15 +66,8 @@ def _world(path, connection, duration, seed, out, progress, behavior_dirs, waiti
     from skillweave.watch import Display
 
     began = time.perf_counter()
-    scenario = load_scenario(path, behavior_dirs)
-    duration = duration if duration is not None else scenario.run["duration"]
-    seed = seed if seed is not None else scenario.run["seed"]
-    problems = run_problems(path, duration, seed, out)
-    if problems:
-        raise Refused(problems)
-    if stop.signum is not None:
-        raise StoppedEarly(stop.signum)
-    duration, seed, tick = float(duration), int(seed), float(scenario.run["tick"])
+    scenario, duration, seed = checked(path, duration, seed, out, behavior_dirs, stop)
+    tick = float(scenario.run["tick"])
     task = load_task(scenario.task_file)
     team = [m.name for m in scenario.team]
     settings = {"executor_retries": scenario.run["retries"],
