@@ -57,6 +57,10 @@ class RobotGone(Exception):
     """The robot whose turn it was left the team."""
 
 
+class WorldGone(Exception):
+    """The world process left before it ended the run."""
+
+
 class Lockstep:
     """The world's side of the clock, over the bus ``bus`` (joined as `WORLD`).
 
@@ -313,7 +317,7 @@ class RobotLink:
         """Block until the world answered request ``n``."""
         while n not in self._replies:
             if not alive():
-                raise ConnectionError("the world is gone")
+                raise WorldGone()
             self._pump(POLL)
         return self._replies.pop(n)
 

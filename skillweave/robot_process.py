@@ -17,14 +17,10 @@ import numpy as np
 
 from skillweave.clock import SimClock
 from skillweave.events import EventBus
-from skillweave.lockstep import POLL, WORLD, LockstepBus, RobotLink
+from skillweave.lockstep import POLL, WORLD, LockstepBus, RobotLink, WorldGone
 from skillweave.outfolder import Refused
 
 HELLO_EVERY = 0.5     # s of wall time between hellos until the world answers
-
-
-class WorldGone(Exception):
-    """The world process left before it ended the run."""
 
 
 def robot_rng(seed: int, name: str) -> np.random.Generator:

@@ -97,12 +97,19 @@ def _start(args) -> subprocess.Popen:
 
 def test_a_killed_robot_leaves_the_team_and_comes_back_when_restarted(tmp_path):
     """SIGKILL M2 while the team works: the world drops it, M1 takes over its work and the
-    trace holds; M2 started again rejoins, is welcomed by the team and gets work."""
+    trace holds; M2 started again rejoins, is welcomed by the team and gets work. Then
+    Ctrl-C ends the run (its length depends on how fast M2's new process starts)."""
     out, ep = tmp_path / "k", free_endpoint()
     children = []
+
+    def back_at_work():
+        log = events(out)
+        joined = [e["time"] for e in log if e["kind"] == "team.member_joined"]
+        return joined and any(e["kind"] == "option.started" and e["source"] == "M2"
+                              and e["time"] >= joined[0] for e in log)
     try:
-        world = _start(["world", EXP1, "--listen", ep, "--out", str(out), "--duration", "420",
-                        "--quiet", "--realtime", "60"])
+        world = _start(["world", EXP1, "--listen", ep, "--out", str(out), "--duration", "5000",
+                        "--quiet", "--realtime", "50"])
         children.append(world)
         robots = {n: _start(["robot", EXP1, n, "--connect", ep, "--no-cache"]) for n in ("M1", "M2")}
         children += robots.values()
@@ -114,7 +121,9 @@ def test_a_killed_robot_leaves_the_team_and_comes_back_when_restarted(tmp_path):
         _wait_for(lambda: _sim_time(out) >= killed_at + 60, "the run to go on")
         again = _start(["robot", EXP1, "M2", "--connect", ep, "--no-cache"])
         children.append(again)
-        assert world.wait(LIMIT) == 0
+        _wait_for(back_at_work, "M2 to rejoin and start an option")
+        world.send_signal(signal.SIGINT)
+        assert world.wait(LIMIT) == 130
         assert robots["M1"].wait(30) == 0 and again.wait(30) == 0
     finally:
         for child in children:
