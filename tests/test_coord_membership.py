@@ -38,6 +38,18 @@ def step(members, clock, steps, publish=None, dt=0.05):
             m.endpoint.flush()
 
 
+def counting(period, until):
+    """Each member publishes the team's running count every ``period`` ticks, at its own
+    phase, until tick ``until``."""
+    count = [0]
+
+    def publish(tick, m):
+        if tick % period == int(m.endpoint.name[1]) and tick < until:
+            count[0] += 1
+            m.endpoint.publish("fact", count[0])
+    return publish
+
+
 def crash(bus, members, victim):
     bus.leave(victim.endpoint.name)
     members.remove(victim)
@@ -82,13 +94,7 @@ def test_a_restarted_member_rejoins_with_the_state_at_its_admission(seed, lossy)
     clock = SimClock()
     bus = LossyBus(clock, loss=0.2, duplicate=0.1, delay=(0.0, 0.2), seed=seed) if lossy else LocalBus()
     members = [Member(n, bus, clock) for n in NAMES]
-    count = [0]
-
-    def publish(i, m):
-        if i % 4 == int(m.endpoint.name[1]) and i < 300:
-            count[0] += 1
-            m.endpoint.publish("fact", count[0])
-
+    publish = counting(4, 300)
     step(members, clock, 30, publish)
     crash(bus, members, members[1])
     step(members, clock, 40, publish)
@@ -171,13 +177,7 @@ def test_a_member_cut_out_by_mistake_rejoins_and_the_order_stays_one():
     clock = SimClock()
     bus = Flaky()
     members = [Member(n, bus, clock) for n in NAMES]
-    count = [0]
-
-    def publish(i, m):
-        if i % 3 == int(m.endpoint.name[1]) and i < 200:
-            count[0] += 1
-            m.endpoint.publish("fact", count[0])
-
+    publish = counting(3, 200)
     step(members, clock, 20, publish)
     bus.hidden.add("r1")
     step(members, clock, 10, publish)
