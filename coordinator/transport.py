@@ -2,20 +2,24 @@
 
 The *bus* only carries JSON text from one robot to another (or to all) and may lose,
 delay, duplicate or reorder it: `LocalBus` is the perfect in-process bus, `LossyBus`
-the unreliable one the tests use, and a network bus (Zenoh) needs only ``join``,
-``send`` and ``receive``. The *endpoint* makes the bus usable by the task layer:
+makes any bus unreliable (tests, fault injection), and a network bus
+(`zenoh_bus.ZenohBus`) needs only ``join``, ``send``, ``receive`` and, for membership,
+``alive``. The *endpoint* makes the bus usable by the task layer:
 
 - ``publish(topic, body)``: reliable broadcast in one total order. Every endpoint of
   the team (the sender included) hands the message to its subscribers in the order
   of (logical time, sender), whatever the bus did. This is Lamport's total order:
   a message is delivered once every peer is known to have moved past its logical
-  time; peers say so in heartbeats, which also acknowledge what they received.
+  time and, for a message of another sender, every live peer acknowledged it; peers
+  say so in heartbeats, which also acknowledge what they received.
   Unacknowledged messages are re-sent; duplicates are dropped by id. An ordered message
   carries the sender's acknowledgements too, so a robot that answers news with news
   sends no separate heartbeat.
 - ``request(to, topic, body, on_reply)`` / ``serve(topic, handler)``: request and
   reply with timeouts and retries; a server answers a repeated request with its
   cached reply, so handlers run once per request.
+- membership: a peer the bus reports gone leaves the total order, a restarted one is
+  let in with the team's state (see `Endpoint`).
 
 Nothing blocks: ``poll()`` handles what arrived, ``flush()`` sends heartbeats and
 re-sends; the agent calls both every tick, and both are cheap when nothing happens.
