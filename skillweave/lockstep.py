@@ -191,11 +191,12 @@ class Lockstep:
         self._done = None
         self._send(robot, {"w": "grant", "g": self.grant, "t": self.clock.now(), "phase": phase,
                            "expect": self._expect[robot], "changes": changes})
+        incarnation = self._incarnation[robot]
         while self._done != self.grant:
             self._pump(POLL)
+            if self._incarnation[robot] != incarnation:
+                return                       # restarted during its turn: the new one starts when ready
             if self._done != self.grant and not self.alive(robot):
-                raise RobotGone(robot)
-            if robot not in self.ready:      # its process restarted during its turn
                 raise RobotGone(robot)
 
     def _drop(self, robot: str) -> None:
