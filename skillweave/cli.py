@@ -151,7 +151,7 @@ _fraction = _between(0.0, 1.0, "a probability from 0 to below 1")
 _seconds = _between(0.0, math.inf, "seconds >= 0")
 
 
-def _team_options(p, connect: bool) -> None:
+def _team_options(p, connect: bool, listen_default: str | None = None) -> None:
     """The options of a process that joins a team over Zenoh."""
     from skillweave.coordinator.zenoh_bus import LOOPBACK
 
@@ -160,7 +160,7 @@ def _team_options(p, connect: bool) -> None:
                        help=f"the world's Zenoh endpoint (default {LOOPBACK})")
     else:
         p.add_argument("--listen", metavar="ENDPOINT", type=_endpoint, default=None,
-                       help=f"Zenoh endpoint the robots connect to (default {LOOPBACK})")
+                       help=f"Zenoh endpoint the robots connect to (default {listen_default or LOOPBACK})")
     p.add_argument("--team-key", metavar="FILE", default=None,
                    help="the team's signing key (default: $SKILLWEAVE_TEAM_KEY; without: loopback only)")
 
@@ -303,7 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
     _cache_options(p)
     p.add_argument("--processes", action="store_true",
                    help="the world and each robot in a process of its own, on Zenoh over loopback")
-    _team_options(p, connect=False)
+    _team_options(p, connect=False, listen_default="with --processes, a free loopback port")
     _fault_options(p)
     p.set_defaults(func=_cmd_run)
 
