@@ -81,6 +81,9 @@ def _cmd_run(args) -> int:
         from skillweave.processes import processes_command
 
         return processes_command(args)
+    if args.listen or args.team_key or args.loss or args.delay:
+        print("--listen, --team-key, --loss and --delay go with --processes")
+        return 1
     cache = None if args.no_cache else (args.cache or str(default_folder()))
     try:
         result = run_scenario(args.scenario, duration=args.duration, seed=args.seed,

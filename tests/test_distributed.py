@@ -175,6 +175,7 @@ def test_ctrl_c_of_run_processes_ends_the_run_and_every_child(tmp_path):
     (["run", EXP1, "--processes", "--monitor", "8765"], "--processes: --monitor and --watch"),
     (["robot", EXP1, "M1", "--loss", "1.5"], "--loss: expected a probability"),
     (["world", EXP1, "--team-key", "/nonexistent/key"], "cannot read the team key"),
+    (["run", EXP1, "--loss", "0.1"], "--listen, --team-key, --loss and --delay go with --processes"),
 ])
 def test_bad_input_is_one_line_and_exit_1(tmp_path, args, line):
     r = cli(*args, cwd=tmp_path, env={**os.environ, "SKILLWEAVE_TEAM_KEY": ""})
