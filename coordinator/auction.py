@@ -28,7 +28,11 @@ class Context:
     ``base`` is the progress the auction started from (None: ``progress`` itself), and
     ``facts`` the team knowledge then (None: ``knowledge``). ``knowledge`` of a later
     round includes what earlier winners are *expected* to observe; a robot's plan starts
-    from the facts, since that is the state it will execute from.
+    from the facts, since that is the state it will execute from. ``free``: the seconds
+    from the auction's start until each robot awarded in earlier rounds is expected to
+    be free again (the others: now), and ``durations`` how long each of them then
+    takes for the next move of each component (``{robot: {component: seconds}}``, as
+    its bid said), which price the team's finish time.
     """
 
     progress: Any
@@ -36,6 +40,8 @@ class Context:
     knowledge: Mapping[str, str] = field(default_factory=dict)
     base: Any = None
     facts: Mapping[str, str] | None = None
+    free: Mapping[str, float] = field(default_factory=dict)
+    durations: Mapping[str, Mapping[int, float]] = field(default_factory=dict)
 
     @cached_property
     def holders(self) -> dict[str, int]:
@@ -52,7 +58,9 @@ class Context:
         labels[bid.robot] = frozenset(bid.labels)
         base = self.progress if self.base is None else self.base
         facts = self.knowledge if self.facts is None else self.facts
-        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge}, base, facts)
+        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge}, base, facts,
+                       {**self.free, bid.robot: bid.expected_duration},
+                       {**self.durations, bid.robot: dict(bid.durations)})
 
 
 @dataclass(frozen=True)
@@ -62,7 +70,9 @@ class Bid:
     ``value`` estimates the time to finish the task if the option is taken:
     its expected duration plus the expected value of the progress it leads to.
     ``next_progress``, ``labels`` and ``knowledge`` describe the most likely outcome
-    (the progress state, the robot's own labels and the shared variables it sets).
+    (the progress state, the robot's own labels and the shared variables it sets);
+    ``durations`` (component, seconds) how long the robot then takes for the next move
+    of each component it can work on.
     """
 
     robot: str
@@ -75,6 +85,7 @@ class Bid:
     next_progress: Any = None
     labels: tuple = ()
     knowledge: Mapping[str, str] = field(default_factory=dict)
+    durations: tuple = ()
 
     @property
     def key(self) -> tuple:
@@ -87,7 +98,7 @@ class Bid:
                 "expected_duration": self.expected_duration,
                 "outcomes": [[p, encode(q)] for p, q in self.outcomes],
                 "next_progress": encode(self.next_progress), "labels": sorted(self.labels),
-                "knowledge": dict(self.knowledge)}
+                "knowledge": dict(self.knowledge), "durations": [list(x) for x in self.durations]}
 
     @staticmethod
     def from_body(body: Mapping) -> "Bid":
@@ -95,7 +106,7 @@ class Bid:
                    body["transition"], body["expected_duration"],
                    tuple((p, decode(q)) for p, q in body["outcomes"]),
                    decode(body["next_progress"]), tuple(body["labels"]),
-                   dict(body["knowledge"]))
+                   dict(body["knowledge"]), tuple((int(j), float(d)) for j, d in body["durations"]))
 
 
 def no_bid(robot: str, round: int) -> Bid:

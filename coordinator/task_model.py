@@ -16,6 +16,7 @@ the expected `ValueTable` value of those states.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,14 +24,15 @@ from skillweave.coordinator import guards as G
 from skillweave.coordinator.auction import Bid, Context, no_bid
 from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
 from skillweave.coordinator.preparation import Preparation, next_iteration
-from skillweave.coordinator.values import ValueTable
+from skillweave.coordinator.values import ValueTable, makespan, schedule
 from skillweave.memo import Memo
-from skillweave.policy.planner import Option, solve
+from skillweave.policy.planner import Option, Solution, solve
 
 MEMO_LIMIT = 20_000  # entries per robot memo (options, assignments, partial guards)
 SOLUTIONS_KEPT = 2_048  # solved options (every start state) kept per robot
 VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many extra moves
 PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V by more
+FLOW_WEIGHT = 0.25     # of the robots' mean finish time in a bid's value, after the team's finish
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,7 @@ class Planned(Move):
     changes: tuple         # (probability, ((component, state'), ...)) per outcome
     end: int               # the most likely absorbing MDP state
     most_likely: tuple     # the changes of that state (staying where the letter breaks)
+    solution: Any = None   # the option solved for every start (durations from elsewhere)
 
 
 @dataclass(frozen=True)
@@ -63,6 +66,7 @@ class Candidate(Move):
     outcomes: tuple        # (probability, progress) pairs
     end: int               # the most likely absorbing MDP state
     next_progress: Any
+    durations: tuple = ()  # (component, seconds) of this robot's next moves from ``end``
 
 
 def partial(dnf: tuple, others: frozenset, mine: frozenset) -> tuple:
@@ -139,39 +143,35 @@ class TaskModel:
 
     # -- options --------------------------------------------------------------
 
-    def candidates(self, context: Context, start: int, running=None) -> list[Candidate]:
+    def candidates(self, context: Context, start: int, running=None,
+                   busy: float = 0.0) -> list[Candidate]:
         """Every option of this robot from MDP state ``start`` in ``context``, best first.
 
-        Options expected to bring the iteration's end closer (lower expected V) come
+        Options expected to bring the iteration's end closer (fewer pending moves) come
         before those that only enable others (leaving a station, say), so a robot never
         prefers a short pointless move to progress; within each group, lowest value.
         ``running``: ``(component, target, name, seconds)`` of the option the robot is
         executing, whose value is credited with ``seconds`` (those already put into its
         current behaviour, plus what switching would cost), at most its duration.
+        ``busy``: the seconds before this robot can begin (see `bid`).
 
         What the options are depends only on this robot's components of the progress,
         the others' propositions they mention and ``start``; that part is memoized, so
         a later round or auction that changed only other components just re-values.
         """
-        q = context.progress
-        here = self.values(q)
-        ranked = [(self._rank(c, q, here, running), c) for c in self._local_options(context, start)
-                  if not self._revisit(c)]
-        ranked.sort(key=lambda x: x[0])
-        return [self._valued(c, q, running) for _, c in ranked]
+        local = [c for c in self._local_options(context, start) if not self._revisit(c)]
+        price = _Pricing(self, context, start, local, busy, running)
+        ranked = sorted(((price.rank(c), c) for c in local), key=lambda x: x[0])
+        return [price.candidate(c) for _, c in ranked]
 
-    def best(self, context: Context, start: int, running=None) -> Candidate | None:
+    def best(self, context: Context, start: int, running=None,
+             busy: float = 0.0) -> Candidate | None:
         """The first of `candidates`, ranking every option but building only the winner."""
-        q = context.progress
-        here = self.values(q)
-        best, key = None, None
-        for local in self._local_options(context, start):
-            if self._revisit(local):
-                continue
-            k = self._rank(local, q, here, running)
-            if key is None or k < key:
-                best, key = local, k
-        return None if best is None else self._valued(best, q, running)
+        local = [c for c in self._local_options(context, start) if not self._revisit(c)]
+        if not local:
+            return None
+        price = _Pricing(self, context, start, local, busy, running)
+        return price.candidate(min(local, key=price.rank))
 
     def _revisit(self, local: Planned) -> bool:
         """A move of a component already visited this round back into acceptance (drive
@@ -180,10 +180,6 @@ class TaskModel:
         pending = self.values.pending
         return (pending is not None and i not in pending
                 and bool(self.automaton.components[i].accepting_marks(t)))
-
-    def _rank(self, local: Planned, q, here: float, running) -> tuple:
-        value, expected = self._value_of(local, q, running)
-        return (0 if expected < here - PROGRESS_EPS else 1, value, local.name)
 
     def _local_options(self, context: Context, start: int) -> list[Planned]:
         q = context.progress
@@ -257,7 +253,8 @@ class TaskModel:
                 if goal_i == G.FALSE_DNF or goal_i == G.TRUE_DNF:
                     continue
                 goal = (goal_i,) + tuple(d for j, d in alive.items() if j != i and d != G.TRUE_DNF)
-                option = self._plan(start, goal, constraint)
+                solution = self._solution(goal, constraint)
+                option = solution.at(start)
                 if option is None or option.expected_duration <= 0.0:
                     continue
                 outcomes: dict = {}
@@ -271,7 +268,8 @@ class TaskModel:
                                      start, expected)
                 transition = self._transition(i, s, t)
                 out.append(Planned(option, i, s, t, "reach " + G.show(goal_i), transition,
-                                   tuple(outcomes), end, self._changes(q, others, end, keep=True)))
+                                   tuple(outcomes), end, self._changes(q, others, end, keep=True),
+                                   solution))
         return out
 
     def _changes(self, q, others, state: int, keep: bool = False) -> tuple:
@@ -286,28 +284,6 @@ class TaskModel:
             if t != q[j]:
                 out.append((j, t))
         return tuple(out)
-
-    def _value_of(self, local: Planned, q, running=None) -> tuple[float, float]:
-        """(bid value, expected V of the next progress) of a memoized option."""
-        i, s, t = local.component, local.source, local.target
-        expected = 0.0
-        for p, change in local.changes:
-            if any(x is None for _, x in change):
-                expected += p * self._violation(q)
-            else:
-                expected += p * self.values.moved(q, change, _moved(q, change)
-                                                  if self.values.learned else None)
-        duration = local.option.expected_duration
-        if running is not None and running[:3] == (i, t, local.name):
-            duration -= min(running[3], duration)
-        return duration + expected + self.penalties.get((i, s, t), 0.0), expected
-
-    def _valued(self, local: Planned, q, running=None) -> Candidate:
-        outcomes = tuple((p, _moved(q, change)) for p, change in local.changes)
-        value = self._value_of(local, q, running)[0]
-        return Candidate(local.option, local.component, local.source, local.target, local.name,
-                         local.transition, value, outcomes, local.end,
-                         _moved(q, local.most_likely))
 
     def start_state(self, context: Context, state: int) -> int:
         """The MDP state to plan from: ``state`` with the shared knowledge the team has
@@ -334,15 +310,15 @@ class TaskModel:
         no bid (``running`` as in `candidates`). ``busy``: the seconds until the robot
         can begin from ``state`` (the rest of an action it cannot interrupt), which the
         option's value and duration count."""
-        best = self.best(context, self.start_state(context, state), running)
+        best = self.best(context, self.start_state(context, state), running, busy)
         if best is None:
             return no_bid(self.robot, round), None
         end_state = self._assignment(best.end)
         knowledge = {v: end_state[v] for v in self.profile.table
                      if end_state[v] != context.knowledge.get(v)}
-        return Bid(self.robot, round, best.value + busy, best.name, best.transition,
+        return Bid(self.robot, round, best.value, best.name, best.transition,
                    best.option.expected_duration + busy, best.outcomes, best.next_progress,
-                   tuple(sorted(self.private(best.end))), knowledge), best
+                   tuple(sorted(self.private(best.end))), knowledge, best.durations), best
 
     def prepare(self, context: Context, round: int, state: int) -> tuple[Bid, Candidate | None]:
         """A bid to prepare the next iteration (`preparation`), for a robot that has no
@@ -424,15 +400,117 @@ class TaskModel:
             loop = self._loops[(j, s)] = next((g for g, t in edges if t == s), G.FALSE_DNF)
         return self._partial(loop, others)
 
-    def _plan(self, start: int, goal: tuple, constraint: tuple) -> Option | None:
-        """The option from ``start``: one solve per (goal, constraint) serves every start."""
-        solution = self._solutions.get((goal, constraint),
-                                       lambda: solve(self.mdp, goal, constraint, self.cache))
-        return solution.at(start)
+    def _solution(self, goal: tuple, constraint: tuple) -> Solution:
+        """The option solved for every start: one solve per (goal, constraint)."""
+        return self._solutions.get((goal, constraint),
+                                   lambda: solve(self.mdp, goal, constraint, self.cache))
 
-    def _violation(self, q) -> float:
-        """The value of an outcome that breaks the task: far worse than any progress."""
-        return self.values(q) + VIOLATION_MOVES * self.values.typical
+
+class _Pricing:
+    """The values of one robot's options in one round: the team's expected finish time.
+
+    For each outcome of an option, the work left is list-scheduled (`schedule`) over
+    the team, every robot free when the round's context says (the options awarded in
+    earlier rounds), this one once its option is done. The work is one job per pending
+    component: for a component still where the round found it, its next move as this
+    robot planned it -- from where the option ends, for this robot, and from where it
+    stands now, for the others (a robot knows only its own skills) -- plus the typical
+    duration per further move to acceptance; for a component the outcome moved, the
+    typical duration per move. Jobs are stretched by what the team learned about that
+    progress (`ValueTable.scale`). The value is the finish time plus `FLOW_WEIGHT` of
+    the robots' mean finish: of two allocations that end together, the one that frees
+    robots earlier (and so absorbs a surprise better) wins. So a far station that
+    would end the iteration last goes to a robot early, and a robot whose work would
+    finish after another's does not take it.
+    """
+
+    def __init__(self, model: TaskModel, context: Context, start: int, local: list, busy: float,
+                 running):
+        self.model, self.q, self.busy, self.running = model, context.progress, busy, running
+        shared = model.mdp.shared_variables
+        self.shared = {v: x for v, x in model._assignment(start).items() if v in shared}
+        others = [r for r in context.labels if r != model.robot]
+        self.others = [float(context.free.get(r, 0.0)) for r in others]
+        self.reach = [context.durations.get(r, {}) for r in others]
+        self.nexts = [c for c in local if c.source == self.q[c.component]]
+        own: dict[int, float] = {}
+        for c in self.nexts:
+            own[c.component] = min(c.option.expected_duration, own.get(c.component, math.inf))
+        self.own = own
+        self._memo: dict = {}
+
+    def rank(self, local: Planned) -> tuple:
+        """(0 if the option lowers the pending moves, else 1; value; name)."""
+        values, q = self.model.values, self.q
+        here = values.prior(q)
+        expected = sum(p * (VIOLATION_MOVES * values.typical if any(x is None for _, x in c)
+                            else values.moved(q, c, None)) for p, c in local.changes)
+        return (0 if expected < here - PROGRESS_EPS else 1, self.value(local), local.name)
+
+    def value(self, local: Planned) -> float:
+        model, i, t = self.model, local.component, local.target
+        duration = local.option.expected_duration
+        run = self.running
+        if run is not None and run[:3] == (i, t, local.name):
+            duration -= min(run[3], duration)
+        mine = self._after(local)
+        free = self.busy + duration
+        total = sum(p * self._finish(change, free, mine) for p, change in local.changes)
+        return total + model.penalties.get((i, local.source, t), 0.0)
+
+    def _after(self, local: Planned) -> tuple:
+        """``(component, seconds)``: this robot's next moves from where ``local`` ends."""
+        key = ("after", local.end, local.component)
+        got = self._memo.get(key)
+        if got is None:
+            # where the option ends, with the knowledge as it is now: the plans of this
+            # round hold there (the option's own observations would void them)
+            end = self.model.settled(local.end, self.shared)
+            best: dict[int, float] = {}
+            for c in self.nexts:
+                if c.component != local.component and c.solution is not None:
+                    d = float(c.solution.duration[end])
+                    if d < best.get(c.component, math.inf):
+                        best[c.component] = d
+            got = self._memo[key] = tuple(sorted(best.items()))
+        return got
+
+    def _finish(self, change: tuple, free: float, mine: tuple) -> float:
+        key = (change, free, mine)
+        got = self._memo.get(key)
+        if got is None:
+            got = self._memo[key] = self._schedule(change, free, dict(mine))
+        return got
+
+    def _schedule(self, change: tuple, free: float, mine: dict) -> float:
+        values, q, typical = self.model.values, self.q, self.model.values.typical
+        if any(x is None for _, x in change):   # the task would break: worse than any progress
+            return free + values(q) + VIOLATION_MOVES * typical
+        nq = _moved(q, change)
+        jobs = []
+        for j, s in enumerate(nq):
+            w = values.work(j, s)
+            if w <= 0.0:
+                continue
+            if s == q[j]:      # its next move as each robot said it would take it
+                rest = w - typical
+                job = [r[j] + rest if j in r else w for r in self.reach]
+                job.append(mine.get(j, self.own.get(j, typical)) + rest)
+            else:
+                job = [w] * (len(self.reach) + 1)
+            jobs.append(job)
+        if values.learned and jobs:
+            k = values.scale(nq, makespan([0.0] * len(jobs[0]), [min(d) for d in jobs]))
+            jobs = [[d * k for d in job] for job in jobs]
+        finish = schedule(self.others + [free], jobs)
+        return max(finish) + FLOW_WEIGHT * sum(finish) / len(finish)
+
+    def candidate(self, local: Planned) -> Candidate:
+        q = self.q
+        outcomes = tuple((p, _moved(q, change)) for p, change in local.changes)
+        return Candidate(local.option, local.component, local.source, local.target, local.name,
+                         local.transition, self.value(local), outcomes, local.end,
+                         _moved(q, local.most_likely), self._after(local))
 
 
 def _moved(q, changes) -> tuple:

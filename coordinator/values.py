@@ -2,10 +2,32 @@
 
 Every agent holds one `ValueTable` and applies the same temporal-difference updates in
 the same order (the transport's total order), so the values that price bids agree
-across the team without being sent.
+across the team without being sent. A bid is priced by `makespan`: when the team is
+done if the robots, each free at its own time, take the work that is left.
 """
 
 from __future__ import annotations
+
+from typing import Iterable, Sequence
+
+
+def schedule(free: Sequence[float], jobs: Iterable[Sequence[float]]) -> list[float]:
+    """When each robot is done, by list scheduling: the longest job first (by its
+    shortest duration), each to the robot that would finish it first. ``free``: when
+    each robot is free; ``jobs``: per job, its duration on each robot (in the order of
+    ``free``). With equal durations everywhere this is Graham's LPT rule, within
+    4/3 of the best schedule of independent jobs."""
+    finish = list(free)
+    for job in sorted(jobs, key=lambda d: -min(d)):
+        r = min(range(len(finish)), key=lambda k: (finish[k] + job[k], k))
+        finish[r] += job[r]
+    return finish
+
+
+def makespan(free: Sequence[float], jobs: Iterable[float]) -> float:
+    """The team's finish time (`schedule`) when every robot takes each job equally long."""
+    free = list(free) or [0.0]
+    return max(schedule(free, [(d,) * len(free) for d in jobs]))
 
 
 class ValueTable:
@@ -38,6 +60,21 @@ class ValueTable:
                            else 0.0 for s in c.states]
                           for i, c in enumerate(self.automaton.components)]
         return self._rows
+
+    def work(self, i: int, s) -> float:
+        """The work left on component ``i`` from state ``s`` (0 unless pending): its moves
+        to acceptance times the typical option duration."""
+        return self.typical * self._table()[i][s]
+
+    def scale(self, q, prior: float) -> float:
+        """How much longer than ``prior`` (the list-scheduled work of q) the team learned
+        it takes to finish from q (1 while nothing is learned)."""
+        v = self.learned.get((q, self.pending))
+        return 1.0 if v is None or prior <= 0.0 else min(4.0, max(0.25, v / prior))
+
+    def seed(self, q, value: float) -> None:
+        """Start V(q) from a team estimate (an auction's first award), unless learned."""
+        self.learned.setdefault((q, self.pending), float(value))
 
     def prior(self, q) -> float:
         if q is not self._last[0]:

@@ -7,7 +7,7 @@ from hypothesis import given, strategies as st
 from coord_models import check_and_deliver, check_supplies, mobile, station
 from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode, no_bid, run_auction
 from skillweave.coordinator.feasibility import TaskInfeasible, check
-from skillweave.coordinator.task_model import TaskModel, partial
+from skillweave.coordinator.task_model import FLOW_WEIGHT, TaskModel, partial
 from skillweave.coordinator.values import ValueTable
 from skillweave.policy.planner import plan
 
@@ -145,9 +145,10 @@ def test_option_figures_match_the_planner_and_outcomes_sum_to_one():
         ref = plan(m.mdp, m.mdp.initial, c.option.goal, c.option.constraint)
         assert c.option.expected_duration == pytest.approx(ref.expected_duration)
         assert sum(p for p, _ in c.outcomes) == pytest.approx(1.0)
-        # the value is the duration plus the expected value of the next progress states
+        # alone, the robot's finish is the team's: the duration plus the expected work
+        # left (typical per move), with its mean finish time (its own) weighed in
         v = sum(p * m.values(q) for p, q in c.outcomes)
-        assert c.value == pytest.approx(c.option.expected_duration + v)
+        assert c.value == pytest.approx((1 + FLOW_WEIGHT) * (c.option.expected_duration + v))
     # checking finds the station busy with 0.75, ready with 0.25
     busy = next(c for c in m.candidates(ctx, m.mdp.initial) if "!A1_ready" in c.name)
     assert sorted(p for p, _ in busy.outcomes) == pytest.approx([0.25, 0.75])
