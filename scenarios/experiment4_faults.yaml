@@ -18,4 +18,5 @@ team:
   - {name: M2, robot: tiago_base, start: F}
   - {name: AS, robot: hebi_station}
 task: tasks/phi4.yaml
+compare: paper-experiment4   # report.md sets this run next to the paper's (docs/scenarios.md)
 run: {duration: 900, seed: 1, tick: 0.1}

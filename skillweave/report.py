@@ -55,6 +55,7 @@ class Summary:
     verdict: dict = field(default_factory=dict)
     duration: float = 0.0
     scenario: str = ""
+    compare: str | None = None    # the reference run to set this one next to (scenario key)
     seed: int | None = None
     planned: float | None = None  # the duration the run was asked for
     interrupted: dict = field(default_factory=dict)  # run.interrupted: the signal
@@ -144,6 +145,7 @@ def summarize(events: Iterable[Event]) -> Summary:
             s.verdict = dict(e.data)
         elif kind == RUN_STARTED:
             s.scenario = str(e.data.get("scenario", ""))
+            s.compare = e.data.get("compare") or None
             s.seed, s.planned = e.data.get("seed"), e.data.get("duration")
             stations.extend(str(x) for x in e.data.get("stations", ()) if str(x) not in stations)
         elif kind == RUN_INTERRUPTED:
@@ -247,7 +249,8 @@ def render(s: Summary, timeline: str | None = None) -> str:
     for rung in (1, 2, 3, 4):
         out.append(f"| {rung} | {RUNG_NAMES[rung]} | {s.rungs[rung]} |")
     out.append("")
-    out += side_by_side(s)
+    if s.compare in REFERENCES:
+        out += REFERENCES[s.compare](s)
     return "\n".join(out)
 
 
@@ -293,6 +296,10 @@ def side_by_side(s: Summary) -> list[str]:
             "worker's rates so that checks find products and needs about as often as in "
             "the paper's run (docs/coordination.md).", "",
             "The paper's Table 1:", "", PAPER_TABLE1]
+
+
+# The reference runs a scenario may name with its ``compare`` key (docs/scenarios.md).
+REFERENCES = {"paper-experiment4": side_by_side}
 
 
 def write_report(events: list[Event], folder: str, s: Summary | None = None) -> list[str]:

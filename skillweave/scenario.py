@@ -27,7 +27,7 @@ from skillweave.userfiles import Document, Problem, Problems, UserFileError, loa
 PACKAGE_ROBOTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "robots")
 
 TOP_KEYS = {"scenario": str, "description": str, "world": dict, "team": list, "task": str, "run": dict,
-            "behaviors": (str, list)}
+            "behaviors": (str, list), "compare": str}
 REQUIRED = ("scenario", "world", "team", "task")
 MEMBER_KEYS = {"name": str, "robot": str, "start": str, "components": dict}
 RUN_KEYS = {"duration": (int, float), "seed": int, "tick": (int, float), "retries": int,
@@ -56,6 +56,7 @@ class Scenario:
     behavior_dirs: tuple[str, ...] = ()  # the scenario's folders, then the command line's
     names: Any = None  # policy.robotfile.WorldNames: what the robot files are read for
     stations: tuple[str, ...] = ()  # the task's stations, in order (the report's columns)
+    compare: str | None = None  # the reference run the report sets this run next to
 
 
 def _type_name(t) -> str:
@@ -158,6 +159,9 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
     if not data["team"]:
         problems.error(("team",), "the team has no robot")
 
+    if isinstance(data.get("compare"), str):
+        from skillweave.report import REFERENCES
+        problems.reference(("compare",), data["compare"], sorted(REFERENCES), "reference run")
     run = data.get("run", {})
     _check_keys(problems, run, ("run",), RUN_KEYS)
     for key in ("duration", "tick"):
@@ -170,7 +174,7 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
     map_path = resolve_map(data["world"].get("map", DEFAULT_MAP), os.path.dirname(os.path.abspath(doc.file)))
     scenario = Scenario(data["scenario"], data.get("description", ""), doc.file, map_path,
                         dict(data["world"]), team, tfile, {**RUN_DEFAULTS, **run}, dirs, names,
-                        tuple(task.stations()))
+                        tuple(task.stations()), data.get("compare"))
     problems.extend(_check_team(scenario, doc, task))
     return (None if problems else scenario), problems.items
 

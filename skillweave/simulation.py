@@ -238,6 +238,7 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
         first = Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
                                                  "duration": duration,
                                                  "stations": list(scenario.stations),
+                                                 "compare": scenario.compare,
                                                  "map": os.path.abspath(scenario.map_file)})
         log_path = folder.start_log(first.to_json())
         run = Run(scenario, seed, cache=cache)
