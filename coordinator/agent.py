@@ -22,12 +22,13 @@ Before any of it, the team checks that the task is feasible (`feasibility.check`
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
 
 from skillweave.clock import Clock
 from skillweave.coordinator import feasibility
-from skillweave.coordinator.auction import Auction, Bid, encode
+from skillweave.coordinator.auction import Auction, Bid, encode, no_bid
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.knowledge import Profile, merge
 from skillweave.coordinator.preparation import Preparation
@@ -55,6 +56,7 @@ class Settings:
     retries: int = 8                  # of a request before giving up
     executor_retries: int = 2         # retries of a failed action in the executor
     switch_cost: float = 10.0         # s a robot saves by keeping its running option
+    queue: int = 2                    # options one robot may be given in one auction
 
     @staticmethod
     def problems(value: Mapping) -> list[tuple[str, str]]:
@@ -112,6 +114,7 @@ class Agent:
         self.epoch = 0
         self.auction: Auction | None = None
         self.running: Candidate | None = None
+        self._queue: list[Candidate] = []   # awarded to run after the running option
         self._offered: dict[int, Candidate | None] = {}
         self._started_at = 0.0
         self._last_outcome = 0.0          # when the running behaviour began
@@ -137,6 +140,7 @@ class Agent:
     def join(self, team: Sequence[str]) -> None:
         """Connect to the team's bus; called by `Team`."""
         self.team = tuple(sorted(team))
+        self.values.robots = len(self.team)
         self.endpoint = Endpoint(self.name, self.team, self.bus, self.clock,
                                  retry=self.settings.retry, retries=self.settings.retries)
         self.endpoint.subscribe(TOPIC, self._deliver)
@@ -232,6 +236,18 @@ class Agent:
             self._report = report
         if stopping:
             self._start_next()
+        elif result.status == "succeeded" and self._queue:
+            self._follow_queue()
+
+    def _follow_queue(self) -> None:
+        """Start the option awarded to run next, if it can act where the robot is (the
+        auction this end starts may still replace it); else wait for that auction."""
+        cand, self._queue = self._queue[0], self._queue[1:]
+        if cand.option.action(self.model.settled(self.executor.state)) >= 0:
+            self._next = cand
+            self._start_next()
+        else:
+            self._queue = []
 
     def _flush_report(self) -> None:
         report, self._report = self._report, None
@@ -268,7 +284,8 @@ class Agent:
     def _new_auction(self) -> None:
         self.epoch += 1
         self._offered = {}
-        self.auction = Auction(self.epoch, self.team, self.replica.context())
+        self._queue = []
+        self.auction = Auction(self.epoch, self.team, self.replica.context(), self.settings.queue)
         self._bid()
 
     def committed(self) -> tuple[int, float]:
@@ -297,21 +314,36 @@ class Agent:
         a = self.auction
         if self.name not in a.bidders:
             return
-        state, busy = self.committed()
-        run = self.running
-        # the running option is credited with what switching would cost, and, from the
-        # present state, with the seconds already put into its running behaviour
-        done = 0.0 if busy or run is None else self.clock.now() - self._last_outcome
-        running = None if run is None else (run.component, run.target, run.name,
-                                            done + self.settings.switch_cost)
-        bid, cand = self.model.bid(a.context, a.round, state, running, busy)
-        if cand is None:                 # nothing in this iteration: prepare the next
-            bid, cand = self.model.prepare(a.context, a.round, state)
+        if a.holds(self.name):           # a queued option: from where the last one ends
+            bid, cand = self._queued_bid(a)
+        else:
+            state, busy = self.committed()
+            run = self.running
+            # the running option is credited with what switching would cost, and, from the
+            # present state, with the seconds already put into its running behaviour
+            done = 0.0 if busy or run is None else self.clock.now() - self._last_outcome
+            running = None if run is None else (run.component, run.target, run.name,
+                                                done + self.settings.switch_cost)
+            bid, cand = self.model.bid(a.context, a.round, state, running, busy)
+            if cand is None:                 # nothing in this iteration: prepare the next
+                bid, cand = self.model.prepare(a.context, a.round, state)
         self._offered[a.round] = cand
         if cand is not None:
             self._emit(AUCTION_BID, round=a.round, option=bid.option, transition=bid.transition,
                        expected_duration=bid.expected_duration, value=bid.value)
         self.endpoint.publish(TOPIC, {"type": "bid", "epoch": a.epoch, **bid.to_body()})
+
+    def _queued_bid(self, a: Auction) -> tuple[Bid, Candidate | None]:
+        """A bid for an option to run after this robot's last award in ``a``: planned
+        from where that one is expected to end, free once it is done. Never after a
+        preparation (it ends wherever its actions stop keeping the labels)."""
+        last = max([a.awards[self.name], *a.queued.get(self.name, ())], key=lambda b: b.round)
+        cand = self._offered.get(last.round)
+        if cand is None or isinstance(cand.option, Preparation):
+            return no_bid(self.name, a.round), None
+        # it starts from the knowledge the earlier rounds expect (its own last option's too)
+        ahead = dataclasses.replace(a.context, facts=None)
+        return self.model.bid(ahead, a.round, cand.end, None, last.expected_duration)
 
     def _apply_bid(self, body: dict) -> None:
         a = self.auction
@@ -330,6 +362,7 @@ class Agent:
         """Follow the allocation: keep, replace or stop the running option."""
         award = a.awards.get(self.name)
         cand = self._offered.get(award.round) if award else None
+        self._queue = [self._offered[b.round] for b in a.queued.get(self.name, ())]
         run = self.running
         if run is not None and cand is not None and not self._stopping and \
                 (run.component, run.target, run.name) == (cand.component, cand.target, cand.name):

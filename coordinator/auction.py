@@ -114,14 +114,24 @@ def no_bid(robot: str, round: int) -> Bid:
 
 
 class Auction:
-    """One sequential auction, replicated by every robot of the team."""
+    """One sequential auction, replicated by every robot of the team.
 
-    def __init__(self, epoch: int, robots, context: Context):
+    ``depth``: how many options one robot may be given (a queue, run one after the
+    other). With more than one, a robot that holds an option bids on in later rounds,
+    for an option to run once its last one is done (its bid's free time says when), and
+    wins where that ends the task sooner than what the robots without an option offer;
+    the auction then goes on for them. It ends when every robot holds an option, or
+    when no robot without one has a bid.
+    """
+
+    def __init__(self, epoch: int, robots, context: Context, depth: int = 1):
         self.epoch = epoch
         self.robots = tuple(sorted(robots))
         self.context = context
+        self.depth = max(1, int(depth))
         self.round = 1
-        self.awards: dict[str, Bid] = {}
+        self.awards: dict[str, Bid] = {}          # each robot's first option
+        self.queued: dict[str, list[Bid]] = {}    # the options it runs after that one
         self.bids: dict[str, Bid] = {}
         self.done = not self.robots
         self._bidders = self.robots
@@ -130,6 +140,10 @@ class Auction:
     def bidders(self) -> tuple[str, ...]:
         """The robots expected to bid in the current round."""
         return () if self.done else self._bidders
+
+    def holds(self, robot: str) -> int:
+        """How many options ``robot`` has been given so far."""
+        return (robot in self.awards) + len(self.queued.get(robot, ()))
 
     def offer(self, bid: Bid) -> Bid | None:
         """Take one bid; when the round is complete, award it and return the winner.
@@ -143,13 +157,17 @@ class Auction:
         self.bids[bid.robot] = bid
         if len(self.bids) < len(self.bidders):
             return None
-        winner = min(self.bids.values(), key=lambda b: b.key)
-        self.bids = {}
-        if winner.value is None:
+        bids, self.bids = self.bids, {}
+        winner = min(bids.values(), key=lambda b: b.key)
+        if winner.value is None or all(b.value is None for r, b in bids.items()
+                                       if r not in self.awards):
             self.done = True
             return None
-        self.awards[winner.robot] = winner
-        self._bidders = tuple(r for r in self._bidders if r != winner.robot)
+        if winner.robot in self.awards:
+            self.queued.setdefault(winner.robot, []).append(winner)
+        else:
+            self.awards[winner.robot] = winner
+        self._bidders = tuple(r for r in self._bidders if self.holds(r) < self.depth)
         self.context = self.context.after(winner)
         self.round += 1
         self.done = len(self.awards) == len(self.robots)
@@ -159,9 +177,9 @@ class Auction:
 Bidder = Callable[[Context, int], Bid]
 
 
-def run_auction(bidders: Mapping[str, Bidder], context: Context) -> Auction:
+def run_auction(bidders: Mapping[str, Bidder], context: Context, depth: int = 1) -> Auction:
     """All rounds of one auction in one process: ``bidders[robot](context, round)``."""
-    auction = Auction(0, bidders, context)
+    auction = Auction(0, bidders, context, depth)
     while not auction.done:
         round_, ctx = auction.round, auction.context
         for robot in auction.bidders:

@@ -30,18 +30,25 @@ def makespan(free: Sequence[float], jobs: Iterable[float]) -> float:
     return max(schedule(free, [(d,) * len(free) for d in jobs]))
 
 
+SCALE_MAX = 4.0   # learned values stretch the estimated work at most this much (either way)
+_ALL = object()   # `estimate`'s default: the components pending now
+
+
 class ValueTable:
     """V(q): the expected time to finish the current task iteration from progress q.
 
     An iteration ends when every component has visited its acceptance set, so the
     value is kept per (q, components still *pending* in this iteration). It starts
-    from the pending components' moves to acceptance times a typical option duration
-    and is learned online by temporal differences from observed option durations
-    (every agent applies the same updates in the same order).
+    from the team's list-scheduled finish time (`estimate`: each pending component's
+    moves to acceptance times a typical option duration, over ``robots`` robots) and
+    is learned online by temporal differences from observed option durations (every
+    agent applies the same updates in the same order). `prior` is the summed work,
+    which says whether an option brings the iteration's end closer.
     """
 
-    def __init__(self, automaton, typical: float = 30.0, rate: float = 0.3):
+    def __init__(self, automaton, typical: float = 30.0, rate: float = 0.3, robots: int = 1):
         self.automaton, self.typical, self.rate = automaton, float(typical), float(rate)
+        self.robots = robots
         self.learned: dict = {}
         self.pending: frozenset | None = None     # component indices; None: all
         self._rows: list | None = None
@@ -66,17 +73,22 @@ class ValueTable:
         to acceptance times the typical option duration."""
         return self.typical * self._table()[i][s]
 
-    def scale(self, q, prior: float) -> float:
-        """How much longer than ``prior`` (the list-scheduled work of q) the team learned
-        it takes to finish from q (1 while nothing is learned)."""
+    def scale(self, q, estimate: float) -> float:
+        """How much longer than ``estimate`` (the list-scheduled work of q) the team
+        learned it takes to finish from q (1 while nothing is learned)."""
         v = self.learned.get((q, self.pending))
-        return 1.0 if v is None or prior <= 0.0 else min(4.0, max(0.25, v / prior))
+        return 1.0 if v is None or estimate <= 0.0 else min(SCALE_MAX, max(1 / SCALE_MAX, v / estimate))
 
-    def seed(self, q, value: float) -> None:
-        """Start V(q) from a team estimate (an auction's first award), unless learned."""
-        self.learned.setdefault((q, self.pending), float(value))
+    def estimate(self, q, pending=_ALL) -> float:
+        """The team's finish time from q, all robots free, typical durations (`makespan`)."""
+        pending = self.pending if pending is _ALL else pending
+        comps = self.automaton.components
+        jobs = [self.typical * float(c.moves_to_accept(s)) for i, (c, s) in enumerate(zip(comps, q))
+                if pending is None or i in pending]
+        return makespan([0.0] * max(1, self.robots), [w for w in jobs if w > 0.0])
 
     def prior(self, q) -> float:
+        """The summed work of q: each pending component's moves times the typical duration."""
         if q is not self._last[0]:
             self._last = (q, self.typical * sum(map(list.__getitem__, self._table(), q)))
         return self._last[1]
@@ -92,7 +104,7 @@ class ValueTable:
 
     def __call__(self, q) -> float:
         v = self.learned.get((q, self.pending))
-        return self.prior(q) if v is None else v
+        return self.estimate(q) if v is None else v
 
     def update(self, q, pending, duration: float, q_next, completed: bool) -> float:
         """TD(0) for (q, pending then) towards ``duration + V(q_next)`` (pending now), or
@@ -100,9 +112,7 @@ class ValueTable:
         key = (q, None if pending is None else frozenset(pending))
         v = self.learned.get(key)
         if v is None:
-            comps = self.automaton.components
-            v = self.typical * sum(float(comps[i].moves_to_accept(s)) for i, s in enumerate(q)
-                                   if key[1] is None or i in key[1])
+            v = self.estimate(q, key[1])
         target = float(duration) + (0.0 if completed else self(q_next))
         self.learned[key] = v + self.rate * (target - v)
         return self.learned[key]
