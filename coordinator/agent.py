@@ -115,6 +115,7 @@ class Agent:
         self.auction: Auction | None = None
         self.running: Candidate | None = None
         self._queue: list[Candidate] = []   # awarded to run after the running option
+        self._durations: dict[str, dict] = {}   # robot -> its last award's next-move durations
         self._offered: dict[int, Candidate | None] = {}
         self._started_at = 0.0
         self._last_outcome = 0.0          # when the running behaviour began
@@ -285,7 +286,10 @@ class Agent:
         self.epoch += 1
         self._offered = {}
         self._queue = []
-        self.auction = Auction(self.epoch, self.team, self.replica.context(), self.settings.queue)
+        # what each robot said its next moves take after its last award: the first
+        # rounds price the team's work with it (robots awarded now overwrite it)
+        context = dataclasses.replace(self.replica.context(), durations=dict(self._durations))
+        self.auction = Auction(self.epoch, self.team, context, self.settings.queue)
         self._bid()
 
     def committed(self) -> tuple[int, float]:
@@ -350,6 +354,8 @@ class Agent:
         if a is None or body["epoch"] != a.epoch:
             return
         winner = a.offer(Bid.from_body(body))
+        if winner is not None:
+            self._durations[winner.robot] = dict(winner.durations)
         if winner is not None and winner.robot == self.name:
             self._emit(AUCTION_AWARD, round=winner.round, winner=winner.robot,
                        option=winner.option, transition=winner.transition, value=winner.value)

@@ -86,3 +86,32 @@ def test_a_robot_never_holds_more_than_the_depth():
     a = run_auction(bidders, Context(0), depth=3)
     assert a.holds("x") == 3 and a.holds("y") == 1
     assert [b.round for b in a.queued["x"]] == [2, 3] and a.awards["y"].round == 4
+
+
+def test_idle_arrivals_count_drives_that_ended_with_nothing_to_do():
+    """The coordination benchmark's measure on a hand-made log: a drive followed by a new
+    option's drive is idle, a waypoint of the same option is not, and a drive the run's
+    end cut short is no drive that ended."""
+    import sys
+    from pathlib import Path
+
+    from skillweave.events import Event
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from benchmarks.alloc.trace import idle_arrivals
+
+    def act(t, robot, name):
+        return Event(t, "executor.action", robot, "", {"action": name})
+
+    def started(t, robot):
+        return Event(t, "option.started", robot, "", {"option": "o"})
+
+    def arrived(t, robot):
+        return Event(t, "labels.changed", robot, "", {"labels": []})
+
+    log = [started(0, "a"), act(0, "a", "goto_A1"), arrived(5, "a"), act(5, "a", "check_A1"),
+           started(9, "a"), act(9, "a", "goto_home"), arrived(12, "a"), act(12, "a", "goto_A2"),
+           arrived(20, "a"), started(20, "a"), act(20, "a", "goto_A3"), arrived(30, "a"),
+           started(30, "a"), act(30, "a", "check_A3"),
+           started(0, "b"), act(0, "b", "goto_A1")]       # still driving when the run ends
+    assert idle_arrivals(log) == (4, 1)                     # goto_A2 then a new option's drive
