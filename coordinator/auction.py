@@ -28,7 +28,11 @@ class Context:
     ``base`` is the progress the auction started from (None: ``progress`` itself), and
     ``facts`` the team knowledge then (None: ``knowledge``). ``knowledge`` of a later
     round includes what earlier winners are *expected* to observe; a robot's plan starts
-    from the facts, since that is the state it will execute from.
+    from the facts, since that is the state it will execute from. ``free``: the seconds
+    from the auction's start until each robot awarded in earlier rounds is expected to
+    be free again (the others: now), and ``durations`` how long each of them then
+    takes for the next move of each component (``{robot: {component: seconds}}``, as
+    its bid said), which price the team's finish time.
     """
 
     progress: Any
@@ -36,6 +40,8 @@ class Context:
     knowledge: Mapping[str, str] = field(default_factory=dict)
     base: Any = None
     facts: Mapping[str, str] | None = None
+    free: Mapping[str, float] = field(default_factory=dict)
+    durations: Mapping[str, Mapping[int, float]] = field(default_factory=dict)
 
     @cached_property
     def holders(self) -> dict[str, int]:
@@ -52,7 +58,9 @@ class Context:
         labels[bid.robot] = frozenset(bid.labels)
         base = self.progress if self.base is None else self.base
         facts = self.knowledge if self.facts is None else self.facts
-        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge}, base, facts)
+        return Context(bid.next_progress, labels, {**self.knowledge, **bid.knowledge}, base, facts,
+                       {**self.free, bid.robot: bid.expected_duration},
+                       {**self.durations, bid.robot: dict(bid.durations)})
 
 
 @dataclass(frozen=True)
@@ -62,7 +70,9 @@ class Bid:
     ``value`` estimates the time to finish the task if the option is taken:
     its expected duration plus the expected value of the progress it leads to.
     ``next_progress``, ``labels`` and ``knowledge`` describe the most likely outcome
-    (the progress state, the robot's own labels and the shared variables it sets).
+    (the progress state, the robot's own labels and the shared variables it sets);
+    ``durations`` (component, seconds) how long the robot then takes for the next move
+    of each component it can work on.
     """
 
     robot: str
@@ -75,6 +85,7 @@ class Bid:
     next_progress: Any = None
     labels: tuple = ()
     knowledge: Mapping[str, str] = field(default_factory=dict)
+    durations: tuple = ()
 
     @property
     def key(self) -> tuple:
@@ -87,7 +98,7 @@ class Bid:
                 "expected_duration": self.expected_duration,
                 "outcomes": [[p, encode(q)] for p, q in self.outcomes],
                 "next_progress": encode(self.next_progress), "labels": sorted(self.labels),
-                "knowledge": dict(self.knowledge)}
+                "knowledge": dict(self.knowledge), "durations": [list(x) for x in self.durations]}
 
     @staticmethod
     def from_body(body: Mapping) -> "Bid":
@@ -95,7 +106,7 @@ class Bid:
                    body["transition"], body["expected_duration"],
                    tuple((p, decode(q)) for p, q in body["outcomes"]),
                    decode(body["next_progress"]), tuple(body["labels"]),
-                   dict(body["knowledge"]))
+                   dict(body["knowledge"]), tuple((int(j), float(d)) for j, d in body["durations"]))
 
 
 def no_bid(robot: str, round: int) -> Bid:
@@ -103,14 +114,24 @@ def no_bid(robot: str, round: int) -> Bid:
 
 
 class Auction:
-    """One sequential auction, replicated by every robot of the team."""
+    """One sequential auction, replicated by every robot of the team.
 
-    def __init__(self, epoch: int, robots, context: Context):
+    ``depth``: how many options one robot may be given (a queue, run one after the
+    other). With more than one, a robot that holds an option bids on in later rounds,
+    for an option to run once its last one is done (its bid's free time says when), and
+    wins where that ends the task sooner than what the robots without an option offer;
+    the auction then goes on for them. It ends when every robot holds an option, or
+    when no robot without one has a bid.
+    """
+
+    def __init__(self, epoch: int, robots, context: Context, depth: int = 1):
         self.epoch = epoch
         self.robots = tuple(sorted(robots))
         self.context = context
+        self.depth = max(1, int(depth))
         self.round = 1
-        self.awards: dict[str, Bid] = {}
+        self.awards: dict[str, Bid] = {}          # each robot's first option
+        self.queued: dict[str, list[Bid]] = {}    # the options it runs after that one
         self.bids: dict[str, Bid] = {}
         self.done = not self.robots
         self._bidders = self.robots
@@ -119,6 +140,10 @@ class Auction:
     def bidders(self) -> tuple[str, ...]:
         """The robots expected to bid in the current round."""
         return () if self.done else self._bidders
+
+    def holds(self, robot: str) -> int:
+        """How many options ``robot`` has been given so far."""
+        return (robot in self.awards) + len(self.queued.get(robot, ()))
 
     def offer(self, bid: Bid) -> Bid | None:
         """Take one bid; when the round is complete, award it and return the winner.
@@ -132,13 +157,17 @@ class Auction:
         self.bids[bid.robot] = bid
         if len(self.bids) < len(self.bidders):
             return None
-        winner = min(self.bids.values(), key=lambda b: b.key)
-        self.bids = {}
-        if winner.value is None:
+        bids, self.bids = self.bids, {}
+        winner = min(bids.values(), key=lambda b: b.key)
+        if winner.value is None or all(b.value is None for r, b in bids.items()
+                                       if r not in self.awards):
             self.done = True
             return None
-        self.awards[winner.robot] = winner
-        self._bidders = tuple(r for r in self._bidders if r != winner.robot)
+        if winner.robot in self.awards:
+            self.queued.setdefault(winner.robot, []).append(winner)
+        else:
+            self.awards[winner.robot] = winner
+        self._bidders = tuple(r for r in self._bidders if self.holds(r) < self.depth)
         self.context = self.context.after(winner)
         self.round += 1
         self.done = len(self.awards) == len(self.robots)
@@ -148,9 +177,9 @@ class Auction:
 Bidder = Callable[[Context, int], Bid]
 
 
-def run_auction(bidders: Mapping[str, Bidder], context: Context) -> Auction:
+def run_auction(bidders: Mapping[str, Bidder], context: Context, depth: int = 1) -> Auction:
     """All rounds of one auction in one process: ``bidders[robot](context, round)``."""
-    auction = Auction(0, bidders, context)
+    auction = Auction(0, bidders, context, depth)
     while not auction.done:
         round_, ctx = auction.round, auction.context
         for robot in auction.bidders:

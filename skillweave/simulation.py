@@ -113,6 +113,7 @@ def first_event(scenario: Scenario, seed: int, duration: float) -> Event:
     """The first line of a run's log."""
     return Event(0.0, RUN_STARTED, "", "", {"scenario": scenario.name, "seed": seed,
                                             "duration": duration, "stations": list(scenario.stations),
+                                            "compare": scenario.compare,
                                             "map": os.path.abspath(scenario.map_file),
                                             "behaviors": [os.path.abspath(d) for d in
                                                           scenario.behavior_dirs]})
