@@ -17,7 +17,7 @@ import functools
 import itertools
 import operator
 from collections import deque
-from typing import Callable, Hashable, Iterable, Sequence
+from collections.abc import Callable, Hashable, Iterable, Sequence
 
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.guards import Space
@@ -448,6 +448,32 @@ class _Component:
         return got
 
 
+class _Rows(Sequence):
+    """A product state's edges as rows of guards and rows of targets shared with other
+    states (``Product.guard_edges``): a ``(guard, target)`` pair is made only when it is
+    read, so a full product holds no Python object per edge for the garbage collector
+    to scan again and again (half of the exploration's time when it did)."""
+
+    __slots__ = ("_rows", "_width", "_n")
+
+    def __init__(self, rows: list[tuple[list, list]], width: int):
+        self._rows = rows
+        self._width = width
+        self._n = len(rows) * width
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __iter__(self):
+        return itertools.chain.from_iterable(itertools.starmap(zip, self._rows))
+
+    def __getitem__(self, k: int) -> tuple:
+        if not -self._n <= k < self._n:
+            raise IndexError(k)
+        row, to = self._rows[k % self._n // self._width]
+        return row[k % self._width], to[k % self._width]
+
+
 class _Acceptance:
     """Acceptance set ``j`` of component ``i``, as a set of product states."""
 
@@ -483,6 +509,9 @@ class Product(_Base):
         self._edges: dict = {}
         self._sub_edges: list | None = None
         self._order: Callable | None = None
+        self._tails: dict = {}
+        self._guard_rows: dict = {}
+        self._target_rows: dict = {}
         self._seen: dict = {self.initial: None}
         self._clusters: list | None = None
         self._cluster_live: list | None = None
@@ -542,30 +571,57 @@ class Product(_Base):
     def is_deterministic(self) -> bool:
         return all(c.is_deterministic for c in self.components)
 
-    def guard_edges(self, q) -> list[tuple[object, tuple]]:
+    def guard_edges(self, q) -> "Sequence[tuple[object, tuple]]":
         """Every edge of ``q``: the groups' edges combined (groups share no proposition,
-        so their guards' conjunctions are never false and need no test)."""
+        so their guards' conjunctions are never false and need no test).
+
+        The first group's edge ``(g, ts)`` meets the joint edges of the other groups in
+        their states ``rest`` as a *row*: its guards ``g & h`` depend only on ``(g, rest)``
+        and its targets only on ``(ts, rest)``; both recur across product states, so each
+        row is built once and shared, and the edges are :class:`_Rows` of them."""
         got = self._edges.get(q)
         if got is None:
             clusters = self.clusters()
-            if self._order is None:
-                flat = [i for members in clusters for i in members]
-                pos = [flat.index(i) for i in range(len(flat))]
-                self._order = (operator.itemgetter(*pos) if len(pos) > 1
-                               else operator.itemgetter(slice(None)))
-            order = self._order
-            lists = [self._cluster_edges(k, tuple(q[i] for i in members))
-                     for k, members in enumerate(clusters)]
-            got = lists[0]
-            for more in lists[1:-1]:
-                got = [(g & h, ts + t) for g, ts in got for h, t in more]
-            got = ([(g & h, order(ts + t)) for g, ts in got for h, t in lists[-1]]
-                   if len(lists) > 1 else [(g, order(ts)) for g, ts in got])
+            order = self._target_order()
+            head = self._cluster_edges(0, tuple(q[i] for i in clusters[0]))
+            if len(clusters) == 1:
+                got = [(g, order(ts)) for g, ts in head]
+                self._seen.update(dict.fromkeys(t for _, t in got))
+            else:
+                rest = tuple(tuple(q[i] for i in members) for members in clusters[1:])
+                tail = self._tail(rest)
+                guards, targets, seen = self._guard_rows, self._target_rows, self._seen
+                rows = []
+                for g, ts in head:
+                    row = guards.get((g, rest))
+                    if row is None:
+                        row = guards[g, rest] = [g & h for h, _ in tail]
+                    to = targets.get((ts, rest))
+                    if to is None:
+                        to = targets[ts, rest] = [order(ts + t) for _, t in tail]
+                        seen.update(dict.fromkeys(to))
+                    rows.append((row, to))
+                got = _Rows(rows, len(tail))
             self._edges[q] = got
-            seen = self._seen
-            for _, t in got:
-                if t not in seen:
-                    seen[t] = None
+        return got
+
+    def _target_order(self) -> Callable:
+        """Groups' targets concatenated in group order -> the product's state tuple."""
+        if self._order is None:
+            flat = [i for members in self.clusters() for i in members]
+            pos = [flat.index(i) for i in range(len(flat))]
+            self._order = (operator.itemgetter(*pos) if len(pos) > 1
+                           else operator.itemgetter(slice(None)))
+        return self._order
+
+    def _tail(self, rest: tuple) -> list[tuple[object, tuple]]:
+        """The joint edges of every group but the first, in their states ``rest`` (cached)."""
+        got = self._tails.get(rest)
+        if got is None:
+            got = self._cluster_edges(1, rest[0])
+            for k, sub in enumerate(rest[1:], 2):
+                got = [(g & h, ts + t) for g, ts in got for h, t in self._cluster_edges(k, sub)]
+            self._tails[rest] = got
         return got
 
     def _cluster_edges(self, k: int, sub: tuple) -> list[tuple[object, tuple]]:

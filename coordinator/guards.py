@@ -16,8 +16,12 @@ try:  # the wheel ships CUDD; the pure-Python package is the fallback
 
     def _manager():
         # CUDD sizes its tables from these (they grow on demand): the defaults would
-        # cost 12 ms and 6 MB per manager, and every automaton has one
-        return _dd.BDD(memory_estimate=2 ** 20, initial_cache_size=2 ** 8)
+        # cost 12 ms and 6 MB per manager, and every automaton has one. Guards are
+        # small, so dynamic reordering buys nothing; it was a third of the time of
+        # exploring a full product (sifting tens of thousands of fresh conjunctions)
+        bdd = _dd.BDD(memory_estimate=2 ** 20, initial_cache_size=2 ** 8)
+        bdd.configure(reordering=False)
+        return bdd
 except ImportError:  # pragma: no cover - depends on the installed wheel
     from dd import autoref as _dd
 

@@ -88,6 +88,9 @@ PAIRS = [
     [("check_and_deliver", dict(station="A1")), ("delayed_reaction", dict(trigger="A1_ready", reaction="at_A1"))],
     [("wait", dict(location="a", condition="b")), ("past_avoidance", dict(location="b", condition="c")),
      ("bound_delay", dict(trigger="c", reaction="a"))],
+    # three independent groups: the product's edges are rows shared between states
+    [("check_and_deliver", dict(station="A1")), ("fair_visit", dict(locations=["a", "b"])),
+     ("upper_restricted_avoidance", dict(location="a", n=1)), ("patrolling", dict(locations=["c"]))],
 ]
 
 
@@ -325,6 +328,8 @@ def test_full_product_edges_are_one_per_target_and_exact(spec):
     for q in list(g.nodes)[:12]:
         edges = product.guard_edges(q)
         assert len({t for _, t in edges}) == len(edges)
+        assert list(edges) == [edges[k] for k in range(len(edges))]
+        assert [edges[k] for k in range(-len(edges), 0)] == list(edges)
         for u, t in edges:
             assert u != product.space.false
             by_guard = {w for w in letters if guards.holds(product.space.dnf(u), w)}
