@@ -135,15 +135,7 @@ class Automaton(_Base):
         self.states = list(range(n_states))
         self.initial = initial
         self.space = S = space or Space()
-        false = S.false
-        merged: dict[int, list] = {}
-        for q in self.states:
-            by_target: dict[int, object] = {}
-            for g, t in edges.get(q, ()):
-                u = S.of_dnf(g) if isinstance(g, tuple) else g
-                by_target[t] = by_target[t] | u if t in by_target else u
-            merged[q] = [(u, t) for t, u in sorted(by_target.items()) if u != false]
-        self._guards = merged
+        self._guards = {q: _merged(S, edges.get(q, ())) for q in self.states}
         self._dnf_edges: dict[int, list] = {}
         self.acceptance = [frozenset(s) for s in acceptance] or [frozenset(self.states)]
         self.names = list(names) if names else [str(q) for q in self.states]
@@ -152,7 +144,7 @@ class Automaton(_Base):
         self._live: frozenset | None = None
         self._dist: dict | None = None
 
-    def guard_edges(self, q) -> list[tuple[object, int]]:
+    def guard_edges(self, q) -> "_Rows":
         return self._guards[q]
 
     def edges(self, q) -> list[tuple[tuple, int]]:
@@ -295,6 +287,28 @@ class Automaton(_Base):
         acc = [[number[q] for q in s if q in number] for s in self.acceptance]
         return Automaton(len(keep), number[self.initial], edges, acc,
                          [self.names[q] for q in keep], self.space)
+
+
+def _merged(space: Space, edges) -> "_Rows":
+    """``(guard, target)`` pairs as BDD edges, one per target (sorted), none false.
+    Edges that already are such (an explicit product's) pass in C, not per edge, and
+    no pair is stored (see :class:`_Rows`)."""
+    targets = list(map(_TARGET, edges))
+    guards = list(map(_GUARD, edges))
+    if (len(set(targets)) == len(targets) and tuple not in map(type, guards)
+            and space.false not in guards):
+        order = sorted(range(len(targets)), key=targets.__getitem__)
+        return _Rows([(list(map(guards.__getitem__, order)),
+                       list(map(targets.__getitem__, order)))], len(order))
+    by_target: dict[int, object] = {}
+    for g, t in zip(guards, targets):
+        u = space.of_dnf(g) if isinstance(g, tuple) else g
+        by_target[t] = by_target[t] | u if t in by_target else u
+    kept = [t for t in sorted(by_target) if by_target[t] != space.false]
+    return _Rows([([by_target[t] for t in kept], kept)], len(kept))
+
+
+_GUARD, _TARGET = operator.itemgetter(0), operator.itemgetter(1)
 
 
 def _disjoint(space: Space, guards: list) -> bool:
@@ -449,10 +463,12 @@ class _Component:
 
 
 class _Rows(Sequence):
-    """A product state's edges as rows of guards and rows of targets shared with other
-    states (``Product.guard_edges``): a ``(guard, target)`` pair is made only when it is
-    read, so a full product holds no Python object per edge for the garbage collector
-    to scan again and again (half of the exploration's time when it did)."""
+    """A state's edges as rows of guards and rows of targets, all rows ``width`` long
+    (an explicit automaton has one row per state; a product's rows are shared with
+    other product states, ``Product.guard_edges``). A ``(guard, target)`` pair is made
+    only when it is read, so a big automaton holds no Python object per edge for the
+    garbage collector to scan again and again (half the time of exploring or building
+    one when it did)."""
 
     __slots__ = ("_rows", "_width", "_n")
 
@@ -747,16 +763,20 @@ def explicit(prod: Product, max_states: int | None = None) -> tuple[list, dict, 
     states = [prod.initial]
     edges: dict[int, list] = {}
     for q in states:  # grows while it is walked: breadth-first
-        out = []
-        for g, t in prod.guard_edges(q):
-            k = number.get(t)
-            if k is None:
-                if max_states is not None and len(states) >= max_states:
-                    raise TooLarge(f"the product has more than {max_states} states")
-                k = number[t] = len(states)
-                states.append(t)
-            out.append((g, k))
-        edges[number[q]] = out
+        out = prod.guard_edges(q)
+        targets = list(map(_TARGET, out))
+        ks = list(map(number.get, targets))  # in C; Python only where a state is new
+        if None in ks:
+            for j, t in enumerate(targets):
+                if ks[j] is None:
+                    k = number.get(t)
+                    if k is None:
+                        if max_states is not None and len(states) >= max_states:
+                            raise TooLarge(f"the product has more than {max_states} states")
+                        k = number[t] = len(states)
+                        states.append(t)
+                    ks[j] = k
+        edges[number[q]] = _Rows([(list(map(_GUARD, out)), ks)], len(ks))
     return states, number, edges
 
 
