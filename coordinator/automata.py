@@ -26,6 +26,7 @@ __all__ = ["Automaton", "Product", "Monitor", "TooLarge", "intersect", "union", 
            "starting_with", "explicit", "translate", "scc_iter"]
 
 State = Hashable
+_GUARD, _TARGET = operator.itemgetter(0), operator.itemgetter(1)  # of a (guard, target) pair
 
 
 class TooLarge(Exception):
@@ -40,7 +41,7 @@ class _Base:
 
     space: Space
 
-    def guard_edges(self, q) -> list[tuple[object, State]]:  # pragma: no cover - abstract
+    def guard_edges(self, q) -> Sequence[tuple[object, State]]:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def edges(self, q) -> list[tuple[tuple, State]]:
@@ -306,9 +307,6 @@ def _merged(space: Space, edges) -> "_Rows":
         by_target[t] = by_target[t] | u if t in by_target else u
     kept = [t for t in sorted(by_target) if by_target[t] != space.false]
     return _Rows([([by_target[t] for t in kept], kept)], len(kept))
-
-
-_GUARD, _TARGET = operator.itemgetter(0), operator.itemgetter(1)
 
 
 def _disjoint(space: Space, guards: list) -> bool:
@@ -587,7 +585,7 @@ class Product(_Base):
     def is_deterministic(self) -> bool:
         return all(c.is_deterministic for c in self.components)
 
-    def guard_edges(self, q) -> "Sequence[tuple[object, tuple]]":
+    def guard_edges(self, q) -> "_Rows":
         """Every edge of ``q``: the groups' edges combined (groups share no proposition,
         so their guards' conjunctions are never false and need no test).
 
@@ -601,8 +599,9 @@ class Product(_Base):
             order = self._target_order()
             head = self._cluster_edges(0, tuple(q[i] for i in clusters[0]))
             if len(clusters) == 1:
-                got = [(g, order(ts)) for g, ts in head]
-                self._seen.update(dict.fromkeys(t for _, t in got))
+                to = list(map(order, map(_TARGET, head)))
+                self._seen.update(dict.fromkeys(to))
+                got = _Rows([(list(map(_GUARD, head)), to)], len(to))
             else:
                 rest = tuple(tuple(q[i] for i in members) for members in clusters[1:])
                 tail = self._tail(rest)
@@ -761,7 +760,7 @@ def explicit(prod: Product, max_states: int | None = None) -> tuple[list, dict, 
     numbered edges (guards in ``prod.space``); TooLarge beyond ``max_states``."""
     number = {prod.initial: 0}
     states = [prod.initial]
-    edges: dict[int, list] = {}
+    edges: dict[int, _Rows] = {}
     for q in states:  # grows while it is walked: breadth-first
         out = prod.guard_edges(q)
         targets = list(map(_TARGET, out))
