@@ -299,14 +299,14 @@ def _merged(space: Space, edges) -> "_Rows":
     if (len(set(targets)) == len(targets) and tuple not in map(type, guards)
             and space.false not in guards):
         order = sorted(range(len(targets)), key=targets.__getitem__)
-        return _Rows([(list(map(guards.__getitem__, order)),
-                       list(map(targets.__getitem__, order)))], len(order))
+        return _Rows([list(map(guards.__getitem__, order))],
+                     [list(map(targets.__getitem__, order))], len(order))
     by_target: dict[int, object] = {}
     for g, t in zip(guards, targets):
         u = space.of_dnf(g) if isinstance(g, tuple) else g
         by_target[t] = by_target[t] | u if t in by_target else u
     kept = [t for t in sorted(by_target) if by_target[t] != space.false]
-    return _Rows([([by_target[t] for t in kept], kept)], len(kept))
+    return _Rows([[by_target[t] for t in kept]], [kept], len(kept))
 
 
 def _disjoint(space: Space, guards: list) -> bool:
@@ -468,24 +468,25 @@ class _Rows(Sequence):
     garbage collector to scan again and again (half the time of exploring or building
     one when it did)."""
 
-    __slots__ = ("_rows", "_width", "_n")
+    __slots__ = ("_guards", "_targets", "_width", "_n")
 
-    def __init__(self, rows: list[tuple[list, list]], width: int):
-        self._rows = rows
+    def __init__(self, guards: list[list], targets: list[list], width: int):
+        self._guards = guards
+        self._targets = targets
         self._width = width
-        self._n = len(rows) * width
+        self._n = len(guards) * width
 
     def __len__(self) -> int:
         return self._n
 
     def __iter__(self):
-        return itertools.chain.from_iterable(itertools.starmap(zip, self._rows))
+        return itertools.chain.from_iterable(map(zip, self._guards, self._targets))
 
     def __getitem__(self, k: int) -> tuple:
         if not -self._n <= k < self._n:
             raise IndexError(k)
-        row, to = self._rows[k % self._n // self._width]
-        return row[k % self._width], to[k % self._width]
+        i, j = divmod(k % self._n, self._width)
+        return self._guards[i][j], self._targets[i][j]
 
 
 class _Acceptance:
@@ -601,12 +602,12 @@ class Product(_Base):
             if len(clusters) == 1:
                 to = list(map(order, map(_TARGET, head)))
                 self._seen.update(dict.fromkeys(to))
-                got = _Rows([(list(map(_GUARD, head)), to)], len(to))
+                got = _Rows([list(map(_GUARD, head))], [to], len(to))
             else:
                 rest = tuple(tuple(q[i] for i in members) for members in clusters[1:])
                 tail = self._tail(rest)
                 guards, targets, seen = self._guard_rows, self._target_rows, self._seen
-                rows = []
+                rows, tos = [], []
                 for g, ts in head:
                     row = guards.get((g, rest))
                     if row is None:
@@ -615,8 +616,9 @@ class Product(_Base):
                     if to is None:
                         to = targets[ts, rest] = [order(ts + t) for _, t in tail]
                         seen.update(dict.fromkeys(to))
-                    rows.append((row, to))
-                got = _Rows(rows, len(tail))
+                    rows.append(row)
+                    tos.append(to)
+                got = _Rows(rows, tos, len(tail))
             self._edges[q] = got
         return got
 
@@ -775,7 +777,7 @@ def explicit(prod: Product, max_states: int | None = None) -> tuple[list, dict, 
                         k = number[t] = len(states)
                         states.append(t)
                     ks[j] = k
-        edges[number[q]] = _Rows([(list(map(_GUARD, out)), ks)], len(ks))
+        edges[number[q]] = _Rows([list(map(_GUARD, out))], [ks], len(ks))
     return states, number, edges
 
 
