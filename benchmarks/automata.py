@@ -53,10 +53,11 @@ def ready_for_planning(make) -> tuple[float, object]:
     return best, task
 
 
-def full_product(task) -> tuple[float, int, int]:
-    """(seconds, states, edges) of exploring a fresh product of ``task`` completely."""
+def full_product(task) -> tuple[float, float, int, int]:
+    """(seconds, CPU seconds, states, edges) of exploring a fresh product of ``task``
+    completely (the CPU time shows what a loaded machine adds to the wall time)."""
     aut = task.automaton()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     seen = {aut.initial}
     todo = [aut.initial]
     n_edges = 0
@@ -67,7 +68,7 @@ def full_product(task) -> tuple[float, int, int]:
             if t not in seen:
                 seen.add(t)
                 todo.append(t)
-    return time.perf_counter() - t0, len(seen), n_edges
+    return time.perf_counter() - t0, time.process_time() - c0, len(seen), n_edges
 
 
 def _translate_child(formula_text, out):
@@ -103,8 +104,8 @@ def row(name, make, budget, full=True, translate_it=True):
              else "+".join(map(str, counts)))
     cells = [str(len(aut.components)), _time(seconds), sizes, str(aut.n_reachable)]
     if full:
-        fs, n, e = full_product(task)
-        cells += [_time(fs), str(n), str(e), f"{fs / seconds:.1f}"]
+        fs, cpu, n, e = full_product(task)
+        cells += [f"{_time(fs)} ({_time(cpu)} CPU)", str(n), str(e), f"{fs / seconds:.1f}"]
     else:
         cells += ["(not run)", "", "", ""]
     result = translated(task.formula, budget) if translate_it else None
