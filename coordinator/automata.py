@@ -294,6 +294,7 @@ def _merged(space: Space, edges) -> "_Rows":
     """``(guard, target)`` pairs as BDD edges, one per target (sorted), none false.
     Edges that already are such (an explicit product's) pass in C, not per edge, and
     no pair is stored (see :class:`_Rows`)."""
+    edges = edges if isinstance(edges, Sequence) else list(edges)  # read twice
     targets = list(map(_TARGET, edges))
     guards = list(map(_GUARD, edges))
     if (len(set(targets)) == len(targets) and tuple not in map(type, guards)
