@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from skillweave.coordinator import guards
-from skillweave.coordinator.automata import (Monitor, Product, TooLarge, complete, starting_with,
-                                             translate, union)
+from skillweave.coordinator.automata import (Automaton, Monitor, Product, TooLarge, complete,
+                                             starting_with, translate, union)
 from skillweave.coordinator.ltl import And, Or, parse
 from skillweave.coordinator.patterns import instantiate
 from spec_lasso import holds
@@ -340,3 +340,13 @@ def test_listing_prints_short_guards():
     aut = instantiate("check_and_deliver", station="A1").automaton()
     text = Product([aut], ["cd"]).listing()
     assert text.startswith("cd:") and ": A1_unknown | !at_A1" in text
+
+
+def test_edges_may_be_given_as_any_iterable():
+    a, not_a = ((("a", True),),), ((("a", False),),)
+    rows = {0: [(a, 1), (not_a, 0), (guards.FALSE_DNF, 1)], 1: [(guards.TRUE_DNF, 1)]}
+    by_list = Automaton(2, 0, rows, [[1]])
+    by_iter = Automaton(2, 0, {q: iter(es) for q, es in rows.items()}, [[1]])
+    for q in (0, 1):
+        expected = sorted((e for e in rows[q] if e[0]), key=lambda e: e[1])  # one per target
+        assert by_iter.edges(q) == by_list.edges(q) == expected
