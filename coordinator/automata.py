@@ -30,7 +30,11 @@ _GUARD, _TARGET = operator.itemgetter(0), operator.itemgetter(1)  # of a (guard,
 
 
 class TooLarge(Exception):
-    """The general translator gave up: the automaton would exceed its state limit."""
+    """An automaton, or a group of a product (``members``), would exceed its state limit."""
+
+    def __init__(self, message: str, members: Sequence[int] = ()):
+        super().__init__(message)
+        self.members = list(members)
 
 
 class _Base:
@@ -388,13 +392,20 @@ def scc_iter(roots, succ: Callable):
                 yield comp, len(comp) > 1 or v in self_loop
 
 
-def _reachable(root, succ) -> list:
+def _reachable(root, succ, limit: int | None = None) -> list:
+    """The states reachable from ``root``, breadth first; TooLarge when they and their
+    edges number more than ``limit`` (the work of every later pass over them)."""
     seen = {root: None}
     order = [root]
     queue = deque([root])
+    work = 1
     while queue:
         q = queue.popleft()
-        for t in succ(q):
+        out = succ(q)
+        work += len(out)
+        if limit is not None and work > limit:
+            raise TooLarge(f"more than {limit} joint states and edges")
+        for t in out:
             if t not in seen:
                 seen[t] = None
                 order.append(t)
@@ -726,14 +737,19 @@ class Product(_Base):
         others = frozenset().union(*(_props_of(self.components[j]) for j in group if j != i))
         return (-len(mine & others), len(mine - others), i)
 
-    def _cluster_analysis(self) -> list[tuple[list, frozenset]]:
-        """Per cluster: its reachable states (tuples over its members) and the live ones."""
+    def _cluster_analysis(self, max_states: int | None = None) -> list[tuple[list, frozenset]]:
+        """Per cluster: its reachable states (tuples over its members) and the live ones;
+        TooLarge (naming the cluster's members) when one has more than ``max_states``
+        states and edges."""
         if self._cluster_live is None:
             out = []
             for k, members in enumerate(self.clusters()):
                 edges = functools.partial(self._cluster_edges, k)
                 start = tuple(self.components[i].initial for i in members)
-                states = _reachable(start, lambda q: [t for _, t in edges(q)])
+                try:
+                    states = _reachable(start, lambda q: [t for _, t in edges(q)], max_states)
+                except TooLarge as e:
+                    raise TooLarge(str(e), members) from None
                 acceptance = [_Acceptance(j, s) for j, i in enumerate(members)
                               for s in self.components[i].acceptance]
                 out.append((states, _live(states, edges, acceptance)))
@@ -748,9 +764,10 @@ class Product(_Base):
     def is_empty(self) -> bool:
         return not self.is_live(self.initial)
 
-    def empty_clusters(self) -> list[list[int]]:
-        """The groups of components whose conjunction has no accepting run."""
-        return [members for members, (_, live) in zip(self.clusters(), self._cluster_analysis())
+    def empty_clusters(self, max_states: int | None = None) -> list[list[int]]:
+        """The groups of components whose conjunction has no accepting run (TooLarge
+        when a group has more than ``max_states`` reachable states and edges)."""
+        return [members for members, (_, live) in zip(self.clusters(), self._cluster_analysis(max_states))
                 if tuple(self.components[i].initial for i in members) not in live]
 
 

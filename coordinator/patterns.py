@@ -74,6 +74,7 @@ class Pattern:
     def automaton(self) -> Automaton:
         if self._aut is None:
             self._aut = self._parts[0] if len(self._parts) == 1 else intersect(self._parts)
+            self._parts = []  # each block holds a BDD manager (~80 KB): a long task keeps none
             self._aut.names = [f"{self.label}:{n}" for n in self._aut.names]
         return self._aut
 

@@ -67,20 +67,32 @@ class Task:
             self._aut = Product(parts, [i.label for i in self.items])
         return self._aut
 
-    def empty_groups(self) -> list[list[str]]:
-        """Labels of the items whose conjunction accepts no word (empty list: satisfiable)."""
+    def empty_groups(self, max_states: int | None = None) -> list[list[str]]:
+        """Labels of the items whose conjunction accepts no word (empty list: satisfiable);
+        TooLarge when a group of items sharing propositions has more than ``max_states``
+        states and edges."""
         aut = self.automaton()
-        return [[self.items[i].label for i in group] for group in aut.empty_clusters()]
+        return [[self.items[i].label for i in group] for group in aut.empty_clusters(max_states)]
 
 
-def validate_document(doc: Document) -> list[Problem]:
+# What validation checks, bounded so that any file is answered in seconds and a few
+# hundred MB: each pattern costs about 5 ms and 0.1 MB (its automaton's BDD manager),
+# and patterns sharing propositions are checked in one product, whose states and edges
+# multiply (independent groups are checked one by one, exactly).
+MAX_PATTERNS = 1000
+MAX_GROUP_STATES = 200_000  # states and edges of one group
+
+
+def validate_document(doc: Document, max_patterns: int = MAX_PATTERNS,
+                      max_states: int = MAX_GROUP_STATES) -> list[Problem]:
     """Every problem of a task-spec document, one located line each (never raises)."""
     problems = Problems(doc)
-    _items_of(doc, problems)
+    _items_of(doc, problems, max_patterns, max_states)
     return problems.items
 
 
-def _items_of(doc: Document, problems: Problems) -> Task | None:
+def _items_of(doc: Document, problems: Problems, max_patterns: int = MAX_PATTERNS,
+              max_states: int = MAX_GROUP_STATES) -> Task | None:
     data = doc.data
     if not isinstance(data, dict) or "task" not in data:
         problems.error((), "a task spec needs the top-level key 'task'")
@@ -103,24 +115,33 @@ def _items_of(doc: Document, problems: Problems) -> Task | None:
     if not isinstance(entries, list) or not entries:
         problems.error(("task", "patterns"), "expected a non-empty list of patterns")
         return None
+    if len(entries) > max_patterns:
+        problems.error(("task", "patterns", max_patterns),
+                       f"too large to check: the task has {len(entries)} patterns, at most "
+                       f"{max_patterns} are checked; split it into several tasks")
+        return None
     before = len(problems)
-    items = []
+    items, automata = [], []
     for i, entry in enumerate(entries):
         item = compile_item(entry, ("task", "patterns", i), problems)
         if item is not None:
             items.append(item)
+            if len(problems) == before:  # built at once, so its blocks are freed at once
+                try:
+                    automata.append(item.build())
+                except TooLarge as e:
+                    problems.error(("task", "patterns", i), f"{e}; write this part as patterns")
     if len(problems) > before or not isinstance(name, str):
         return None
-    automata = []
-    for i, item in enumerate(items):
-        try:
-            automata.append(item.build())
-        except TooLarge as e:
-            problems.error(("task", "patterns", i), f"{e}; write this part as patterns")
-    if len(problems) > before:
-        return None
     result = Task(name, items, description if isinstance(description, str) else "", automata)
-    empty = result.empty_groups()
+    try:
+        empty = result.empty_groups(max_states)
+    except TooLarge as e:
+        first = min(e.members)
+        problems.error(("task", "patterns", first),
+                       f"too large to check: {len(e.members)} patterns share propositions and "
+                       f"have {e}; give them fewer shared propositions or split the task")
+        return None
     for group in empty:
         which = ", ".join(group)
         problems.error(("task", "patterns"),

@@ -166,3 +166,41 @@ def test_formulas_too_large_for_the_translator_are_a_problem_not_a_hang():
     with pytest.raises(UserFileError) as info:
         _task({"ltl": persistent})
     assert "task.patterns[0]: the general translator gave up" in str(info.value)
+
+
+def _deliveries(stations) -> str:
+    rows = ["task:", "  patterns:"]
+    for k, station in enumerate(stations):
+        rows += ["    - pattern: check_and_deliver", f"      station: {station}", f"      target: T{k}"]
+    return "\n".join(rows) + "\n"
+
+
+def test_independent_patterns_are_checked_one_group_at_a_time():
+    # 40 patterns at distinct stations share no proposition: each group is a few states,
+    # so even a bound of 40 joint states and edges per group checks them all, exactly
+    doc = loads(_deliveries([f"W{k}" for k in range(40)]), "many.yaml")
+    assert validate_document(doc, max_states=40) == []
+    unsat = loads(_deliveries(["W0", "W1"]) + "    - {pattern: global_avoidance, location: at_W1}\n"
+                  + "    - {pattern: visit, locations: [at_W1]}\n", "unsat.yaml")
+    lines = [str(p) for p in validate_document(unsat, max_states=40)]
+    assert len(lines) == 1 and "never be satisfied" in lines[0] and "check_and_deliver(W1" in lines[0]
+    assert "check_and_deliver(W0" not in lines[0]
+
+
+def test_a_group_too_large_to_check_is_one_located_line(tmp_path, capsys):
+    # three deliveries from one station share its propositions: one group, checked jointly
+    text = _deliveries(["W0", "A1", "A1", "A1"])
+    assert validate_document(loads(text, "t.yaml")) == []
+    lines = [str(p) for p in validate_document(loads(text, "t.yaml"), max_states=40)]
+    assert lines == ["t.yaml:6:7: task.patterns[1]: too large to check: 3 patterns share propositions "
+                     "and have more than 40 joint states and edges; give them fewer shared "
+                     "propositions or split the task"]
+    lines = [str(p) for p in validate_document(loads(text, "t.yaml"), max_patterns=3)]
+    assert lines == ["t.yaml:12:7: task.patterns[3]: too large to check: the task has 4 patterns, "
+                     "at most 3 are checked; split it into several tasks"]
+    path = tmp_path / "big.yaml"
+    path.write_text(_deliveries([f"W{k}" for k in range(1001)]))
+    assert main(["validate", str(path)]) == 1
+    out = capsys.readouterr()
+    assert "task.patterns[1000]: too large to check: the task has 1001 patterns" in out.out + out.err
+    assert "Traceback" not in out.out + out.err
