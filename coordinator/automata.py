@@ -17,7 +17,7 @@ import functools
 import itertools
 import operator
 from collections import deque
-from typing import Callable, Hashable, Iterable, Sequence
+from collections.abc import Callable, Hashable, Iterable, Sequence
 
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.guards import Space
@@ -26,10 +26,15 @@ __all__ = ["Automaton", "Product", "Monitor", "TooLarge", "intersect", "union", 
            "starting_with", "explicit", "translate", "scc_iter"]
 
 State = Hashable
+_GUARD, _TARGET = operator.itemgetter(0), operator.itemgetter(1)  # of a (guard, target) pair
 
 
 class TooLarge(Exception):
-    """The general translator gave up: the automaton would exceed its state limit."""
+    """An automaton, or a group of a product (``members``), would exceed its state limit."""
+
+    def __init__(self, message: str, members: Sequence[int] = ()):
+        super().__init__(message)
+        self.members = list(members)
 
 
 class _Base:
@@ -40,7 +45,7 @@ class _Base:
 
     space: Space
 
-    def guard_edges(self, q) -> list[tuple[object, State]]:  # pragma: no cover - abstract
+    def guard_edges(self, q) -> Sequence[tuple[object, State]]:  # pragma: no cover - abstract
         raise NotImplementedError
 
     def edges(self, q) -> list[tuple[tuple, State]]:
@@ -135,15 +140,7 @@ class Automaton(_Base):
         self.states = list(range(n_states))
         self.initial = initial
         self.space = S = space or Space()
-        false = S.false
-        merged: dict[int, list] = {}
-        for q in self.states:
-            by_target: dict[int, object] = {}
-            for g, t in edges.get(q, ()):
-                u = S.of_dnf(g) if isinstance(g, tuple) else g
-                by_target[t] = by_target[t] | u if t in by_target else u
-            merged[q] = [(u, t) for t, u in sorted(by_target.items()) if u != false]
-        self._guards = merged
+        self._guards = {q: _merged(S, edges.get(q, ())) for q in self.states}
         self._dnf_edges: dict[int, list] = {}
         self.acceptance = [frozenset(s) for s in acceptance] or [frozenset(self.states)]
         self.names = list(names) if names else [str(q) for q in self.states]
@@ -152,7 +149,7 @@ class Automaton(_Base):
         self._live: frozenset | None = None
         self._dist: dict | None = None
 
-    def guard_edges(self, q) -> list[tuple[object, int]]:
+    def guard_edges(self, q) -> "_Rows":
         return self._guards[q]
 
     def edges(self, q) -> list[tuple[tuple, int]]:
@@ -297,6 +294,26 @@ class Automaton(_Base):
                          [self.names[q] for q in keep], self.space)
 
 
+def _merged(space: Space, edges) -> "_Rows":
+    """``(guard, target)`` pairs as BDD edges, one per target (sorted), none false.
+    Edges that already are such (an explicit product's) pass in C, not per edge, and
+    no pair is stored (see :class:`_Rows`)."""
+    edges = edges if isinstance(edges, Sequence) else list(edges)  # read twice
+    targets = list(map(_TARGET, edges))
+    guards = list(map(_GUARD, edges))
+    if (len(set(targets)) == len(targets) and tuple not in map(type, guards)
+            and space.false not in guards):
+        order = sorted(range(len(targets)), key=targets.__getitem__)
+        return _Rows([list(map(guards.__getitem__, order))],
+                     [list(map(targets.__getitem__, order))], len(order))
+    by_target: dict[int, object] = {}
+    for g, t in zip(guards, targets):
+        u = space.of_dnf(g) if isinstance(g, tuple) else g
+        by_target[t] = by_target[t] | u if t in by_target else u
+    kept = [t for t in sorted(by_target) if by_target[t] != space.false]
+    return _Rows([[by_target[t] for t in kept]], [kept], len(kept))
+
+
 def _disjoint(space: Space, guards: list) -> bool:
     seen = space.false
     for u in guards:
@@ -375,13 +392,20 @@ def scc_iter(roots, succ: Callable):
                 yield comp, len(comp) > 1 or v in self_loop
 
 
-def _reachable(root, succ) -> list:
+def _reachable(root, succ, limit: int | None = None) -> list:
+    """The states reachable from ``root``, breadth first; TooLarge when they and their
+    edges number more than ``limit`` (the work of every later pass over them)."""
     seen = {root: None}
     order = [root]
     queue = deque([root])
+    work = 1
     while queue:
         q = queue.popleft()
-        for t in succ(q):
+        out = succ(q)
+        work += len(out)
+        if limit is not None and work > limit:
+            raise TooLarge(f"more than {limit} joint states and edges")
+        for t in out:
             if t not in seen:
                 seen[t] = None
                 order.append(t)
@@ -448,6 +472,35 @@ class _Component:
         return got
 
 
+class _Rows(Sequence):
+    """A state's edges as rows of guards and rows of targets, all rows ``width`` long
+    (an explicit automaton has one row per state; a product's rows are shared with
+    other product states, ``Product.guard_edges``). A ``(guard, target)`` pair is made
+    only when it is read, so a big automaton holds no Python object per edge for the
+    garbage collector to scan again and again (half the time of exploring or building
+    one when it did)."""
+
+    __slots__ = ("_guards", "_targets", "_width", "_n")
+
+    def __init__(self, guards: list[list], targets: list[list], width: int):
+        self._guards = guards
+        self._targets = targets
+        self._width = width
+        self._n = len(guards) * width
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __iter__(self):
+        return itertools.chain.from_iterable(map(zip, self._guards, self._targets))
+
+    def __getitem__(self, k: int) -> tuple:
+        if not -self._n <= k < self._n:
+            raise IndexError(k)
+        i, j = divmod(k % self._n, self._width)
+        return self._guards[i][j], self._targets[i][j]
+
+
 class _Acceptance:
     """Acceptance set ``j`` of component ``i``, as a set of product states."""
 
@@ -483,6 +536,9 @@ class Product(_Base):
         self._edges: dict = {}
         self._sub_edges: list | None = None
         self._order: Callable | None = None
+        self._tails: dict = {}
+        self._guard_rows: dict = {}
+        self._target_rows: dict = {}
         self._seen: dict = {self.initial: None}
         self._clusters: list | None = None
         self._cluster_live: list | None = None
@@ -542,30 +598,59 @@ class Product(_Base):
     def is_deterministic(self) -> bool:
         return all(c.is_deterministic for c in self.components)
 
-    def guard_edges(self, q) -> list[tuple[object, tuple]]:
+    def guard_edges(self, q) -> "_Rows":
         """Every edge of ``q``: the groups' edges combined (groups share no proposition,
-        so their guards' conjunctions are never false and need no test)."""
+        so their guards' conjunctions are never false and need no test).
+
+        The first group's edge ``(g, ts)`` meets the joint edges of the other groups in
+        their states ``rest`` as a *row*: its guards ``g & h`` depend only on ``(g, rest)``
+        and its targets only on ``(ts, rest)``; both recur across product states, so each
+        row is built once and shared, and the edges are :class:`_Rows` of them."""
         got = self._edges.get(q)
         if got is None:
             clusters = self.clusters()
-            if self._order is None:
-                flat = [i for members in clusters for i in members]
-                pos = [flat.index(i) for i in range(len(flat))]
-                self._order = (operator.itemgetter(*pos) if len(pos) > 1
-                               else operator.itemgetter(slice(None)))
-            order = self._order
-            lists = [self._cluster_edges(k, tuple(q[i] for i in members))
-                     for k, members in enumerate(clusters)]
-            got = lists[0]
-            for more in lists[1:-1]:
-                got = [(g & h, ts + t) for g, ts in got for h, t in more]
-            got = ([(g & h, order(ts + t)) for g, ts in got for h, t in lists[-1]]
-                   if len(lists) > 1 else [(g, order(ts)) for g, ts in got])
+            order = self._target_order()
+            head = self._cluster_edges(0, tuple(q[i] for i in clusters[0]))
+            if len(clusters) == 1:
+                to = list(map(order, map(_TARGET, head)))
+                self._seen.update(dict.fromkeys(to))
+                got = _Rows([list(map(_GUARD, head))], [to], len(to))
+            else:
+                rest = tuple(tuple(q[i] for i in members) for members in clusters[1:])
+                tail = self._tail(rest)
+                guards, targets, seen = self._guard_rows, self._target_rows, self._seen
+                rows, tos = [], []
+                for g, ts in head:
+                    row = guards.get((g, rest))
+                    if row is None:
+                        row = guards[g, rest] = [g & h for h, _ in tail]
+                    to = targets.get((ts, rest))
+                    if to is None:
+                        to = targets[ts, rest] = [order(ts + t) for _, t in tail]
+                        seen.update(dict.fromkeys(to))
+                    rows.append(row)
+                    tos.append(to)
+                got = _Rows(rows, tos, len(tail))
             self._edges[q] = got
-            seen = self._seen
-            for _, t in got:
-                if t not in seen:
-                    seen[t] = None
+        return got
+
+    def _target_order(self) -> Callable:
+        """Groups' targets concatenated in group order -> the product's state tuple."""
+        if self._order is None:
+            flat = [i for members in self.clusters() for i in members]
+            pos = [flat.index(i) for i in range(len(flat))]
+            self._order = (operator.itemgetter(*pos) if len(pos) > 1
+                           else operator.itemgetter(slice(None)))
+        return self._order
+
+    def _tail(self, rest: tuple) -> list[tuple[object, tuple]]:
+        """The joint edges of every group but the first, in their states ``rest`` (cached)."""
+        got = self._tails.get(rest)
+        if got is None:
+            got = self._cluster_edges(1, rest[0])
+            for k, sub in enumerate(rest[1:], 2):
+                got = [(g & h, ts + t) for g, ts in got for h, t in self._cluster_edges(k, sub)]
+            self._tails[rest] = got
         return got
 
     def _cluster_edges(self, k: int, sub: tuple) -> list[tuple[object, tuple]]:
@@ -652,14 +737,19 @@ class Product(_Base):
         others = frozenset().union(*(_props_of(self.components[j]) for j in group if j != i))
         return (-len(mine & others), len(mine - others), i)
 
-    def _cluster_analysis(self) -> list[tuple[list, frozenset]]:
-        """Per cluster: its reachable states (tuples over its members) and the live ones."""
+    def _cluster_analysis(self, max_states: int | None = None) -> list[tuple[list, frozenset]]:
+        """Per cluster: its reachable states (tuples over its members) and the live ones;
+        TooLarge (naming the cluster's members) when one has more than ``max_states``
+        states and edges."""
         if self._cluster_live is None:
             out = []
             for k, members in enumerate(self.clusters()):
                 edges = functools.partial(self._cluster_edges, k)
                 start = tuple(self.components[i].initial for i in members)
-                states = _reachable(start, lambda q: [t for _, t in edges(q)])
+                try:
+                    states = _reachable(start, lambda q: [t for _, t in edges(q)], max_states)
+                except TooLarge as e:
+                    raise TooLarge(str(e), members) from None
                 acceptance = [_Acceptance(j, s) for j, i in enumerate(members)
                               for s in self.components[i].acceptance]
                 out.append((states, _live(states, edges, acceptance)))
@@ -674,9 +764,10 @@ class Product(_Base):
     def is_empty(self) -> bool:
         return not self.is_live(self.initial)
 
-    def empty_clusters(self) -> list[list[int]]:
-        """The groups of components whose conjunction has no accepting run."""
-        return [members for members, (_, live) in zip(self.clusters(), self._cluster_analysis())
+    def empty_clusters(self, max_states: int | None = None) -> list[list[int]]:
+        """The groups of components whose conjunction has no accepting run (TooLarge
+        when a group has more than ``max_states`` reachable states and edges)."""
+        return [members for members, (_, live) in zip(self.clusters(), self._cluster_analysis(max_states))
                 if tuple(self.components[i].initial for i in members) not in live]
 
 
@@ -689,18 +780,22 @@ def explicit(prod: Product, max_states: int | None = None) -> tuple[list, dict, 
     numbered edges (guards in ``prod.space``); TooLarge beyond ``max_states``."""
     number = {prod.initial: 0}
     states = [prod.initial]
-    edges: dict[int, list] = {}
+    edges: dict[int, _Rows] = {}
     for q in states:  # grows while it is walked: breadth-first
-        out = []
-        for g, t in prod.guard_edges(q):
-            k = number.get(t)
-            if k is None:
-                if max_states is not None and len(states) >= max_states:
-                    raise TooLarge(f"the product has more than {max_states} states")
-                k = number[t] = len(states)
-                states.append(t)
-            out.append((g, k))
-        edges[number[q]] = out
+        out = prod.guard_edges(q)
+        targets = list(map(_TARGET, out))
+        ks = list(map(number.get, targets))  # in C; Python only where a state is new
+        if None in ks:
+            for j, t in enumerate(targets):
+                if ks[j] is None:
+                    k = number.get(t)
+                    if k is None:
+                        if max_states is not None and len(states) >= max_states:
+                            raise TooLarge(f"the product has more than {max_states} states")
+                        k = number[t] = len(states)
+                        states.append(t)
+                    ks[j] = k
+        edges[number[q]] = _Rows([list(map(_GUARD, out))], [ks], len(ks))
     return states, number, edges
 
 
