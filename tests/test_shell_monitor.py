@@ -293,7 +293,8 @@ def test_a_replay_draws_the_users_own_behaviours(tmp_path):
     from skillweave.simulation import run_scenario
 
     (tmp_path / "world").mkdir()
-    result = run_scenario(own_world(tmp_path / "world"), duration=60, out=str(tmp_path / "out"), progress=False)
+    result = run_scenario(own_world(tmp_path / "world"), duration=120, out=str(tmp_path / "out"),
+                          progress=False)  # by 120 s the careful robot has driven
     own = _replayed_structures(result.log_path)["careful_navigate"]
     assert [c["name"] for c in own["root"]["children"]] == ["go", "again"]
 
