@@ -159,6 +159,7 @@ class CompiledMDP:
         self._masks = Memo(1024)  # Condition -> state mask
         self._projections = Memo(64)  # variable names -> Projection
         self._closures = Memo(256)  # variables labels read -> `depends`
+        self._acting = Memo(1024)  # (goal, constraint) -> `acting`
         self.shared_variables: tuple[str, ...] = tuple(v.name for v in variables if v.shared)
 
     # -- states -----------------------------------------------------------------
@@ -258,8 +259,7 @@ class CompiledMDP:
         m = np.ones(self.n_states, dtype=bool)
         for dnf in condition:
             m &= self._dnf_mask(dnf)
-        m.flags.writeable = False
-        return m
+        return _frozen(m)
 
     def _dnf_mask(self, dnf) -> np.ndarray:
         out = np.zeros(self.n_states, dtype=bool)
@@ -341,6 +341,12 @@ class CompiledMDP:
         sources = np.repeat(states, np.diff(m.indptr))
         return sp.csr_matrix((np.ones(m.indices.size, dtype=np.int8), (m.indices, sources)),
                              shape=(self.n_states, self.n_states))
+
+    def acting(self, goal, constraint) -> np.ndarray:
+        """The states an option acts in: `reaching` the goal's states through the
+        constraint's, remembered per pair of conditions (a cache lookup needs it)."""
+        return self._acting.get((goal, constraint), lambda: _frozen(
+            self.reaching(self.mask(goal), self.mask(constraint))))
 
     def reaching(self, target: np.ndarray, through: np.ndarray) -> np.ndarray:
         """The states of ``through`` with a path inside ``through`` to a ``target`` state
@@ -492,6 +498,11 @@ def _apply(variables, assignment: dict, effect: Effect) -> dict:
             out[v.name] = v.initial
     out.update(effect.assign)
     return out
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 class _Compiler:

@@ -149,7 +149,7 @@ def option_key(mdp: CompiledMDP, goal, constraint) -> str:
     in_goal = mdp.mask(goal)
     h = hashlib.sha256(mdp.digest.encode())
     h.update(b"goal, acting")
-    for states in (in_goal, mdp.reaching(in_goal, mdp.mask(constraint))):
+    for states in (in_goal, mdp.acting(goal, constraint)):
         h.update(np.packbits(states).tobytes())
     return h.hexdigest()
 
@@ -212,7 +212,7 @@ def _solve(mdp: CompiledMDP, goal, constraint, blocked, project: bool) -> Soluti
         allowed &= ~np.isin(reps[row_state] * width + row_action, codes)
     # every sweep runs on the allowed rows only (an option acts in few of the states)
     rows = np.flatnonzero(allowed)
-    sub, sub_state = M[rows], row_state[rows]
+    sub, sub_state = _Rows(M, rows), row_state[rows]
     acting, starts = _segments(sub_state)
 
     # 1. maximal reach probability by value iteration from below; it also finds the
@@ -299,6 +299,19 @@ def _figures(M, dur, policy_rows, live, goal_l):
     return np.clip(success, 0.0, 1.0), times
 
 
+class _Rows:
+    """Some rows of a CSR matrix, multiplied by vectors in plain numpy: on the small
+    models of most options a scipy product costs its call, not its arithmetic. Same
+    sums in the same order as scipy's (each row's entries from 0, left to right)."""
+
+    def __init__(self, M: sp.csr_matrix, rows: np.ndarray):
+        self.size = rows.size
+        self.row, self.col, self.value = _entries(M, rows)
+
+    def __matmul__(self, x: np.ndarray) -> np.ndarray:
+        return np.bincount(self.row, weights=self.value * x[self.col], minlength=self.size)
+
+
 def _entries(M: sp.csr_matrix, rows: np.ndarray):
     """The nonzeros of some rows of ``M`` as (position in ``rows``, column, value)."""
     lo, hi = M.indptr[rows], M.indptr[rows + 1]
@@ -360,7 +373,7 @@ def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _fastest_rows(M, dur, row_state, rows, k) -> np.ndarray | None:
     """Per state of ``rows`` (sorted by state), the row of least expected duration among
     them, by value iteration; None if it did not settle."""
-    sub, sub_dur = M[rows], dur[rows]
+    sub, sub_dur = _Rows(M, rows), dur[rows]
     live, starts = _segments(row_state[rows])
     t = np.zeros(k)
     for _ in range(TIME_SWEEPS):

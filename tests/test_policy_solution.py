@@ -75,7 +75,7 @@ def test_options_that_act_in_the_same_states_share_one_solve(goal, constraint, o
     first = solve(TWO, goal, constraint, cache)
     second = solve(TWO, goal, other, cache)
     alone = solve(TWO, goal, other)
-    acting = lambda c: TWO.reaching(TWO.mask(goal), TWO.mask(c))  # noqa: E731
+    acting = lambda c: TWO.acting(goal, c)  # noqa: E731  (remembered per pair of conditions)
     assert (cache.misses == 1) == bool((acting(constraint) == acting(other)).all())
     assert (second.goal, second.constraint) == (goal, other)
     np.testing.assert_array_equal(alone.success > 0.0, acting(other) | TWO.mask(goal))
