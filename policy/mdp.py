@@ -140,7 +140,8 @@ class CompiledMDP:
     """
 
     def __init__(self, model: SkillMDP, variables, codes, strides, choice_ptr, choice_action,
-                 choice_duration, choice_matrix, label_names, label_matrix, initial_state):
+                 choice_duration, choice_matrix, label_names, label_matrix, initial_state,
+                 reads: Mapping[str, frozenset[str]]):
         self.model = model
         self.variables: dict[str, Variable] = {v.name: v for v in variables}
         self._order = tuple(v.name for v in variables)
@@ -153,6 +154,7 @@ class CompiledMDP:
         self.propositions: tuple[str, ...] = label_names
         self.label_matrix = label_matrix  # n_states x n_propositions, bool
         self.initial = initial_state
+        self._expression_reads = dict(reads)  # expression text (labels, preconditions) -> names
         self.actions: tuple[Action, ...] = model.actions
         self._action_index = {a.name: i for i, a in enumerate(self.actions)}
         self._prop_index = {p: j for j, p in enumerate(label_names)}
@@ -232,7 +234,7 @@ class CompiledMDP:
         """The variables an action reads or writes (precondition, duration, effects):
         the situation that a failure of the action tells something about."""
         a = self.actions[action]
-        names = set(compile_expression(a.precondition).names) if a.precondition else set()
+        names = set(self._expression_reads[a.precondition]) if a.precondition else set()
         names |= {v for term in a.duration.terms() for _, v in term.args if v in self.variables}
         names |= {v for e in a.effects for v, _ in e.assign}
         return tuple(n for n in self._order if n in names)
@@ -387,7 +389,7 @@ class CompiledMDP:
     @cached_property
     def _reads(self) -> tuple[frozenset[str], ...]:
         """Per action, the variables its precondition and duration read."""
-        return tuple((frozenset(compile_expression(a.precondition).names) if a.precondition
+        return tuple((self._expression_reads[a.precondition] if a.precondition
                       else frozenset())
                      | {v for t in a.duration.terms() for _, v in t.args if v in self.variables}
                      for a in self.actions)
@@ -399,7 +401,7 @@ class CompiledMDP:
 
     @cached_property
     def _label_reads(self) -> dict[str, frozenset[str]]:
-        return {p: frozenset(compile_expression(text).names) for p, text in self.model.labels}
+        return {p: self._expression_reads[text] for p, text in self.model.labels}
 
     def depends(self, propositions) -> tuple[tuple[str, ...], np.ndarray]:
         """The variables an option over ``propositions`` depends on, and which actions
@@ -684,5 +686,7 @@ class _Compiler:
         for j, (_, text) in enumerate(self.model.labels):
             labels[:, j] = self.lookup(self.expression_table(text), idx)
         initial = int(np.searchsorted(codes, int(self.init_idx @ self.strides)))
+        reads = {text: frozenset(self.vars[i].name for i in used)  # every label and precondition
+                 for text, (used, _) in self.tables.items() if isinstance(text, str)}
         return CompiledMDP(self.model, self.vars, codes, self.strides, ptr, ra[order], rd[order],
-                           matrix, names, labels, initial)
+                           matrix, names, labels, initial, reads)

@@ -121,8 +121,6 @@ class Solution:
         if not self.can_start(start):
             return None
         states, chain, durations = _reached(mdp, self.policy, start)
-        if states.size <= DENSE_CHAIN:
-            chain = chain.toarray()
         absorbing = self.policy[states] < 0
         visits = _visits(chain, absorbing)
         absorption = np.zeros(states.size)
@@ -322,7 +320,7 @@ def _entries(M: sp.csr_matrix, rows: np.ndarray):
 
 def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
     """The states ``policy`` reaches from ``start`` (start first), its chain on them
-    (absorbing ones stay put) and their durations."""
+    (absorbing ones stay put; dense up to ``DENSE_CHAIN`` states) and their durations."""
     order, where, entries, durations = [start], {start: 0}, [], []
     M = mdp.choice_matrix
     i = 0
@@ -342,8 +340,13 @@ def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
             durations.append(0.0)
             entries.append((i, i, 1.0))
         i += 1
-    r, c, p = zip(*entries)
-    chain = sp.csr_matrix((p, (r, c)), shape=(len(order), len(order)))
+    r, c, p = zip(*entries)  # no (row, column) twice: the choice rows are summed
+    n = len(order)
+    if n <= DENSE_CHAIN:
+        chain = np.zeros((n, n))
+        chain[r, c] = p
+    else:
+        chain = sp.csr_matrix((p, (r, c)), shape=(n, n))
     return np.array(order, dtype=np.int64), chain, np.array(durations, dtype=float)
 
 
