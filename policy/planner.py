@@ -121,8 +121,6 @@ class Solution:
         if not self.can_start(start):
             return None
         states, chain, durations = _reached(mdp, self.policy, start)
-        if states.size <= DENSE_CHAIN:
-            chain = chain.toarray()
         absorbing = self.policy[states] < 0
         visits = _visits(chain, absorbing)
         absorption = np.zeros(states.size)
@@ -149,7 +147,7 @@ def option_key(mdp: CompiledMDP, goal, constraint) -> str:
     in_goal = mdp.mask(goal)
     h = hashlib.sha256(mdp.digest.encode())
     h.update(b"goal, acting")
-    for states in (in_goal, mdp.reaching(in_goal, mdp.mask(constraint))):
+    for states in (in_goal, mdp.acting(goal, constraint)):
         h.update(np.packbits(states).tobytes())
     return h.hexdigest()
 
@@ -212,7 +210,7 @@ def _solve(mdp: CompiledMDP, goal, constraint, blocked, project: bool) -> Soluti
         allowed &= ~np.isin(reps[row_state] * width + row_action, codes)
     # every sweep runs on the allowed rows only (an option acts in few of the states)
     rows = np.flatnonzero(allowed)
-    sub, sub_state = M[rows], row_state[rows]
+    sub, sub_state = _Rows(M, rows), row_state[rows]
     acting, starts = _segments(sub_state)
 
     # 1. maximal reach probability by value iteration from below; it also finds the
@@ -299,6 +297,19 @@ def _figures(M, dur, policy_rows, live, goal_l):
     return np.clip(success, 0.0, 1.0), times
 
 
+class _Rows:
+    """Some rows of a CSR matrix, multiplied by vectors in plain numpy: on the small
+    models of most options a scipy product costs its call, not its arithmetic. Same
+    sums in the same order as scipy's (each row's entries from 0, left to right)."""
+
+    def __init__(self, M: sp.csr_matrix, rows: np.ndarray):
+        self.size = rows.size
+        self.row, self.col, self.value = _entries(M, rows)
+
+    def __matmul__(self, x: np.ndarray) -> np.ndarray:
+        return np.bincount(self.row, weights=self.value * x[self.col], minlength=self.size)
+
+
 def _entries(M: sp.csr_matrix, rows: np.ndarray):
     """The nonzeros of some rows of ``M`` as (position in ``rows``, column, value)."""
     lo, hi = M.indptr[rows], M.indptr[rows + 1]
@@ -309,7 +320,7 @@ def _entries(M: sp.csr_matrix, rows: np.ndarray):
 
 def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
     """The states ``policy`` reaches from ``start`` (start first), its chain on them
-    (absorbing ones stay put) and their durations."""
+    (absorbing ones stay put; dense up to ``DENSE_CHAIN`` states) and their durations."""
     order, where, entries, durations = [start], {start: 0}, [], []
     M = mdp.choice_matrix
     i = 0
@@ -329,8 +340,13 @@ def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
             durations.append(0.0)
             entries.append((i, i, 1.0))
         i += 1
-    r, c, p = zip(*entries)
-    chain = sp.csr_matrix((p, (r, c)), shape=(len(order), len(order)))
+    r, c, p = zip(*entries)  # no (row, column) twice: the choice rows are summed
+    n = len(order)
+    if n <= DENSE_CHAIN:
+        chain = np.zeros((n, n))
+        chain[r, c] = p
+    else:
+        chain = sp.csr_matrix((p, (r, c)), shape=(n, n))
     return np.array(order, dtype=np.int64), chain, np.array(durations, dtype=float)
 
 
@@ -360,7 +376,7 @@ def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _fastest_rows(M, dur, row_state, rows, k) -> np.ndarray | None:
     """Per state of ``rows`` (sorted by state), the row of least expected duration among
     them, by value iteration; None if it did not settle."""
-    sub, sub_dur = M[rows], dur[rows]
+    sub, sub_dur = _Rows(M, rows), dur[rows]
     live, starts = _segments(row_state[rows])
     t = np.zeros(k)
     for _ in range(TIME_SWEEPS):
