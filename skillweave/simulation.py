@@ -147,8 +147,6 @@ class Run:
         from skillweave.coordinator.taskspec import load_task
         from skillweave.coordinator.transport import LocalBus
         from skillweave.policy.cache import PolicyCache
-        from skillweave.policy.robotfile import load_robot
-        from skillweave.robots import build_components, component_schema
         from skillweave.robots.world import World
 
         self.scenario = scenario
@@ -166,16 +164,10 @@ class Run:
         agents = []
         self.cache = PolicyCache(folder=cache)
         self.caches: dict = {}
-        models: dict = {}  # robot file -> its model, loaded once for the team
+        bodies, models = team_bodies(scenario, self.world, dirs)
         compiled: dict = {}  # members alike share one MDP (`SkillMDP.compile`)
         for member in scenario.team:
-            if member.robot_file not in models:
-                models[member.robot_file] = load_robot(member.robot_file, dirs, scenario.names)
-            model = models[member.robot_file]
-            config = {**model.components, **member.components}
-            if member.start and "start" in component_schema(model.kind):
-                config["start"] = member.start
-            resources = build_components(model.kind, member.name, self.world, config)
+            model, resources = models[member.robot_file], bodies[member.name]
             view = self.caches[member.name] = self.cache.view()
             names = {v.name for v in model.mdp.variables}
             initial = {"loc": member.start} if member.start and "loc" in names else None
@@ -195,6 +187,25 @@ class Run:
 
     def policy_stats(self) -> None:
         policy_stats(self.cache, self.caches, self.events, self.clock.now())
+
+
+def team_bodies(scenario: Scenario, world, behavior_dirs) -> tuple[dict, dict]:
+    """Every member's components in ``world`` by name, and the robot models by robot
+    file (each loaded once for the team): what the in-process run and the world
+    process both build."""
+    from skillweave.policy.robotfile import load_robot
+    from skillweave.robots import build_components, component_schema
+
+    bodies, models = {}, {}
+    for member in scenario.team:
+        if member.robot_file not in models:
+            models[member.robot_file] = load_robot(member.robot_file, behavior_dirs, scenario.names)
+        model = models[member.robot_file]
+        config = {**model.components, **member.components}
+        if member.start and "start" in component_schema(model.kind):
+            config["start"] = member.start
+        bodies[member.name] = build_components(model.kind, member.name, world, config)
+    return bodies, models
 
 
 def policy_stats(cache, views: dict, events: EventBus, now: float) -> None:

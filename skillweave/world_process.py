@@ -18,28 +18,10 @@ from skillweave.clock import SimClock
 from skillweave.events import Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED
 from skillweave.lockstep import Lockstep
 from skillweave.outfolder import OutFolder
-from skillweave.simulation import Poses, RunResult, StopSignals, checked, first_event, judge, pace
+from skillweave.simulation import (Poses, RunResult, StopSignals, checked, first_event, judge, pace,
+                                   team_bodies)
 
 BYE_WAIT = 10.0       # wall s the world waits for the robots' last events
-
-
-def bodies_of(scenario, world) -> tuple[dict, dict]:
-    """Every member's components in ``world`` and its robot model, by name, as the
-    in-process run builds them."""
-    from skillweave.policy.robotfile import load_robot
-    from skillweave.robots import build_components, component_schema
-
-    components, models = {}, {}
-    for member in scenario.team:
-        if member.robot_file not in models:
-            models[member.robot_file] = load_robot(member.robot_file, scenario.behavior_dirs,
-                                                   scenario.names)
-        model = models[member.robot_file]
-        config = {**model.components, **member.components}
-        if member.start and "start" in component_schema(model.kind):
-            config["start"] = member.start
-        components[member.name] = build_components(model.kind, member.name, world, config)
-    return components, models
 
 
 def run_world(path: str, connection, duration: float | None = None, seed: int | None = None,
@@ -80,7 +62,7 @@ def _world(path, connection, duration, seed, out, progress, behavior_dirs, waiti
         world = World(scenario.map_file, seed=seed, config=scenario.world, events=events)
         sink = JsonlSink(log_path, fsync=False)
         try:
-            components, _ = bodies_of(scenario, world)
+            components, _ = team_bodies(scenario, world, scenario.behavior_dirs)
             bodies = Bodies(components)
             lockstep = Lockstep(link.bus, link.wait, team, bodies, events, clock,
                                 alive=lambda r: r in link.alive(),
