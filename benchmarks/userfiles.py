@@ -7,7 +7,9 @@ machine is shared). Also timed: ``skillweave validate FILE`` as a user runs it (
 included). Goals (issue 13): a 100,000-line file in < 2 s; any file within 1 s per MB and
 200 MB.
 Run: .venv/bin/python benchmarks/userfiles.py [WORD ...]  (only the cases whose name has a WORD;
-the task case runs only when named: ``... userfiles.py task`` took 10 minutes and 10 GB)
+the task case runs only when named: ``... userfiles.py task`` took 10 minutes and 10 GB).
+BEFORE=old_userfiles.py (e.g. ``git show COMMIT:skillweave/userfiles.py > /tmp/old.py``) also
+validates each file with that loader in its own fresh processes, for a before/after in one run.
 """
 
 import json
@@ -56,9 +58,17 @@ def laughs() -> str:
     return "\n".join(rows) + "\n"
 
 
-def one(path: str) -> dict:
-    """Validate one file in this process; the C loader afterwards (its memory is not ours)."""
+def one(path: str, before: str = "") -> dict:
+    """Validate one file in this process (with the loader in file ``before`` if given); the C
+    loader afterwards (its memory is not ours)."""
+    import importlib.util
+
     import yaml
+
+    if before:  # userfiles imports nothing of ours, so an older one stands in for it whole
+        spec = importlib.util.spec_from_file_location("skillweave.userfiles", before)
+        sys.modules["skillweave.userfiles"] = module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
 
     from skillweave.userfiles import UserFileError, loads
     from skillweave.validate import validate_paths
@@ -85,16 +95,18 @@ def one(path: str) -> dict:
             "first": str(problems[0]).split(": ", 1)[1][:70] if problems else ""}
 
 
-def measure(path: str, runs: int) -> tuple[dict, float]:
+def measure(path: str, runs: int, before: str = "") -> tuple[dict, float]:
     """Best of ``runs`` fresh processes, and the best wall time of ``skillweave validate``
     (not timed for a single run: it would only repeat the figure, start-up included)."""
     best = None
     for _ in range(runs):
-        out = subprocess.run([sys.executable, __file__, "--one", path], capture_output=True, text=True, check=True)
+        out = subprocess.run([sys.executable, __file__, "--one", path, before], capture_output=True, text=True,
+                             check=True)
         r = json.loads(out.stdout)
         if best is None or r["validate_s"] < best["validate_s"]:
             best = r
-    cli = min((_wall([sys.executable, "-m", "skillweave.cli", "validate", path]) for _ in range(runs if runs > 1 else 0)),
+    cli = min((_wall([sys.executable, "-m", "skillweave.cli", "validate", path])
+               for _ in range(runs if runs > 1 and not before else 0)),
               default=float("nan"))
     return best, cli
 
@@ -124,17 +136,19 @@ def main() -> None:
             with open(path, "w", encoding="utf-8") as f:
                 f.write(text)
             mb = len(text.encode()) / 2**20
-            r, cli = measure(path, n)
-            base = r["csafeloader_s"]
-            ratio = f"ours/C {r['validate_s'] / base:.2f}" if isinstance(base, float) else ""
-            base = f"{base:.2f} s" if isinstance(base, float) else base
-            print(f"{name} ({mb:.2f} MB): validate {r['validate_s']:.3f} s ({r['validate_s'] / mb:.2f} s/MB, "
-                  f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB; `skillweave validate` {cli:.2f} s; CSafeLoader load {base} {ratio}; "
-                  f"{r['problems']} problems: {r['first']}")
+            for label, before in [("", "")] + ([(" BEFORE", os.path.abspath(os.environ["BEFORE"]))]
+                                               if os.environ.get("BEFORE") else []):
+                r, cli = measure(path, n, before)
+                base = r["csafeloader_s"]
+                ratio = f"ours/C {r['validate_s'] / base:.2f}" if isinstance(base, float) else ""
+                base = f"{base:.2f} s" if isinstance(base, float) else base
+                print(f"{name}{label} ({mb:.2f} MB): validate {r['validate_s']:.3f} s ({r['validate_s'] / mb:.2f} s/MB, "
+                      f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB; `skillweave validate` {cli:.2f} s; "
+                      f"CSafeLoader load {base} {ratio}; {r['problems']} problems: {r['first']}", flush=True)
 
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--one"]:
-        print(json.dumps(one(sys.argv[2])))
+        print(json.dumps(one(sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else "")))
     else:
         main()

@@ -219,7 +219,7 @@ def loads(text: str, file: str = "<string>") -> Document:
         raise UserFileError([Problem(file, 1, 1, "(document)",
                                      f"the file is larger than {MAX_BYTES // 2**20} MB")])
     parser = _Parser(text)
-    composer = _Composer(file)
+    composer = _Composer(file, text)
     try:
         data = composer.document(parser.get_event)
         if composer.size > composer.distinct + ALIAS_BUDGET:
@@ -261,35 +261,45 @@ def _at(mark) -> int:
     return (mark.line + 1) << 32 | (mark.column + 1)
 
 
+_ROW = 1 << 62  # flags a packed position: a flow list of scalars on one line, items not stored
+_LINE = (1 << 30) - 1
+_BREAKS = re.compile("\r\n|[\r\n\x85\u2028\u2029]")  # libyaml's line breaks
+_CACHED = 1 << 14  # distinct plain scalars shared before the cache starts over
+
+
 class _Positions:
     """Where every value and key of a document was written, without an object per value:
     one flat ``array`` of packed positions, a mapping's entries as (key, value) pairs and a
-    list's as its items, found through the container (kept alive here, so its ``id`` is its own)."""
+    list's as its items, found through the container (kept alive here, so its ``id`` is its own).
+    A row (a flow list of scalars on one line, such as ``[1.0, 2.5]``) keeps nothing: its items
+    are found again by re-reading that line when a message needs one."""
 
-    def __init__(self):
+    def __init__(self, text: str):
+        self.text = text
+        self._lines: array | None = None  # where each line starts in text, built when first asked
         self.table = array("q")
-        self.start: dict[int, int] = {}  # id(container) -> its first entry in table
-        self.keys: dict[int, tuple] = {}  # id(mapping) -> its keys as written
+        # id(container) -> its first entry in table; a mapping's: (first entry, its keys as written)
+        self.start: dict[int, int | tuple] = {}
         self.kept: list = []
         self.aliased: set[tuple[int, int]] = set()  # (id(container), slot) written as an alias
         self.root = 1 << 32 | 1
         self._slots: dict[int, dict] = {}  # id(mapping) -> key -> slot, built when first asked
 
     def add(self, container, entries: list) -> None:
-        self.start[id(container)] = len(self.table)
+        self.start[id(container)] = (len(self.table), *container) if type(container) is dict else len(self.table)
         self.table.extend(entries)
         self.kept.append(container)
-        if type(container) is dict:
-            self.keys[id(container)] = tuple(container)
 
     def where(self, data, path: tuple, key: bool) -> tuple[int, int]:
         pos, node = self.root, data
         for i, part in enumerate(path):
             start = self.start.get(id(node))
             if start is None:
+                if pos & _ROW and type(node) is list and type(part) is int and 0 <= part < len(node):
+                    pos = self._item(pos, part)
                 break
             if type(node) is dict:
-                slot = self._slot(node, part)
+                start, slot = start[0], self._slot(node, start, part)
                 if slot is None:
                     break
                 if key and i == len(path) - 1:
@@ -304,12 +314,37 @@ class _Positions:
             if (id(node), slot) in self.aliased:
                 break  # below an alias, its own position answers
             node = node[part]
-        return pos >> 32, pos & 0xFFFFFFFF
+        return pos >> 32 & _LINE, pos & 0xFFFFFFFF
 
-    def _slot(self, mapping: dict, key) -> int | None:
+    def _item(self, pos: int, index: int) -> int:
+        """The position of a row's item ``index``, read again from the row's line (columns kept
+        by blanking what precedes the row)."""
+        line, col = pos >> 32 & _LINE, pos & 0xFFFFFFFF
+        if self._lines is None:
+            self._lines = array("q", [1 if self.text[:1] == "\ufeff" else 0])  # a BOM is no column
+            self._lines.extend(m.end() for m in _BREAKS.finditer(self.text))
+        begin = self._lines[line - 1]
+        end = self._lines[line] if line < len(self._lines) else len(self.text)
+        parser = _Parser(" " * (col - 1) + self.text[begin + col - 1:end])
+        try:
+            for _ in range(3):  # the stream, the document, the row
+                event = parser.get_event()
+            if type(event) is not yaml.SequenceStartEvent or event.start_mark.column != col - 1:
+                return pos & ~_ROW
+            for _ in range(index + 1):
+                event = parser.get_event()
+            if type(event) is not yaml.ScalarEvent:
+                return pos & ~_ROW
+            return (line + event.start_mark.line) << 32 | (event.start_mark.column + 1)
+        except yaml.YAMLError:
+            return pos & ~_ROW
+        finally:
+            parser.dispose()
+
+    def _slot(self, mapping: dict, start: tuple, key) -> int | None:
         slots = self._slots.get(id(mapping))
         if slots is None:
-            slots = self._slots[id(mapping)] = {k: i for i, k in enumerate(self.keys[id(mapping)])}
+            slots = self._slots[id(mapping)] = {k: i for i, k in enumerate(start[1:])}
         try:
             return slots.get(key)
         except TypeError:  # an unhashable path part names nothing
@@ -320,10 +355,11 @@ class _Open:
     """A mapping or list being composed; ``key`` is _KEY while the next node is a key (None in a list)."""
 
     __slots__ = ("value", "entries", "size", "is_map", "key", "key_at", "skip", "mark", "distinct",
-                 "tag", "at", "anchor")
+                 "tag", "at", "anchor", "row")
 
-    def __init__(self, value, is_map, tag, at, anchor, problems, distinct):
+    def __init__(self, value, is_map, tag, at, anchor, problems, distinct, row):
         self.value, self.is_map, self.tag, self.at, self.anchor = value, is_map, tag, at, anchor
+        self.row = row  # a flow list that so far holds only scalars written out
         self.entries: list[int] = []
         self.size = 1
         self.key = _KEY if is_map else None
@@ -343,9 +379,10 @@ class _Composer:
     again through an alias is the same value, and ``size`` counts what aliases would expand to.
     A mapping's keys are its plain scalars as written (an ``!!int`` key as an int), as before."""
 
-    def __init__(self, file: str):
+    def __init__(self, file: str, text: str):
         self.file = file
-        self.positions = _Positions()
+        self.positions = _Positions(text)
+        self.plain: dict[str, tuple] = {}  # plain scalar -> (its text, tag, value), to share equal ones
         self.problems: list[Problem] = []
         self.anchors: dict[str, Any] = {}
         self.resolve = _Resolver().resolve
@@ -369,7 +406,7 @@ class _Composer:
     def _root(self, get_event):
         stack: list[_Open] = []
         top: _Open | None = None
-        positions, problems = self.positions, self.problems
+        positions, problems, plain = self.positions, self.problems, self.plain
         scalar_event, alias_event, mapping_event = yaml.ScalarEvent, yaml.AliasEvent, yaml.MappingStartEvent
         while True:
             event = get_event()
@@ -390,7 +427,9 @@ class _Composer:
                     tag, anchor, size, alias = event.tag, event.anchor, 1, False
                     if anchor is not None:
                         self._anchor(anchor, mark)
-                    if tag is None:
+                    if tag is None and event.implicit[0] and raw in plain:
+                        raw, tag, value = plain[raw]
+                    elif tag is None:
                         if not event.implicit[0] or raw[:1] not in _MAYBE_NOT_STR:
                             tag = _STR
                         elif _DECIMAL(raw):
@@ -399,6 +438,10 @@ class _Composer:
                             tag, value = _INT, int(raw)
                         else:
                             tag = self.resolve(yaml.ScalarNode, raw, event.implicit)
+                        if event.implicit[0] and (tag is _STR or value is not raw):
+                            if len(plain) >= _CACHED:
+                                plain.clear()
+                            plain[raw] = (raw, tag, value)
                     elif tag == "!":
                         tag = _STR
                     if value is raw and tag != _STR and not (is_key and anchor is None):
@@ -417,13 +460,16 @@ class _Composer:
                 is_map = kind is mapping_event
                 tag = event.tag if event.tag not in (None, "!") else _MAP if is_map else _SEQ
                 top = _Open({} if is_map else [], is_map, tag, (mark.line + 1) << 32 | (mark.column + 1),
-                            event.anchor, len(problems), self.distinct)
+                            event.anchor, len(problems), self.distinct, not is_map and event.flow_style)
                 stack.append(top)
                 continue
             else:  # the end of a mapping or list
                 done = stack.pop()
                 value, at, size, alias, raw, tag = done.value, done.at, done.size, False, None, None
-                positions.add(value, done.entries)
+                if done.row and event.end_mark.line + 1 == at >> 32:
+                    value, at = list(value), at | _ROW  # a copy: no room left for appending
+                else:
+                    positions.add(value, done.entries)
                 if done.tag not in (_MAP, _SEQ):
                     self._problem(at, stack, f"unsupported tag {done.tag}")
                 if done.anchor is not None:
@@ -439,6 +485,8 @@ class _Composer:
             key = top.key
             if key is None:  # a list
                 top.value.append(value)
+                if top.row and (alias or raw is None):
+                    top.row = False
                 top.entries.append(at)
                 top.size += size
                 if alias:
@@ -508,5 +556,5 @@ class _Composer:
 
     def _problem(self, at: int, stack, message: str) -> None:
         path = tuple(o.key if o.is_map else len(o.value) for o in stack)
-        self.problems.append(Problem(self.file, at >> 32, at & 0xFFFFFFFF, format_path(path), message))
+        self.problems.append(Problem(self.file, at >> 32 & _LINE, at & 0xFFFFFFFF, format_path(path), message))
 

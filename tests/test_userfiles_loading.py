@@ -78,3 +78,24 @@ def test_positions_below_an_alias_are_the_alias_and_keys_skipped_are_not_read():
     except Exception as e:  # noqa: BLE001
         assert str(e).splitlines() == ["f.yaml:2:1: a: duplicate key (first at line 1)",
                                        "f.yaml:3:3: (document): keys must be plain scalars"]
+
+
+ROWS = ["a: [1, 'x]', \"y, z\", 2.5]  # c [9]\nb: {p: [1, 2], q: [3, [4, 5]]}\n",
+        "é: [1, 2]\nü ü: {x: [ 1 ,  2 ]}\n",
+        "a: [1, 2]\r\nb: [3, 4]\r\n",
+        "a:\r  [1, 2]\rb: [3, &q 4, !!str 5]\r",
+        "\ufeffa: [1, 2]\nb: [3, 4]\n",
+        "[1, 2, 3]\n",
+        "- [a, b]\n- [c, [d]]\n- []\n",
+        "a: \"\u2028\"\nb: [1, 2]\nc: [\"\u2028\", 3]\n",
+        "a: [1,\n  2]\nb: [x, y]\n"]
+
+
+def test_items_of_a_row_are_found_again_where_pyyaml_puts_them():
+    """A flow list of scalars on one line keeps no position per item: each is read again from
+    its line, across quoting, line breaks of every kind, a byte-order mark and nesting."""
+    for text in ROWS:
+        doc = loads(text)
+        for path, at, _ in positions(yaml.compose(text, Loader=Reference)):
+            assert doc.where(path) == at, (text, path)
+            assert doc.where(path + ("no such key",)) == doc.where(path + (99,)) == at, (text, path)
