@@ -10,6 +10,8 @@ Run: .venv/bin/python benchmarks/userfiles.py [WORD ...]  (only the cases whose 
 the task case runs only when named: ``... userfiles.py task`` took 10 minutes and 10 GB).
 BEFORE=old_userfiles.py (e.g. ``git show COMMIT:skillweave/userfiles.py > /tmp/old.py``) also
 validates each file with that loader in its own fresh processes, for a before/after in one run.
+LOAD_ONLY=1 times and measures the loading alone (``... LOAD_ONLY=1 ... userfiles.py task``:
+the task's own checks are coordinator/automata.py's).
 """
 
 import json
@@ -70,11 +72,19 @@ def one(path: str, before: str = "") -> dict:
         sys.modules["skillweave.userfiles"] = module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
 
-    from skillweave.userfiles import UserFileError, loads
+    from skillweave.userfiles import UserFileError, load as load_file, loads
     from skillweave.validate import validate_paths
 
+    imports = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     t = time.perf_counter()
-    problems = validate_paths([path])
+    if os.environ.get("LOAD_ONLY"):
+        try:
+            load_file(path)
+            problems = []
+        except UserFileError as e:
+            problems = e.problems
+    else:
+        problems = validate_paths([path])
     ours = time.perf_counter() - t
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     with open(path, encoding="utf-8") as f:
@@ -91,7 +101,7 @@ def one(path: str, before: str = "") -> dict:
         c_loader = time.perf_counter() - t
     except (yaml.YAMLError, RecursionError) as e:
         c_loader = f"fails ({type(e).__name__})"
-    return {"validate_s": ours, "load_s": load, "peak_mb": peak, "csafeloader_s": c_loader, "problems": len(problems),
+    return {"validate_s": ours, "load_s": load, "peak_mb": peak, "imports_mb": imports, "csafeloader_s": c_loader, "problems": len(problems),
             "first": str(problems[0]).split(": ", 1)[1][:70] if problems else ""}
 
 
@@ -143,7 +153,8 @@ def main() -> None:
                 ratio = f"ours/C {r['validate_s'] / base:.2f}" if isinstance(base, float) else ""
                 base = f"{base:.2f} s" if isinstance(base, float) else base
                 print(f"{name}{label} ({mb:.2f} MB): validate {r['validate_s']:.3f} s ({r['validate_s'] / mb:.2f} s/MB, "
-                      f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB; `skillweave validate` {cli:.2f} s; "
+                      f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB "
+                      f"({r['peak_mb'] - r['imports_mb']:.0f} above the imports); `skillweave validate` {cli:.2f} s; "
                       f"CSafeLoader load {base} {ratio}; {r['problems']} problems: {r['first']}", flush=True)
 
 
