@@ -7,7 +7,11 @@ machine is shared). Also timed: ``skillweave validate FILE`` as a user runs it (
 included). Goals (issue 13): a 100,000-line file in < 2 s; any file within 1 s per MB and
 200 MB.
 Run: .venv/bin/python benchmarks/userfiles.py [WORD ...]  (only the cases whose name has a WORD;
-the task case runs only when named: ``... userfiles.py task`` took 10 minutes and 10 GB)
+the task case runs only when named: ``... userfiles.py task`` took 10 minutes and 10 GB).
+BEFORE=old_userfiles.py (e.g. ``git show COMMIT:skillweave/userfiles.py > /tmp/old.py``) also
+validates each file with that loader in its own fresh processes, for a before/after in one run.
+LOAD_ONLY=1 times and measures the loading alone (``... LOAD_ONLY=1 ... userfiles.py task``:
+the task's own checks are coordinator/automata.py's).
 """
 
 import json
@@ -56,15 +60,31 @@ def laughs() -> str:
     return "\n".join(rows) + "\n"
 
 
-def one(path: str) -> dict:
-    """Validate one file in this process; the C loader afterwards (its memory is not ours)."""
+def one(path: str, before: str = "") -> dict:
+    """Validate one file in this process (with the loader in file ``before`` if given); the C
+    loader afterwards (its memory is not ours)."""
+    import importlib.util
+
     import yaml
 
-    from skillweave.userfiles import UserFileError, loads
+    if before:  # userfiles imports nothing of ours, so an older one stands in for it whole
+        spec = importlib.util.spec_from_file_location("skillweave.userfiles", before)
+        sys.modules["skillweave.userfiles"] = module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+
+    from skillweave.userfiles import UserFileError, load as load_file, loads
     from skillweave.validate import validate_paths
 
+    imports = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     t = time.perf_counter()
-    problems = validate_paths([path])
+    if os.environ.get("LOAD_ONLY"):
+        try:
+            load_file(path)
+            problems = []
+        except UserFileError as e:
+            problems = e.problems
+    else:
+        problems = validate_paths([path])
     ours = time.perf_counter() - t
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     with open(path, encoding="utf-8") as f:
@@ -81,20 +101,22 @@ def one(path: str) -> dict:
         c_loader = time.perf_counter() - t
     except (yaml.YAMLError, RecursionError) as e:
         c_loader = f"fails ({type(e).__name__})"
-    return {"validate_s": ours, "load_s": load, "peak_mb": peak, "csafeloader_s": c_loader, "problems": len(problems),
+    return {"validate_s": ours, "load_s": load, "peak_mb": peak, "imports_mb": imports, "csafeloader_s": c_loader, "problems": len(problems),
             "first": str(problems[0]).split(": ", 1)[1][:70] if problems else ""}
 
 
-def measure(path: str, runs: int) -> tuple[dict, float]:
+def measure(path: str, runs: int, before: str = "") -> tuple[dict, float]:
     """Best of ``runs`` fresh processes, and the best wall time of ``skillweave validate``
     (not timed for a single run: it would only repeat the figure, start-up included)."""
     best = None
     for _ in range(runs):
-        out = subprocess.run([sys.executable, __file__, "--one", path], capture_output=True, text=True, check=True)
+        out = subprocess.run([sys.executable, __file__, "--one", path, before], capture_output=True, text=True,
+                             check=True)
         r = json.loads(out.stdout)
         if best is None or r["validate_s"] < best["validate_s"]:
             best = r
-    cli = min((_wall([sys.executable, "-m", "skillweave.cli", "validate", path]) for _ in range(runs if runs > 1 else 0)),
+    cli = min((_wall([sys.executable, "-m", "skillweave.cli", "validate", path])
+               for _ in range(runs if runs > 1 and not before else 0)),
               default=float("nan"))
     return best, cli
 
@@ -124,17 +146,20 @@ def main() -> None:
             with open(path, "w", encoding="utf-8") as f:
                 f.write(text)
             mb = len(text.encode()) / 2**20
-            r, cli = measure(path, n)
-            base = r["csafeloader_s"]
-            ratio = f"ours/C {r['validate_s'] / base:.2f}" if isinstance(base, float) else ""
-            base = f"{base:.2f} s" if isinstance(base, float) else base
-            print(f"{name} ({mb:.2f} MB): validate {r['validate_s']:.3f} s ({r['validate_s'] / mb:.2f} s/MB, "
-                  f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB; `skillweave validate` {cli:.2f} s; CSafeLoader load {base} {ratio}; "
-                  f"{r['problems']} problems: {r['first']}")
+            for label, before in [("", "")] + ([(" BEFORE", os.path.abspath(os.environ["BEFORE"]))]
+                                               if os.environ.get("BEFORE") else []):
+                r, cli = measure(path, n, before)
+                base = r["csafeloader_s"]
+                ratio = f"ours/C {r['validate_s'] / base:.2f}" if isinstance(base, float) else ""
+                base = f"{base:.2f} s" if isinstance(base, float) else base
+                print(f"{name}{label} ({mb:.2f} MB): validate {r['validate_s']:.3f} s ({r['validate_s'] / mb:.2f} s/MB, "
+                      f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB "
+                      f"({r['peak_mb'] - r['imports_mb']:.0f} above the imports); `skillweave validate` {cli:.2f} s; "
+                      f"CSafeLoader load {base} {ratio}; {r['problems']} problems: {r['first']}", flush=True)
 
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--one"]:
-        print(json.dumps(one(sys.argv[2])))
+        print(json.dumps(one(sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else "")))
     else:
         main()
