@@ -181,3 +181,42 @@ def test_the_auction_is_within_ten_percent_of_the_exact_optimum_on_one_station()
     auction = mean_iteration_time(inst, lambda: Auction(inst, cache), seeds)
     assert np.isfinite(auction).all()
     assert auction.mean() <= 1.10 * optimum.mean()
+
+
+def test_a_delivery_counts_in_the_letter_of_its_report_only(tmp_path):
+    """The agents drop a transient proposition ("just delivered") after the letter it was
+    reported in; the world must too. Robot 0 delivers A1's product (iteration 1) and then
+    waits; robot 1, already at A1, checks it in iteration 2 and finds a new product ready:
+    robot 0's old delivery must not complete iteration 2 -- only robot 1's own does."""
+    inst = experiment1(stations=("A1",), robot_file=write_sure_robot(tmp_path / "sure.yaml"))
+    inst = dataclasses.replace(inst, ready={"A1": 1.0}, check_failure={"A1": 0.0})
+    act = {name: inst.action(b, **p) for name, (b, p) in {
+        "goto_A1": ("navigate_to", {"region": "A1"}), "goto_F": ("navigate_to", {"region": "F"}),
+        "check": ("check_station", {"station": "A1"}),
+        "load": ("load_item", {"item": "pA1", "station": "A1"}),
+        "unload": ("unload_item", {"item": "pA1", "station": "F"})}.items()}
+    deliver = ["goto_A1", "check", "load", "goto_F", "unload"]
+
+    class Script:
+        name = "script"
+
+        def start(self, sim):
+            self.todo = {0: list(deliver), 1: ["goto_A1"] + deliver[1:]}
+
+        def decide(self, sim, idle):
+            out = {}
+            for i in idle:
+                if i == 1 and self.todo[1][:1] == ["check"] and not sim.completions:
+                    continue   # robot 1 checks only in the second iteration
+                if self.todo[i]:
+                    out[i] = act[self.todo[i].pop(0)]
+            return out
+
+        def wakeup(self, sim):
+            return None
+
+    sim = Simulation(inst, Script(), 0, iterations=2)
+    first, second = sim.run()
+    unloads = [s for s in sim.trace if s.action == "unload_pA1_F"]
+    assert [s.robot for s in unloads] == [0, 1] and [s.outcome for s in unloads] == ["unloaded"] * 2
+    assert (first, second) == (unloads[0].end, unloads[1].end)

@@ -13,7 +13,8 @@ MDP's prior is exact). A product taken from a station leaves it busy for the res
 of the iteration. An action whose precondition no longer holds when it ends (another
 robot loaded the product first) fails. The task automaton's `Monitor` reads one
 letter per change of the team's labels and decides when an iteration completes; the
-team then resets its iteration knowledge, as the agents do. An allocator may stop
+team then resets its iteration knowledge, as the agents do. As for the agents, a
+transient proposition ("just delivered") is in the letter of its own event only. An allocator may stop
 a robot's action (the runtime stops an option that a new allocation takes away):
 its MDP state stays, and a base that was driving stands where it stopped, its next
 drive planned from there by the same planner, as `MobileBase.goto` does.
@@ -177,6 +178,8 @@ class Dynamics:
         self._outcomes: dict = {}
         self._apply: dict = {}
         self._letters: dict = {}
+        self._settled: dict = {}
+        self._transient_initial = {v: x.initial for v, x in self.mdp.variables.items() if x.transient}
 
     def duration(self, state: int, action: int) -> float:
         """The action's duration from ``state``; if the knowledge there disables it (the
@@ -252,34 +255,43 @@ class Dynamics:
     def apply(self, states: tuple, robot: int, action: int, outcome: str,
               taken: frozenset) -> tuple[tuple, frozenset]:
         """The team's MDP states after one robot's action ended with ``outcome``: its own
-        successor, and the shared knowledge it changed copied to every other robot."""
+        successor, the shared knowledge it changed copied to every other robot, and every
+        other robot `settled`."""
         key = (states, robot, action, outcome, taken)
         got = self._apply.get(key)
         if got is not None:
             return got
         mdp = self.mdp
         nxt = mdp.successor(states[robot], action, outcome) if action in self.enabled(states[robot]) else None
-        if nxt is None:
-            got = (states, taken)
-        else:
+        out = [self.settled(s) for s in states]   # earlier events are over, as for the agents
+        if nxt is not None:
             a = mdp.actions[action]
             station = a.parameters.get("station")
             if a.behavior == "load_item" and outcome == "loaded" and station in self.inst.stations:
                 taken = taken | {station}
-            out = list(states)
             out[robot] = nxt
             shared = self.shared(nxt)
-            for j, s in enumerate(states):
+            for j, s in enumerate(out):
                 if j != robot and self.shared(s) != shared:
                     out[j] = mdp.with_values(s, dict(shared))
-            got = (tuple(out), taken)
+        got = (tuple(out), taken)
         self._apply[key] = got
         return got
 
+    def settled(self, state: int) -> int:
+        """``state`` with its transient variables (what was just unloaded) back at their
+        initial values: they belong to the letter of the event that set them only, as in
+        the agents' `Replica`; kept longer, an old delivery would meet a later check."""
+        got = self._settled.get(state)
+        if got is None:
+            got = self._settled[state] = self.mdp.with_values(state, self._transient_initial)
+        return got
+
     def iteration_reset(self, states: tuple) -> tuple:
-        """Every robot's state once the team forgot the iteration's knowledge."""
+        """Every robot's state once the team forgot the iteration's knowledge (the
+        completing letter's transient propositions are over too)."""
         reset = self.mdp.iteration_reset()
-        return tuple(self.mdp.with_values(s, reset) for s in states)
+        return tuple(self.mdp.with_values(self.settled(s), reset) for s in states)
 
 
 # ---------------------------------------------------------------------- simulation
