@@ -65,9 +65,10 @@ print(json.dumps({"wall": wall, "sent": run.transport.sent, "iterations": run.ag
 
 
 def grown(n: int, folder: str) -> str:
-    """Experiment IV with ``n`` bases (the station kept)."""
+    """Experiment IV with ``n`` bases (the station kept), without the keys the baseline
+    does not know (``compare``: the report's side by side, which this benchmark skips)."""
     with open(os.path.join(ROOT, "scenarios", "experiment4.yaml")) as f:
-        text = f.read()
+        text = "".join(line for line in f if not line.startswith("compare:"))
     team = "team:\n" + "".join(f"  - {{name: M{i + 1}, robot: tiago_base, start: home}}\n"
                                for i in range(n)) + "  - {name: AS, robot: hebi_station}\n"
     head, _, rest = text.partition("team:\n")

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Iterable, Sequence
 
+import numpy as np
+
 
 def schedule(free: Sequence[float], jobs: Iterable[Sequence[float]]) -> list[float]:
     """When each robot is done, by list scheduling: the longest job first (by its
@@ -17,11 +19,28 @@ def schedule(free: Sequence[float], jobs: Iterable[Sequence[float]]) -> list[flo
     each robot is free; ``jobs``: per job, its duration on each robot (in the order of
     ``free``). With equal durations everywhere this is Graham's LPT rule, within
     4/3 of the best schedule of independent jobs."""
+    jobs = list(jobs)
+    if len(free) >= VECTOR_FROM and jobs:   # a large team: the same rule, in numpy
+        return _schedule_array(free, jobs)
     finish = list(free)
     for job in sorted(jobs, key=lambda d: -min(d)):
         r = min(range(len(finish)), key=lambda k: (finish[k] + job[k], k))
         finish[r] += job[r]
     return finish
+
+
+VECTOR_FROM = 32  # robots from which numpy's cost per job pays off (benchmarks/auction.py)
+
+
+def _schedule_array(free: Sequence[float], jobs: list) -> list[float]:
+    """`schedule` with arrays: the same order (a stable sort), the same ties (the first
+    robot of the earliest finish) and the same sums, so the same figures."""
+    finish = np.array(free, dtype=float)
+    table = np.array(jobs, dtype=float).reshape(len(jobs), len(finish))
+    for job in table[np.argsort(-table.min(axis=1), kind="stable")]:
+        r = int(np.argmin(finish + job))
+        finish[r] += job[r]
+    return finish.tolist()
 
 
 def makespan(free: Sequence[float], jobs: Iterable[float]) -> float:

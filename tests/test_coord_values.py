@@ -115,3 +115,21 @@ def test_idle_arrivals_count_drives_that_ended_with_nothing_to_do():
            started(30, "a"), act(30, "a", "check_A3"),
            started(0, "b"), act(0, "b", "goto_A1")]       # still driving when the run ends
     assert idle_arrivals(log) == (4, 1)                     # goto_A2 then a new option's drive
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(1, 30), st.data())
+def test_a_large_team_is_scheduled_in_numpy_to_the_same_figures(robots, data):
+    """Past `VECTOR_FROM` the schedule runs on arrays: the very same finish times as the
+    plain rule (same order of jobs, same ties, same sums), ties included."""
+    from skillweave.coordinator import values
+
+    free = data.draw(st.lists(st.integers(0, 5).map(float), min_size=robots, max_size=robots))
+    jobs = data.draw(st.lists(st.tuples(*[st.integers(1, 6).map(float)] * robots), max_size=12))
+    plain = values.VECTOR_FROM
+    try:
+        values.VECTOR_FROM = 10 ** 9
+        expected = schedule(free, jobs)
+    finally:
+        values.VECTOR_FROM = plain
+    assert values._schedule_array(free, jobs) == expected
