@@ -545,8 +545,7 @@ def _check_policy(p: Problems, case: Case, library) -> None:
         p.error(path + ("robot",), f"no robot file {spec['robot']!r} (relative to this file, or a "
                 "shipped robot such as tiago_base)")
         return
-    if "scenario" in spec and not os.path.isfile(case.suite.resolve(spec["scenario"])):
-        p.error(path + ("scenario",), f"no scenario file {spec['scenario']!r} (relative to this file)")
+    if "scenario" in spec and _no_scenario(p, case):
         return
     try:
         robot = load_case_robot(case)
@@ -629,12 +628,20 @@ def load_case_scenario(case: Case):
     return _once(case.suite, path, lambda: load_scenario(path, case.suite.behavior_dirs))
 
 
+def _no_scenario(p: Problems, case: Case) -> bool:
+    """Whether the case's ``scenario`` names no file (then said, at that key)."""
+    name = case.data["scenario"]
+    if os.path.isfile(case.suite.resolve(name)):
+        return False
+    p.error(case.path + ("scenario",), f"no scenario file {name!r} (relative to this file)")
+    return True
+
+
 def _check_team(p: Problems, case: Case, library) -> None:
     from skillweave.robots.world import validate_world_config
 
     spec, path = case.data, case.path
-    if not os.path.isfile(case.suite.resolve(spec["scenario"])):
-        p.error(path + ("scenario",), f"no scenario file {spec['scenario']!r} (relative to this file)")
+    if _no_scenario(p, case):
         return
     try:
         scenario = load_case_scenario(case)
