@@ -66,9 +66,9 @@ def ratio(a: np.ndarray, b: np.ndarray, rng) -> str:
 
 def experiment4_speed() -> None:
     try:
-        from skillweave.simulation import run_scenario
+        from skillweave.shell.simulation import run_scenario
     except ImportError:
-        print("Experiment IV speed: skillweave.simulation.run_scenario not available")
+        print("Experiment IV speed: skillweave.shell.simulation.run_scenario not available")
         return
     with tempfile.TemporaryDirectory() as out:
         started = time.perf_counter()

@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.alloc.trace import early_routines, idle_arrivals, unstarted  # noqa: E402
 from skillweave.events import read_jsonl  # noqa: E402
-from skillweave.simulation import run_scenario  # noqa: E402
+from skillweave.shell.simulation import run_scenario  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "experiment4.yaml"
 

@@ -30,8 +30,8 @@ SIZES = (2, 4, 8)
 RUN = """
 import json, sys, time
 from skillweave.coordinator import transport
-from skillweave.scenario import load_scenario
-from skillweave.simulation import Run
+from skillweave.shell.scenario import load_scenario
+from skillweave.shell.simulation import Run
 
 spent = {"encode": [0, 0.0], "decode": [0, 0.0]}
 

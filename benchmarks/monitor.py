@@ -29,7 +29,7 @@ import yaml
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from skillweave.simulation import run_scenario  # noqa: E402
+from skillweave.shell.simulation import run_scenario  # noqa: E402
 
 REPEAT = 5
 TEAM = 50

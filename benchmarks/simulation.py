@@ -29,8 +29,8 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from skillweave.scenario import load_scenario  # noqa: E402
-from skillweave.simulation import Run, run_scenario  # noqa: E402
+from skillweave.shell.scenario import load_scenario  # noqa: E402
+from skillweave.shell.simulation import Run, run_scenario  # noqa: E402
 
 DURATION = 900.0
 BASELINE = "ff8a39d"  # main before issue 10
@@ -42,7 +42,7 @@ PACKAGES = ("states", "behaviors", "policy", "coordinator", "robots")
 RUN = """
 import json, sys, tempfile
 from skillweave.events import read_jsonl
-from skillweave.simulation import run_scenario
+from skillweave.shell.simulation import run_scenario
 scenario, duration, cache = sys.argv[1], float(sys.argv[2]), sys.argv[3] or None
 with tempfile.TemporaryDirectory() as out:
     extra = {"cache": cache} if cache else {}
@@ -57,8 +57,8 @@ print(json.dumps({"wall": r.wall, "loop": r.loop, "holds": r.task_holds,
 SETUP = """
 import sys, time
 started = time.perf_counter()
-from skillweave.scenario import load_scenario
-from skillweave.simulation import Run
+from skillweave.shell.scenario import load_scenario
+from skillweave.shell.simulation import Run
 run = Run(load_scenario(sys.argv[1]), 1)
 run.team.start()
 run.step()

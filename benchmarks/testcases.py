@@ -20,8 +20,8 @@ from pathlib import Path
 from skillweave.behaviors.runner import Runner
 from skillweave.clock import SimClock
 from skillweave.events import EventBus
-from skillweave.testcases import load_suite, steps_of, substitutions
-from skillweave.testrun import DT, Scripted, run_case
+from skillweave.shell.testcases import load_suite, steps_of, substitutions
+from skillweave.shell.testrun import DT, Scripted, run_case
 
 ROOT = Path(__file__).resolve().parents[1]
 

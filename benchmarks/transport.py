@@ -30,11 +30,11 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from skillweave.processes import free_endpoint, zenoh_connection  # noqa: E402
-from skillweave.simulation import run_scenario  # noqa: E402
-from skillweave.world_process import run_world  # noqa: E402
+from skillweave.shell.processes import free_endpoint, zenoh_connection  # noqa: E402
+from skillweave.shell.simulation import run_scenario  # noqa: E402
+from skillweave.shell.world_process import run_world  # noqa: E402
 
-CLI = [sys.executable, "-m", "skillweave.cli"]
+CLI = [sys.executable, "-m", "skillweave.shell.cli"]
 EXP1 = os.path.join(ROOT, "scenarios", "experiment1.yaml")
 EXP4 = os.path.join(ROOT, "scenarios", "experiment4.yaml")
 STARTS = ("home", "F", "S1", "S2", "A1", "A2", "A3")

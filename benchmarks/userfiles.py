@@ -73,7 +73,7 @@ def one(path: str, before: str = "") -> dict:
         spec.loader.exec_module(module)
 
     from skillweave.userfiles import UserFileError, load as load_file, loads
-    from skillweave.validate import validate_paths
+    from skillweave.shell.validate import validate_paths
 
     imports = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     t = time.perf_counter()
@@ -115,7 +115,7 @@ def measure(path: str, runs: int, before: str = "") -> tuple[dict, float]:
         r = json.loads(out.stdout)
         if best is None or r["validate_s"] < best["validate_s"]:
             best = r
-    cli = min((_wall([sys.executable, "-m", "skillweave.cli", "validate", path])
+    cli = min((_wall([sys.executable, "-m", "skillweave.shell.cli", "validate", path])
                for _ in range(runs if runs > 1 and not before else 0)),
               default=float("nan"))
     return best, cli

@@ -20,7 +20,7 @@ from benchmarks.alloc.team import Simulation, experiment1  # noqa: E402
 
 from skillweave.events import read_jsonl  # noqa: E402
 from skillweave.policy.cache import PolicyCache  # noqa: E402
-from skillweave.simulation import run_scenario  # noqa: E402
+from skillweave.shell.simulation import run_scenario  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

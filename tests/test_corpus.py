@@ -7,7 +7,7 @@ import os
 
 import pytest
 
-from skillweave.cli import main
+from skillweave.shell.cli import main
 
 CORPUS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus")
 FILES = sorted(glob.glob(os.path.join(CORPUS, "robots", "*.yaml")) + glob.glob(os.path.join(CORPUS, "tasks", "*.yaml"))

@@ -1,6 +1,6 @@
 """The team in processes on Zenoh over loopback: world, robots, `run --processes`.
 
-Every test starts real processes (``python -m skillweave.cli``), bounds its waits and
+Every test starts real processes (``python -m skillweave.shell.cli``), bounds its waits and
 stops what it started. Durations are short; the scenarios are the shipped experiments.
 """
 
@@ -15,12 +15,12 @@ import time
 
 import pytest
 
-from skillweave.processes import free_endpoint
+from skillweave.shell.processes import free_endpoint
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXP1 = os.path.join(ROOT, "scenarios", "experiment1.yaml")
 EXP4 = os.path.join(ROOT, "scenarios", "experiment4.yaml")
-CLI = [sys.executable, "-m", "skillweave.cli"]
+CLI = [sys.executable, "-m", "skillweave.shell.cli"]
 LIMIT = 240  # wall s any one command may take here before the test fails
 
 

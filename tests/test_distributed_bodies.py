@@ -1,4 +1,4 @@
-"""Component clients and the world's services (skillweave.bodies).
+"""Component clients and the world's services (skillweave.shell.bodies).
 
 The clients are checked against the real components: a robot driven through its clients
 must see what the same calls on the components give, step for step.
@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 
-from skillweave.bodies import Bodies, BodyLink, RemoteError
+from skillweave.shell.bodies import Bodies, BodyLink, RemoteError
 from skillweave.robots import build_components
 from skillweave.robots.perception import Frame
 from skillweave.robots.world import World

@@ -13,7 +13,7 @@ from engine_helpers import make_runner, run_to_end
 from skillweave.behaviors import loader
 from skillweave.behaviors.library import PACKAGE_DIR, BehaviorLibrary
 from skillweave.behaviors.loader import load_behavior, validate_document
-from skillweave.cli import main
+from skillweave.shell.cli import main
 from skillweave.userfiles import Problem, UserFileError, loads
 
 CORPUS = Path(__file__).parent / "corpus" / "behaviors"

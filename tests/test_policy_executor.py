@@ -13,7 +13,7 @@ from skillweave.events import EventBus
 from skillweave.policy.executor import PolicyExecutor
 from skillweave.policy.planner import Option, plan
 from skillweave.policy.robotfile import load_robot
-from skillweave.scenario import load_scenario
+from skillweave.shell.scenario import load_scenario
 from skillweave.states.base import State, register
 
 

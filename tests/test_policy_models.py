@@ -9,7 +9,7 @@ import skillweave.robots
 
 from skillweave.policy.planner import plan
 from skillweave.policy.robotfile import load_robot
-from skillweave.scenario import load_scenario
+from skillweave.shell.scenario import load_scenario
 
 ROBOTS = Path(skillweave.robots.__file__).parent
 # the lab's regions, stations, targets and supplies, which the shipped robot files are read for

@@ -3,7 +3,7 @@
 import os
 from pathlib import Path
 
-from skillweave.cli import main
+from skillweave.shell.cli import main
 from skillweave.events import read_jsonl
 
 SCENARIO = os.path.join(os.path.dirname(__file__), "..", "scenarios", "experiment1.yaml")

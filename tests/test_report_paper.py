@@ -3,8 +3,8 @@
 from skillweave.events import Event
 from pathlib import Path
 
-from skillweave.report import PAPER_RUN, PAPER_TABLE1, REFERENCES, render, summarize
-from skillweave.scenario import load_scenario, validate_document
+from skillweave.shell.report import PAPER_RUN, PAPER_TABLE1, REFERENCES, render, summarize
+from skillweave.shell.scenario import load_scenario, validate_document
 from skillweave.robots.world import PACES, World, validate_world_config
 from skillweave.userfiles import load
 

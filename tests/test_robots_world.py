@@ -17,7 +17,7 @@ from skillweave.robots.faults import FaultInjector
 from skillweave.robots.gridmap import GridMap, load_map, occupancy, read_pgm, write_pgm
 from skillweave.robots.world import World, resolve_map, validate_map_document, validate_world_config
 from skillweave.userfiles import UserFileError, loads
-from skillweave.validate import validate_paths
+from skillweave.shell.validate import validate_paths
 
 
 def test_lab_map_has_the_papers_regions_and_scale():

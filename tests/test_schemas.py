@@ -9,13 +9,13 @@ import jsonschema
 import pytest
 
 from skillweave.userfiles import load
-from skillweave.validate import file_kind
+from skillweave.shell.validate import file_kind
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMAS = {kind: os.path.join(ROOT, "skillweave", "schemas", f"{kind}.schema.json")
            for kind in ("scenario", "robot", "task", "map")}
 SCHEMAS["behavior"] = os.path.join(ROOT, "behaviors", "schema.json")
-SCHEMAS["test"] = os.path.join(ROOT, "skillweave", "testcase.schema.json")
+SCHEMAS["test"] = os.path.join(ROOT, "skillweave", "shell", "testcase.schema.json")
 SHIPPED = sorted(glob.glob(os.path.join(ROOT, pattern)) for pattern in (
     "scenarios/*.yaml", "scenarios/tasks/*.yaml", "robots/*.yaml", "robots/maps/*.yaml", "behaviors/*.yaml",
     "tests/recovery/*.test.yaml"))

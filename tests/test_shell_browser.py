@@ -15,9 +15,9 @@ import time
 import pytest
 
 from skillweave.events import OPERATOR_COMMAND
-from skillweave.monitor.live import LiveMonitor, serve_log
-from skillweave.scenario import load_scenario
-from skillweave.simulation import Run
+from skillweave.shell.monitor.live import LiveMonitor, serve_log
+from skillweave.shell.scenario import load_scenario
+from skillweave.shell.simulation import Run
 
 BROWSER = next((shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome") if shutil.which(b)), None)
 DRIVER = shutil.which("chromedriver")
@@ -196,7 +196,7 @@ def test_a_bad_command_gets_an_error_on_the_page(browser, live):
 
 
 def test_the_replay_slider_shows_an_earlier_state(browser, tmp_path):
-    from skillweave.simulation import run_scenario
+    from skillweave.shell.simulation import run_scenario
 
     result = run_scenario(SCENARIO, duration=60, out=str(tmp_path), progress=False)
     server = serve_log(result.log_path, port=0, ready=lambda url: None)

@@ -8,10 +8,10 @@ from collections import Counter
 
 import pytest
 
-from skillweave.cli import main
+from skillweave.shell.cli import main
 from skillweave.events import CATALOGUE, read_jsonl
-from skillweave.report import RUNGS
-from skillweave.simulation import run_scenario
+from skillweave.shell.report import RUNGS
+from skillweave.shell.simulation import run_scenario
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENARIOS = os.path.join(ROOT, "scenarios")
@@ -39,7 +39,7 @@ def test_same_seed_same_log_across_processes(tmp_path):
     here, there = tmp_path / "here", tmp_path / "there"
     run_scenario(scenario, duration=120, seed=5, out=str(here), progress=False)
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
-    subprocess.run([sys.executable, "-m", "skillweave.cli", "run", scenario, "--duration", "120",
+    subprocess.run([sys.executable, "-m", "skillweave.shell.cli", "run", scenario, "--duration", "120",
                     "--seed", "5", "--out", str(there), "--quiet"], check=True, env=env,
                    capture_output=True)
     assert (here / "mission.jsonl").read_bytes() == (there / "mission.jsonl").read_bytes()

@@ -10,13 +10,13 @@ import urllib.request
 
 import pytest
 
-from skillweave.cli import main
+from skillweave.shell.cli import main
 from skillweave.events import OPERATOR_COMMAND, OPERATOR_REQUEST, STATE_EXITED, STATE_FEEDBACK, Event
-from skillweave.monitor.control import Operator
-from skillweave.monitor.page import event_text, option_words, patterns
-from skillweave.monitor.server import Hub, MonitorServer, parse_address
-from skillweave.scenario import load_scenario
-from skillweave.simulation import Run
+from skillweave.shell.monitor.control import Operator
+from skillweave.shell.monitor.page import event_text, option_words, patterns
+from skillweave.shell.monitor.server import Hub, MonitorServer, parse_address
+from skillweave.shell.scenario import load_scenario
+from skillweave.shell.simulation import Run
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCENARIO = os.path.join(ROOT, "scenarios", "experiment1.yaml")
@@ -230,7 +230,7 @@ def test_run_with_monitor_streams_the_run_and_takes_commands(tmp_path):
         assert up.wait(30)
 
     from skillweave.events import read_jsonl
-    from skillweave.simulation import run_scenario
+    from skillweave.shell.simulation import run_scenario
 
     result = run_scenario(SCENARIO, duration=5, out=str(tmp_path), progress=False,
                           monitor="127.0.0.1:0", announce=announce)
@@ -276,8 +276,8 @@ def test_a_taken_port_is_one_line(capsys, tmp_path):
 
 
 def _replayed_structures(log_path) -> dict:
-    from skillweave.monitor.live import replay_hub
-    from skillweave.report import load_log
+    from skillweave.shell.monitor.live import replay_hub
+    from skillweave.shell.report import load_log
 
     frames, _ = replay_hub(load_log(str(log_path)).events, str(log_path)).since(0)
     return {m["behavior"]: m for f in frames for m in json.loads(f)["m"] if m.get("t") == "structure"}
@@ -290,7 +290,7 @@ def test_a_replay_draws_the_users_own_behaviours(tmp_path):
 
     from test_shell_own_world import own_world
 
-    from skillweave.simulation import run_scenario
+    from skillweave.shell.simulation import run_scenario
 
     (tmp_path / "world").mkdir()
     result = run_scenario(own_world(tmp_path / "world"), duration=120, out=str(tmp_path / "out"),

@@ -8,9 +8,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from skillweave.cli import main
+from skillweave.shell.cli import main
 from skillweave.policy.robotfile import load_robot
-from skillweave.scenario import load_scenario
+from skillweave.shell.scenario import load_scenario
 from skillweave.userfiles import UserFileError
 
 STATIONS = ("W1", "W2", "W3", "W4")

@@ -2,10 +2,10 @@
 
 import os
 
-from skillweave.cli import main
+from skillweave.shell.cli import main
 from skillweave.events import Event, JsonlSink
-from skillweave.report import summarize, table1
-from skillweave.timeline import skill_bars
+from skillweave.shell.report import summarize, table1
+from skillweave.shell.timeline import skill_bars
 
 
 def mission():

@@ -7,7 +7,7 @@ there is an uncaught exception and fails the test. Cases that need a process of 
 own (a signal, a file-size limit standing in for a full disk, root without the right to
 write anywhere) run
 ``main`` in a forked child whose stdout and stderr are kept: no traceback may be in them.
-One test runs ``python -m skillweave.cli`` itself, as the user does.
+One test runs ``python -m skillweave.shell.cli`` itself, as the user does.
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from skillweave.cli import EXIT_CODES, main
+from skillweave.shell.cli import EXIT_CODES, main
 from skillweave.events import read_log
-from skillweave.outfolder import LOCK, OutFolder
+from skillweave.shell.outfolder import LOCK, OutFolder
 
 CORPUS = Path(__file__).parent / "corpus" / "runs"
 SCENARIO = str(CORPUS / "team" / "hostile.yaml")
@@ -193,7 +193,7 @@ def test_a_second_run_is_refused_while_the_first_runs_and_the_first_keeps_its_ow
     """The issue's first case: two runs into one folder. The second is refused naming the
     first's pid; the first, stopped with SIGTERM, reports its own trace."""
     out = tmp_path / "out"
-    first = subprocess.Popen([sys.executable, "-m", "skillweave.cli", "run", SCENARIO, "--quiet",
+    first = subprocess.Popen([sys.executable, "-m", "skillweave.shell.cli", "run", SCENARIO, "--quiet",
                               "--duration", "3000", "--out", str(out)], stdout=subprocess.PIPE, text=True)
     _wait_for_loop(str(out / "mission.jsonl"), lambda: first.poll() is None)
     busy = f"{out}: in use by another run (pid {first.pid}); wait for it to end or choose another --out\n"
@@ -343,7 +343,7 @@ def test_a_run_killed_anywhere_leaves_a_log_report_reads_and_nothing_of_an_earli
 
 
 def test_the_first_signal_asks_the_loop_to_stop_and_a_second_stops_at_once():
-    from skillweave.simulation import StopSignals
+    from skillweave.shell.simulation import StopSignals
 
     before = signal.getsignal(signal.SIGTERM)
     with StopSignals() as stop:
@@ -373,7 +373,7 @@ def test_a_signal_while_the_scenario_is_checked_leaves_the_folder_untouched(tmp_
     """Ctrl-C before the run has begun must not cost the user the previous run's outputs.
     The signal is sent to this process from inside the scenario's loading, as if typed
     while the files were being read."""
-    import skillweave.simulation as simulation
+    import skillweave.shell.simulation as simulation
 
     out = tmp_path / "out"
     out.mkdir()

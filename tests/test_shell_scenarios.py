@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from skillweave.cli import main
+from skillweave.shell.cli import main
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CORPUS = sorted(glob.glob(os.path.join(ROOT, "tests", "corpus", "scenarios", "*.yaml")))

@@ -17,13 +17,13 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from skillweave import testcases
+from skillweave.shell import testcases
 from skillweave.behaviors.library import BehaviorLibrary
-from skillweave.cli import main
+from skillweave.shell.cli import main
 from skillweave.events import EXECUTOR_REPLAN
-from skillweave.report import RUNGS
-from skillweave.testcases import load_suite
-from skillweave.testrun import run_case
+from skillweave.shell.report import RUNGS
+from skillweave.shell.testcases import load_suite
+from skillweave.shell.testrun import run_case
 from skillweave.userfiles import Problem, loads
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -440,8 +440,8 @@ event_lists = st.lists(st.tuples(st.sampled_from(["state.retry", "state.exited",
 def test_ordered_events_hold_iff_some_subsequence_matches(wanted, happened):
     import itertools
 
-    from skillweave.testcases import Case
-    from skillweave.testrun import Observed, check, matches
+    from skillweave.shell.testcases import Case
+    from skillweave.shell.testrun import Observed, check, matches
 
     events = [_event(k, p, n) for n, (k, p) in enumerate(happened)]
     case = Case(None, 0, "x", "behavior", {"expect": {"events": wanted}})

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from skillweave.cli import main
+from skillweave.shell.cli import main
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.taskspec import load_task, task_from_data, validate_document
 from skillweave.userfiles import UserFileError, loads

@@ -36,7 +36,7 @@ from skillweave.policy.mdp import CompiledMDP, Duration, SkillMDP
 from skillweave.policy.robotfile import WorldNames, load_robot
 from skillweave.robots import component_schema
 from skillweave.robots.gridmap import load_map
-from skillweave.scenario import load_scenario
+from skillweave.shell.scenario import load_scenario
 from skillweave.robots.navigation import Navigation, Trajectory
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -305,7 +305,7 @@ REFERENCES = {"paper-experiment4": side_by_side}
 def write_report(events: list[Event], folder: str, s: Summary | None = None) -> list[str]:
     """report.md and timeline.png in ``folder`` (timeline first: the report points at it);
     returns their paths. ``s`` is the events' summary if it is already made."""
-    from skillweave.timeline import plot_timeline
+    from skillweave.shell.timeline import plot_timeline
 
     s = s or summarize(events)
     png = os.path.join(folder, "timeline.png")
@@ -359,7 +359,7 @@ def load_log(log: str) -> LogContents:
 def report_from_log(log: str, out: str | None = None) -> Rebuilt:
     """``skillweave report LOG``: rebuild report.md and timeline.png from a saved mission log
     (a log that is not one is refused by :func:`load_log` and nothing is written)."""
-    from skillweave.outfolder import OutFolder, Refused, refusals
+    from skillweave.shell.outfolder import OutFolder, Refused, refusals
 
     contents = load_log(log)
     folder = out or os.path.dirname(os.path.abspath(log))

@@ -7,9 +7,9 @@ import os
 
 from skillweave.behaviors.containers import structure
 from skillweave.events import BEHAVIOR_STARTED, EXECUTOR_ACTION, RUN_STARTED, Event
-from skillweave.monitor.control import Operator
-from skillweave.monitor.page import Structures, event_text, map_message
-from skillweave.monitor.server import Hub, MonitorServer
+from skillweave.shell.monitor.control import Operator
+from skillweave.shell.monitor.page import Structures, event_text, map_message
+from skillweave.shell.monitor.server import Hub, MonitorServer
 
 
 class LiveMonitor:
@@ -103,7 +103,7 @@ def serve_log(log_path: str, host: str = "127.0.0.1", port: int = 8765, token: s
     """Start serving a replay of ``log_path``; ``ready(url)`` is told where."""
     import json
 
-    from skillweave.report import load_log
+    from skillweave.shell.report import load_log
 
     hub = replay_hub(load_log(log_path).events, log_path)
 

@@ -12,7 +12,7 @@ from rich.table import Table
 
 from skillweave.events import (AUCTION_AWARD, Event, ITERATION_COMPLETED, OPTION_FAILED,
                                OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, STATE_ENTERED)
-from skillweave.report import clock_text
+from skillweave.shell.report import clock_text
 
 
 class TeamView:

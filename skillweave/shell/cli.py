@@ -12,8 +12,8 @@ import signal
 import sys
 
 from skillweave.coordinator.feasibility import TaskInfeasible
-from skillweave.monitor.server import MonitorUnavailable
-from skillweave.outfolder import Refused
+from skillweave.shell.monitor.server import MonitorUnavailable
+from skillweave.shell.outfolder import Refused
 from skillweave.userfiles import UserFileError
 
 EXIT_CODES = """exit codes:
@@ -36,7 +36,7 @@ ROBOT_EXIT_CODES = """exit codes:
 
 
 def _cmd_validate(args) -> int:
-    from skillweave.validate import validate_paths
+    from skillweave.shell.validate import validate_paths
 
     problems = validate_paths(args.files, behavior_dirs=args.behaviors)
     for p in problems:
@@ -64,10 +64,10 @@ def _cmd_spec(args) -> int:
 
 def _cmd_run(args) -> int:
     from skillweave.policy.cache import default_folder
-    from skillweave.simulation import StoppedEarly, run_scenario
+    from skillweave.shell.simulation import StoppedEarly, run_scenario
 
     if args.monitor is not None:
-        from skillweave.monitor.server import parse_address
+        from skillweave.shell.monitor.server import parse_address
 
         try:
             parse_address(args.monitor)
@@ -78,7 +78,7 @@ def _cmd_run(args) -> int:
         print(f"--realtime: expected a positive factor, got {args.realtime:g}")
         return 1
     if args.processes:
-        from skillweave.processes import processes_command
+        from skillweave.shell.processes import processes_command
 
         return processes_command(args)
     if args.listen or args.team_key or args.loss or args.delay:
@@ -98,7 +98,7 @@ def _cmd_run(args) -> int:
 
 def print_run_result(scenario: str, result) -> int:
     """Where a run's outputs are, and its exit code (see EXIT_CODES)."""
-    from skillweave.report import clock_text
+    from skillweave.shell.report import clock_text
 
     if result.interrupted is not None:
         print(f"{scenario}: interrupted at {clock_text(result.simulated)} by "
@@ -112,8 +112,8 @@ def print_run_result(scenario: str, result) -> int:
 
 
 def _cmd_world(args) -> int:
-    from skillweave.processes import world_command
-    from skillweave.simulation import StoppedEarly
+    from skillweave.shell.processes import world_command
+    from skillweave.shell.simulation import StoppedEarly
 
     try:
         return world_command(args)
@@ -123,13 +123,13 @@ def _cmd_world(args) -> int:
 
 
 def _cmd_robot(args) -> int:
-    from skillweave.processes import robot_command
+    from skillweave.shell.processes import robot_command
 
     return robot_command(args)
 
 
 def _endpoint(text: str) -> str:
-    from skillweave.processes import endpoint_problem
+    from skillweave.shell.processes import endpoint_problem
 
     problem = endpoint_problem(text)
     if problem:
@@ -171,8 +171,8 @@ def _team_options(p, connect: bool, listen_default: str | None = None) -> None:
 def _cmd_monitor(args) -> int:
     import time
 
-    from skillweave.monitor.live import serve_log
-    from skillweave.monitor.server import parse_address
+    from skillweave.shell.monitor.live import serve_log
+    from skillweave.shell.monitor.server import parse_address
 
     try:
         host, port = parse_address(args.port)
@@ -190,7 +190,7 @@ def _cmd_monitor(args) -> int:
 
 
 def _cmd_graph(args) -> int:
-    from skillweave.graph import graph_of
+    from skillweave.shell.graph import graph_of
 
     dot = graph_of(args.file)
     if not args.svg:
@@ -208,7 +208,7 @@ def _cmd_graph(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    from skillweave.report import report_from_log
+    from skillweave.shell.report import report_from_log
 
     rebuilt = report_from_log(args.log, out=args.out)
     s = rebuilt.summary
@@ -226,13 +226,13 @@ def _cmd_report(args) -> int:
 def _checked(convert, name: str):
     """An argparse type: ``convert`` the text, then ask ``simulation.<name>`` what is wrong."""
     def parse(text: str):
-        import skillweave.simulation
+        import skillweave.shell.simulation
 
         try:
             value = convert(text)
         except ValueError:
             value = text
-        problem = getattr(skillweave.simulation, name)(value)
+        problem = getattr(skillweave.shell.simulation, name)(value)
         if problem:
             raise argparse.ArgumentTypeError(problem)
         return value
@@ -248,7 +248,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_test(args) -> int:
-    from skillweave.testrun import run_paths
+    from skillweave.shell.testrun import run_paths
 
     return run_paths(args.paths, junit_file=args.junit, behavior_dirs=args.behaviors)
 

@@ -140,7 +140,7 @@ class MonitorServer:
         from starlette.routing import Mount, Route, WebSocketRoute
         from starlette.staticfiles import StaticFiles
 
-        static = resources.files("skillweave.monitor") / "static"
+        static = resources.files("skillweave.shell.monitor") / "static"
         page = (static / "index.html").read_text(encoding="utf-8")
 
         async def index(request):

@@ -4,8 +4,8 @@ A test file holds cases at four levels -- a state type on components, a behaviou
 with scripted states or injected faults, a robot's option with scripted behaviour
 outcomes, a scenario's team -- each with what must happen. Validation reports every
 mistake of a file as one located line before anything runs, like every other user
-file; :mod:`skillweave.testrun` runs the cases. docs/testing.md has the format,
-``skillweave/testcase.schema.json`` the schema for editors.
+file; :mod:`skillweave.shell.testrun` runs the cases. docs/testing.md has the format,
+``skillweave/shell/testcase.schema.json`` the schema for editors.
 """
 
 from __future__ import annotations
@@ -514,7 +514,7 @@ def load_case_robot(case: Case):
     read for the world of the case's ``scenario`` when it names one (its map's regions, its
     stations, the task's delivery targets and supplies)."""
     from skillweave.policy.robotfile import load_robot
-    from skillweave.scenario import robot_file
+    from skillweave.shell.scenario import robot_file
 
     path = robot_file(case.suite.file, case.data["robot"])
     names = load_case_scenario(case).names if "scenario" in case.data else None
@@ -538,7 +538,7 @@ def _once(suite: Suite, path: str, load_it):
 def _check_policy(p: Problems, case: Case, library) -> None:
     from skillweave.robots import check_settings
     from skillweave.robots.world import validate_world_config
-    from skillweave.scenario import robot_file
+    from skillweave.shell.scenario import robot_file
 
     spec, path = case.data, case.path
     if not os.path.exists(robot_file(case.suite.file, spec["robot"])):
@@ -622,7 +622,7 @@ def _check_assignment(p: Problems, path: tuple, values, variables: dict, what: s
 
 
 def load_case_scenario(case: Case):
-    from skillweave.scenario import load_scenario
+    from skillweave.shell.scenario import load_scenario
 
     path = case.suite.resolve(case.data["scenario"])
     return _once(case.suite, path, lambda: load_scenario(path, case.suite.behavior_dirs))
@@ -663,7 +663,7 @@ def _check_team(p: Problems, case: Case, library) -> None:
         p.extend(validate_world_config(spec["world"], case.suite.doc, path + ("world",)))
     if "faults" in spec:
         p.extend(validate_world_config({"faults": spec["faults"]}, case.suite.doc, path))
-    from skillweave.scenario import RUN_KEYS
+    from skillweave.shell.scenario import RUN_KEYS
 
     check_keys(p, spec.get("run", {}), path + ("run",), {k: v for k, v in RUN_KEYS.items()
                                                         if k in ("retries", "failure_penalty")},

@@ -23,7 +23,7 @@ from skillweave.clock import SimClock
 from skillweave.events import (AUCTION_AWARD, Event, EventBus, KNOWLEDGE_OBSERVED, OPTION_FAILED, OPTION_FINISHED,
                                OPTION_STARTED)
 from skillweave.states.base import PREEMPTED, State
-from skillweave.testcases import DEFAULT_TIMEOUT, Case, Step, Suite, find, steps_of, substitutions
+from skillweave.shell.testcases import DEFAULT_TIMEOUT, Case, Step, Suite, find, steps_of, substitutions
 from skillweave.userfiles import Problem, UserFileError, format_path
 
 DT = 0.1          # s of simulated time per step, the runner's 10 Hz
@@ -213,7 +213,7 @@ def _on_components(case: Case, root, userdata: dict) -> Observed:
 
 def _run_state(case: Case) -> Observed:
     from skillweave.behaviors.containers import StateMachine
-    from skillweave.testcases import make_state
+    from skillweave.shell.testcases import make_state
 
     state = make_state(case)
     root = StateMachine(state.outcomes, initial="state", input_keys=state.input_keys,
@@ -239,7 +239,7 @@ def _compiled(case: Case):
     import json
 
     from skillweave.robots import build_components
-    from skillweave.testcases import load_case_robot
+    from skillweave.shell.testcases import load_case_robot
 
     spec = case.data
     key = json.dumps([spec["robot"], spec.get("scenario"), spec.get("components"), spec.get("start"), spec.get("world"),
@@ -259,7 +259,7 @@ def _compiled(case: Case):
 def _run_policy(case: Case) -> Observed:
     from skillweave.policy.executor import PolicyExecutor
     from skillweave.policy.planner import plan
-    from skillweave.testcases import parse_condition
+    from skillweave.shell.testcases import parse_condition
 
     clock, bus, events = _recorder()
     mdp = _compiled(case)
@@ -310,8 +310,8 @@ def _run_policy(case: Case) -> Observed:
 
 def _run_team(case: Case) -> Observed:
     from skillweave.coordinator.feasibility import TaskInfeasible
-    from skillweave.simulation import Run, check_trace
-    from skillweave.testcases import load_case_scenario
+    from skillweave.shell.simulation import Run, check_trace
+    from skillweave.shell.testcases import load_case_scenario
 
     scenario = load_case_scenario(case)
     without = set(case.data.get("without", []))
@@ -535,7 +535,7 @@ def run_paths(paths: Sequence[str], junit_file: str | None = None, behavior_dirs
     """``skillweave test``: validate every file first, run every case, one line per case;
     0 if all passed, 1 if a file is invalid or a case failed."""
     from skillweave.durable import atomic_write
-    from skillweave.testcases import read_suite
+    from skillweave.shell.testcases import read_suite
     from skillweave.userfiles import load
 
     files, problems = find(paths)

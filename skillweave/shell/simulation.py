@@ -16,8 +16,8 @@ from skillweave.clock import SimClock
 from skillweave.events import (LOG, Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED,
                                RUN_POLICIES, RUN_POSES, RUN_STARTED, RUN_VERDICT, TASK_LETTER,
                                read_jsonl)
-from skillweave.outfolder import OutFolder, Refused, refusals
-from skillweave.scenario import Scenario, load_scenario
+from skillweave.shell.outfolder import OutFolder, Refused, refusals
+from skillweave.shell.scenario import Scenario, load_scenario
 
 POSE_PERIOD = 0.5  # simulated seconds between samples of the robots' positions
 SEED_MAX = 2 ** 64 - 1  # numpy seeds its generators from unsigned 64-bit words
@@ -273,7 +273,7 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
     """``skillweave run``: validate, build, simulate, then write the log, report and timeline.
 
     Every check is made before the output folder is touched; the folder is locked for
-    the whole run and cleared of the previous run's outputs (see ``skillweave.outfolder``).
+    the whole run and cleared of the previous run's outputs (see ``skillweave.shell.outfolder``).
     ``monitor`` ([HOST:]PORT) serves the live page while the team runs; ``announce(url)``
     is told where (default: printed on stderr). ``realtime`` paces the simulated clock at
     that many simulated seconds per wall second (default: as fast as it can). ``cache``:
@@ -289,8 +289,8 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
     import sys
     import time
 
-    from skillweave.report import write_report
-    from skillweave.watch import Display
+    from skillweave.shell.report import write_report
+    from skillweave.shell.watch import Display
 
     started = time.perf_counter()
     scenario, duration, seed = checked(path, duration, seed, out, behavior_dirs, stop)
@@ -304,8 +304,8 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
             run.events.subscribe(display.view)
         live = None
         if monitor is not None:
-            from skillweave.monitor.live import LiveMonitor
-            from skillweave.monitor.server import parse_address
+            from skillweave.shell.monitor.live import LiveMonitor
+            from skillweave.shell.monitor.server import parse_address
 
             live = LiveMonitor(run, *parse_address(monitor)).start()
             (announce or (lambda url: print(f"monitor:  {url}", file=sys.stderr)))(live.server.url)

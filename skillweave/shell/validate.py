@@ -64,11 +64,11 @@ def _validator(kind: str):
 
         return lambda doc, dirs: validate_document(doc)
     if kind == "scenario":
-        from skillweave.scenario import validate_document
+        from skillweave.shell.scenario import validate_document
 
         return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
     if kind == "test":
-        from skillweave.testcases import validate_document
+        from skillweave.shell.testcases import validate_document
 
         return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
     from skillweave.robots.world import validate_map_document

@@ -14,7 +14,7 @@ role, which its states and its MDP use exactly as they would use the real one:
   changes) comes back as a handle: a client of its own, read and called the same way.
 
 The messages are JSON text on a link (`BodyLink`) that only needs ``send(text)`` and a
-blocking ``reply(id)``; `skillweave.lockstep` carries them on the bus.
+blocking ``reply(id)``; `skillweave.shell.lockstep` carries them on the bus.
 """
 
 from __future__ import annotations

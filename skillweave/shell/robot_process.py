@@ -1,9 +1,9 @@
 """``skillweave robot``: one robot of a team in a process of its own.
 
 It holds the robot's task layer (its `Agent`), policy executor, behaviour runner and
-clients of its components, whose bodies live in the world process (`skillweave.bodies`).
+clients of its components, whose bodies live in the world process (`skillweave.shell.bodies`).
 Nothing of another robot is in it: it knows its peers by name only, through the team bus.
-It runs on the world's clock: it acts when the world grants it a tick (`skillweave.lockstep`),
+It runs on the world's clock: it acts when the world grants it a tick (`skillweave.shell.lockstep`),
 and sends its events to the world, which writes the team's log.
 """
 
@@ -17,8 +17,8 @@ import numpy as np
 
 from skillweave.clock import SimClock
 from skillweave.events import EventBus
-from skillweave.lockstep import POLL, WORLD, LockstepBus, RobotLink, WorldGone
-from skillweave.outfolder import Refused
+from skillweave.shell.lockstep import POLL, WORLD, LockstepBus, RobotLink, WorldGone
+from skillweave.shell.outfolder import Refused
 
 HELLO_EVERY = 0.5     # s of wall time between hellos until the world answers
 
@@ -114,7 +114,7 @@ class RobotProcess:
 
     def _build(self, welcome: dict) -> None:
         from skillweave.behaviors.library import BehaviorLibrary
-        from skillweave.bodies import BodyLink
+        from skillweave.shell.bodies import BodyLink
         from skillweave.coordinator.agent import Agent
         from skillweave.coordinator.taskspec import load_task
         from skillweave.policy.cache import PolicyCache
@@ -170,7 +170,7 @@ class RobotProcess:
         self.link.send({"w": "done", "g": grant["g"], "sent": dict(self.lockstep.sent)})
 
     def _end(self) -> None:
-        from skillweave.simulation import policy_stats
+        from skillweave.shell.simulation import policy_stats
 
         policy_stats(self.cache, {self.name: self.view}, self.events, self.clock.now())
         self.link.send({"w": "bye"})

@@ -19,12 +19,14 @@ The format is documented in docs/scenarios.md.
 from __future__ import annotations
 
 import os
+from importlib import resources
 from dataclasses import dataclass, field
 from typing import Any
 
 from skillweave.userfiles import Document, Problem, Problems, UserFileError, load
 
-PACKAGE_ROBOTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "robots")
+# the shipped robot files, wherever the package is installed
+PACKAGE_ROBOTS = str(resources.files("skillweave.robots"))
 
 TOP_KEYS = {"scenario": str, "description": str, "world": dict, "team": list, "task": str, "run": dict,
             "behaviors": (str, list), "compare": str}
@@ -160,7 +162,7 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
         problems.error(("team",), "the team has no robot")
 
     if isinstance(data.get("compare"), str):
-        from skillweave.report import REFERENCES
+        from skillweave.shell.report import REFERENCES
         problems.reference(("compare",), data["compare"], sorted(REFERENCES), "reference run")
     run = data.get("run", {})
     _check_keys(problems, run, ("run",), RUN_KEYS)
@@ -286,7 +288,7 @@ def _check_trackable(problems: Problems, task_file: str):
 
 
 def _validate_other(path: str, kind: str, behavior_dirs=(), names=None) -> list[Problem]:
-    from skillweave.validate import file_kind
+    from skillweave.shell.validate import file_kind
 
     try:
         doc = load(path)

@@ -17,8 +17,8 @@ import sys
 import time
 import zlib
 
-from skillweave.lockstep import Connection
-from skillweave.outfolder import Refused
+from skillweave.shell.lockstep import Connection
+from skillweave.shell.outfolder import Refused
 
 ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9a-fA-F:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
 CHILDREN_WAIT = 15.0  # wall s the launcher waits for robots after the world ended
@@ -68,8 +68,8 @@ def zenoh_connection(listen=(), connect=(), key: bytes | None = None):
 
 def world_command(args) -> int:
     """``skillweave world``: simulate the scenario for robots that connect over Zenoh."""
-    from skillweave.cli import print_run_result
-    from skillweave.world_process import run_world
+    from skillweave.shell.cli import print_run_result
+    from skillweave.shell.world_process import run_world
 
     from skillweave.coordinator.zenoh_bus import LOOPBACK
 
@@ -87,9 +87,9 @@ def robot_command(args) -> int:
     from skillweave.clock import SimClock
     from skillweave.events import EventBus
     from skillweave.policy.cache import default_folder
-    from skillweave.robot_process import RobotProcess, WorldGone, find_member
-    from skillweave.scenario import load_scenario
-    from skillweave.simulation import StopSignals
+    from skillweave.shell.robot_process import RobotProcess, WorldGone, find_member
+    from skillweave.shell.scenario import load_scenario
+    from skillweave.shell.simulation import StopSignals
 
     scenario = load_scenario(args.scenario, args.behaviors)
     find_member(scenario, args.name)
@@ -126,7 +126,7 @@ def free_endpoint() -> str:
 def processes_command(args) -> int:
     """``run --processes``: check, start the world and the robots, wait, exit as the world."""
     from skillweave.coordinator.zenoh_bus import key_chunk
-    from skillweave.simulation import checked
+    from skillweave.shell.simulation import checked
 
     if args.monitor is not None or args.watch:
         raise Refused(["--processes: --monitor and --watch need the team in this process; "
@@ -138,7 +138,7 @@ def processes_command(args) -> int:
         raise Refused([str(e)]) from None
     endpoint = args.listen or free_endpoint()
     team_key_of(args.team_key, [endpoint])  # the children read it again; a mistake stops here
-    python = [sys.executable, "-m", "skillweave.cli"]
+    python = [sys.executable, "-m", "skillweave.shell.cli"]
     shared = [*(a for d in args.behaviors for a in ("--behaviors", d)),
               *(["--team-key", args.team_key] if args.team_key else [])]
     world = [*python, "world", args.scenario, "--listen", endpoint, "--out", args.out, *shared,

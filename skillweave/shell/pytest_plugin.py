@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from skillweave.testcases import SUFFIX
+from skillweave.shell.testcases import SUFFIX
 
 
 def pytest_collect_file(file_path, parent):
@@ -24,7 +24,7 @@ class CaseFailed(Exception):
 
 class CaseFile(pytest.File):
     def collect(self):
-        from skillweave.testcases import load_suite
+        from skillweave.shell.testcases import load_suite
         from skillweave.userfiles import UserFileError
 
         try:
@@ -41,7 +41,7 @@ class CaseItem(pytest.Item):
         self.case = case
 
     def runtest(self) -> None:
-        from skillweave.testrun import run_case
+        from skillweave.shell.testrun import run_case
 
         result = run_case(self.case)
         if not result.passed:

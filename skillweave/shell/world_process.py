@@ -1,8 +1,8 @@
 """``skillweave world``: the simulator of a team whose robots run in processes of their own.
 
 It holds what a real team would not carry: the pybullet world, its products, workers
-and faults, every robot's body and sensors (served to the robots by `skillweave.bodies`),
-and the simulated clock, which it publishes tick by tick (`skillweave.lockstep`). It
+and faults, every robot's body and sensors (served to the robots by `skillweave.shell.bodies`),
+and the simulated clock, which it publishes tick by tick (`skillweave.shell.lockstep`). It
 writes the team's mission log — its own events and those every robot sends it — and at
 the end the report, the timeline and the trace's verdict, as ``skillweave run`` does,
 into an output folder held the same way.
@@ -16,9 +16,9 @@ import time
 
 from skillweave.clock import SimClock
 from skillweave.events import Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED
-from skillweave.lockstep import Lockstep
-from skillweave.outfolder import OutFolder
-from skillweave.simulation import (Poses, RunResult, StopSignals, checked, first_event, judge, pace,
+from skillweave.shell.lockstep import Lockstep
+from skillweave.shell.outfolder import OutFolder
+from skillweave.shell.simulation import (Poses, RunResult, StopSignals, checked, first_event, judge, pace,
                                    team_bodies)
 
 BYE_WAIT = 10.0       # wall s the world waits for the robots' last events
@@ -40,12 +40,12 @@ def run_world(path: str, connection, duration: float | None = None, seed: int | 
 
 def _world(path, connection, duration, seed, out, progress, behavior_dirs, waiting, realtime,
            stop: StopSignals) -> RunResult:
-    from skillweave.bodies import Bodies
+    from skillweave.shell.bodies import Bodies
     from skillweave.coordinator import feasibility
     from skillweave.coordinator.taskspec import load_task
-    from skillweave.report import write_report
+    from skillweave.shell.report import write_report
     from skillweave.robots.world import World
-    from skillweave.watch import Display
+    from skillweave.shell.watch import Display
 
     began = time.perf_counter()
     scenario, duration, seed = checked(path, duration, seed, out, behavior_dirs, stop)
