@@ -30,8 +30,12 @@ SIZES = (2, 4, 8)
 RUN = """
 import json, sys, time
 from skillweave.coordinator import transport
-from skillweave.shell.scenario import load_scenario
-from skillweave.shell.simulation import Run
+import importlib, os, skillweave
+# a baseline from before the shell moved has it in skillweave/ (the editable install would
+# otherwise lend it this tree's skillweave.shell)
+SHELL = "skillweave.shell" if os.path.isdir(os.path.join(os.path.dirname(skillweave.__file__), "shell")) else "skillweave"
+load_scenario = importlib.import_module(SHELL + ".scenario").load_scenario
+Run = importlib.import_module(SHELL + ".simulation").Run
 
 spent = {"encode": [0, 0.0], "decode": [0, 0.0]}
 

@@ -42,7 +42,11 @@ PACKAGES = ("states", "behaviors", "policy", "coordinator", "robots")
 RUN = """
 import json, sys, tempfile
 from skillweave.events import read_jsonl
-from skillweave.shell.simulation import run_scenario
+import importlib, os, skillweave
+# a baseline from before the shell moved has it in skillweave/ (the editable install would
+# otherwise lend it this tree's skillweave.shell)
+SHELL = "skillweave.shell" if os.path.isdir(os.path.join(os.path.dirname(skillweave.__file__), "shell")) else "skillweave"
+run_scenario = importlib.import_module(SHELL + ".simulation").run_scenario
 scenario, duration, cache = sys.argv[1], float(sys.argv[2]), sys.argv[3] or None
 with tempfile.TemporaryDirectory() as out:
     extra = {"cache": cache} if cache else {}
@@ -57,8 +61,12 @@ print(json.dumps({"wall": r.wall, "loop": r.loop, "holds": r.task_holds,
 SETUP = """
 import sys, time
 started = time.perf_counter()
-from skillweave.shell.scenario import load_scenario
-from skillweave.shell.simulation import Run
+import importlib, os, skillweave
+# a baseline from before the shell moved has it in skillweave/ (the editable install would
+# otherwise lend it this tree's skillweave.shell)
+SHELL = "skillweave.shell" if os.path.isdir(os.path.join(os.path.dirname(skillweave.__file__), "shell")) else "skillweave"
+load_scenario = importlib.import_module(SHELL + ".scenario").load_scenario
+Run = importlib.import_module(SHELL + ".simulation").Run
 run = Run(load_scenario(sys.argv[1]), 1)
 run.team.start()
 run.step()
