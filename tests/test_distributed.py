@@ -98,9 +98,18 @@ def _start(args) -> subprocess.Popen:
 def test_a_killed_robot_leaves_the_team_and_comes_back_when_restarted(tmp_path):
     """SIGKILL M2 while the team works: the world drops it, M1 takes over its work and the
     trace holds; M2 started again rejoins, is welcomed by the team and gets work. Then
-    Ctrl-C ends the run (its length depends on how fast M2's new process starts)."""
+    Ctrl-C ends the run (its length depends on how fast M2's new process starts).
+
+    M2 is started again once M1 completed an iteration alone: in Experiment I that takes
+    M1 one to two and a half simulated minutes, and how many simulated seconds a new
+    process takes to join depends on the machine's load, so no fixed wait can tell."""
     out, ep = tmp_path / "k", free_endpoint()
     children = []
+
+    def alone_through_an_iteration():
+        log = events(out)
+        lost = [e["time"] for e in log if e["kind"] == "team.member_lost"]
+        return lost and any(e["kind"] == "iteration.completed" and e["time"] > lost[0] for e in log)
 
     def back_at_work():
         log = events(out)
@@ -116,9 +125,8 @@ def test_a_killed_robot_leaves_the_team_and_comes_back_when_restarted(tmp_path):
         _wait_for(lambda: _sim_time(out) >= 60, "the run to reach 60 s")
         robots["M2"].kill()
         robots["M2"].wait()
-        killed_at = _sim_time(out)
         _wait_for(lambda: any(e["kind"] == "team.member_lost" for e in events(out)), "M2 to be lost", 30)
-        _wait_for(lambda: _sim_time(out) >= killed_at + 60, "the run to go on")
+        _wait_for(alone_through_an_iteration, "M1 to complete an iteration alone")
         again = _start(["robot", EXP1, "M2", "--connect", ep, "--no-cache"])
         children.append(again)
         _wait_for(back_at_work, "M2 to rejoin and start an option")
