@@ -68,8 +68,16 @@ def dnf_not(a: tuple) -> tuple:
 
 
 def holds(dnf: tuple, true_props) -> bool:
-    """True iff some cube holds when exactly ``true_props`` are true."""
-    return any(all((p in true_props) == v for p, v in cube) for cube in dnf)
+    """True iff some cube holds when exactly ``true_props`` are true (plain loops: the
+    task model and the monitors test guards tens of thousands of times a run, and
+    ``any``/``all`` over generators cost three times as much)."""
+    for cube in dnf:
+        for p, v in cube:
+            if (p in true_props) != v:
+                break
+        else:
+            return True
+    return False
 
 
 def props(dnf: tuple) -> frozenset[str]:
