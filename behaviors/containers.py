@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from typing import Iterable, Iterator, Mapping, Sequence
 
+from skillweave.errors import RunError
 from skillweave.events import STATE_ENTERED, STATE_ERROR, STATE_EXITED, STATE_RECOVERY, STATE_RETRY
 from skillweave.states.base import PREEMPTED, State
 from skillweave.states.userdata import Userdata, UserdataError
@@ -20,7 +21,7 @@ from skillweave.states.userdata import Userdata, UserdataError
 AUTONOMY = {"off": 0, "low": 1, "high": 2, "full": 3}
 
 
-class BehaviorError(RuntimeError):
+class BehaviorError(RunError, RuntimeError):
     """A behaviour did something validation should have caught (e.g. an undeclared outcome)."""
 
 

@@ -21,6 +21,7 @@ from collections.abc import Callable, Hashable, Iterable, Sequence
 
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.guards import Space
+from skillweave.errors import RunError
 
 __all__ = ["Automaton", "Product", "Monitor", "TooLarge", "intersect", "union", "complete",
            "starting_with", "explicit", "translate", "scc_iter"]
@@ -29,7 +30,7 @@ State = Hashable
 _GUARD, _TARGET = operator.itemgetter(0), operator.itemgetter(1)  # of a (guard, target) pair
 
 
-class TooLarge(Exception):
+class TooLarge(RunError):
     """An automaton, or a group of a product (``members``), would exceed its state limit."""
 
     def __init__(self, message: str, members: Sequence[int] = ()):

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.automata import Automaton, Product
+from skillweave.errors import InputError
 
 
-class TaskInfeasible(ValueError):
+class TaskInfeasible(InputError, ValueError):
     """The team cannot fulfil the task; ``str`` is one line per offending pattern."""
 
 

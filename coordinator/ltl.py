@@ -13,6 +13,8 @@ from importlib import resources
 
 import lark
 
+from skillweave.errors import InputError
+
 __all__ = [
     "Formula", "LTLSyntaxError", "parse", "prop", "TRUE", "FALSE", "Not", "And", "Or",
     "Implies", "Iff", "X", "F", "G", "U", "R", "W", "M", "props", "nnf", "simplify",
@@ -120,7 +122,7 @@ _UNARY_BUILD = {"!": Not, "~": Not, "X": X, "F": F, "<>": F, "G": G, "[]": G}
 
 # --------------------------------------------------------------------------- parsing
 
-class LTLSyntaxError(ValueError):
+class LTLSyntaxError(InputError, ValueError):
     """A formula that does not parse; ``str`` is one line with the column and what was expected."""
 
     def __init__(self, message: str, column: int, text: str):

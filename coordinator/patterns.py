@@ -16,6 +16,7 @@ from skillweave.coordinator import blocks
 from skillweave.coordinator.automata import Automaton, intersect
 from skillweave.coordinator.ltl import (And, Formula, Iff, Implies, LTLSyntaxError, Not,
                                         Or, F, G, U, W, X, is_propositional, parse, prop, props)
+from skillweave.errors import InputError
 
 __all__ = ["Param", "PatternSpec", "Pattern", "PatternError", "catalog", "instantiate"]
 
@@ -48,7 +49,7 @@ class PatternSpec:
     build: Callable = field(repr=False, compare=False)
 
 
-class PatternError(ValueError):
+class PatternError(InputError, ValueError):
     """Bad parameters; ``problems`` holds ``(parameter or "", message)`` pairs."""
 
     def __init__(self, pattern: str, problems: list[tuple[str, str]]):

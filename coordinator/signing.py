@@ -26,6 +26,8 @@ import os
 import time
 from typing import Callable, Mapping, Sequence
 
+from skillweave.errors import RunError
+
 ENV = "SKILLWEAVE_TEAM_KEY"
 MIN_KEY = 16       # bytes
 NO_KEY = ("no team key (--team-key FILE or SKILLWEAVE_TEAM_KEY): messages are not signed, "
@@ -35,7 +37,7 @@ _MAC = 64          # hex digits of a SHA-256 MAC
 _WINDOW = 1024     # transmissions remembered per sender, for reordered arrivals
 
 
-class Rejected(ValueError):
+class Rejected(RunError, ValueError):
     """A datagram that is dropped; ``reason`` says why, ``sender`` who it claims to be from."""
 
     def __init__(self, reason: str, sender: str = ""):

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from skillweave.errors import InputError
 from skillweave.userfiles import unknown_key
 
 
@@ -80,7 +81,7 @@ class GridMap:
         return GridMap(out, self.resolution, self.origin)
 
 
-class PgmError(ValueError):
+class PgmError(InputError, ValueError):
     """The image is not a PGM that map_server could read."""
 
 

@@ -27,6 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
+from skillweave.errors import RunError
 from skillweave.memo import Memo
 from skillweave.robots.gridmap import GridMap
 
@@ -34,7 +35,7 @@ PATHS_KEPT = 256  # paths remembered per navigation: bases shuttle between the s
 _STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 
 
-class Unreachable(ValueError):
+class Unreachable(RunError, ValueError):
     """No free path joins the start and the goal."""
 
 

@@ -17,6 +17,8 @@ import yaml.composer
 import yaml.constructor
 import yaml.resolver
 
+from skillweave.errors import InputError
+
 Path = tuple  # of str keys and int indices
 
 
@@ -32,7 +34,7 @@ class Problem:
         return f"{self.file}:{self.line}:{self.col}: {self.path}: {self.message}"
 
 
-class UserFileError(Exception):
+class UserFileError(InputError):
     """Raised with every problem of one or more user files; ``str`` is one line per problem."""
 
     def __init__(self, problems: Iterable[Problem]):

@@ -18,6 +18,7 @@ import typing
 from importlib import metadata
 from typing import Any, Callable, Iterator, Mapping
 
+from skillweave.errors import InputError
 from skillweave.events import STATE_FEEDBACK
 
 PREEMPTED = "preempted"
@@ -43,7 +44,7 @@ class _Nothing:
 NOTHING = _Nothing()
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError, ValueError):
     """A constructor's complaint about one of its parameters; the validator reports it at that key."""
 
     def __init__(self, parameter: str, message: str):

@@ -19,10 +19,12 @@ import operator
 import re
 from typing import Any, Callable, Mapping
 
+from skillweave.errors import InputError
+
 __all__ = ["Expression", "ExpressionError", "compile_expression"]
 
 
-class ExpressionError(ValueError):
+class ExpressionError(InputError, ValueError):
     """A syntax or evaluation error; ``offset`` is the 0-based position in the text (syntax only)."""
 
     def __init__(self, message: str, text: str = "", offset: int | None = None):

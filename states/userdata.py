@@ -8,8 +8,10 @@ from __future__ import annotations
 
 from typing import Any, Iterable, Iterator, Mapping
 
+from skillweave.errors import RunError
 
-class UserdataError(KeyError):
+
+class UserdataError(RunError, KeyError):
     """A state used userdata it did not declare, or read a key nobody wrote."""
 
     def __init__(self, path: str, key: str, message: str):

@@ -1,12 +1,17 @@
 """Foundation modules: clocks, events and their durable log, atomic writes, located YAML."""
 
+import importlib
+import inspect
 import os
+import pkgutil
 
 import pytest
 from hypothesis import given, strategies as st
 
+import skillweave
 from skillweave.clock import SimClock
 from skillweave.durable import atomic_write
+from skillweave.errors import InputError, RunError
 from skillweave.events import Event, EventBus, JsonlSink, read_jsonl
 from skillweave.userfiles import Problems, UserFileError, format_path, loads
 
@@ -99,3 +104,20 @@ def test_format_path_shape(path):
 def test_only_true_and_false_are_booleans():
     data = loads("retry: {on: [failed]}\nflags: [yes, no, off, true, False]\n", "f.yaml").data
     assert data == {"retry": {"on": ["failed"]}, "flags": ["yes", "no", "off", True, False]}
+
+
+def test_every_public_error_is_a_user_input_or_a_run_time_error():
+    found = {}
+    packages = [skillweave] + [importlib.import_module(f"skillweave.{layer}")
+                               for layer in ("robots", "states", "behaviors", "policy", "coordinator")]
+    for package in packages:  # the layers live in folders of their own (pyproject.toml)
+        for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
+            module = importlib.import_module(info.name)
+            for name, cls in inspect.getmembers(module, inspect.isclass):
+                if (issubclass(cls, BaseException) and cls.__module__ == info.name
+                        and info.name != "skillweave.errors" and not name.startswith("_")):
+                    found[f"{info.name}.{name}"] = cls
+    assert "skillweave.userfiles.UserFileError" in found
+    assert "skillweave.states.base.ParameterError" in found
+    outside = [name for name, cls in found.items() if not issubclass(cls, (InputError, RunError))]
+    assert not outside, f"errors below neither InputError nor RunError: {outside}"

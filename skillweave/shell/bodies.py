@@ -24,6 +24,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from skillweave.errors import RunError
 from skillweave.robots.navigation import Unreachable
 from skillweave.robots.perception import Frame
 
@@ -34,7 +35,7 @@ ERRORS = {"KeyError": KeyError, "ValueError": ValueError, "Unreachable": Unreach
 HANDLES_KEPT = 256  # live values remembered per robot (a handover lives for one behaviour)
 
 
-class RemoteError(RuntimeError):
+class RemoteError(RunError, RuntimeError):
     """The world could not run a call for a reason the states do not handle."""
 
 

@@ -12,9 +12,7 @@ import signal
 import sys
 
 from skillweave.coordinator.feasibility import TaskInfeasible
-from skillweave.shell.monitor.server import MonitorUnavailable
-from skillweave.shell.outfolder import Refused
-from skillweave.userfiles import UserFileError
+from skillweave.errors import InputError
 
 EXIT_CODES = """exit codes:
   0    done; for run and report: the task holds on the recorded trace
@@ -371,13 +369,13 @@ def main(argv: list[str] | None = None) -> int:
         return e.code
     try:
         return args.func(args)
-    except UserFileError as e:
-        for p in e.problems:
-            print(p)
+    except TaskInfeasible as e:
+        for line in str(e).splitlines():
+            print(f"{getattr(args, 'scenario', '')}: the task is infeasible: {line}")
         return 1
-    except Refused as e:
-        for line in e.lines:
-            print(line)
+    except InputError as e:  # a user file's problems, a busy output folder, a taken port...
+        if str(e):
+            print(e)  # one line per problem
         return 1
     except KeyboardInterrupt:  # a second Ctrl-C, or one outside a run's loop
         print(f"{parser.prog}: interrupted; a run's log is kept as far as it was written")
@@ -385,13 +383,6 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `skillweave spec ... --dot | head`: the reader left
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except MonitorUnavailable as e:
-        print(e)
-        return 1
-    except TaskInfeasible as e:
-        for line in str(e).splitlines():
-            print(f"{getattr(args, 'scenario', '')}: the task is infeasible: {line}")
-        return 1
     except OSError as e:  # a write that failed (disk full, permissions, a folder in the way)
         print(f"{e.filename}: {e.strerror}" if e.filename else f"{parser.prog}: {e}")
         return 1

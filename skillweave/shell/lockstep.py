@@ -27,6 +27,7 @@ import time
 from collections import Counter
 from typing import Any, Callable, NamedTuple, Sequence
 
+from skillweave.errors import RunError
 from skillweave.events import Event, EventBus, LOG
 
 WORLD = "world.sim"   # a dotted name: not a team member, no broadcasts, no injected faults
@@ -53,11 +54,11 @@ def encode(message: dict) -> str:
     return json.dumps(message, separators=(",", ":"))
 
 
-class RobotGone(Exception):
+class RobotGone(RunError):
     """The robot whose turn it was left the team."""
 
 
-class WorldGone(Exception):
+class WorldGone(RunError):
     """The world process left before it ended the run."""
 
 

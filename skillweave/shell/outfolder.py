@@ -20,6 +20,7 @@ import os
 import shutil
 
 from skillweave.durable import atomic_write
+from skillweave.errors import InputError
 
 LOCK = ".skillweave.lock"
 LOG = "mission.jsonl"
@@ -28,7 +29,7 @@ FILES = ("report.md", "timeline.png")
 FOLDERS = ("policies",)
 
 
-class Refused(Exception):
+class Refused(InputError):
     """A command that cannot start; ``lines`` are what to print, one per reason."""
 
     def __init__(self, lines: list[str]):

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 
+from skillweave.errors import RunError
 from skillweave.shell.testcases import SUFFIX
 
 
@@ -14,7 +15,7 @@ def pytest_collect_file(file_path, parent):
     return None
 
 
-class CaseFailed(Exception):
+class CaseFailed(RunError):
     """A case whose expectations the run contradicted; carries the result."""
 
     def __init__(self, result):

@@ -13,6 +13,7 @@ import threading
 from dataclasses import dataclass
 
 from skillweave.clock import SimClock
+from skillweave.errors import RunError
 from skillweave.events import (LOG, Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED,
                                RUN_POLICIES, RUN_POSES, RUN_STARTED, RUN_VERDICT, TASK_LETTER,
                                read_jsonl)
@@ -52,7 +53,7 @@ def seed_problem(value: int) -> str | None:
     return None
 
 
-class StoppedEarly(Exception):
+class StoppedEarly(RunError):
     """A signal came while the scenario was being checked: the run stops before it touches
     its output folder, so the previous run's outputs stay as they were."""
 

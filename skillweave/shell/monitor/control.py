@@ -12,13 +12,14 @@ import json
 import queue
 from typing import Callable, Mapping
 
+from skillweave.errors import InputError
 from skillweave.events import OPERATOR_COMMAND, Event
 
 COMMANDS = {"autonomy": ("level",), "approve": ("path",), "deny": ("path",), "preempt": (),
             "pause": (), "resume": ()}
 
 
-class CommandError(Exception):
+class CommandError(InputError):
     """A command the robot cannot take, said in one sentence for the operator."""
 
 

@@ -20,10 +20,12 @@ import time
 from importlib import resources
 from typing import Callable
 
+from skillweave.errors import InputError
+
 LOCAL_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 
-class MonitorUnavailable(RuntimeError):
+class MonitorUnavailable(InputError, RuntimeError):
     """The page cannot be served where asked (the port is taken, the host is not ours)."""
 
 
