@@ -1,7 +1,7 @@
 """The Runner ticks one behaviour at a fixed rate on a Clock and reports what happens.
 
 Everything that changes while a behaviour runs (autonomy, approvals, operator input,
-the priority stack, preempt requests) lives in the runner's ``Run``, so two robots'
+the priority stack, preempt requests) lives in the runner's ``BehaviorRun``, so two robots'
 runners in one process share nothing but, perhaps, the clock.
 """
 
@@ -41,7 +41,7 @@ class InputRequest:
     choices: tuple
 
 
-class Run:
+class BehaviorRun:
     """The mutable side of one runner, shared by all states of its behaviour."""
 
     def __init__(self, clock, events: EventBus, resources: Mapping[str, Any], robot: str, rng):
@@ -126,8 +126,8 @@ class Runner:
         self.clock = clock
         self.events = events
         self.period = 1.0 / rate
-        self.run = Run(clock, events, resources or {}, robot,
-                       rng if rng is not None else np.random.default_rng())
+        self.run = BehaviorRun(clock, events, resources or {}, robot,
+                               rng if rng is not None else np.random.default_rng())
         self.userdata: dict[str, Any] = {}
         self.done = False
         self.started = False

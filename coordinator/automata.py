@@ -19,7 +19,7 @@ import operator
 from collections import deque
 from collections.abc import Callable, Hashable, Iterable, Sequence
 
-from skillweave.coordinator import guards as G
+from skillweave.coordinator import guards
 from skillweave.coordinator.guards import Space
 from skillweave.errors import RunError
 
@@ -54,7 +54,7 @@ class _Base:
         return [(self.space.dnf(g), t) for g, t in self.guard_edges(q)]
 
     def successors(self, q, true_props) -> list[State]:
-        return [t for g, t in self.edges(q) if G.holds(g, true_props)]
+        return [t for g, t in self.edges(q) if guards.holds(g, true_props)]
 
     def accepting_marks(self, q) -> frozenset[int]:
         return frozenset(i for i, s in enumerate(self.acceptance) if q in s)
@@ -101,7 +101,7 @@ class _Base:
                 continue
             marks = sorted(self.accepting_marks(q))
             name = self.state_name(q) + (" {" + ",".join(map(str, marks)) + "}" if marks else "")
-            lines += [f"{indent}{name} -> {self.state_name(t)}: {G.show(g)}"
+            lines += [f"{indent}{name} -> {self.state_name(t)}: {guards.show(g)}"
                       for g, t in self.edges(q)] or [f"{indent}{name}: no edge"]
         if n_edges > len(lines):
             lines.append(f"{indent}... {n_edges} edges in all")
@@ -123,7 +123,7 @@ class _Base:
         lines.append(f"  {prefix}init -> {number[self.initial]};")
         for q in states:
             for g, t in self.edges(q):
-                lines.append(f'  {number[q]} -> {number[t]} [label="{G.show(g)}"];')
+                lines.append(f'  {number[q]} -> {number[t]} [label="{guards.show(g)}"];')
         return lines
 
     def state_name(self, q) -> str:

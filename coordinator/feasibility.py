@@ -10,7 +10,7 @@ miss.
 
 from __future__ import annotations
 
-from skillweave.coordinator import guards as G
+from skillweave.coordinator import guards
 from skillweave.coordinator.automata import Automaton, Product
 from skillweave.errors import InputError
 
@@ -25,8 +25,8 @@ def restrict(aut: Automaton, producible: frozenset) -> Automaton:
     for q in aut.states:
         out = []
         for g, t in aut.edges(q):
-            g2 = G.simplify([tuple(l for l in c if l[0] in producible) for c in g
-                             if all(l[0] in producible or not l[1] for l in c)])
+            g2 = guards.simplify([tuple(l for l in c if l[0] in producible) for c in g
+                                  if all(l[0] in producible or not l[1] for l in c)])
             if g2:
                 out.append((g2, t))
         edges[q] = out

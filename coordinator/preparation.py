@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Callable
 
-from skillweave.coordinator import guards as G
+from skillweave.coordinator import guards
 from skillweave.coordinator.auction import Context
 from skillweave.coordinator.knowledge import Profile, derived
 from skillweave.policy.planner import Option
@@ -40,7 +40,7 @@ class Preparation(Option):
     def of(option: Option, view, keeps) -> "Preparation":
         base = {f.name: getattr(option, f.name) for f in fields(Option)}
         # never the goal, never outside the constraint: it ends where it stops acting
-        base.update(goal=(G.FALSE_DNF,), constraint=())
+        base.update(goal=(guards.FALSE_DNF,), constraint=())
         return Preparation(**base, view=view, keeps=keeps)
 
     def action(self, state: int) -> int:

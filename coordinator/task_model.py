@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from skillweave.coordinator import guards as G
+from skillweave.coordinator import guards
 from skillweave.coordinator.auction import Bid, Context, no_bid
 from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
 from skillweave.coordinator.preparation import Preparation, next_iteration
@@ -84,9 +84,9 @@ def partial(dnf: tuple, others: frozenset, mine: frozenset) -> tuple:
                 break
         else:
             if not kept:
-                return G.TRUE_DNF
+                return guards.TRUE_DNF
             out.append(tuple(kept))
-    return G.simplify(out) if len(out) > 1 else tuple(out)
+    return guards.simplify(out) if len(out) > 1 else tuple(out)
 
 
 class TaskModel:
@@ -231,14 +231,14 @@ class TaskModel:
                     else self._partial_loop(j, q[j], others))
             # a component whose self-loop the present letter breaks moves with the next
             # event anyway: it constrains nothing (as one taken by an earlier round)
-            if j not in taken and G.holds(loop, now):
+            if j not in taken and guards.holds(loop, now):
                 loops[j] = loop
-        constraint = tuple(d for d in loops.values() if d != G.TRUE_DNF)
+        constraint = tuple(d for d in loops.values() if d != guards.TRUE_DNF)
         # at the goal the other components may stay or move along (one observation can
         # move several: knowing the need moves both check_supplies patterns), but none
         # may lose every successor
         alive = {j: self._partial_alive(j, q[j], others) for j in self.relevant if j not in taken}
-        if any(d == G.FALSE_DNF for d in alive.values()):
+        if any(d == guards.FALSE_DNF for d in alive.values()):
             return []
         out = []
         for i in self.relevant:
@@ -250,9 +250,9 @@ class TaskModel:
                 if t == s or kept - comps[i].accepting_marks(t):
                     continue
                 goal_i = self._partial(g, others)
-                if goal_i == G.FALSE_DNF or goal_i == G.TRUE_DNF:
+                if goal_i == guards.FALSE_DNF or goal_i == guards.TRUE_DNF:
                     continue
-                goal = (goal_i,) + tuple(d for j, d in alive.items() if j != i and d != G.TRUE_DNF)
+                goal = (goal_i,) + tuple(d for j, d in alive.items() if j != i and d != guards.TRUE_DNF)
                 solution = self._solution(goal, constraint)
                 option = solution.at(start)
                 if option is None or option.expected_duration <= 0.0:
@@ -267,7 +267,7 @@ class TaskModel:
                 end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
                                      start, expected)
                 transition = self._transition(i, s, t)
-                out.append(Planned(option, i, s, t, "reach " + G.show(goal_i), transition,
+                out.append(Planned(option, i, s, t, "reach " + guards.show(goal_i), transition,
                                    tuple(outcomes), end, self._changes(q, others, end, keep=True),
                                    solution))
         return out
@@ -383,21 +383,21 @@ class TaskModel:
         return self._assignments.get(state, lambda: self.mdp.state(state))
 
     def _partial(self, dnf, others) -> tuple:
-        return self._partials.get((dnf, others & G.props(dnf)),
+        return self._partials.get((dnf, others & guards.props(dnf)),
                                   lambda: partial(dnf, others, self.vocabulary))
 
     def _partial_alive(self, j: int, s, others) -> tuple:
         """Component j has some successor: the disjunction of all its guards at s."""
         alive = self._alive.get((j, s))
         if alive is None:
-            alive = self._alive[(j, s)] = G.dnf_or(*(g for g, _ in self.automaton.components[j].edges(s)))
+            alive = self._alive[(j, s)] = guards.dnf_or(*(g for g, _ in self.automaton.components[j].edges(s)))
         return self._partial(alive, others)
 
     def _partial_loop(self, j: int, s, others) -> tuple:
         loop = self._loops.get((j, s))
         if loop is None:
             edges = self.automaton.components[j].edges(s)
-            loop = self._loops[(j, s)] = next((g for g, t in edges if t == s), G.FALSE_DNF)
+            loop = self._loops[(j, s)] = next((g for g, t in edges if t == s), guards.FALSE_DNF)
         return self._partial(loop, others)
 
     def _solution(self, goal: tuple, constraint: tuple) -> Solution:

@@ -25,8 +25,8 @@ SCHEMAS = MappingProxyType({
         "camera_dropout": (float, 0.05),      # probability that a frame misses the worker
     }),
 })
-ARM_KINDS = ("hebi_station", "panda_station")
-KINDS = ("tiago_base", "assembly_station") + ARM_KINDS
+ARM_KIND_NAMES = ("hebi_station", "panda_station")  # the kinds with an arm (robots.arm.ARM_KINDS)
+KINDS = ("tiago_base", "assembly_station") + ARM_KIND_NAMES
 
 
 class Station:
@@ -55,7 +55,7 @@ def component_classes(kind: str) -> dict[str, type]:
     if kind == "tiago_base":
         return {"base": MobileBase, "scanner": RegionScanner}
     classes = {"station": Station, "camera": GestureCamera}
-    if kind in ARM_KINDS:
+    if kind in ARM_KIND_NAMES:
         from skillweave.robots.arm import arm_classes
 
         classes |= arm_classes(kind)
@@ -68,7 +68,7 @@ def component_schema(kind: str) -> dict[str, tuple[type, object]]:
     if kind == "tiago_base":
         return dict(SCHEMAS["tiago_base"])
     schema = {}
-    if kind in ARM_KINDS:
+    if kind in ARM_KIND_NAMES:
         from skillweave.robots.arm import arm_schema
 
         schema |= arm_schema(kind)
@@ -100,7 +100,7 @@ def check_settings(kind: str, config: dict) -> list[tuple[tuple, str]]:
             problems.append(((key,), "expected a standard deviation >= 0 (metres)"))
         elif key == "scan_rays" and value < 2:
             problems.append(((key,), "expected at least 2 rays"))
-    if kind in ARM_KINDS:
+    if kind in ARM_KIND_NAMES:
         from skillweave.robots.arm import check_arm_settings
 
         arm_keys = {k: v for k, v in config.items() if k not in SCHEMAS["assembly_station"] or k == "station"}
@@ -143,7 +143,7 @@ def build_components(kind: str, name: str, world, config: dict | None = None) ->
         "station": Station(world, name, station),
         "camera": GestureCamera(world, station, settings["camera_noise"], settings["camera_dropout"], robot=name),
     }
-    if kind in ARM_KINDS:
+    if kind in ARM_KIND_NAMES:
         from skillweave.robots.arm import build_arm_components
 
         arm_settings = {key: value for key, value in settings.items() if key not in SCHEMAS["assembly_station"]}

@@ -19,7 +19,7 @@ import yaml.resolver
 
 from skillweave.errors import InputError
 
-Path = tuple  # of str keys and int indices
+KeyPath = tuple  # where a value sits in a document: str keys and int indices, e.g. ("states", 0, "x")
 
 
 @dataclass(frozen=True, order=True)
@@ -42,7 +42,7 @@ class UserFileError(InputError):
         super().__init__("\n".join(str(p) for p in self.problems))
 
 
-def format_path(path: Path) -> str:
+def format_path(path: KeyPath) -> str:
     """``("states", "go", "transitions")`` -> ``states.go.transitions``; indices as ``[2]``."""
     out = ""
     for part in path:
@@ -65,7 +65,7 @@ class Document:
         self.data = data
         self._positions = positions
 
-    def where(self, path: Path, key: bool = False) -> tuple[int, int]:
+    def where(self, path: KeyPath, key: bool = False) -> tuple[int, int]:
         """1-based (line, col) of the value at ``path`` (of its key with ``key=True``).
 
         A path that does not exist falls back to its nearest existing ancestor, so a
@@ -74,7 +74,7 @@ class Document:
         """
         return self._positions.where(self.data, tuple(path), key)
 
-    def get(self, path: Path, default: Any = None) -> Any:
+    def get(self, path: KeyPath, default: Any = None) -> Any:
         node = self.data
         for part in path:
             try:
@@ -92,7 +92,7 @@ class Problems:
         self.file = file if file is not None else (doc.file if doc else "<input>")
         self.items: list[Problem] = []
 
-    def error(self, path: Path, message: str, key: bool = False,
+    def error(self, path: KeyPath, message: str, key: bool = False,
               at: tuple[int, int] | None = None) -> None:
         line, col = at if at else (self.doc.where(path, key=key) if self.doc else (1, 1))
         self.items.append(Problem(self.file, line, col, format_path(tuple(path)), message))
@@ -102,20 +102,20 @@ class Problems:
 
     # -- the checks every format shares ------------------------------------------------
 
-    def unknown_keys(self, mapping: dict, path: Path, allowed, what: str = "") -> None:
+    def unknown_keys(self, mapping: dict, path: KeyPath, allowed, what: str = "") -> None:
         """One line per key of ``mapping`` not in ``allowed``, at the key, with a suggestion."""
         for key in mapping:
             if key not in allowed:
                 self.error(tuple(path) + (key,), unknown_key(key, allowed, what), key=True)
 
-    def expect(self, path: Path, value: Any, types, what: str) -> bool:
+    def expect(self, path: KeyPath, value: Any, types, what: str) -> bool:
         """``value`` is one of ``types`` (a bool is not a number); else one line 'expected what'."""
         if isinstance(value, types) and not (isinstance(value, bool) and bool not in _tuple(types)):
             return True
         self.error(path, f"expected {what}, got {describe(value)}")
         return False
 
-    def in_range(self, path: Path, value: Any, low: float | None = None, high: float | None = None,
+    def in_range(self, path: KeyPath, value: Any, low: float | None = None, high: float | None = None,
                  what: str = "a number", low_open: bool = False) -> bool:
         """A number within [low, high] (``low_open``: above low); else one line saying so."""
         if not self.expect(path, value, (int, float), what):
@@ -125,7 +125,7 @@ class Problems:
             self.error(path, f"expected {what}, got {value!r}")
         return ok
 
-    def reference(self, path: Path, name: Any, known, what: str, key: bool = False) -> bool:
+    def reference(self, path: KeyPath, name: Any, known, what: str, key: bool = False) -> bool:
         """``name`` is one of ``known`` (a region, a state, a behaviour); else a line with a suggestion."""
         if name in known:
             return True
