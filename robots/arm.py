@@ -159,6 +159,21 @@ class Workcell:
         )
 
 
+@dataclass(frozen=True)
+class ArmSettings:
+    """One arm as its robot file and work cell make it: which kind, where its base
+    stands, its named configurations (``home`` may be among them), how fast it moves
+    and how often it checks for collisions, which bodies it may hold."""
+
+    kind: ArmKind
+    base: pin.SE3
+    configurations: dict  # name -> joints, or {position, rpy} in the base frame
+    speed: float = 0.5  # fraction of the rated joint velocity/acceleration/jerk
+    check_rate: float = 20.0  # collision checks per simulated second of motion
+    graspable: frozenset = frozenset()  # bodies the gripper may touch and carry
+    kinematics: Kinematics | None = None  # the kind's, when already built
+
+
 class Arm:
     """An arm that moves between named configurations in simulated time.
 
@@ -167,18 +182,17 @@ class Arm:
 
     DURATIONS = ("move_time",)
 
-    def __init__(self, robot: str, client: int, kind: ArmKind, base: pin.SE3, configurations: dict,
-                 speed: float = 0.5, check_rate: float = 20.0, graspable=frozenset(),
-                 kinematics: Kinematics | None = None):
+    def __init__(self, robot: str, client: int, settings: ArmSettings):
+        kind, base, configurations = settings.kind, settings.base, settings.configurations
         self.robot = robot
         self.client = client
         self.kind = kind
         self.base = base
-        self.kinematics = kinematics or Kinematics.from_urdf(kind.urdf, kind.tip, kind.joints)
+        self.kinematics = settings.kinematics or Kinematics.from_urdf(kind.urdf, kind.tip, kind.joints)
         self.limits = JointLimits(tuple(self.kinematics.velocity_limit), kind.acceleration,
-                                  kind.jerk).scaled(speed)
-        self.check_period = 1.0 / check_rate
-        self.graspable = frozenset(graspable)
+                                  kind.jerk).scaled(settings.speed)
+        self.check_period = 1.0 / settings.check_rate
+        self.graspable = settings.graspable
         self.held: int | None = None  # body carried by the gripper: never a collision
         quat = pin.Quaternion(base.rotation)
         self.body = p.loadURDF(
@@ -567,8 +581,9 @@ def build_arm_components(kind: str, name: str, world, config: dict) -> dict:
     kinematics = Kinematics.from_urdf(spec.urdf, spec.tip, spec.joints)
     configurations = default_configurations(spec, kinematics, tray, fixture)
     configurations.update(settings["configurations"])
-    arm = Arm(name, world.physics, spec, base, configurations, speed=settings["speed"],
-              check_rate=settings["check_rate"], graspable=cell.graspable, kinematics=kinematics)
+    arm = Arm(name, world.physics, ArmSettings(spec, base, configurations, speed=settings["speed"],
+                                               check_rate=settings["check_rate"],
+                                               graspable=cell.graspable, kinematics=kinematics))
     gripper = Gripper(name, arm, cell, world.faults, time=settings["grasp_time"])
     world.add_body(arm)
     world.add_body(gripper)
