@@ -45,7 +45,7 @@ from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, EventBus, ITER
                                KNOWLEDGE_OBSERVED, LABELS_CHANGED, LOG, OPTION_FAILED,
                                OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, TASK_LETTER,
                                TEAM_MEMBER_JOINED, TEAM_MEMBER_LOST)
-from skillweave.policy.executor import PolicyExecutor
+from skillweave.policy.executor import ExecutorSettings, PolicyExecutor
 
 TOPIC = "team"
 PROFILE = "profile"
@@ -110,7 +110,7 @@ class Agent:
         self.model = TaskModel(name, self.automaton, self.mdp, self.values, cache,
                                penalty=s.failure_penalty)
         self.executor = PolicyExecutor(self.mdp, library, resources, clock, events, name,
-                                       retries=s.executor_retries, rng=rng, cache=cache)
+                                       ExecutorSettings(retries=s.executor_retries), rng=rng, cache=cache)
         self.executor.on_state(self._on_state)
         self.profile = self.model.profile
         self.replica = Replica(self.automaton, self.values, self.profile,

@@ -48,24 +48,39 @@ class ExecutionResult:
     state: int
 
 
+@dataclass(frozen=True)
+class ExecutorSettings:
+    """How an executor follows an option: how often a failed action is tried again
+    before it is blocked and the option re-planned around it, and how many times a
+    second its skills' behaviours tick."""
+
+    retries: int = 2
+    rate: float = 10.0
+
+    def __post_init__(self):
+        if self.retries < 0:
+            raise ValueError("retries must be >= 0")
+
+
 class PolicyExecutor:
-    """Runs options of one robot; all its mutable state lives here."""
+    """Runs options of one robot; all its mutable state lives here.
+
+    ``library`` instantiates a skill's behaviour, ``resources`` are the robot's components
+    by role; ``cache`` (a policy cache, or None) keeps re-planned policies."""
 
     def __init__(self, mdp: CompiledMDP, library, resources: Mapping[str, Any], clock,
-                 events: EventBus, robot: str, retries: int = 2, rng=None, cache=None,
-                 rate: float = 10.0):
-        if retries < 0:
-            raise ValueError("retries must be >= 0")
+                 events: EventBus, robot: str, settings: ExecutorSettings = ExecutorSettings(),
+                 rng=None, cache=None):
         self.mdp = mdp
         self.library = library
         self.resources = resources
         self.clock = clock
         self.events = events
         self.robot = robot
-        self.retries = retries
+        self.retries = settings.retries
         self.rng = rng if rng is not None else np.random.default_rng()
         self.cache = cache
-        self.rate = rate
+        self.rate = settings.rate
         self.state = mdp.initial
         self.option: Option | None = None
         self._on_done: Callable[[ExecutionResult], None] | None = None

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
 from skillweave.events import EventBus
-from skillweave.policy.executor import PolicyExecutor
+from skillweave.policy.executor import ExecutorSettings, PolicyExecutor
 from skillweave.policy.planner import Option, plan
 from skillweave.policy.robotfile import load_robot
 from skillweave.shell.scenario import load_scenario
@@ -129,7 +129,7 @@ class Robot:
         self.base = FakeBase()
         self.executor = PolicyExecutor(self.mdp, BehaviorLibrary([str(folder)]),
                                        {"script": self.script, "base": self.base},
-                                       self.clock, self.bus, "r1", retries=retries,
+                                       self.clock, self.bus, "r1", ExecutorSettings(retries=retries),
                                        rng=np.random.default_rng(0))
         self.results = []
         self.visited = []

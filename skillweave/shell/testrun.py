@@ -257,7 +257,7 @@ def _compiled(case: Case):
 
 
 def _run_policy(case: Case) -> Observed:
-    from skillweave.policy.executor import PolicyExecutor
+    from skillweave.policy.executor import ExecutorSettings, PolicyExecutor
     from skillweave.policy.planner import plan
     from skillweave.shell.testcases import parse_condition
 
@@ -271,7 +271,8 @@ def _run_policy(case: Case) -> Observed:
     holder: list = []
     skills = ScriptedSkills(case.suite.library, mdp, case.data.get("script", {}),
                             sensors, lambda: holder[0].state)
-    executor = PolicyExecutor(mdp, skills, sensors, clock, bus, ROBOT, retries=case.data.get("retries", 2),
+    executor = PolicyExecutor(mdp, skills, sensors, clock, bus, ROBOT,
+                              ExecutorSettings(retries=case.data.get("retries", 2)),
                               rng=np.random.default_rng(case.seed))
     holder.append(executor)
     option_spec = case.data["option"]
