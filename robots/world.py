@@ -307,7 +307,7 @@ def world_stations(config: dict, regions: dict) -> list[str]:
 
 def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
     """Every problem of a scenario's ``world:`` section; ``path`` is where it sits in ``doc``."""
-    from skillweave.userfiles import Problems, UserFileError, load, unknown_key
+    from skillweave.userfiles import Problems, unknown_key
 
     problems = Problems(doc)
     path = tuple(path)
@@ -319,100 +319,150 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
     for key in config:
         if key not in WORLD_KEYS:
             problems.error(path + (key,), unknown_key(key, WORLD_KEYS), key=True)
-    regions = None
-    name = config.get("map", DEFAULT_MAP)
-    if not isinstance(name, str) or not name:
-        problems.error(path + ("map",), "expected the name of a shipped map (lab) or a map file path")
-    else:
-        file = resolve_map(name, os.path.dirname(os.path.abspath(doc.file)) if doc else None)
-        try:
-            map_doc = load(file)
-            map_problems = validate_map_document(map_doc)
-        except UserFileError as e:
-            map_problems = e.problems
-        if map_problems:
-            problems.error(path + ("map",), f"map {file} is invalid: {map_problems[0]}")
-        else:
-            regions = map_doc.data["regions"]
-
-    def interval(p, value):
-        if not (isinstance(value, list) and len(value) == 2 and all(_number(v) for v in value)
-                and 0 <= value[0] <= value[1]):
-            problems.error(p, "expected [min, max] seconds with 0 <= min <= max")
-
-    def region(p, value, what="region", key=False):
-        if not isinstance(value, str):
-            problems.error(p, f"expected a {what} name", key=key)
-        elif regions is not None and value not in regions:
-            problems.error(p, f"unknown {what} '{value}' (the map has {', '.join(map(str, regions))})", key=key)
-
-    def mapping(p, value, keys=None):
-        """The value if it is a mapping (with only ``keys``, unless None); else an error and {}."""
-        if not isinstance(value, dict):
-            problems.error(p, "expected a mapping" + (" with keys " + ", ".join(keys) if keys else ""))
-            return {}
-        for k in value:
-            if keys is not None and k not in keys:
-                problems.error(p + (k,), unknown_key(k, keys), key=True)
-        return value
-
+    check = _WorldCheck(problems, path, _map_regions(config, doc, problems, path))
     if "pace" in config and config["pace"] not in PACES:
         problems.error(path + ("pace",), "expected one of: " + ", ".join(PACES))
     supplies = config.get("supplies", {})
-    for supply, pickup in mapping(path + ("supplies",), supplies).items():
-        region(path + ("supplies", supply), pickup)
-    for station, spec in mapping(path + ("products",), config.get("products", {})).items():
-        p = path + ("products", station)
-        region(p, station, "station", key=True)
-        spec = mapping(p, spec if spec is not None else {}, ("interval", "ready"))
+    for supply, pickup in check.mapping(path + ("supplies",), supplies).items():
+        check.region(path + ("supplies", supply), pickup)
+    for station, spec in check.mapping(path + ("products",), config.get("products", {})).items():
+        check.product(station, spec)
+    known = set(supplies) if isinstance(supplies, dict) else set()
+    for station, spec in check.mapping(path + ("needs",), config.get("needs", {})).items():
+        check.need(station, spec, known)
+    check.handover(config.get("handover", {}))
+    check.blockage(config.get("blockage", {}))
+    check.faults(config.get("faults", {}))
+    return problems.items
+
+
+def _map_regions(config: dict, doc, problems, path: tuple) -> dict | None:
+    """The regions of the section's map; None (and a problem) if the map is not usable."""
+    from skillweave.userfiles import UserFileError, load
+
+    name = config.get("map", DEFAULT_MAP)
+    if not isinstance(name, str) or not name:
+        problems.error(path + ("map",), "expected the name of a shipped map (lab) or a map file path")
+        return None
+    file = resolve_map(name, os.path.dirname(os.path.abspath(doc.file)) if doc else None)
+    try:
+        map_doc = load(file)
+        map_problems = validate_map_document(map_doc)
+    except UserFileError as e:
+        map_problems = e.problems
+    if map_problems:
+        problems.error(path + ("map",), f"map {file} is invalid: {map_problems[0]}")
+        return None
+    return map_doc.data["regions"]
+
+
+class _WorldCheck:
+    """The checks of one ``world:`` section, each reporting into ``problems`` below
+    ``path``; ``regions`` are the map's, or None when the map is unusable (then region
+    names go unchecked)."""
+
+    def __init__(self, problems, path: tuple, regions: dict | None):
+        self.problems, self.path, self.regions = problems, path, regions
+
+    def interval(self, p: tuple, value) -> None:
+        if not (isinstance(value, list) and len(value) == 2 and all(_number(v) for v in value)
+                and 0 <= value[0] <= value[1]):
+            self.problems.error(p, "expected [min, max] seconds with 0 <= min <= max")
+
+    def probability(self, p: tuple, value) -> None:
+        if not (_number(value) and 0 <= value <= 1):
+            self.problems.error(p, "expected a probability between 0 and 1")
+
+    def region(self, p: tuple, value, what: str = "region", key: bool = False) -> None:
+        if not isinstance(value, str):
+            self.problems.error(p, f"expected a {what} name", key=key)
+        elif self.regions is not None and value not in self.regions:
+            known = ", ".join(map(str, self.regions))
+            self.problems.error(p, f"unknown {what} '{value}' (the map has {known})", key=key)
+
+    def in_map(self, station) -> bool:
+        """Whether the map is usable and has a region ``station``."""
+        return self.regions is not None and station in self.regions
+
+    def mapping(self, p: tuple, value, keys=None) -> dict:
+        """The value if it is a mapping (with only ``keys``, unless None); else an error and {}."""
+        from skillweave.userfiles import unknown_key
+
+        if not isinstance(value, dict):
+            self.problems.error(p, "expected a mapping" + (" with keys " + ", ".join(keys) if keys else ""))
+            return {}
+        for k in value:
+            if keys is not None and k not in keys:
+                self.problems.error(p + (k,), unknown_key(k, keys), key=True)
+        return value
+
+    def product(self, station, spec) -> None:
+        p = self.path + ("products", station)
+        self.region(p, station, "station", key=True)
+        spec = self.mapping(p, spec if spec is not None else {}, ("interval", "ready"))
         if "interval" in spec:
-            interval(p + ("interval",), spec["interval"])
+            self.interval(p + ("interval",), spec["interval"])
         if "ready" in spec and not isinstance(spec["ready"], bool):
-            problems.error(p + ("ready",), "expected true or false")
-        if regions is not None and station in regions and "scan" not in (regions[station] or {}):
-            problems.error(p, f"station '{station}' has no scan area in the map")
-    for station, spec in mapping(path + ("needs",), config.get("needs", {})).items():
-        p = path + ("needs", station)
-        region(p, station, "station", key=True)
-        spec = mapping(p, spec if spec is not None else {}, ("interval", "supplies", "initial"))
+            self.problems.error(p + ("ready",), "expected true or false")
+        if self.in_map(station) and "scan" not in (self.regions[station] or {}):
+            self.problems.error(p, f"station '{station}' has no scan area in the map")
+
+    def need(self, station, spec, known: set) -> None:
+        """One assembly station's supply need; ``known`` are the section's supplies."""
+        p = self.path + ("needs", station)
+        self.region(p, station, "station", key=True)
+        spec = self.mapping(p, spec if spec is not None else {}, ("interval", "supplies", "initial"))
         if "interval" in spec:
-            interval(p + ("interval",), spec["interval"])
-        known = set(supplies) if isinstance(supplies, dict) else set()
+            self.interval(p + ("interval",), spec["interval"])
         asked = spec.get("supplies", sorted(known))
         if not (isinstance(asked, list) and asked and all(isinstance(s, str) for s in asked)):
-            problems.error(p + ("supplies",), "expected a non-empty list of supply names")
+            self.problems.error(p + ("supplies",), "expected a non-empty list of supply names")
         else:
             for i, s in enumerate(asked):
                 if s not in known:
-                    problems.error(p + ("supplies", i), f"unknown supply '{s}' (known: {', '.join(sorted(known))})")
+                    self.problems.error(p + ("supplies", i),
+                                        f"unknown supply '{s}' (known: {', '.join(sorted(known))})")
         if "initial" in spec and spec["initial"] not in (asked if isinstance(asked, list) else []):
-            problems.error(p + ("initial",), "expected one of the station's supplies")
-        if regions is not None and station in regions:
-            indicated = set((regions[station] or {}).get("indicators", {}))
-            if not (isinstance(regions[station], dict) and "worker" in regions[station]):
-                problems.error(p, f"station '{station}' has no worker position in the map")
-            for s in asked if isinstance(asked, list) else []:
-                if isinstance(s, str) and s not in indicated:
-                    problems.error(p + ("supplies",), f"station '{station}' has no indicator for '{s}' in the map")
-    handover = mapping(path + ("handover",), config.get("handover", {}), ("delay", "absent"))
-    if "delay" in handover:
-        interval(path + ("handover", "delay"), handover["delay"])
-    if "absent" in handover and not (_number(handover["absent"]) and 0 <= handover["absent"] <= 1):
-        problems.error(path + ("handover", "absent"), "expected a probability between 0 and 1")
-    blockage = mapping(path + ("blockage",), config.get("blockage", {}), ("duration", "radius"))
-    if "duration" in blockage:
-        interval(path + ("blockage", "duration"), blockage["duration"])
-    if "radius" in blockage and not (_number(blockage["radius"]) and blockage["radius"] > 0):
-        problems.error(path + ("blockage", "radius"), "expected a positive number of metres")
-    faults = mapping(path + ("faults",), config.get("faults", {}), FAULT_KINDS + ("robots",))
-    for kind in FAULT_KINDS:
-        if kind in faults and not (_number(faults[kind]) and 0 <= faults[kind] <= 1):
-            problems.error(path + ("faults", kind), "expected a probability between 0 and 1")
-    for robot, rates in mapping(path + ("faults", "robots"), faults.get("robots", {})).items():
-        for kind, rate in mapping(path + ("faults", "robots", robot), rates, FAULT_KINDS).items():
-            if kind in FAULT_KINDS and not (_number(rate) and 0 <= rate <= 1):
-                problems.error(path + ("faults", "robots", robot, kind), "expected a probability between 0 and 1")
-    return problems.items
+            self.problems.error(p + ("initial",), "expected one of the station's supplies")
+        if self.in_map(station):
+            self._need_in_map(p, station, asked if isinstance(asked, list) else [])
+
+    def _need_in_map(self, p: tuple, station, asked: list) -> None:
+        """What the map must have for a station's need: a worker, an indicator per supply."""
+        region = self.regions[station]
+        indicated = set((region or {}).get("indicators", {}))
+        if not (isinstance(region, dict) and "worker" in region):
+            self.problems.error(p, f"station '{station}' has no worker position in the map")
+        for s in asked:
+            if isinstance(s, str) and s not in indicated:
+                self.problems.error(p + ("supplies",), f"station '{station}' has no indicator for '{s}' in the map")
+
+    def handover(self, value) -> None:
+        p = self.path + ("handover",)
+        handover = self.mapping(p, value, ("delay", "absent"))
+        if "delay" in handover:
+            self.interval(p + ("delay",), handover["delay"])
+        if "absent" in handover:
+            self.probability(p + ("absent",), handover["absent"])
+
+    def blockage(self, value) -> None:
+        p = self.path + ("blockage",)
+        blockage = self.mapping(p, value, ("duration", "radius"))
+        if "duration" in blockage:
+            self.interval(p + ("duration",), blockage["duration"])
+        if "radius" in blockage and not (_number(blockage["radius"]) and blockage["radius"] > 0):
+            self.problems.error(p + ("radius",), "expected a positive number of metres")
+
+    def faults(self, value) -> None:
+        p = self.path + ("faults",)
+        faults = self.mapping(p, value, FAULT_KINDS + ("robots",))
+        for kind in FAULT_KINDS:
+            if kind in faults:
+                self.probability(p + (kind,), faults[kind])
+        for robot, rates in self.mapping(p + ("robots",), faults.get("robots", {})).items():
+            for kind, rate in self.mapping(p + ("robots", robot), rates, FAULT_KINDS).items():
+                if kind in FAULT_KINDS:
+                    self.probability(p + ("robots", robot, kind), rate)
 
 
 def _number(v) -> bool:
