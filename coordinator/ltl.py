@@ -310,88 +310,119 @@ def simplify(f: Formula) -> Formula:
 
 
 def _simp(f: Formula) -> Formula:
+    """One bottom-up pass: the arguments first, then the rewrites of ``f``'s operator."""
     if not f.args:
         return f
-    args = tuple(_simp(a) for a in f.args)
-    op = f.op
-    if op == "!":
-        (a,) = args
-        if a.op == "true":
-            return FALSE
-        if a.op == "false":
-            return TRUE
-        if a.op == "!":
-            return a.args[0]
-        return Not(a)
-    if op in ("&", "|"):
-        unit, zero = (TRUE, FALSE) if op == "&" else (FALSE, TRUE)
-        seen: list[Formula] = []
-        for a in _nary(op, args).args if len(args) > 1 else args:
-            if a == zero or Not(a) in seen or (a.op == "!" and a.args[0] in seen):
-                return zero
-            if a != unit and a not in seen:
-                seen.append(a)
-        if op == "&":
-            seen = _merge_temporal(seen, "G", And)
-        else:
-            seen = _merge_temporal(seen, "F", Or)
-        return _nary(op, seen)
-    if op == "->":
-        a, b = args
-        if a.op == "true":
-            return b
-        if a.op == "false" or b.op == "true" or a == b:
-            return TRUE
-        if b.op == "false":
-            return _simp(Not(a))
-        return Implies(a, b)
-    if op == "<->":
-        a, b = args
-        if a == b:
-            return TRUE
-        for x, y in ((a, b), (b, a)):
-            if x.op == "true":
-                return y
-            if x.op == "false":
-                return _simp(Not(y))
-        return Iff(a, b)
-    if op in ("X", "F", "G"):
-        (a,) = args
-        if a.op in ("true", "false"):
-            return a
-        if op in ("F", "G") and a.op == op:
-            return a
-        if op == "F" and a.op == "G" and a.args[0].op == "F":  # F G F a == G F a
-            return a
-        if op == "G" and a.op == "F" and a.args[0].op == "G":  # G F G a == F G a
-            return a
-        return Formula(op, (a,))
+    return _REWRITES[f.op](f.op, tuple(_simp(a) for a in f.args))
+
+
+def _simp_not(op: str, args: tuple) -> Formula:
+    (a,) = args
+    if a.op == "true":
+        return FALSE
+    if a.op == "false":
+        return TRUE
+    if a.op == "!":
+        return a.args[0]
+    return Not(a)
+
+
+def _simp_junction(op: str, args: tuple) -> Formula:
+    """``&`` and ``|``: flattened, units and repeats dropped, ``a`` beside ``!a`` the zero."""
+    unit, zero = (TRUE, FALSE) if op == "&" else (FALSE, TRUE)
+    seen: list[Formula] = []
+    for a in _nary(op, args).args if len(args) > 1 else args:
+        if a == zero or Not(a) in seen or (a.op == "!" and a.args[0] in seen):
+            return zero
+        if a != unit and a not in seen:
+            seen.append(a)
+    if op == "&":
+        seen = _merge_temporal(seen, "G", And)
+    else:
+        seen = _merge_temporal(seen, "F", Or)
+    return _nary(op, seen)
+
+
+def _simp_implies(op: str, args: tuple) -> Formula:
     a, b = args
-    if op == "U":
-        if b.op in ("true", "false") or a.op == "false" or a == b:
-            return b
-        if a.op == "true":
-            return F(b)
-    elif op == "R":
-        if b.op in ("true", "false") or a.op == "true" or a == b:
-            return b
-        if a.op == "false":
-            return G(b)
-    elif op == "W":
-        if b.op == "true" or a.op == "true":
-            return TRUE
-        if a.op == "false" or a == b:
-            return b
-        if b.op == "false":
-            return G(a)
-    elif op == "M":
-        if b.op == "false" or a.op == "false":
-            return FALSE
-        if b.op == "true" and a.op != "true":
-            return F(a)
-        if a.op == "true" or a == b:
-            return b
+    if a.op == "true":
+        return b
+    if a.op == "false" or b.op == "true" or a == b:
+        return TRUE
+    if b.op == "false":
+        return _simp(Not(a))
+    return Implies(a, b)
+
+
+def _simp_iff(op: str, args: tuple) -> Formula:
+    a, b = args
+    if a == b:
+        return TRUE
+    for x, y in ((a, b), (b, a)):
+        if x.op == "true":
+            return y
+        if x.op == "false":
+            return _simp(Not(y))
+    return Iff(a, b)
+
+
+def _simp_unary(op: str, args: tuple) -> Formula:
+    """``X``, ``F``, ``G``: constants pass through, ``F F a == F a``, ``F G F a == G F a``..."""
+    (a,) = args
+    if a.op in ("true", "false"):
+        return a
+    if op in ("F", "G") and a.op == op:
+        return a
+    if op == "F" and a.op == "G" and a.args[0].op == "F":  # F G F a == G F a
+        return a
+    if op == "G" and a.op == "F" and a.args[0].op == "G":  # G F G a == F G a
+        return a
+    return Formula(op, (a,))
+
+
+def _simp_until(op: str, args: tuple) -> Formula:
+    a, b = args
+    if b.op in ("true", "false") or a.op == "false" or a == b:
+        return b
+    if a.op == "true":
+        return F(b)
     return Formula(op, (a, b))
+
+
+def _simp_release(op: str, args: tuple) -> Formula:
+    a, b = args
+    if b.op in ("true", "false") or a.op == "true" or a == b:
+        return b
+    if a.op == "false":
+        return G(b)
+    return Formula(op, (a, b))
+
+
+def _simp_weak_until(op: str, args: tuple) -> Formula:
+    a, b = args
+    if b.op == "true" or a.op == "true":
+        return TRUE
+    if a.op == "false" or a == b:
+        return b
+    if b.op == "false":
+        return G(a)
+    return Formula(op, (a, b))
+
+
+def _simp_strong_release(op: str, args: tuple) -> Formula:
+    a, b = args
+    if b.op == "false" or a.op == "false":
+        return FALSE
+    if b.op == "true" and a.op != "true":
+        return F(a)
+    if a.op == "true" or a == b:
+        return b
+    return Formula(op, (a, b))
+
+
+_REWRITES = {"!": _simp_not, "&": _simp_junction, "|": _simp_junction, "->": _simp_implies,
+             "<->": _simp_iff, "X": _simp_unary, "F": _simp_unary, "G": _simp_unary,
+             "U": _simp_until, "R": _simp_release, "W": _simp_weak_until, "M": _simp_strong_release}
 
 
 def _merge_temporal(items: list[Formula], op: str, join) -> list[Formula]:
