@@ -7,10 +7,15 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from skillweave.events import EventBus
-
+from skillweave.robots import ARM_KIND_NAMES, KINDS
 from skillweave.robots.arm import (ARM_KINDS, ARM_SCHEMA, arm_classes, arm_schema, build_arm_components,
                                    check_arm_settings, station_pose)
 from skillweave.robots.world import World
+
+
+def test_the_kinds_with_an_arm_are_the_arm_kinds():
+    assert sorted(ARM_KIND_NAMES) == sorted(ARM_KINDS)
+    assert set(ARM_KIND_NAMES) <= set(KINDS)
 
 
 def new_world():
