@@ -131,6 +131,39 @@ class SkillMDP:
         return memo[key]
 
 
+@dataclass(frozen=True, eq=False)
+class StateSpace:
+    """The reachable states: sorted mixed-radix ``codes`` over ``variables`` (digit
+    weights ``strides``), ``initial`` the index of the initial state."""
+
+    variables: tuple
+    codes: np.ndarray
+    strides: np.ndarray
+    initial: int
+
+
+@dataclass(frozen=True, eq=False)
+class Choices:
+    """One row per enabled (state, action), sorted by state: ``ptr[s]:ptr[s+1]`` are the
+    rows of state s; ``action`` and ``duration`` per row; ``matrix`` rows x successor
+    states, the probabilities."""
+
+    ptr: np.ndarray
+    action: np.ndarray
+    duration: np.ndarray
+    matrix: sp.csr_matrix
+
+
+@dataclass(frozen=True, eq=False)
+class Labels:
+    """``names`` the propositions, ``matrix`` states x propositions (bool); ``reads``:
+    expression text (labels, preconditions) -> the variable names it reads."""
+
+    names: tuple
+    matrix: np.ndarray
+    reads: Mapping[str, frozenset[str]]
+
+
 class CompiledMDP:
     """An explicit MDP over the reachable states of a ``SkillMDP``.
 
@@ -139,22 +172,21 @@ class CompiledMDP:
     states); ``choice_ptr[s]:choice_ptr[s+1]`` are the rows of state s.
     """
 
-    def __init__(self, model: SkillMDP, variables, codes, strides, choice_ptr, choice_action,
-                 choice_duration, choice_matrix, label_names, label_matrix, initial_state,
-                 reads: Mapping[str, frozenset[str]]):
+    def __init__(self, model: SkillMDP, states: StateSpace, choices: Choices, labels: Labels):
+        variables, label_names = states.variables, labels.names
         self.model = model
         self.variables: dict[str, Variable] = {v.name: v for v in variables}
         self._order = tuple(v.name for v in variables)
-        self._codes = codes
-        self._strides = strides
-        self.choice_ptr = choice_ptr
-        self.choice_action = choice_action
-        self.choice_duration = choice_duration
-        self.choice_matrix = choice_matrix
+        self._codes = states.codes
+        self._strides = states.strides
+        self.choice_ptr = choices.ptr
+        self.choice_action = choices.action
+        self.choice_duration = choices.duration
+        self.choice_matrix = choices.matrix
         self.propositions: tuple[str, ...] = label_names
-        self.label_matrix = label_matrix  # n_states x n_propositions, bool
-        self.initial = initial_state
-        self._expression_reads = dict(reads)  # expression text (labels, preconditions) -> names
+        self.label_matrix = labels.matrix  # n_states x n_propositions, bool
+        self.initial = states.initial
+        self._expression_reads = dict(labels.reads)  # expression text (labels, preconditions) -> names
         self.actions: tuple[Action, ...] = model.actions
         self._action_index = {a.name: i for i, a in enumerate(self.actions)}
         self._prop_index = {p: j for j, p in enumerate(label_names)}
@@ -688,5 +720,5 @@ class _Compiler:
         initial = int(np.searchsorted(codes, int(self.init_idx @ self.strides)))
         reads = {text: frozenset(self.vars[i].name for i in used)  # every label and precondition
                  for text, (used, _) in self.tables.items() if isinstance(text, str)}
-        return CompiledMDP(self.model, self.vars, codes, self.strides, ptr, ra[order], rd[order],
-                           matrix, names, labels, initial, reads)
+        return CompiledMDP(self.model, StateSpace(tuple(self.vars), codes, self.strides, initial),
+                           Choices(ptr, ra[order], rd[order], matrix), Labels(names, labels, reads))
