@@ -93,23 +93,35 @@ class Settings:
         return Settings(**value)
 
 
+@dataclass(frozen=True, eq=False)
+class TeamContext:
+    """What the agents of one team share: the task, the team's bus (``transport``), the
+    clock, the event bus, the behaviour library, the task-layer settings (a Settings or
+    a mapping) and ``compiled``, a memo of MDPs the members share (`SkillMDP.compile`)."""
+
+    task: Any
+    transport: Bus
+    clock: Clock
+    events: EventBus
+    library: Any
+    settings: "Settings | Mapping | None" = None
+    compiled: dict | None = None
+
+
 class Agent:
     """One robot's task layer. Call `tick` every simulation step."""
 
-    def __init__(self, name: str, robot_model, resources: Mapping[str, Any], task,
-                 transport: Bus, clock: Clock, events: EventBus, library, cache=None,
-                 settings: "Settings | Mapping | None" = None, initial: Mapping | None = None,
-                 rng=None, compiled: dict | None = None):
-        """``compiled``: a memo of MDPs that the caller's team members share
-        (`SkillMDP.compile`)."""
-        self.name, self.clock, self.events, self.bus = name, clock, events, transport
-        self.settings = s = Settings.of(settings)
-        self.mdp = robot_model.mdp.compile(resources, initial, compiled)
-        self.automaton = task.automaton()
+    def __init__(self, name: str, robot_model, resources: Mapping[str, Any], context: TeamContext,
+                 cache=None, initial: Mapping | None = None, rng=None):
+        clock, events = context.clock, context.events
+        self.name, self.clock, self.events, self.bus = name, clock, events, context.transport
+        self.settings = s = Settings.of(context.settings)
+        self.mdp = robot_model.mdp.compile(resources, initial, context.compiled)
+        self.automaton = context.task.automaton()
         self.values = ValueTable(self.automaton, s.typical_duration, s.learning_rate)
         self.model = TaskModel(name, self.automaton, self.mdp, self.values, cache,
                                penalty=s.failure_penalty)
-        self.executor = PolicyExecutor(self.mdp, library, resources, clock, events, name,
+        self.executor = PolicyExecutor(self.mdp, context.library, resources, clock, events, name,
                                        ExecutorSettings(retries=s.executor_retries), rng=rng, cache=cache)
         self.executor.on_state(self._on_state)
         self.profile = self.model.profile

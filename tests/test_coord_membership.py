@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from coord_models import Robot, check_and_deliver, mobile
 from skillweave.clock import SimClock
-from skillweave.coordinator.agent import Agent
+from skillweave.coordinator.agent import Agent, TeamContext
 from skillweave.coordinator.transport import Endpoint, LocalBus, LossyBus
 from skillweave.events import EventBus, TEAM_MEMBER_JOINED, TEAM_MEMBER_LOST
 from test_coord_team import LIBRARY, make_team, of, run
@@ -139,7 +139,7 @@ def test_a_lost_robot_s_work_goes_to_the_other_and_a_restarted_one_gets_work_aga
     # M2 comes back (a fresh process): it takes the team's state and bids again
     events = EventBus()
     events.subscribe(log.append)
-    again = Agent("M2", Robot(robots["M2"]), {}, task, bus, clock, events, LIBRARY,
+    again = Agent("M2", Robot(robots["M2"]), {}, TeamContext(task, bus, clock, events, LIBRARY),
                   rng=np.random.default_rng(7))
     again.join(["M1", "M2"], rejoin=True)
     again.start()

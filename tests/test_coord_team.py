@@ -6,7 +6,7 @@ import pytest
 from coord_models import BEHAVIORS, Robot, check_and_deliver, mobile
 from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
-from skillweave.coordinator.agent import Agent, Team
+from skillweave.coordinator.agent import Agent, Team, TeamContext
 from skillweave.coordinator.automata import Monitor
 from skillweave.coordinator.feasibility import TaskInfeasible
 from skillweave.coordinator.transport import LocalBus, LossyBus
@@ -22,7 +22,7 @@ def make_team(task, robots, bus=None, clock=None, seed=0):
     events = EventBus()
     log = []
     events.subscribe(log.append)
-    agents = [Agent(name, Robot(mdp), {}, task, bus, clock, events, LIBRARY,
+    agents = [Agent(name, Robot(mdp), {}, TeamContext(task, bus, clock, events, LIBRARY),
                     rng=np.random.default_rng(seed + i))
               for i, (name, mdp) in enumerate(robots.items())]
     return Team(agents, bus), clock, log

@@ -19,7 +19,7 @@ is handed to its executor before the messages of the same instant are handled.
 from __future__ import annotations
 
 from skillweave.clock import SimClock
-from skillweave.coordinator.agent import Agent, Team
+from skillweave.coordinator.agent import Agent, Team, TeamContext
 from skillweave.coordinator.transport import LocalBus
 from skillweave.events import EventBus
 from skillweave.policy.cache import PolicyCache
@@ -84,9 +84,10 @@ class Auction:
         self.events.subscribe(self._count)
         self.events.subscribe(self.log.append)
         start = inst.mdp.state(inst.mdp.initial)["loc"]
-        self.agents = [Agent(name, inst.model, inst.resources, inst.task, self.bus, self.clock,
-                             self.events, _Library(self, i), cache=self.cache,
-                             settings=self.settings, initial={"loc": start})
+        self.agents = [Agent(name, inst.model, inst.resources,
+                             TeamContext(inst.task, self.bus, self.clock, self.events, _Library(self, i),
+                                         self.settings),
+                             cache=self.cache, initial={"loc": start})
                        for i, name in enumerate(inst.robots)]
         self.team = Team(self.agents, self.bus)
         self.team.start()

@@ -115,7 +115,7 @@ class RobotProcess:
     def _build(self, welcome: dict) -> None:
         from skillweave.behaviors.library import BehaviorLibrary
         from skillweave.shell.bodies import BodyLink
-        from skillweave.coordinator.agent import Agent
+        from skillweave.coordinator.agent import Agent, TeamContext
         from skillweave.coordinator.taskspec import load_task
         from skillweave.policy.cache import PolicyCache
 
@@ -131,9 +131,9 @@ class RobotProcess:
         rejoin = welcome["time"] > 0
         self.cache = PolicyCache(folder=self.cache_folder)
         self.view = self.cache.view()
-        self.agent = Agent(self.name, self.model, resources, load_task(s.task_file), self.team_bus,
-                           self.clock, self.events, BehaviorLibrary(search_dirs=s.behavior_dirs),
-                           cache=self.view, settings=welcome["settings"],
+        team = TeamContext(load_task(s.task_file), self.team_bus, self.clock, self.events,
+                           BehaviorLibrary(search_dirs=s.behavior_dirs), welcome["settings"])
+        self.agent = Agent(self.name, self.model, resources, team, cache=self.view,
                            initial=self._initial(resources, rejoin),
                            rng=robot_rng(welcome["seed"], self.name))
         self.lockstep.welcome(welcome["since"])

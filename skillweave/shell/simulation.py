@@ -144,7 +144,7 @@ class Run:
         """``behavior_dirs``: folders of behaviours after the scenario's own; ``cache``: the
         folder of the policy cache the team shares (None: in memory)."""
         from skillweave.behaviors.library import BehaviorLibrary
-        from skillweave.coordinator.agent import Agent, Team
+        from skillweave.coordinator.agent import Agent, Team, TeamContext
         from skillweave.coordinator.taskspec import load_task
         from skillweave.coordinator.transport import LocalBus
         from skillweave.policy.cache import PolicyCache
@@ -166,16 +166,15 @@ class Run:
         self.cache = PolicyCache(folder=cache)
         self.caches: dict = {}
         bodies, models = team_bodies(scenario, self.world, dirs)
-        compiled: dict = {}  # members alike share one MDP (`SkillMDP.compile`)
+        shared = TeamContext(self.task, self.transport, self.clock, self.events, library, settings,
+                             compiled={})  # members alike share one MDP (`SkillMDP.compile`)
         for member in scenario.team:
             model, resources = models[member.robot_file], bodies[member.name]
             view = self.caches[member.name] = self.cache.view()
             names = {v.name for v in model.mdp.variables}
             initial = {"loc": member.start} if member.start and "loc" in names else None
-            agents.append(Agent(member.name, model, resources, self.task, self.transport,
-                                self.clock, self.events, library, cache=view, settings=settings,
-                                initial=initial, rng=self.world.rng("robots/" + member.name),
-                                compiled=compiled))
+            agents.append(Agent(member.name, model, resources, shared, cache=view, initial=initial,
+                                rng=self.world.rng("robots/" + member.name)))
         self.agents = agents
         self.team = Team(agents, self.transport)
         self.poses = Poses(self.world, self.events, self.clock)
