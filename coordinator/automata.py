@@ -19,8 +19,9 @@ import operator
 from collections import deque
 from collections.abc import Callable, Hashable, Iterable, Sequence
 
-from skillweave.coordinator import guards as G
+from skillweave.coordinator import guards
 from skillweave.coordinator.guards import Space
+from skillweave.errors import RunError
 
 __all__ = ["Automaton", "Product", "Monitor", "TooLarge", "intersect", "union", "complete",
            "starting_with", "explicit", "translate", "scc_iter"]
@@ -29,7 +30,7 @@ State = Hashable
 _GUARD, _TARGET = operator.itemgetter(0), operator.itemgetter(1)  # of a (guard, target) pair
 
 
-class TooLarge(Exception):
+class TooLarge(RunError):
     """An automaton, or a group of a product (``members``), would exceed its state limit."""
 
     def __init__(self, message: str, members: Sequence[int] = ()):
@@ -53,7 +54,7 @@ class _Base:
         return [(self.space.dnf(g), t) for g, t in self.guard_edges(q)]
 
     def successors(self, q, true_props) -> list[State]:
-        return [t for g, t in self.edges(q) if G.holds(g, true_props)]
+        return [t for g, t in self.edges(q) if guards.holds(g, true_props)]
 
     def accepting_marks(self, q) -> frozenset[int]:
         return frozenset(i for i, s in enumerate(self.acceptance) if q in s)
@@ -100,7 +101,7 @@ class _Base:
                 continue
             marks = sorted(self.accepting_marks(q))
             name = self.state_name(q) + (" {" + ",".join(map(str, marks)) + "}" if marks else "")
-            lines += [f"{indent}{name} -> {self.state_name(t)}: {G.show(g)}"
+            lines += [f"{indent}{name} -> {self.state_name(t)}: {guards.show(g)}"
                       for g, t in self.edges(q)] or [f"{indent}{name}: no edge"]
         if n_edges > len(lines):
             lines.append(f"{indent}... {n_edges} edges in all")
@@ -122,7 +123,7 @@ class _Base:
         lines.append(f"  {prefix}init -> {number[self.initial]};")
         for q in states:
             for g, t in self.edges(q):
-                lines.append(f'  {number[q]} -> {number[t]} [label="{G.show(g)}"];')
+                lines.append(f'  {number[q]} -> {number[t]} [label="{guards.show(g)}"];')
         return lines
 
     def state_name(self, q) -> str:

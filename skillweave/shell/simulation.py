@@ -13,6 +13,7 @@ import threading
 from dataclasses import dataclass
 
 from skillweave.clock import SimClock
+from skillweave.errors import RunError
 from skillweave.events import (LOG, Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED,
                                RUN_POLICIES, RUN_POSES, RUN_STARTED, RUN_VERDICT, TASK_LETTER,
                                read_jsonl)
@@ -52,7 +53,7 @@ def seed_problem(value: int) -> str | None:
     return None
 
 
-class StoppedEarly(Exception):
+class StoppedEarly(RunError):
     """A signal came while the scenario was being checked: the run stops before it touches
     its output folder, so the previous run's outputs stay as they were."""
 
@@ -143,7 +144,7 @@ class Run:
         """``behavior_dirs``: folders of behaviours after the scenario's own; ``cache``: the
         folder of the policy cache the team shares (None: in memory)."""
         from skillweave.behaviors.library import BehaviorLibrary
-        from skillweave.coordinator.agent import Agent, Team
+        from skillweave.coordinator.agent import Agent, Team, TeamContext
         from skillweave.coordinator.taskspec import load_task
         from skillweave.coordinator.transport import LocalBus
         from skillweave.policy.cache import PolicyCache
@@ -165,16 +166,15 @@ class Run:
         self.cache = PolicyCache(folder=cache)
         self.caches: dict = {}
         bodies, models = team_bodies(scenario, self.world, dirs)
-        compiled: dict = {}  # members alike share one MDP (`SkillMDP.compile`)
+        shared = TeamContext(self.task, self.transport, self.clock, self.events, library, settings,
+                             compiled={})  # members alike share one MDP (`SkillMDP.compile`)
         for member in scenario.team:
             model, resources = models[member.robot_file], bodies[member.name]
             view = self.caches[member.name] = self.cache.view()
             names = {v.name for v in model.mdp.variables}
             initial = {"loc": member.start} if member.start and "loc" in names else None
-            agents.append(Agent(member.name, model, resources, self.task, self.transport,
-                                self.clock, self.events, library, cache=view, settings=settings,
-                                initial=initial, rng=self.world.rng("robots/" + member.name),
-                                compiled=compiled))
+            agents.append(Agent(member.name, model, resources, shared, cache=view, initial=initial,
+                                rng=self.world.rng("robots/" + member.name)))
         self.agents = agents
         self.team = Team(agents, self.transport)
         self.poses = Poses(self.world, self.events, self.clock)
