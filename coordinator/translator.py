@@ -25,7 +25,9 @@ can follow conjunctions of such formulas (every paper task).
 from __future__ import annotations
 
 from skillweave.coordinator import ltl
-from skillweave.coordinator.automata import Automaton, Product, TooLarge, explicit
+from skillweave.coordinator.buchi import Automaton
+from skillweave.coordinator.graphs import TooLarge
+from skillweave.coordinator.product import Product, explicit
 from skillweave.coordinator.guards import Space
 from skillweave.coordinator.ltl import Formula
 
