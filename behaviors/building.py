@@ -2,20 +2,33 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping, Protocol
 
 from skillweave.behaviors.containers import Concurrency, Priority, StateMachine
-from skillweave.behaviors.reading import stem
+from skillweave.behaviors.reading import Interface, stem
 from skillweave.states.base import State, registry
-from skillweave.userfiles import Document
+from skillweave.userfiles import Document, Problem
 
-if TYPE_CHECKING:
-    from skillweave.behaviors.library import BehaviorLibrary
+
+class Behaviors(Protocol):
+    """What building and validating a behaviour ask of the behaviours it embeds:
+    :class:`~skillweave.behaviors.library.BehaviorLibrary` offers it (declared here, so
+    the modules below the library need not import it)."""
+
+    def names(self) -> list[str]: ...
+
+    def interface(self, name: str) -> Interface | None: ...
+
+    def problems(self, name: str) -> list[Problem]: ...
+
+    def cycle_from(self, start: str, target: str) -> list[str] | None: ...
+
+    def instantiate(self, name: str, params: Mapping[str, Any] | None = None) -> State: ...
 
 CONTAINERS = {"statemachine": StateMachine, "concurrency": Concurrency, "priority": Priority}
 
 
-def build(doc: Document, params: Mapping[str, Any], library: "BehaviorLibrary") -> StateMachine:
+def build(doc: Document, params: Mapping[str, Any], library: Behaviors) -> StateMachine:
     """The state machine of a valid behaviour document, with ``params`` over the defaults."""
     b = doc.data["behavior"]
     values = {}

@@ -1,4 +1,6 @@
-"""The behaviour library: finds behaviour files, validates them and builds their machines.
+"""The behaviour library: finds behaviour files, validates them and builds their machines;
+with it the entry points that take a file and folders (``validate_document``,
+``load_behavior``), since resolving what a behaviour embeds needs a library.
 
 Folders given by the user come before the package's own ``behaviors/`` folder, so a
 user's behaviour of the same name replaces ours. Files are parsed once per library.
@@ -10,13 +12,15 @@ import os
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from skillweave.behaviors.containers import StateMachine
+
 from skillweave.behaviors.building import build
-from skillweave.behaviors.loader import check_given, validate_document
+from skillweave.behaviors.loader import check_given, document_problems
 from skillweave.behaviors.reading import Interface, interface
 from skillweave.states.base import REQUIRED, State
 from skillweave.userfiles import Document, Problem, UserFileError, load
 
-__all__ = ["BehaviorLibrary", "REQUIRED"]
+__all__ = ["BehaviorLibrary", "REQUIRED", "validate_document", "load_behavior"]
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -106,7 +110,7 @@ class BehaviorLibrary:
             return doc.problems
         self._checking.add(name)
         try:
-            found = validate_document(doc, library=self)
+            found = document_problems(doc, self)
         finally:
             self._checking.discard(name)
         self._problems[name] = found
@@ -136,3 +140,19 @@ class BehaviorLibrary:
         if problems:
             raise UserFileError(problems)
         return build(doc, params, self)
+
+
+def validate_document(doc: Document, search_dirs=(), library: BehaviorLibrary | None = None) -> list[Problem]:
+    """Every problem of a behaviour document; ``[]`` means it can be built and run."""
+    return document_problems(doc, library or BehaviorLibrary(search_dirs))
+
+
+def load_behavior(path, params: Mapping[str, Any] | None = None, library: BehaviorLibrary | None = None,
+                  search_dirs=()) -> StateMachine:
+    """Validate and build the behaviour in ``path``; mistakes raise :class:`UserFileError`."""
+    library = library or BehaviorLibrary(search_dirs)
+    doc = load(path)
+    problems = document_problems(doc, library) or check_given(doc, params or {})
+    if problems:
+        raise UserFileError(problems)
+    return build(doc, params or {}, library)

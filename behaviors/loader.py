@@ -11,16 +11,13 @@ are parsed by :mod:`skillweave.states.expressions`. docs/behaviors.md has the fo
 from __future__ import annotations
 
 import itertools
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import Any, Mapping
 
-from skillweave.behaviors.building import CONTAINERS, build
-from skillweave.behaviors.containers import AUTONOMY, StateMachine
+from skillweave.behaviors.building import CONTAINERS, Behaviors
+from skillweave.behaviors.containers import AUTONOMY
 from skillweave.behaviors.reading import PARAM_TYPES, interface, stem, strings
 from skillweave.states.base import PREEMPTED, REQUIRED, ParameterError, check_value, describe_type, registry
-from skillweave.userfiles import Document, Problem, Problems, UserFileError, suggest
-
-if TYPE_CHECKING:
-    from skillweave.behaviors.library import BehaviorLibrary
+from skillweave.userfiles import Document, Problem, Problems, suggest
 
 _SAMPLES = {str: "x", int: 1, float: 1.5, bool: True, list: [], dict: {}}
 
@@ -52,11 +49,9 @@ def _hint(value) -> str:
 
 # -- validation ------------------------------------------------------------------------
 
-def validate_document(doc: Document, search_dirs=(), library: "BehaviorLibrary | None" = None) -> list[Problem]:
-    """Every problem of a behaviour document; ``[]`` means it can be built and run."""
-    if library is None:
-        from skillweave.behaviors.library import BehaviorLibrary
-        library = BehaviorLibrary(search_dirs)
+def document_problems(doc: Document, library: Behaviors) -> list[Problem]:
+    """Every problem of a behaviour document, the behaviours it embeds found in
+    ``library``; ``[]`` means it can be built and run."""
     return sorted(_Validator(doc, library).run())
 
 
@@ -88,7 +83,7 @@ class _Scope:
 
 
 class _Validator:
-    def __init__(self, doc: Document, library: "BehaviorLibrary"):
+    def __init__(self, doc: Document, library: Behaviors):
         self.doc = doc
         self.library = library
         self.p = Problems(doc)
@@ -564,16 +559,3 @@ _UNKNOWN = _Unknown()
 def _unescape(value):
     return value[1:] if isinstance(value, str) and value.startswith("$$") else value
 
-
-def load_behavior(path, params: Mapping[str, Any] | None = None, library: "BehaviorLibrary | None" = None,
-                  search_dirs=()) -> StateMachine:
-    """Validate and build the behaviour in ``path``; mistakes raise :class:`UserFileError`."""
-    from skillweave.behaviors.library import BehaviorLibrary
-    from skillweave.userfiles import load
-
-    library = library or BehaviorLibrary(search_dirs)
-    doc = load(path)
-    problems = validate_document(doc, library=library) or check_given(doc, params or {})
-    if problems:
-        raise UserFileError(problems)
-    return build(doc, params or {}, library)

@@ -11,8 +11,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from engine_helpers import make_runner, run_to_end
 from skillweave.behaviors import loader
-from skillweave.behaviors.library import PACKAGE_DIR, BehaviorLibrary
-from skillweave.behaviors.loader import load_behavior, validate_document
+from skillweave.behaviors.library import PACKAGE_DIR, BehaviorLibrary, load_behavior, validate_document
 from skillweave.shell.cli import main
 from skillweave.userfiles import Problem, UserFileError, loads
 

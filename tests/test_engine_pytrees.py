@@ -110,7 +110,7 @@ def test_runner_events_survive_a_jsonl_sink(tmp_path):
 
 
 def test_a_behaviour_file_names_a_registered_tree(tmp_path):
-    from skillweave.behaviors.loader import load_behavior
+    from skillweave.behaviors.library import load_behavior
 
     path = tmp_path / "counted.yaml"
     path.write_text(

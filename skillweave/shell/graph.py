@@ -30,7 +30,7 @@ def graph_of(path: str) -> str:
 def behavior_dot(path: str) -> str:
     from skillweave.behaviors.containers import structure
     from skillweave.behaviors.library import REQUIRED, BehaviorLibrary
-    from skillweave.behaviors.loader import interface
+    from skillweave.behaviors.reading import interface
 
     info = interface(load(path))
     library = BehaviorLibrary([os.path.dirname(os.path.abspath(path))])

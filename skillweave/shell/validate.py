@@ -52,7 +52,7 @@ def _once(problems: list[Problem]) -> list[Problem]:
 
 def _validator(kind: str):
     if kind == "behavior":
-        from skillweave.behaviors.loader import validate_document
+        from skillweave.behaviors.library import validate_document
 
         return lambda doc, dirs: validate_document(doc, search_dirs=dirs)
     if kind == "robot":
