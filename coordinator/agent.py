@@ -46,6 +46,7 @@ from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, EventBus, ITER
                                OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, TASK_LETTER,
                                TEAM_MEMBER_JOINED, TEAM_MEMBER_LOST)
 from skillweave.policy.executor import PolicyExecutor
+from skillweave.userfiles import unknown_key
 
 TOPIC = "team"
 PROFILE = "profile"
@@ -67,8 +68,6 @@ class Settings:
     @staticmethod
     def problems(value: Mapping) -> list[tuple[str, str]]:
         """``(key, message)`` for every mistake in a settings mapping (for validators)."""
-        from skillweave.userfiles import unknown_key
-
         if not isinstance(value, Mapping):
             return [("", "expected a mapping of coordination settings")]
         known = {f.name: f.type for f in fields(Settings)}

@@ -9,8 +9,9 @@ built from the pattern's structure, never by the general LTL translator.
 from __future__ import annotations
 
 from skillweave.coordinator import guards
-from skillweave.coordinator.automata import Automaton
-from skillweave.coordinator.ltl import TRUE, And, Formula, Not, Or
+from skillweave.coordinator.buchi import Automaton
+from skillweave.coordinator.combinators import intersect
+from skillweave.coordinator.ltl import TRUE, And, Formula, Not, Or, is_propositional
 
 
 def _aut(n: int, rows, accepting, names) -> Automaton:
@@ -161,8 +162,6 @@ def recognize(f: Formula) -> Automaton | None:
     ``G(p -> X q)``, ``G(p <-> X q)``, ``G(p -> G q)``, ``G(p -> (q W r))``,
     ``G(p -> X(q U r))``, sequences ``F(p1 & F(p2 & ...))`` and their ``G F``), with
     propositional p, q, r; None for anything else."""
-    from skillweave.coordinator.automata import intersect
-
     parts = f.args if f.op == "&" else (f,)
     blocks_ = [_shape(p) for p in parts]
     if any(b is None for b in blocks_):
@@ -171,8 +170,6 @@ def recognize(f: Formula) -> Automaton | None:
 
 
 def _prop(f: Formula) -> bool:
-    from skillweave.coordinator.ltl import is_propositional
-
     return is_propositional(f)
 
 

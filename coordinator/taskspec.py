@@ -20,11 +20,14 @@ patterns involved.
 from __future__ import annotations
 
 import os
+
+import yaml
+
 from skillweave.coordinator.automata import Product, TooLarge
 from skillweave.coordinator.composition import Compiled, compile_item
 from skillweave.coordinator.ltl import And, props
 from skillweave.coordinator.patterns import Pattern
-from skillweave.userfiles import Document, Problem, Problems, load
+from skillweave.userfiles import Document, Problem, Problems, load, loads
 
 __all__ = ["Task", "load_task", "validate_document", "task_from_data"]
 
@@ -152,10 +155,6 @@ def _items_of(doc: Document, problems: Problems, max_patterns: int = MAX_PATTERN
 
 def task_from_data(data: dict, file: str = "<task>") -> Task:
     """Build a task from plain data (for tests and tools); raises ``UserFileError``."""
-    import yaml
-
-    from skillweave.userfiles import loads
-
     return _checked(loads(yaml.safe_dump(data, sort_keys=False), file))
 
 

@@ -45,7 +45,7 @@ def key_chunk(name: str, what: str) -> str:
 
 def config(listen: Sequence[str] = (), connect: Sequence[str] = ()):
     """A peer's Zenoh configuration: no multicast scouting, loopback unless told otherwise."""
-    import zenoh
+    import zenoh  # a native library (30 ms): loaded for a bus, not for LOOPBACK or key_chunk
 
     c = zenoh.Config()
     c.insert_json5("mode", '"peer"')
@@ -66,7 +66,7 @@ class ZenohBus:
     def __init__(self, team: str, listen: Sequence[str] = (), connect: Sequence[str] = (),
                  key: bytes | None = None, events: EventBus | None = None,
                  now: Callable[[], float] = lambda: 0.0):
-        import zenoh
+        import zenoh  # (see config)
 
         self.team = key_chunk(team, "team name")
         self.signer = Signer(key)
@@ -87,7 +87,7 @@ class ZenohBus:
             f"{self.prefix}/alive/*", self._on_alive, history=True))
 
     def _on_alive(self, sample) -> None:
-        import zenoh
+        import zenoh  # (see config)
 
         name = str(sample.key_expr).rsplit("/", 1)[-1]
         with self._lock:

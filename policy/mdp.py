@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from skillweave.memo import Memo
+from skillweave.states.expressions import compile_expression
 
 MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step costs time
 
@@ -95,13 +96,6 @@ class Action:
             if e.outcome == outcome and e.assign:
                 return e
         return None
-
-
-def compile_expression(text: str):
-    """The engine's safe expression language (``states.expressions``), compiled."""
-    from skillweave.states.expressions import compile_expression as compile_
-
-    return compile_(text)
 
 
 @dataclass(frozen=True)

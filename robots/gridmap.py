@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from skillweave.userfiles import unknown_key
+from skillweave.userfiles import Problems, UserFileError, load, unknown_key
 
 
 @dataclass(frozen=True)
@@ -193,8 +193,6 @@ def _vector(v, n: int) -> bool:
 
 def validate_map_document(doc) -> list:
     """Every problem of a map file (``map:`` header, ``regions:``, ``virtual_obstacles:``)."""
-    from skillweave.userfiles import Problems
-
     problems = Problems(doc)
     data = doc.data if isinstance(doc.data, dict) else {}
     for key in data:
@@ -320,8 +318,6 @@ def _grid(header: dict, grey: np.ndarray) -> GridMap:
 
 def load_map(path: str | os.PathLike) -> FactoryMap:
     """Read and validate a map file; every mistake is raised at once as a ``UserFileError``."""
-    from skillweave.userfiles import UserFileError, load
-
     doc = load(path)
     problems = validate_map_document(doc)
     if problems:

@@ -21,7 +21,7 @@ def _import_quietly():
         with open(os.devnull, "w") as devnull:
             for fd in saved:
                 os.dup2(devnull.fileno(), fd)
-            import pybullet
+            import pybullet  # here, not at the top: its banner must go to /dev/null
             import pybullet_data
             libc.fflush(None)  # the banner may sit in C's stdio buffers: empty them here
     finally:

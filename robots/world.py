@@ -30,6 +30,7 @@ from skillweave.robots.faults import KINDS as FAULT_KINDS, FaultInjector
 from skillweave.robots.gridmap import load_map, validate_map_document  # noqa: F401  (the map validator)
 from skillweave.robots.navigation import Navigation
 from skillweave.robots.worker import Worker
+from skillweave.userfiles import Problems, UserFileError, load, unknown_key
 
 MAPS_DIR = os.path.join(os.path.dirname(__file__), "maps")
 DEFAULT_MAP = "lab"
@@ -307,8 +308,6 @@ def world_stations(config: dict, regions: dict) -> list[str]:
 
 def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
     """Every problem of a scenario's ``world:`` section; ``path`` is where it sits in ``doc``."""
-    from skillweave.userfiles import Problems, UserFileError, load, unknown_key
-
     problems = Problems(doc)
     path = tuple(path)
     if config is None:

@@ -159,7 +159,7 @@ except ImportError:  # pragma: no cover - PyYAML without libyaml: its own scanne
 
 def suggest(name: Any, options) -> str:
     """`` (did you mean 'x'?)`` for the closest of ``options``, or nothing."""
-    from difflib import get_close_matches
+    from difflib import get_close_matches  # only when a name is wrong: spared at every start-up
 
     close = get_close_matches(str(name), [str(o) for o in options], n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""

@@ -116,7 +116,7 @@ def _cmd_world(args) -> int:
     from skillweave.shell.simulation import StoppedEarly
 
     try:
-        return world_command(args)
+        return print_run_result(args.scenario, world_command(args))
     except StoppedEarly as e:
         print(f"{args.scenario}: stopped by {e} before the run started; {args.out} is untouched")
         return 128 + e.signum

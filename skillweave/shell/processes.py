@@ -66,20 +66,19 @@ def zenoh_connection(listen=(), connect=(), key: bytes | None = None):
     return open_
 
 
-def world_command(args) -> int:
-    """``skillweave world``: simulate the scenario for robots that connect over Zenoh."""
-    from skillweave.shell.cli import print_run_result
+def world_command(args):
+    """``skillweave world``: simulate the scenario for robots that connect over Zenoh;
+    the run's result, which the command line prints."""
     from skillweave.shell.world_process import run_world
 
     from skillweave.coordinator.zenoh_bus import LOOPBACK
 
     listen = args.listen or LOOPBACK
     key = team_key_of(args.team_key, [listen])
-    result = run_world(args.scenario, zenoh_connection(listen=[listen], key=key),
-                       duration=args.duration, seed=args.seed, out=args.out,
-                       progress=not args.quiet, behavior_dirs=args.behaviors,
-                       realtime=args.realtime or None)
-    return print_run_result(args.scenario, result)
+    return run_world(args.scenario, zenoh_connection(listen=[listen], key=key),
+                     duration=args.duration, seed=args.seed, out=args.out,
+                     progress=not args.quiet, behavior_dirs=args.behaviors,
+                     realtime=args.realtime or None)
 
 
 def robot_command(args) -> int:
