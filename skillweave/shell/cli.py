@@ -8,8 +8,11 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shutil
 import signal
+import subprocess
 import sys
+import time
 
 from skillweave.coordinator.feasibility import TaskInfeasible
 from skillweave.shell.monitor.server import MonitorUnavailable
@@ -34,6 +37,9 @@ ROBOT_EXIT_CODES = """exit codes:
   130  stopped by Ctrl-C (SIGINT); 143: by SIGTERM
 """
 
+
+# Each command imports what it runs when it runs, so that `skillweave --help` and
+# `validate` start without the simulator (pybullet, scipy), dd, matplotlib or zenoh.
 
 def _cmd_validate(args) -> int:
     from skillweave.shell.validate import validate_paths
@@ -169,8 +175,6 @@ def _team_options(p, connect: bool, listen_default: str | None = None) -> None:
 
 
 def _cmd_monitor(args) -> int:
-    import time
-
     from skillweave.shell.monitor.live import serve_log
     from skillweave.shell.monitor.server import parse_address
 
@@ -196,8 +200,6 @@ def _cmd_graph(args) -> int:
     if not args.svg:
         print(dot)
         return 0
-    import shutil
-    import subprocess
 
     if shutil.which("dot") is None:
         print("--svg needs graphviz's `dot` on the PATH (apt-get install graphviz); --dot prints its input")

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import os
 
+from skillweave.behaviors.containers import structure
+from skillweave.behaviors.library import REQUIRED, BehaviorLibrary
+from skillweave.behaviors.reading import interface
 from skillweave.userfiles import Problem, UserFileError, load
 from skillweave.shell.validate import file_kind
 
@@ -19,7 +22,7 @@ def graph_of(path: str) -> str:
     doc = load(path)
     kind = file_kind(doc.data)
     if kind == "task":
-        from skillweave.coordinator.taskspec import load_task
+        from skillweave.coordinator.taskspec import load_task  # with dd and lark: a behaviour's graph needs neither
 
         return load_task(path).automaton().to_dot()
     if kind == "behavior":
@@ -28,10 +31,6 @@ def graph_of(path: str) -> str:
 
 
 def behavior_dot(path: str) -> str:
-    from skillweave.behaviors.containers import structure
-    from skillweave.behaviors.library import REQUIRED, BehaviorLibrary
-    from skillweave.behaviors.reading import interface
-
     info = interface(load(path))
     library = BehaviorLibrary([os.path.dirname(os.path.abspath(path))])
     params = {name: (PLACEHOLDERS.get(kind, "<{}>").format(name) if kind is str else PLACEHOLDERS.get(kind, 1))

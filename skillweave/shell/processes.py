@@ -17,8 +17,17 @@ import sys
 import time
 import zlib
 
+from skillweave.clock import SimClock
+from skillweave.coordinator.signing import require_loopback, team_key
+from skillweave.coordinator.zenoh_bus import LOOPBACK, ZenohBus, key_chunk
+from skillweave.events import EventBus
+from skillweave.policy.cache import default_folder
 from skillweave.shell.lockstep import Connection
 from skillweave.shell.outfolder import Refused
+from skillweave.shell.robot_process import RobotProcess, WorldGone, find_member
+from skillweave.shell.scenario import load_scenario
+from skillweave.shell.simulation import StopSignals, checked
+from skillweave.shell.world_process import run_world
 
 ENDPOINT = re.compile(r"^(tcp|udp|tls|quic)/(\[[0-9a-fA-F:.]+\]|[A-Za-z0-9.-]+):(\d{1,5})$")
 CHILDREN_WAIT = 15.0  # wall s the launcher waits for robots after the world ended
@@ -40,8 +49,6 @@ NOTED = "SKILLWEAVE_KEY_NOTED"  # set for the children of `run --processes`: sai
 def team_key_of(path: str | None, endpoints) -> bytes | None:
     """The team key (``--team-key`` or SKILLWEAVE_TEAM_KEY); without one, only loopback,
     and a line on stderr says so. ValueError with one line if either is wrong."""
-    from skillweave.coordinator.signing import require_loopback, team_key
-
     try:
         key = team_key(path)
         note = require_loopback(key, endpoints)
@@ -56,8 +63,6 @@ def zenoh_connection(listen=(), connect=(), key: bytes | None = None):
     """The way onto a team's Zenoh network (``open_(team, events, clock)``), opened when
     the process is ready to use it."""
     def open_(team: str, events, clock) -> Connection:
-        from skillweave.coordinator.zenoh_bus import ZenohBus
-
         try:
             bus = ZenohBus(team, list(listen), list(connect), key=key, events=events, now=clock.now)
         except ValueError as e:
@@ -69,10 +74,6 @@ def zenoh_connection(listen=(), connect=(), key: bytes | None = None):
 def world_command(args):
     """``skillweave world``: simulate the scenario for robots that connect over Zenoh;
     the run's result, which the command line prints."""
-    from skillweave.shell.world_process import run_world
-
-    from skillweave.coordinator.zenoh_bus import LOOPBACK
-
     listen = args.listen or LOOPBACK
     key = team_key_of(args.team_key, [listen])
     return run_world(args.scenario, zenoh_connection(listen=[listen], key=key),
@@ -83,13 +84,6 @@ def world_command(args):
 
 def robot_command(args) -> int:
     """``skillweave robot``: one robot of the scenario's team, on the world's clock."""
-    from skillweave.clock import SimClock
-    from skillweave.events import EventBus
-    from skillweave.policy.cache import default_folder
-    from skillweave.shell.robot_process import RobotProcess, WorldGone, find_member
-    from skillweave.shell.scenario import load_scenario
-    from skillweave.shell.simulation import StopSignals
-
     scenario = load_scenario(args.scenario, args.behaviors)
     find_member(scenario, args.name)
     key = team_key_of(args.team_key, [args.connect])
@@ -124,9 +118,6 @@ def free_endpoint() -> str:
 
 def processes_command(args) -> int:
     """``run --processes``: check, start the world and the robots, wait, exit as the world."""
-    from skillweave.coordinator.zenoh_bus import key_chunk
-    from skillweave.shell.simulation import checked
-
     if args.monitor is not None or args.watch:
         raise Refused(["--processes: --monitor and --watch need the team in this process; "
                        "replay the log with `skillweave monitor LOG`"])

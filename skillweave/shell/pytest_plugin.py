@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from skillweave.shell.testcases import SUFFIX
+from skillweave.shell.testcases import SUFFIX, load_suite
+from skillweave.userfiles import UserFileError
 
 
 def pytest_collect_file(file_path, parent):
@@ -24,9 +25,6 @@ class CaseFailed(Exception):
 
 class CaseFile(pytest.File):
     def collect(self):
-        from skillweave.shell.testcases import load_suite
-        from skillweave.userfiles import UserFileError
-
         try:
             suite = load_suite(self.path)
         except UserFileError as e:
@@ -41,7 +39,7 @@ class CaseItem(pytest.Item):
         self.case = case
 
     def runtest(self) -> None:
-        from skillweave.shell.testrun import run_case
+        from skillweave.shell.testrun import run_case  # the runners load with the first case run, not with pytest
 
         result = run_case(self.case)
         if not result.passed:

@@ -15,6 +15,9 @@ from skillweave.durable import atomic_write
 from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, ITERATION_COMPLETED, LogContents,
                                KNOWLEDGE_OBSERVED, LABELS_CHANGED, RUN_INTERRUPTED, RUN_POLICIES,
                                RUN_STARTED, RUN_VERDICT, RUNGS, read_log)
+from skillweave.shell.outfolder import OutFolder, Refused, refusals
+from skillweave.shell.timeline import plot_timeline
+from skillweave.userfiles import Problem, UserFileError
 
 RUNG_NAMES = {1: "state retry", 2: "behaviour recovery branch",
               3: "policy executor (retry, alternative, re-plan)", 4: "team re-auction"}
@@ -305,8 +308,6 @@ REFERENCES = {"paper-experiment4": side_by_side}
 def write_report(events: list[Event], folder: str, s: Summary | None = None) -> list[str]:
     """report.md and timeline.png in ``folder`` (timeline first: the report points at it);
     returns their paths. ``s`` is the events' summary if it is already made."""
-    from skillweave.shell.timeline import plot_timeline
-
     s = s or summarize(events)
     png = os.path.join(folder, "timeline.png")
     plot_timeline(events, s.iteration_ends, png)
@@ -329,8 +330,6 @@ class Rebuilt:
 def load_log(log: str) -> LogContents:
     """A saved mission log, read as a user file like any other: every line that is not an
     event is a problem (``UserFileError``); a torn last line is skipped and counted."""
-    from skillweave.userfiles import Problem, UserFileError
-
     def refuse(message: str):
         return UserFileError([Problem(log, 1, 1, "(document)", message)])
 
@@ -359,8 +358,6 @@ def load_log(log: str) -> LogContents:
 def report_from_log(log: str, out: str | None = None) -> Rebuilt:
     """``skillweave report LOG``: rebuild report.md and timeline.png from a saved mission log
     (a log that is not one is refused by :func:`load_log` and nothing is written)."""
-    from skillweave.shell.outfolder import OutFolder, Refused, refusals
-
     contents = load_log(log)
     folder = out or os.path.dirname(os.path.abspath(log))
     refused = refusals(folder, log=False)

@@ -15,10 +15,18 @@ import zlib
 
 import numpy as np
 
+from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
+from skillweave.coordinator.agent import Agent
+from skillweave.coordinator.taskspec import load_task
+from skillweave.coordinator.transport import LossyBus
 from skillweave.events import EventBus
+from skillweave.policy.cache import PolicyCache
+from skillweave.policy.robotfile import load_robot
+from skillweave.shell.bodies import BodyLink
 from skillweave.shell.lockstep import POLL, WORLD, LockstepBus, RobotLink, WorldGone
 from skillweave.shell.outfolder import Refused
+from skillweave.shell.simulation import policy_stats
 
 HELLO_EVERY = 0.5     # s of wall time between hellos until the world answers
 
@@ -48,8 +56,6 @@ class RobotProcess:
     def __init__(self, scenario, name: str, bus, wait, faults: dict | None = None, cache: str | None = None,
                  alive=None, settle: float = 5.0, events: EventBus | None = None,
                  clock: SimClock | None = None):
-        from skillweave.policy.robotfile import load_robot
-
         self.scenario, self.name = scenario, name
         self.member = find_member(scenario, name)
         dirs = scenario.behavior_dirs
@@ -63,8 +69,6 @@ class RobotProcess:
         self.clock = clock if clock is not None else SimClock()
         self.team_bus = self.lockstep
         if faults:
-            from skillweave.coordinator.transport import LossyBus
-
             self.team_bus = LossyBus(self.clock, faults["loss"], 0.0, (0.0, faults["delay"]),
                                      faults.get("seed", 0), bus=self.lockstep)
 
@@ -113,12 +117,6 @@ class RobotProcess:
         return None
 
     def _build(self, welcome: dict) -> None:
-        from skillweave.behaviors.library import BehaviorLibrary
-        from skillweave.shell.bodies import BodyLink
-        from skillweave.coordinator.agent import Agent
-        from skillweave.coordinator.taskspec import load_task
-        from skillweave.policy.cache import PolicyCache
-
         s = self.scenario
         if welcome["scenario"] != s.name or welcome["team"] != [m.name for m in s.team]:
             raise Refused([f"{s.file}: the world runs scenario {welcome['scenario']!r} with the team "
@@ -170,7 +168,5 @@ class RobotProcess:
         self.link.send({"w": "done", "g": grant["g"], "sent": dict(self.lockstep.sent)})
 
     def _end(self) -> None:
-        from skillweave.shell.simulation import policy_stats
-
         policy_stats(self.cache, {self.name: self.view}, self.events, self.clock.now())
         self.link.send({"w": "bye"})

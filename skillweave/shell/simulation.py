@@ -9,15 +9,30 @@ from __future__ import annotations
 import math
 import os
 import signal
+import sys
 import threading
+import time
 from dataclasses import dataclass
 
+from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
+from skillweave.coordinator.agent import Agent, Team
+from skillweave.coordinator.automata import Monitor
+from skillweave.coordinator.taskspec import load_task
+from skillweave.coordinator.transport import LocalBus
 from skillweave.events import (LOG, Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED,
                                RUN_POLICIES, RUN_POSES, RUN_STARTED, RUN_VERDICT, TASK_LETTER,
                                read_jsonl)
+from skillweave.policy.cache import PolicyCache
+from skillweave.policy.robotfile import load_robot
+from skillweave.robots import build_components, component_schema
+from skillweave.robots.world import World
+from skillweave.shell.monitor.live import LiveMonitor
+from skillweave.shell.monitor.server import parse_address
 from skillweave.shell.outfolder import OutFolder, Refused, refusals
+from skillweave.shell.report import write_report
 from skillweave.shell.scenario import Scenario, load_scenario
+from skillweave.shell.watch import Display
 
 POSE_PERIOD = 0.5  # simulated seconds between samples of the robots' positions
 SEED_MAX = 2 ** 64 - 1  # numpy seeds its generators from unsigned 64-bit words
@@ -142,13 +157,6 @@ class Run:
     def __init__(self, scenario: Scenario, seed: int, behavior_dirs=(), cache: str | None = None):
         """``behavior_dirs``: folders of behaviours after the scenario's own; ``cache``: the
         folder of the policy cache the team shares (None: in memory)."""
-        from skillweave.behaviors.library import BehaviorLibrary
-        from skillweave.coordinator.agent import Agent, Team
-        from skillweave.coordinator.taskspec import load_task
-        from skillweave.coordinator.transport import LocalBus
-        from skillweave.policy.cache import PolicyCache
-        from skillweave.robots.world import World
-
         self.scenario = scenario
         self.seed = seed
         self.tick = float(scenario.run["tick"])
@@ -193,9 +201,6 @@ def team_bodies(scenario: Scenario, world, behavior_dirs) -> tuple[dict, dict]:
     """Every member's components in ``world`` by name, and the robot models by robot
     file (each loaded once for the team): what the in-process run and the world
     process both build."""
-    from skillweave.policy.robotfile import load_robot
-    from skillweave.robots import build_components, component_schema
-
     bodies, models = {}, {}
     for member in scenario.team:
         if member.robot_file not in models:
@@ -229,8 +234,6 @@ def check_trace(task, events: list[Event]) -> dict:
     sequence, so one robot's record is the trace. The replay is independent of the
     agents' own monitors: it starts from the initial state and reads the log only.
     """
-    from skillweave.coordinator.automata import Monitor
-
     monitor = Monitor(task.automaton())
     reader = min((e.source for e in events if e.kind == TASK_LETTER), default=None)
     letters = 0
@@ -250,8 +253,6 @@ def check_trace(task, events: list[Event]) -> dict:
 def pace(started: float, simulated: float, realtime: float) -> None:
     """Sleep until ``simulated`` s at ``realtime`` simulated s per wall s have passed
     since the wall time ``started`` (``time.perf_counter``)."""
-    import time
-
     ahead = started + simulated / realtime - time.perf_counter()
     if ahead > 0:
         time.sleep(ahead)
@@ -286,12 +287,6 @@ def run_scenario(path: str, duration: float | None = None, seed: int | None = No
 
 def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, realtime, announce,
          cache, stop: StopSignals) -> RunResult:
-    import sys
-    import time
-
-    from skillweave.shell.report import write_report
-    from skillweave.shell.watch import Display
-
     started = time.perf_counter()
     scenario, duration, seed = checked(path, duration, seed, out, behavior_dirs, stop)
     with OutFolder(out) as folder:
@@ -304,9 +299,6 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
             run.events.subscribe(display.view)
         live = None
         if monitor is not None:
-            from skillweave.shell.monitor.live import LiveMonitor
-            from skillweave.shell.monitor.server import parse_address
-
             live = LiveMonitor(run, *parse_address(monitor)).start()
             (announce or (lambda url: print(f"monitor:  {url}", file=sys.stderr)))(live.server.url)
         run.events.emit(first)  # already the log's first line: the sink subscribes after it

@@ -8,6 +8,7 @@ the test file, with what was expected, what happened and the events that led the
 from __future__ import annotations
 
 import dataclasses
+import json
 import fnmatch
 import math
 import os
@@ -19,12 +20,18 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from skillweave.behaviors.containers import StateMachine
+from skillweave.behaviors.runner import Runner
 from skillweave.clock import SimClock
+from skillweave.durable import atomic_write
 from skillweave.events import (AUCTION_AWARD, Event, EventBus, KNOWLEDGE_OBSERVED, OPTION_FAILED, OPTION_FINISHED,
                                OPTION_STARTED)
+from skillweave.robots import build_components
 from skillweave.states.base import PREEMPTED, State
-from skillweave.shell.testcases import DEFAULT_TIMEOUT, Case, Step, Suite, find, steps_of, substitutions
-from skillweave.userfiles import Problem, UserFileError, format_path
+from skillweave.shell.testcases import (DEFAULT_TIMEOUT, Case, Step, Suite, find, load_case_robot,
+                                        load_case_scenario, make_state, parse_condition, read_suite,
+                                        steps_of, substitutions)
+from skillweave.userfiles import Problem, UserFileError, format_path, load
 
 DT = 0.1          # s of simulated time per step, the runner's 10 Hz
 ROBOT = "robot"   # the robot's name in state, behaviour and policy cases
@@ -127,8 +134,6 @@ class ScriptedSkills:
     script, per MDP action: an unscripted action ends with its most likely success."""
 
     def __init__(self, library, mdp, script: dict, sensors: dict, executor_state: Callable[[], int]):
-        from skillweave.behaviors.containers import StateMachine
-
         self._machine = StateMachine
         self.library, self.mdp, self.sensors, self._state = library, mdp, sensors, executor_state
         self._scripts: dict[str, list[Step]] = {}
@@ -174,6 +179,8 @@ def _recorder():
 
 
 def _world(case: Case, config: dict, bus, clock):
+    # each level of case imports what runs it when one runs: the world (pybullet), the
+    # planner (scipy) and the team's simulation take most of a second between them
     from skillweave.robots.world import DEFAULT_MAP, World, resolve_map
 
     folder = os.path.dirname(os.path.abspath(case.suite.file))
@@ -183,9 +190,6 @@ def _world(case: Case, config: dict, bus, clock):
 
 def _on_components(case: Case, root, userdata: dict) -> Observed:
     """Run a state machine on the case's components (if any) until it ends or times out."""
-    from skillweave.behaviors.runner import Runner
-    from skillweave.robots import build_components
-
     clock, bus, events = _recorder()
     world, resources = None, {}
     kind = case.data.get("kind")
@@ -212,9 +216,6 @@ def _on_components(case: Case, root, userdata: dict) -> Observed:
 
 
 def _run_state(case: Case) -> Observed:
-    from skillweave.behaviors.containers import StateMachine
-    from skillweave.shell.testcases import make_state
-
     state = make_state(case)
     root = StateMachine(state.outcomes, initial="state", input_keys=state.input_keys,
                         output_keys=state.output_keys)
@@ -236,11 +237,6 @@ def _run_behavior(case: Case) -> Observed:
 def _compiled(case: Case):
     """The robot's compiled skill MDP; the components only give it its durations (the
     behaviours are scripted), so cases on the same robot, start and world share it."""
-    import json
-
-    from skillweave.robots import build_components
-    from skillweave.shell.testcases import load_case_robot
-
     spec = case.data
     key = json.dumps([spec["robot"], spec.get("scenario"), spec.get("components"), spec.get("start"), spec.get("world"),
                       case.seed], sort_keys=True)
@@ -257,9 +253,8 @@ def _compiled(case: Case):
 
 
 def _run_policy(case: Case) -> Observed:
-    from skillweave.policy.executor import PolicyExecutor
+    from skillweave.policy.executor import PolicyExecutor  # (see _world)
     from skillweave.policy.planner import plan
-    from skillweave.shell.testcases import parse_condition
 
     clock, bus, events = _recorder()
     mdp = _compiled(case)
@@ -309,9 +304,8 @@ def _run_policy(case: Case) -> Observed:
 
 
 def _run_team(case: Case) -> Observed:
-    from skillweave.coordinator.feasibility import TaskInfeasible
+    from skillweave.coordinator.feasibility import TaskInfeasible  # (see _world)
     from skillweave.shell.simulation import Run, check_trace
-    from skillweave.shell.testcases import load_case_scenario
 
     scenario = load_case_scenario(case)
     without = set(case.data.get("without", []))
@@ -534,10 +528,6 @@ def run_paths(paths: Sequence[str], junit_file: str | None = None, behavior_dirs
               out: Callable[[str], None] = print) -> int:
     """``skillweave test``: validate every file first, run every case, one line per case;
     0 if all passed, 1 if a file is invalid or a case failed."""
-    from skillweave.durable import atomic_write
-    from skillweave.shell.testcases import read_suite
-    from skillweave.userfiles import load
-
     files, problems = find(paths)
     suites: list[Suite] = []
     for f in files:

@@ -36,7 +36,7 @@ def skill_bars(events: Iterable[Event]) -> dict[str, list[tuple[float, float, st
 def plot_timeline(events: list[Event], iteration_ends: list[float], path: str) -> None:
     """Write the timeline PNG atomically (rendered in memory first; a bare `Figure`,
     not pyplot, whose import and backend set-up cost more than the drawing)."""
-    from matplotlib import colormaps
+    from matplotlib import colormaps  # about a second: only when a timeline is drawn
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch
 

@@ -15,11 +15,17 @@ import sys
 import time
 
 from skillweave.clock import SimClock
+from skillweave.coordinator import feasibility
+from skillweave.coordinator.taskspec import load_task
 from skillweave.events import Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED
+from skillweave.robots.world import World
+from skillweave.shell.bodies import Bodies
 from skillweave.shell.lockstep import Lockstep
 from skillweave.shell.outfolder import OutFolder
+from skillweave.shell.report import write_report
 from skillweave.shell.simulation import (Poses, RunResult, StopSignals, checked, first_event, judge, pace,
                                    team_bodies)
+from skillweave.shell.watch import Display
 
 BYE_WAIT = 10.0       # wall s the world waits for the robots' last events
 
@@ -40,13 +46,6 @@ def run_world(path: str, connection, duration: float | None = None, seed: int | 
 
 def _world(path, connection, duration, seed, out, progress, behavior_dirs, waiting, realtime,
            stop: StopSignals) -> RunResult:
-    from skillweave.shell.bodies import Bodies
-    from skillweave.coordinator import feasibility
-    from skillweave.coordinator.taskspec import load_task
-    from skillweave.shell.report import write_report
-    from skillweave.robots.world import World
-    from skillweave.shell.watch import Display
-
     began = time.perf_counter()
     scenario, duration, seed = checked(path, duration, seed, out, behavior_dirs, stop)
     tick = float(scenario.run["tick"])

@@ -3,13 +3,17 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 from skillweave.behaviors.containers import structure
+from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.events import BEHAVIOR_STARTED, EXECUTOR_ACTION, RUN_STARTED, Event
+from skillweave.robots.gridmap import load_map
 from skillweave.shell.monitor.control import Operator
 from skillweave.shell.monitor.page import Structures, event_text, map_message
 from skillweave.shell.monitor.server import Hub, MonitorServer
+from skillweave.shell.report import load_log
 
 
 class LiveMonitor:
@@ -57,9 +61,6 @@ class LiveMonitor:
 
 def replay_hub(events: list[Event], log_path: str) -> Hub:
     """A Hub holding a saved log for the replay page (its slider folds the events up to a time)."""
-    from skillweave.behaviors.library import BehaviorLibrary
-    from skillweave.robots.gridmap import load_map
-
     hub = Hub()
     started = next((e for e in events if e.kind == RUN_STARTED), None)
     robots = sorted({e.source for e in events if e.source and e.source != "world"})
@@ -90,7 +91,7 @@ def _found(recorded: str, log_path: str) -> str | None:
 
 def _map_file(recorded: str | None, log_path: str) -> str | None:
     """The map the run used: where it was, else beside the log, else a shipped map of its name."""
-    from skillweave.robots.world import resolve_map
+    from skillweave.robots.world import resolve_map  # the world's module loads pybullet: a replay runs none
 
     if not recorded:
         return None
@@ -101,10 +102,6 @@ def _map_file(recorded: str | None, log_path: str) -> str | None:
 def serve_log(log_path: str, host: str = "127.0.0.1", port: int = 8765, token: str | None = None,
               ready=print) -> MonitorServer:
     """Start serving a replay of ``log_path``; ``ready(url)`` is told where."""
-    import json
-
-    from skillweave.shell.report import load_log
-
     hub = replay_hub(load_log(log_path).events, log_path)
 
     def refuse(text: str, sender: str) -> None:

@@ -80,7 +80,7 @@ class MonitorServer:
 
     def __init__(self, hub: Hub, on_command: Callable[[str, str], None], host: str = "127.0.0.1",
                  port: int = 0, token: str | None = None, period: float = 0.05):
-        import uvicorn
+        import uvicorn  # the web stack (0.15 s) loads when a page is served, not with the shell
 
         self.hub = hub
         self.on_command = on_command
@@ -135,7 +135,7 @@ class MonitorServer:
         return self.token is None or secrets.compare_digest(params.get("token", ""), self.token)
 
     def _app(self):
-        from starlette.applications import Starlette
+        from starlette.applications import Starlette  # (see __init__)
         from starlette.responses import HTMLResponse, PlainTextResponse
         from starlette.routing import Mount, Route, WebSocketRoute
         from starlette.staticfiles import StaticFiles
@@ -152,7 +152,7 @@ class MonitorServer:
                                  Mount("/static", StaticFiles(directory=str(static)), name="static")])
 
     async def _socket_endpoint(self, ws) -> None:
-        from starlette.websockets import WebSocketDisconnect
+        from starlette.websockets import WebSocketDisconnect  # (see __init__)
 
         if not self._allowed(ws.query_params):
             await ws.close(code=1008)
