@@ -48,6 +48,8 @@ def _check(kind: str) -> None:
 
 def component_classes(kind: str) -> dict[str, type]:
     """The component class of each role of a robot kind."""
+    # The classes load the simulator (navigation with scipy, pybullet, pinocchio): they
+    # are imported when asked for, so checking a robot file's settings loads none of it.
     from skillweave.robots.base import MobileBase
     from skillweave.robots.perception import GestureCamera, RegionScanner
 
@@ -69,7 +71,7 @@ def component_schema(kind: str) -> dict[str, tuple[type, object]]:
         return dict(SCHEMAS["tiago_base"])
     schema = {}
     if kind in ARM_KINDS:
-        from skillweave.robots.arm import arm_schema
+        from skillweave.robots.arm import arm_schema  # (see component_classes)
 
         schema |= arm_schema(kind)
     return schema | dict(SCHEMAS["assembly_station"])
@@ -101,7 +103,7 @@ def check_settings(kind: str, config: dict) -> list[tuple[tuple, str]]:
         elif key == "scan_rays" and value < 2:
             problems.append(((key,), "expected at least 2 rays"))
     if kind in ARM_KINDS:
-        from skillweave.robots.arm import check_arm_settings
+        from skillweave.robots.arm import check_arm_settings  # (see component_classes)
 
         arm_keys = {k: v for k, v in config.items() if k not in SCHEMAS["assembly_station"] or k == "station"}
         problems += check_arm_settings(kind, arm_keys)
@@ -128,7 +130,7 @@ def build_components(kind: str, name: str, world, config: dict | None = None) ->
                          + "; ".join(f"{'.'.join(map(str, path))}: {message}" for path, message in problems))
     settings = {key: config.get(key, default) for key, (_, default) in schema.items()}
     if kind == "tiago_base":
-        from skillweave.robots.base import MobileBase
+        from skillweave.robots.base import MobileBase  # (see component_classes)
         from skillweave.robots.perception import RegionScanner
 
         base = MobileBase(world, name, settings["start"], settings["max_speed"],
