@@ -185,6 +185,22 @@ def test_component_edges_and_self_loops():
     assert task.moves_to_accept(accepted) == 0
 
 
+def test_questions_leave_a_product_as_it_was():
+    """Only building edges adds product states: successors, liveness, marks, summaries
+    and the monitor ask without recording anything; discovered counts what was built."""
+    task = Product([instantiate("check_and_deliver", station=s).automaton() for s in ("A1", "A2")])
+    q0 = task.initial
+    nxt = task.successors(q0, {"at_A1", "at_A2"})
+    assert nxt and task.is_live(q0) and task.accepting_marks(nxt[0]) is not None
+    task.summary(), task.moves_to_accept(q0)
+    Monitor(task).step({"at_A1"})
+    assert task.discovered == 1
+    moves = task.component_edges(q0)
+    assert task.discovered == 1 + len({q for _, _, q in moves} - {q0})
+    targets = {t for _, t in task.guard_edges(q0)}
+    assert task.discovered == len({q0} | targets | {q for _, _, q in moves})
+
+
 def test_union_and_start_guards():
     a1 = instantiate("visit", locations=["a"]).automaton()
     b1 = instantiate("global_avoidance", location="b").automaton()
