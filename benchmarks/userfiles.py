@@ -11,7 +11,7 @@ the task case runs only when named: ``... userfiles.py task`` took 10 minutes an
 BEFORE=old_userfiles.py (e.g. ``git show COMMIT:skillweave/userfiles.py > /tmp/old.py``) also
 validates each file with that loader in its own fresh processes, for a before/after in one run.
 LOAD_ONLY=1 times and measures the loading alone (``... LOAD_ONLY=1 ... userfiles.py task``:
-the task's own checks are coordinator/automata.py's).
+the task's own checks are the automata's, coordinator/product.py).
 """
 
 import json
