@@ -30,6 +30,7 @@ from skillweave.robots.faults import KINDS as FAULT_KINDS, FaultInjector
 from skillweave.robots.gridmap import load_map, validate_map_document  # noqa: F401  (the map validator)
 from skillweave.robots.navigation import Navigation
 from skillweave.robots.worker import Worker
+from skillweave.userfiles import Problems, UserFileError, load, unknown_key
 
 MAPS_DIR = os.path.join(os.path.dirname(__file__), "maps")
 DEFAULT_MAP = "lab"
@@ -307,8 +308,6 @@ def world_stations(config: dict, regions: dict) -> list[str]:
 
 def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
     """Every problem of a scenario's ``world:`` section; ``path`` is where it sits in ``doc``."""
-    from skillweave.userfiles import Problems, unknown_key
-
     problems = Problems(doc)
     path = tuple(path)
     if config is None:
@@ -338,8 +337,6 @@ def validate_world_config(config, doc, path: tuple = ("world",)) -> list:
 
 def _map_regions(config: dict, doc, problems, path: tuple) -> dict | None:
     """The regions of the section's map; None (and a problem) if the map is not usable."""
-    from skillweave.userfiles import UserFileError, load
-
     name = config.get("map", DEFAULT_MAP)
     if not isinstance(name, str) or not name:
         problems.error(path + ("map",), "expected the name of a shipped map (lab) or a map file path")

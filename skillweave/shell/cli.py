@@ -8,8 +8,11 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import shutil
 import signal
+import subprocess
 import sys
+import time
 
 from skillweave.coordinator.feasibility import TaskInfeasible
 from skillweave.errors import InputError
@@ -32,6 +35,9 @@ ROBOT_EXIT_CODES = """exit codes:
   130  stopped by Ctrl-C (SIGINT); 143: by SIGTERM
 """
 
+
+# Each command imports what it runs when it runs, so that `skillweave --help` and
+# `validate` start without the simulator (pybullet, scipy), dd, matplotlib or zenoh.
 
 def _cmd_validate(args) -> int:
     from skillweave.shell.validate import validate_paths
@@ -114,7 +120,7 @@ def _cmd_world(args) -> int:
     from skillweave.shell.simulation import StoppedEarly
 
     try:
-        return world_command(args)
+        return print_run_result(args.scenario, world_command(args))
     except StoppedEarly as e:
         print(f"{args.scenario}: stopped by {e} before the run started; {args.out} is untouched")
         return 128 + e.signum
@@ -167,8 +173,6 @@ def _team_options(p, connect: bool, listen_default: str | None = None) -> None:
 
 
 def _cmd_monitor(args) -> int:
-    import time
-
     from skillweave.shell.monitor.live import serve_log
     from skillweave.shell.monitor.server import parse_address
 
@@ -194,8 +198,6 @@ def _cmd_graph(args) -> int:
     if not args.svg:
         print(dot)
         return 0
-    import shutil
-    import subprocess
 
     if shutil.which("dot") is None:
         print("--svg needs graphviz's `dot` on the PATH (apt-get install graphviz); --dot prints its input")

@@ -6,7 +6,8 @@ from __future__ import annotations
 import pytest
 
 from skillweave.errors import RunError
-from skillweave.shell.testcases import SUFFIX
+from skillweave.shell.testcases import SUFFIX, load_suite
+from skillweave.userfiles import UserFileError
 
 
 def pytest_collect_file(file_path, parent):
@@ -25,9 +26,6 @@ class CaseFailed(RunError):
 
 class CaseFile(pytest.File):
     def collect(self):
-        from skillweave.shell.testcases import load_suite
-        from skillweave.userfiles import UserFileError
-
         try:
             suite = load_suite(self.path)
         except UserFileError as e:
@@ -42,7 +40,7 @@ class CaseItem(pytest.Item):
         self.case = case
 
     def runtest(self) -> None:
-        from skillweave.shell.testrun import run_case
+        from skillweave.shell.testrun import run_case  # the runners load with the first case run, not with pytest
 
         result = run_case(self.case)
         if not result.passed:
