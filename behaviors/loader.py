@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 from skillweave.behaviors.building import CONTAINERS, build
 from skillweave.behaviors.containers import AUTONOMY, StateMachine
-from skillweave.behaviors.reading import PARAM_TYPES, interface, stem, strings
+from skillweave.behaviors.reading import PARAM_TYPES, interface, parameter_mistakes, stem, strings
 from skillweave.states.base import PREEMPTED, REQUIRED, ParameterError, check_value, describe_type, registry
 from skillweave.userfiles import Document, Problem, Problems, UserFileError, suggest
 
@@ -65,16 +65,13 @@ def check_given(doc: Document, params: Mapping[str, Any]) -> list[Problem]:
     info = interface(doc)
     found = Problems(doc)
     where = ("behavior", "parameters")
-    for pname, value in params.items():
-        if pname not in info.parameters:
+    for kind, pname, message in parameter_mistakes(info.parameters, dict(params)):
+        if kind == "unknown":
             found.error(where, f"behaviour {info.name!r} has no parameter {pname!r} "
                         f"(its parameters: {', '.join(info.parameters) or 'none'})")
-            continue
-        message = check_value(value, info.parameters[pname][0])
-        if message:
+        elif kind == "value":
             found.error(where + (pname,), f"value given for {pname!r}: {message}")
-    for pname, (_, default) in info.parameters.items():
-        if default is REQUIRED and pname not in params:
+        else:
             found.error(where, f"required parameter {pname!r} of behaviour {info.name!r} not given")
     return found.items
 

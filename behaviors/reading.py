@@ -9,7 +9,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Any
 
-from skillweave.states.base import REQUIRED
+from skillweave.states.base import REQUIRED, check_value
 from skillweave.userfiles import Document
 
 PARAM_TYPES: dict[str, Any] = {"str": str, "int": int, "float": float, "bool": bool,
@@ -28,6 +28,21 @@ class Interface:
     output_keys: tuple[str, ...] = ()
     embeds: frozenset[str] = frozenset()
 
+
+
+def parameter_mistakes(declared: dict[str, tuple[Any, Any]], given: dict) -> list[tuple[str, str, str]]:
+    """Each mistake in the parameters ``given`` to a behaviour that declares ``declared``, as
+    ``(kind, name, detail)``: kind "unknown", "value" (detail: what is wrong with it) or
+    "missing" (a required one); each caller words them for its own file."""
+    found = []
+    for name, value in given.items():
+        if name not in declared:
+            found.append(("unknown", name, ""))
+        elif (message := check_value(value, declared[name][0])) is not None:
+            found.append(("value", name, message))
+    found += [("missing", name, "") for name, (_, default) in declared.items()
+              if default is REQUIRED and name not in given]
+    return found
 
 
 def strings(value) -> tuple[str, ...]:

@@ -2,11 +2,13 @@
 
 A robot kind is a set of components by role. ``build_components`` makes them in a
 world; ``component_classes`` and ``component_schema`` describe them without one, so a
-robot file can be checked before anything is simulated.
+robot file can be checked before anything is simulated. ``ROLES`` says what a robot file
+may name of each component without importing its class (and with it the simulator).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from types import MappingProxyType
 
 SCHEMAS = MappingProxyType({
@@ -27,6 +29,29 @@ SCHEMAS = MappingProxyType({
 })
 ARM_KINDS = ("hebi_station", "panda_station")
 KINDS = ("tiago_base", "assembly_station") + ARM_KINDS
+
+
+@dataclass(frozen=True)
+class Role:
+    """A component as a robot file sees it: its class's name, the attributes a variable's
+    ``estimate`` reads, and its duration functions with their arguments (a test holds these
+    to the classes of ``component_classes``)."""
+
+    cls: str
+    readings: tuple[str, ...] = ()
+    durations: MappingProxyType = field(default_factory=lambda: MappingProxyType({}))
+
+
+_STATION_ROLES = {"station": Role("Station"), "camera": Role("GestureCamera")}
+_ARM_ROLES = {"arm": Role("Arm", (), MappingProxyType({"move_time": ("a", "b")})),
+              "gripper": Role("Gripper", ("holding",), MappingProxyType({"actuation_time": ()}))}
+ROLES = MappingProxyType({
+    "tiago_base": MappingProxyType({
+        "base": Role("MobileBase", ("region",), MappingProxyType({"travel_time": ("origin", "goal")})),
+        "scanner": Role("RegionScanner"),
+    }),
+    "assembly_station": MappingProxyType(_STATION_ROLES),
+} | {kind: MappingProxyType(_STATION_ROLES | _ARM_ROLES) for kind in ARM_KINDS})
 
 
 class Station:

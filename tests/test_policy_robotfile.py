@@ -111,8 +111,7 @@ def test_robot_files_of_the_package_are_valid():
     folder = Path(robots_pkg.__file__).parent
     for path in sorted(folder.glob("*.yaml")):
         found = [str(p) for p in validate_document(loads(path.read_text(), str(path)))
-                 if "robots.component_classes is missing" not in p.message
-                 and "unknown behaviour" not in p.message]
+                 if "unknown behaviour" not in p.message]
         assert found == [], found
 
 
@@ -189,12 +188,8 @@ def test_load_robot_raises_all_problems_at_once(tmp_path, dirs):
 
 def test_component_durations_are_called_once_per_combination(tmp_path, dirs):
     text = ROBOT.replace("duration: 12", "duration: {of: base.travel_time, args: {origin: loc, goal: \"{target}\"}}")
-    doc = loads(text, "robot.yaml")
-    from skillweave.policy.robotfile import _read
-
-    model, _ = _read(doc, dirs)  # the role check needs robots.component_classes; the model is built anyway
-    if model is None:
-        pytest.skip("component classes of the robots package are not available")
+    (tmp_path / "robot.yaml").write_text(text)
+    model = load_robot(tmp_path / "robot.yaml", behavior_dirs=dirs)
     calls = []
 
     class Base:
@@ -206,8 +201,9 @@ def test_component_durations_are_called_once_per_combination(tmp_path, dirs):
 
     mdp = model.mdp.compile({"base": Base()})
     assert len(calls) == len(set(calls)) <= 9
-    summed = _read(loads(text.replace("duration: 5", "duration: [1.5, {of: base.travel_time, "
-                                      "args: {origin: loc, goal: A1}}]"), "robot.yaml"), dirs)[0]
+    (tmp_path / "summed.yaml").write_text(text.replace("duration: 5", "duration: [1.5, {of: base.travel_time, "
+                                                       "args: {origin: loc, goal: A1}}]"))
+    summed = load_robot(tmp_path / "summed.yaml", behavior_dirs=dirs)
     checks = summed.mdp.compile({"base": Base()})
     at_a1 = checks.index({"loc": "A1", "status_A1": "u", "status_A2": "u"})
     assert checks.duration(at_a1, checks.action_index("check_A1")) == 1.5 + 12.0
@@ -274,3 +270,20 @@ def test_component_settings_are_checked(dirs):
     assert any("unknown component setting 'wheels'" in line for line in found)
     kind = problems(ROBOT.replace("kind: tiago_base", "kind: hovercraft"), dirs)
     assert any("unknown robot kind 'hovercraft'" in line for line in kind)
+
+
+def test_the_roles_a_robot_file_is_checked_against_are_those_of_the_component_classes():
+    import inspect
+
+    from skillweave.robots import KINDS, ROLES, component_classes
+
+    for kind in KINDS:
+        classes = component_classes(kind)
+        assert set(ROLES[kind]) == set(classes), kind
+        for role, cls in classes.items():
+            declared = ROLES[kind][role]
+            assert declared.cls == cls.__name__
+            assert set(declared.readings) == {n for n, v in inspect.getmembers(cls) if isinstance(v, property)}
+            assert tuple(declared.durations) == tuple(cls.DURATIONS)
+            for method, arguments in declared.durations.items():
+                assert tuple(inspect.signature(getattr(cls, method)).parameters)[1:] == arguments

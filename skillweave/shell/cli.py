@@ -6,13 +6,12 @@ User mistakes end as one line per problem and exit code 1, never a traceback.
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import signal
 import sys
 
-from skillweave.coordinator.feasibility import TaskInfeasible
-from skillweave.shell.monitor.server import MonitorUnavailable
 from skillweave.shell.outfolder import Refused
 from skillweave.userfiles import UserFileError
 
@@ -62,6 +61,28 @@ def _cmd_spec(args) -> int:
     return 0
 
 
+def _running(command):
+    """A command that runs a team: a task the team cannot do, or a monitor that cannot be
+    served, ends as lines and exit code 1. The errors' modules (the automata with dd, the
+    monitor's server) are imported here, so ``validate`` and ``spec`` start without them."""
+    @functools.wraps(command)
+    def run(args) -> int:
+        from skillweave.coordinator.feasibility import TaskInfeasible
+        from skillweave.shell.monitor.server import MonitorUnavailable
+
+        try:
+            return command(args)
+        except MonitorUnavailable as e:
+            print(e)
+            return 1
+        except TaskInfeasible as e:
+            for line in str(e).splitlines():
+                print(f"{getattr(args, 'scenario', '')}: the task is infeasible: {line}")
+            return 1
+    return run
+
+
+@_running
 def _cmd_run(args) -> int:
     from skillweave.policy.cache import default_folder
     from skillweave.shell.simulation import StoppedEarly, run_scenario
@@ -111,6 +132,7 @@ def print_run_result(scenario: str, result) -> int:
     return 0 if result.task_holds else 2
 
 
+@_running
 def _cmd_world(args) -> int:
     from skillweave.shell.processes import world_command
     from skillweave.shell.simulation import StoppedEarly
@@ -122,6 +144,7 @@ def _cmd_world(args) -> int:
         return 128 + e.signum
 
 
+@_running
 def _cmd_robot(args) -> int:
     from skillweave.shell.processes import robot_command
 
@@ -168,6 +191,7 @@ def _team_options(p, connect: bool, listen_default: str | None = None) -> None:
                    help="the team's signing key (default: $SKILLWEAVE_TEAM_KEY; without: loopback only)")
 
 
+@_running
 def _cmd_monitor(args) -> int:
     import time
 
@@ -247,6 +271,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(1, f"{self.prog}: {message}\n")
 
 
+@_running
 def _cmd_test(args) -> int:
     from skillweave.shell.testrun import run_paths
 
@@ -385,13 +410,6 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # e.g. `skillweave spec ... --dot | head`: the reader left
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    except MonitorUnavailable as e:
-        print(e)
-        return 1
-    except TaskInfeasible as e:
-        for line in str(e).splitlines():
-            print(f"{getattr(args, 'scenario', '')}: the task is infeasible: {line}")
-        return 1
     except OSError as e:  # a write that failed (disk full, permissions, a folder in the way)
         print(f"{e.filename}: {e.strerror}" if e.filename else f"{parser.prog}: {e}")
         return 1

@@ -51,6 +51,9 @@ def _once(problems: list[Problem]) -> list[Problem]:
 
 
 def _validator(kind: str):
+    """The validator of one kind of file, imported when a file of that kind comes: each pulls
+    its own layer (a task's the automata and dd, a scenario's all of them), which a command
+    that validates a map or a behaviour must not wait for (docs/performance.md, start-up)."""
     if kind == "behavior":
         from skillweave.behaviors.loader import validate_document
 
@@ -71,6 +74,6 @@ def _validator(kind: str):
         from skillweave.shell.testcases import validate_document
 
         return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
-    from skillweave.robots.world import validate_map_document
+    from skillweave.robots.gridmap import validate_map_document
 
     return lambda doc, dirs: validate_map_document(doc)
