@@ -54,6 +54,11 @@ ROLES = MappingProxyType({
 } | {kind: MappingProxyType(_STATION_ROLES | _ARM_ROLES) for kind in ARM_KINDS})
 
 
+class Unreachable(ValueError):
+    """No free path joins the start and the goal (raised by robots.navigation; declared here
+    so the states that catch it, read whenever a behaviour is validated, import no planner)."""
+
+
 class Station:
     """An assembly station as an agent: always at its region, with the worker who works there."""
 

@@ -28,14 +28,11 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from skillweave.memo import Memo
+from skillweave.robots import Unreachable
 from skillweave.robots.gridmap import GridMap
 
 PATHS_KEPT = 256  # paths remembered per navigation: bases shuttle between the same points
 _STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
-
-
-class Unreachable(ValueError):
-    """No free path joins the start and the goal."""
 
 
 class HarmonicPlanner:

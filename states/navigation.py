@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from skillweave.events import LOG
-from skillweave.robots.navigation import Unreachable
+from skillweave.robots import Unreachable
 from skillweave.states.base import ParameterError, State, register
 
 
