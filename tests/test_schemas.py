@@ -9,7 +9,7 @@ import jsonschema
 import pytest
 
 from skillweave.userfiles import load
-from skillweave.shell.validate import file_kind
+from skillweave.shell.filekinds import file_kind
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMAS = {kind: os.path.join(ROOT, "skillweave", "schemas", f"{kind}.schema.json")

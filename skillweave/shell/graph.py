@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 
 from skillweave.userfiles import Problem, UserFileError, load
-from skillweave.shell.validate import file_kind
+from skillweave.shell.filekinds import file_kind
 
 PLACEHOLDERS = {str: "<{}>", int: 1, float: 1.0, bool: False, list: []}
 

@@ -23,6 +23,7 @@ from importlib import resources
 from dataclasses import dataclass, field
 from typing import Any
 
+from skillweave.shell.filekinds import file_kind
 from skillweave.userfiles import Document, Problem, Problems, UserFileError, load
 
 # the shipped robot files, wherever the package is installed
@@ -288,8 +289,6 @@ def _check_trackable(problems: Problems, task_file: str):
 
 
 def _validate_other(path: str, kind: str, behavior_dirs=(), names=None) -> list[Problem]:
-    from skillweave.shell.validate import file_kind
-
     try:
         doc = load(path)
     except UserFileError as e:

@@ -5,18 +5,8 @@ from __future__ import annotations
 import os
 from typing import Sequence
 
+from skillweave.shell.filekinds import KINDS, file_kind
 from skillweave.userfiles import Problem, UserFileError, load
-
-KINDS = ("scenario", "behavior", "robot", "task", "map", "test")  # scenario first: it also has a task key
-
-
-def file_kind(data) -> str | None:
-    """The kind of a user file: the first of KINDS that is a top-level key."""
-    if isinstance(data, dict):
-        for kind in KINDS:
-            if kind in data:
-                return kind
-    return None
 
 
 def validate_paths(paths: Sequence[str], behavior_dirs: Sequence[str] = ()) -> list[Problem]:
