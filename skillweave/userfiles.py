@@ -17,6 +17,8 @@ import yaml.composer
 import yaml.constructor
 import yaml.resolver
 
+from skillweave import plainyaml
+
 Path = tuple  # of str keys and int indices
 
 
@@ -218,6 +220,12 @@ def loads(text: str, file: str = "<string>") -> Document:
     if len(text) > MAX_BYTES:
         raise UserFileError([Problem(file, 1, 1, "(document)",
                                      f"the file is larger than {MAX_BYTES // 2**20} MB")])
+    try:
+        positions = _Positions(text)
+        data, positions.root = plainyaml.compose(text, _PlainScalars().value, positions.add)
+        return Document(file, data, positions)
+    except plainyaml.NotPlain:
+        pass  # libyaml reads it (and locates its mistakes)
     parser = _Parser(text)
     composer = _Composer(file, text)
     try:
@@ -241,6 +249,40 @@ def loads(text: str, file: str = "<string>") -> Document:
     finally:
         parser.dispose()
     return Document(file, data, composer.positions)
+
+
+class _PlainScalars:
+    """The values of plain scalars for ``plainyaml``: what the composer below gives them,
+    equal ones shared; a scalar the composer would report (a bad date) is left to it."""
+
+    def __init__(self):
+        self.known: dict[str, Any] = {}
+        self.resolve = _Resolver().resolve
+
+    def value(self, raw: str):
+        known = self.known
+        if raw in known:
+            return known[raw]
+        if raw[:1] not in _MAYBE_NOT_STR:
+            value = raw
+        elif _DECIMAL(raw):
+            value = float(raw)
+        elif _INTEGER(raw):
+            value = int(raw)
+        else:
+            tag = self.resolve(yaml.ScalarNode, raw, (True, False))
+            if tag == _STR:
+                value = raw
+            else:
+                make = _SCALARS.get(tag)
+                try:
+                    return make(_CONSTRUCTOR, yaml.ScalarNode(tag, raw))
+                except Exception:  # noqa: BLE001 - no constructor, or a value it refuses
+                    raise plainyaml.NotPlain from None
+        if len(known) >= _CACHED:
+            known.clear()
+        known[raw] = value
+        return value
 
 
 def load(path: str | os.PathLike) -> Document:

@@ -7,6 +7,7 @@ import re
 import yaml
 from hypothesis import given, settings, strategies as st
 
+from skillweave import plainyaml
 from skillweave.userfiles import loads
 
 
@@ -99,3 +100,60 @@ def test_items_of_a_row_are_found_again_where_pyyaml_puts_them():
         for path, at, _ in positions(yaml.compose(text, Loader=Reference)):
             assert doc.where(path) == at, (text, path)
             assert doc.where(path + ("no such key",)) == doc.where(path + (99,)) == at, (text, path)
+
+
+def _plain_reading(text):
+    """``plainyaml.compose`` on its own, with the positions table of a ``Document``."""
+    from skillweave.userfiles import Document, _PlainScalars, _Positions
+
+    positions = _Positions(text)
+    data, positions.root = plainyaml.compose(text, _PlainScalars().value, positions.add)
+    return Document("<string>", data, positions)
+
+
+def _same_as_pyyaml(doc, text):
+    assert doc.data == yaml.load(text, Loader=Reference), text
+    for path, at, key_at in positions(yaml.compose(text, Loader=Reference)):
+        assert doc.where(path) == at, (text, path)
+        if key_at is not None:
+            assert doc.where(path, key=True) == key_at, (text, path)
+
+
+@settings(max_examples=150, deadline=None)
+@given(documents.filter(lambda d: isinstance(d, (list, dict))), st.sampled_from([None, False]),
+       st.integers(1, 4))
+def test_the_line_reader_reads_as_pyyaml_or_leaves_the_text_to_libyaml(data, flow, indent):
+    text = yaml.dump(data, default_flow_style=flow, allow_unicode=True, width=60, indent=indent)
+    try:
+        doc = _plain_reading(text)
+    except plainyaml.NotPlain:
+        return
+    _same_as_pyyaml(doc, text)
+
+
+PLAIN = ["a: 1\nb:\n  c: [1.5, -2, x y]  # row\n  d: {e: 1, f: 'g h', i: [], j: [k, \"l\"]}\n",
+         "list:\n- a\n- b: 1\n  c: [2]\n-   d\nafter: ~\n",
+         "# head\n\n- [a, b]\n- {}\n- 'q # not a comment'\n",
+         "k:\n    deep:\n        deeper: it's, so \"it\" is\n    back: 2001-12-14\n",
+         "x: -1.5\ny: on\nz: 0x1F\nw: .inf\nv: 1_000\n",
+         "[1, 2, 3]\n", "scalar\n", "a: [ 1 ,  2 ]\nb: {  c: 1 }\n"]
+REFUSED = ["a: b\n  c\n", "a:\nb: 1\n", "a: 1\na: 2\n", "a: &x 1\nb: *x\n", "a: |\n  t\n", "a: [1,\n  2]\n",
+           "a:\tb\n", "a: é\n", "---\na: 1\n", "a: 1\n- b\n", "-\n  a\n", "a: b: c\n", "a: x#y\n",
+           "a: 2001-13-45\n", "", "# only\n", "? a\n: b\n", "a: [1, 2,]\n", "a: {b: 1,}\n", "a: !!str 1\n"]
+
+
+def test_the_line_reader_reads_the_common_forms_and_refuses_the_rest():
+    """What user files mostly are is read without libyaml, exactly as PyYAML reads it; each
+    form it leaves to libyaml is refused (and ``loads`` then gives libyaml's answer)."""
+    for text in PLAIN:
+        try:
+            doc = _plain_reading(text)
+        except plainyaml.NotPlain:
+            raise AssertionError(f"refused {text!r}") from None
+        _same_as_pyyaml(doc, text)
+    for text in REFUSED:
+        try:
+            _plain_reading(text)
+        except plainyaml.NotPlain:
+            continue
+        raise AssertionError(f"read {text!r}")
