@@ -23,7 +23,8 @@ from skillweave.behaviors.runner import Runner
 from skillweave.clock import SimClock
 from skillweave.events import EventBus
 from skillweave.robots import build_components
-from skillweave.robots.gridmap import FactoryMap, GridMap, Region
+from skillweave.robots.gridmap import GridMap
+from skillweave.robots.mapfile import FactoryMap, Region
 from skillweave.robots.navigation import HarmonicPlanner, Navigation
 from skillweave.robots.world import World
 

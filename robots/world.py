@@ -27,7 +27,7 @@ from skillweave.robots.physics import pb
 from skillweave.events import (Event, WORLD_BLOCKED, WORLD_DELIVERED, WORLD_NEED, WORLD_NEED_MET,
                                WORLD_PRODUCT_READY, WORLD_PRODUCT_TAKEN, WORLD_SUPPLY_TAKEN)
 from skillweave.robots.faults import KINDS as FAULT_KINDS, FaultInjector
-from skillweave.robots.gridmap import load_map, validate_map_document  # noqa: F401  (the map validator)
+from skillweave.robots.mapfile import load_map, validate_map_document  # noqa: F401  (the map validator)
 from skillweave.robots.navigation import Navigation
 from skillweave.robots.worker import Worker
 

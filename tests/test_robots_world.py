@@ -14,7 +14,8 @@ from hypothesis import given, settings, strategies as st
 from robots_sim import Sim
 from skillweave.robots import KINDS, build_components, check_settings, component_classes, component_schema
 from skillweave.robots.faults import FaultInjector
-from skillweave.robots.gridmap import GridMap, load_map, occupancy, read_pgm, write_pgm
+from skillweave.robots.gridmap import GridMap, occupancy, read_pgm, write_pgm
+from skillweave.robots.mapfile import load_map
 from skillweave.robots.world import World, resolve_map, validate_map_document, validate_world_config
 from skillweave.userfiles import UserFileError, loads
 from skillweave.shell.validate import validate_paths

@@ -35,7 +35,7 @@ from skillweave.coordinator.taskspec import load_task, task_from_data
 from skillweave.policy.mdp import CompiledMDP, Duration, SkillMDP
 from skillweave.policy.robotfile import WorldNames, load_robot
 from skillweave.robots import component_schema
-from skillweave.robots.gridmap import load_map
+from skillweave.robots.mapfile import load_map
 from skillweave.shell.scenario import load_scenario
 from skillweave.robots.navigation import Navigation, Trajectory
 

@@ -64,6 +64,6 @@ def _validator(kind: str):
         from skillweave.shell.testcases import validate_document
 
         return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
-    from skillweave.robots.gridmap import validate_map_document
+    from skillweave.robots.mapfile import validate_map_document
 
     return lambda doc, dirs: validate_map_document(doc)

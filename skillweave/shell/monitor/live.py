@@ -58,7 +58,7 @@ class LiveMonitor:
 def replay_hub(events: list[Event], log_path: str) -> Hub:
     """A Hub holding a saved log for the replay page (its slider folds the events up to a time)."""
     from skillweave.behaviors.library import BehaviorLibrary
-    from skillweave.robots.gridmap import load_map
+    from skillweave.robots.mapfile import load_map
 
     hub = Hub()
     started = next((e for e in events if e.kind == RUN_STARTED), None)
