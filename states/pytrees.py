@@ -8,14 +8,14 @@ state path) and copies userdata in and out of it, so two robots' trees never mee
 
 from __future__ import annotations
 
-from typing import Callable
-
-import py_trees
-from py_trees.common import Access, Status
+from typing import TYPE_CHECKING, Callable
 
 from skillweave.states.base import ParameterError, State, register
 
-TreeFactory = Callable[[str], py_trees.behaviour.Behaviour]
+if TYPE_CHECKING:
+    import py_trees
+
+TreeFactory = Callable[[str], "py_trees.behaviour.Behaviour"]
 _TREES: dict[str, TreeFactory] = {}
 
 
@@ -28,6 +28,14 @@ def register_tree(name: str) -> Callable[[TreeFactory], TreeFactory]:
         _TREES[name] = factory
         return factory
     return deco
+
+
+def _py_trees():
+    """py_trees, imported when a tree first runs: every behaviour that is read or checked
+    loads this module (the registry of states), and py_trees costs it a tenth of a second."""
+    import py_trees
+
+    return py_trees
 
 
 def tree_names() -> list[str]:
@@ -60,11 +68,12 @@ class PyTreeState(State):
     def on_start(self) -> None:
         self.root = self.factory(self.namespace)
         self.root.setup_with_descendants()
+        py_trees = _py_trees()
         self._board = py_trees.blackboard.Client(name=self.path, namespace=self.namespace)
         for key in self.inputs.values():
-            self._board.register_key(key, access=Access.WRITE)
+            self._board.register_key(key, access=py_trees.common.Access.WRITE)
         for key in self.outputs.values():
-            self._board.register_key(key, access=Access.READ)
+            self._board.register_key(key, access=py_trees.common.Access.READ)
 
     def on_enter(self, userdata) -> None:
         for ud_key, bb_key in self.inputs.items():
@@ -72,7 +81,7 @@ class PyTreeState(State):
 
     def execute(self, userdata) -> str | None:
         self.root.tick_once()
-        status = self.root.status
+        status, Status = self.root.status, _py_trees().common.Status
         if status == Status.SUCCESS:
             outcome = "succeeded"
         elif status == Status.FAILURE:
@@ -85,6 +94,7 @@ class PyTreeState(State):
         return outcome
 
     def on_exit(self, userdata) -> None:
+        Status = _py_trees().common.Status
         if self.root.status == Status.RUNNING:
             self.root.stop(Status.INVALID)
 
@@ -92,7 +102,7 @@ class PyTreeState(State):
         if self.root is not None:
             self.root.shutdown()
             for key in [*self.inputs.values(), *self.outputs.values()]:
-                py_trees.blackboard.Blackboard.unset(f"{self.namespace}/{key}")
+                _py_trees().blackboard.Blackboard.unset(f"{self.namespace}/{key}")
 
 
 @register("pytrees.tree")
