@@ -1,22 +1,24 @@
-"""Validating user files: 100,000-line files of three shapes, a file at the size limit and
-the hostile ones (deep, billion laughs).
+"""Validating user files: 100,000-line files of every format (map, behaviour, robot,
+scenario, task), a task at the pattern limit, a file at the size limit and the hostile ones
+(deep, billion laughs).
 
-Each file is validated in a fresh process (so its peak memory is its own) and timed against
-PyYAML's CSafeLoader loading the same text in that process (the ratio is the figure; this
-machine is shared). Also timed: ``skillweave validate FILE`` as a user runs it (start-up
-included). Goals (issue 13): a 100,000-line file in < 2 s; any file within 1 s per MB and
-200 MB.
-Run: .venv/bin/python benchmarks/userfiles.py [WORD ...]  (only the cases whose name has a WORD;
-the task case runs only when named: ``... userfiles.py task`` took 10 minutes and 10 GB).
+Each file is validated in a fresh process (so its peak memory, VmHWM, is its own) and timed
+against PyYAML's CSafeLoader loading the same text in that process (the ratio is the figure;
+this machine is shared). Also timed: ``skillweave validate FILE`` as a user runs it (the
+console script, start-up included), with bytecode caching as this environment has it
+(PYTHONDONTWRITEBYTECODE=1: our modules compiled at every start) and with it allowed after
+one warm-up run (``.pyc`` kept, as an installed package has them). Goals (issue 13): a
+100,000-line file in < 2 s; any file within 1 s per MB and 200 MB.
+Run: .venv/bin/python benchmarks/userfiles.py [WORD ...]  (only the cases whose name has a WORD)
 BEFORE=old_userfiles.py (e.g. ``git show COMMIT:skillweave/userfiles.py > /tmp/old.py``) also
 validates each file with that loader in its own fresh processes, for a before/after in one run.
-LOAD_ONLY=1 times and measures the loading alone (``... LOAD_ONLY=1 ... userfiles.py task``:
-the task's own checks are coordinator/automata.py's).
+LOAD_ONLY=1 times and measures the loading alone.
 """
 
 import json
 import os
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -39,6 +41,28 @@ def long_task(n: int) -> str:
     for i in range(n // 4):
         out += ["    - pattern: check_and_deliver", f"      station: W{i}", f"      target: T{i % 3}",
                 f"      # delivery {i}"]
+    return "\n".join(out) + "\n"
+
+
+def big_robot(n: int) -> str:
+    """A robot with one skill of n/8 actions, each a block mapping with flow mappings."""
+    out = ["robot:", "  kind: tiago_base", "  description: many regions", "  variables:",
+           "    loc: {domain: $regions, estimate: base.region}", "  skills:", "    navigate:",
+           "      behavior: navigate_to", "      actions:"]
+    for i in range(n // 8):
+        out += [f"        goto_R{i}:", f"          params: {{region: R{i}}}",
+                f"          precondition: \"loc != 'R{i}'\"", "          duration: 5.0", "          effects:",
+                f"            - {{p: 0.97, outcome: arrived, set: {{loc: R{i}}}}}",
+                "            - {p: 0.03, outcome: failed}", f"          # to R{i}"]
+    return "\n".join(out) + "\n"
+
+
+def big_scenario(n: int) -> str:
+    """A scenario whose world has n/2 stations' products, each a flow mapping with a row."""
+    out = ["scenario: many", "description: many stations", "world:", "  map: lab", "  products:"]
+    for i in range(n // 2):
+        out += [f"    W{i}: {{interval: [{90 + i % 7}, 240]}}", f"    # station {i}"]
+    out += ["team:", "  - {name: M1, robot: tiago_base, start: home}", "task: t.yaml"]
     return "\n".join(out) + "\n"
 
 
@@ -75,7 +99,7 @@ def one(path: str, before: str = "") -> dict:
     from skillweave.userfiles import UserFileError, load as load_file, loads
     from skillweave.shell.validate import validate_paths
 
-    imports = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    imports = _peak_mb()
     t = time.perf_counter()
     if os.environ.get("LOAD_ONLY"):
         try:
@@ -86,7 +110,7 @@ def one(path: str, before: str = "") -> dict:
     else:
         problems = validate_paths([path])
     ours = time.perf_counter() - t
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = _peak_mb()
     with open(path, encoding="utf-8") as f:
         text = f.read()
     t = time.perf_counter()
@@ -105,42 +129,70 @@ def one(path: str, before: str = "") -> dict:
             "first": str(problems[0]).split(": ", 1)[1][:70] if problems else ""}
 
 
-def measure(path: str, runs: int, before: str = "") -> tuple[dict, float]:
-    """Best of ``runs`` fresh processes, and the best wall time of ``skillweave validate``
-    (not timed for a single run: it would only repeat the figure, start-up included)."""
+def _peak_mb() -> float:
+    """This process's peak resident memory: VmHWM, which starts afresh at exec (ru_maxrss
+    keeps the parent's, and the parent holds every case's text)."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+TIMEOUT = 300  # seconds a case may take before it is reported as over
+
+
+def measure(path: str, runs: int, before: str = "") -> tuple[dict | None, tuple[float, float]]:
+    """Best of ``runs`` fresh processes, and the best wall times of ``skillweave validate``
+    as this environment runs it and with ``.pyc`` files (not timed for a single run)."""
     best = None
     for _ in range(runs):
-        out = subprocess.run([sys.executable, __file__, "--one", path, before], capture_output=True, text=True,
-                             check=True)
+        try:
+            out = subprocess.run([sys.executable, __file__, "--one", path, before], capture_output=True,
+                                 text=True, check=True, timeout=TIMEOUT)
+        except subprocess.TimeoutExpired:
+            return None, (float("nan"), float("nan"))
         r = json.loads(out.stdout)
         if best is None or r["validate_s"] < best["validate_s"]:
             best = r
-    cli = min((_wall([sys.executable, "-m", "skillweave.shell.cli", "validate", path])
-               for _ in range(runs if runs > 1 and not before else 0)),
-              default=float("nan"))
-    return best, cli
+    timed = runs if runs > 1 and not before else 0
+    script = shutil.which("skillweave", path=os.path.dirname(sys.executable)) or ""
+    command = [script] if script else [sys.executable, "-m", "skillweave.shell.cli"]
+    as_is = min((_wall(command + ["validate", path], os.environ) for _ in range(timed)), default=float("nan"))
+    cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    if timed:
+        _wall(command + ["validate", path], cached)  # writes the .pyc files
+    with_pyc = min((_wall(command + ["validate", path], cached) for _ in range(timed)), default=float("nan"))
+    return best, (as_is, with_pyc)
 
 
-def _wall(cmd) -> float:
+def _wall(cmd, env) -> float:
     t = time.perf_counter()
-    subprocess.run(cmd, capture_output=True)
+    subprocess.run(cmd, capture_output=True, env=env)
     return time.perf_counter() - t
 
 
 def main() -> None:
     runs = int(os.environ.get("RUNS", "3"))
-    print(f"load average {os.getloadavg()[0]:.1f}; best of {runs} fresh processes each (task, 16 MB: 1)")
+    print(f"load average {' '.join(f'{x:.1f}' for x in os.getloadavg())}; best of {runs} fresh processes "
+          f"each (16 MB: 1)")
     with tempfile.TemporaryDirectory() as tmp:
         cases = [("100,000 lines: map, 25,000 regions", big_map(LINES), runs),
-                 # each pattern is compiled and the conjunction checked: one process, and only when named
-                 ("100,000 lines: task, 25,000 patterns", long_task(LINES), 1),
                  ("100,000 lines: behaviour, 20,000 states", big_behavior(LINES), runs),
+                 ("100,000 lines: robot, 12,500 actions", big_robot(LINES), runs),
+                 ("100,000 lines: scenario, 50,000 stations", big_scenario(LINES), runs),
+                 ("100,000 lines: task, 25,000 patterns", long_task(LINES), runs),
+                 # every pattern compiled and the conjunction checked (taskspec.MAX_PATTERNS)
+                 ("at the pattern limit: task, 1,000 patterns", long_task(4000), runs),
                  ("just below the 16 MB limit: map", big_map(int(LINES * 7.8)), 1),
                  ("20,000 levels deep", "a: " + "[" * 20000 + "]" * 20000 + "\n", runs),
                  ("billion laughs (9 levels)", laughs(), runs)]
         only = sys.argv[1:]
         for name, text, n in cases:
-            if (only and not any(word in name for word in only)) or (not only and "task" in name):
+            if only and not any(word in name for word in only):
                 continue
             path = os.path.join(tmp, "f.yaml")
             with open(path, "w", encoding="utf-8") as f:
@@ -148,13 +200,17 @@ def main() -> None:
             mb = len(text.encode()) / 2**20
             for label, before in [("", "")] + ([(" BEFORE", os.path.abspath(os.environ["BEFORE"]))]
                                                if os.environ.get("BEFORE") else []):
-                r, cli = measure(path, n, before)
+                r, (cli, cli_pyc) = measure(path, n, before)
+                if r is None:
+                    print(f"{name}{label} ({mb:.2f} MB): over {TIMEOUT} s", flush=True)
+                    continue
                 base = r["csafeloader_s"]
                 ratio = f"ours/C {r['validate_s'] / base:.2f}" if isinstance(base, float) else ""
                 base = f"{base:.2f} s" if isinstance(base, float) else base
                 print(f"{name}{label} ({mb:.2f} MB): validate {r['validate_s']:.3f} s ({r['validate_s'] / mb:.2f} s/MB, "
                       f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB "
-                      f"({r['peak_mb'] - r['imports_mb']:.0f} above the imports); `skillweave validate` {cli:.2f} s; "
+                      f"({r['peak_mb'] - r['imports_mb']:.0f} above the imports); `skillweave validate` {cli:.2f} s "
+                      f"({cli_pyc:.2f} s with .pyc); "
                       f"CSafeLoader load {base} {ratio}; {r['problems']} problems: {r['first']}", flush=True)
 
 

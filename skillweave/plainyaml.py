@@ -173,7 +173,7 @@ class _Reader:
                 raise NotPlain
             return list(items), at | _ROW
         if head == "{" and depth <= DEPTH:
-            out, end = self.flow_map(rest, number, col)
+            out, end = self.flow_map(rest, number, col, depth)
             if not _END(rest, end):
                 raise NotPlain
             return out, at
@@ -199,9 +199,10 @@ class _Reader:
             if stop != "," or _FLOW_EMPTY(rest, pos):
                 raise NotPlain  # a '}' in a list, or a trailing comma
 
-    def flow_map(self, rest: str, number: int, col: int) -> tuple[dict, int]:
-        """``{a: 1, b: [2, 3]}`` from its brace (at column ``col``); the end after ``}``."""
-        out, entries, pos = {}, [], 1
+    def flow_map(self, rest: str, number: int, col: int, depth: int, start: int = 0) -> tuple[dict, int]:
+        """``{a: 1, b: [2, 3], c: {d: 4}}`` from its brace at ``rest[start]`` (``rest`` begins at
+        column ``col``); the end after ``}``."""
+        out, entries, pos = {}, [], start + 1
         empty = _FLOW_EMPTY(rest, pos)
         if empty:
             if rest[empty.end() - 1] != "}":
@@ -214,7 +215,15 @@ class _Reader:
                 raise NotPlain
             pos = k.end()
             at = number << 32 | (col + pos)
-            if rest.startswith("[", pos):
+            if rest.startswith("{", pos):
+                if depth >= DEPTH:
+                    raise NotPlain
+                value, pos = self.flow_map(rest, number, col, depth + 1, pos)
+                m = _FLOW_STOP(rest, pos)
+                if m is None:
+                    raise NotPlain
+                stop = m.group(1)
+            elif rest.startswith("[", pos):
                 items, pos = self.flow_list(rest, pos + 1)
                 value, at = list(items), at | _ROW
                 m = _FLOW_STOP(rest, pos)

@@ -136,7 +136,7 @@ PLAIN = ["a: 1\nb:\n  c: [1.5, -2, x y]  # row\n  d: {e: 1, f: 'g h', i: [], j: 
          "# head\n\n- [a, b]\n- {}\n- 'q # not a comment'\n",
          "k:\n    deep:\n        deeper: it's, so \"it\" is\n    back: 2001-12-14\n",
          "x: -1.5\ny: on\nz: 0x1F\nw: .inf\nv: 1_000\n",
-         "[1, 2, 3]\n", "scalar\n", "a: [ 1 ,  2 ]\nb: {  c: 1 }\n"]
+         "[1, 2, 3]\n", "scalar\n", "a: [ 1 ,  2 ]\nb: {  c: 1 }\n", "- {p: 0.5, set: {loc: R1, e: []}, q: {}}\n"]
 REFUSED = ["a: b\n  c\n", "a:\nb: 1\n", "a: 1\na: 2\n", "a: &x 1\nb: *x\n", "a: |\n  t\n", "a: [1,\n  2]\n",
            "a:\tb\n", "a: é\n", "---\na: 1\n", "a: 1\n- b\n", "-\n  a\n", "a: b: c\n", "a: x#y\n",
            "a: 2001-13-45\n", "", "# only\n", "? a\n: b\n", "a: [1, 2,]\n", "a: {b: 1,}\n", "a: !!str 1\n"]
