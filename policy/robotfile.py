@@ -118,14 +118,17 @@ class _Problems(Problems):
         super().__init__(doc)
         self.repeat = False  # checking a family's second or later member
         self.spots: set = set()
+        self.seen: set = set()  # items[:counted], so that a repeat is found in a set, not a scan
+        self.counted = 0
 
     def error(self, path, message, key=False, at=None) -> None:
-        before = len(self.items)
         super().error(path, message, key=key, at=at)
-        last = self.items[-1]
+        last = self.items.pop()
         spot = (last.line, last.col, last.path)
-        if last in self.items[:before] or (self.repeat and spot in self.spots):
-            self.items.pop()
+        self.seen.update(self.items[self.counted:])  # items added by extend()
+        self.counted = len(self.items)
+        if last not in self.seen and not (self.repeat and spot in self.spots):
+            self.items.append(last)
         self.spots.add(spot)
 
 
