@@ -27,16 +27,11 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
-from skillweave.errors import RunError
 from skillweave.memo import Memo
-from skillweave.robots.gridmap import GridMap
+from skillweave.robots.gridmap import GridMap, Unreachable
 
 PATHS_KEPT = 256  # paths remembered per navigation: bases shuttle between the same points
 _STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
-
-
-class Unreachable(RunError, ValueError):
-    """No free path joins the start and the goal."""
 
 
 class HarmonicPlanner:

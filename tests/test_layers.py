@@ -16,10 +16,6 @@ ROOT = Path(__file__).resolve().parent.parent
 LAYERS = ("foundation", "skillweave.robots", "skillweave.states", "skillweave.behaviors",
           "skillweave.policy", "skillweave.coordinator", "skillweave.shell")
 
-# Cycles another branch is removing (r13: scenario <-> validate, issue 15). The test
-# asks for exactly these, so it fails once one is gone and its entry must go too.
-PENDING_CYCLES = {frozenset({"skillweave.shell.scenario", "skillweave.shell.validate",
-                             "skillweave.shell.testcases"})}
 
 
 def package_folders(root: Path) -> dict[str, Path]:
@@ -107,9 +103,8 @@ def test_no_import_points_up_a_layer():
 
 def test_no_imports_close_a_cycle():
     found = cycles(import_graph(package_folders(ROOT)))
-    assert found - PENDING_CYCLES == set(), "modules that import each other: " + "; ".join(
-        ", ".join(sorted(c)) for c in found - PENDING_CYCLES)
-    assert PENDING_CYCLES - found == set(), "a pending cycle is gone: delete it from PENDING_CYCLES"
+    assert found == set(), "modules that import each other: " + "; ".join(
+        ", ".join(sorted(c)) for c in found)
 
 
 def _write(root: Path, files: dict[str, str]) -> None:

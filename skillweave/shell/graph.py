@@ -12,7 +12,7 @@ from skillweave.behaviors.containers import structure
 from skillweave.behaviors.library import REQUIRED, BehaviorLibrary
 from skillweave.behaviors.reading import interface
 from skillweave.userfiles import Problem, UserFileError, load
-from skillweave.shell.validate import file_kind
+from skillweave.shell.filekinds import file_kind
 
 PLACEHOLDERS = {str: "<{}>", int: 1, float: 1.0, bool: False, list: []}
 

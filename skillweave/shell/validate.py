@@ -5,18 +5,8 @@ from __future__ import annotations
 import os
 from typing import Sequence
 
+from skillweave.shell.filekinds import KINDS, file_kind
 from skillweave.userfiles import Problem, UserFileError, load
-
-KINDS = ("scenario", "behavior", "robot", "task", "map", "test")  # scenario first: it also has a task key
-
-
-def file_kind(data) -> str | None:
-    """The kind of a user file: the first of KINDS that is a top-level key."""
-    if isinstance(data, dict):
-        for kind in KINDS:
-            if kind in data:
-                return kind
-    return None
 
 
 def validate_paths(paths: Sequence[str], behavior_dirs: Sequence[str] = ()) -> list[Problem]:
@@ -51,6 +41,9 @@ def _once(problems: list[Problem]) -> list[Problem]:
 
 
 def _validator(kind: str):
+    """The validator of one kind of file, imported when a file of that kind comes: each pulls
+    its own layer (a task's the automata and dd, a scenario's all of them), which a command
+    that validates a map or a behaviour must not wait for (docs/performance.md, start-up)."""
     if kind == "behavior":
         from skillweave.behaviors.library import validate_document
 
@@ -71,6 +64,6 @@ def _validator(kind: str):
         from skillweave.shell.testcases import validate_document
 
         return lambda doc, dirs: validate_document(doc, behavior_dirs=dirs)
-    from skillweave.robots.world import validate_map_document
+    from skillweave.robots.mapfile import validate_map_document
 
     return lambda doc, dirs: validate_map_document(doc)

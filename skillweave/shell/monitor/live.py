@@ -9,7 +9,7 @@ import os
 from skillweave.behaviors.containers import structure
 from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.events import BEHAVIOR_STARTED, EXECUTOR_ACTION, RUN_STARTED, Event
-from skillweave.robots.gridmap import load_map
+from skillweave.robots.mapfile import load_map
 from skillweave.shell.monitor.control import Operator
 from skillweave.shell.monitor.page import Structures, event_text, map_message
 from skillweave.shell.monitor.server import Hub, MonitorServer
