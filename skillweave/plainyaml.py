@@ -16,11 +16,14 @@ import functools
 import re
 from typing import Any, Callable, Iterator
 
+from skillweave.errors import InputError
+
 DEPTH = 32  # deeper files are left to the full reader, which enforces the nesting limit
 
 
-class NotPlain(Exception):
-    """The text holds something this reader leaves to libyaml."""
+class NotPlain(InputError):
+    """The text holds something this reader leaves to libyaml (never reaches the user:
+    `userfiles` catches it and reads the file with libyaml, whose errors are located)."""
 
 
 _KEY = r"[A-Za-z_][A-Za-z0-9_.\-]*"
