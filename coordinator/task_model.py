@@ -22,6 +22,7 @@ from typing import Any
 
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.auction import Bid, Context, no_bid
+from skillweave.coordinator.invariants import fixed, simplified
 from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
 from skillweave.coordinator.preparation import Preparation, next_iteration
 from skillweave.coordinator.values import ValueTable, makespan, schedule
@@ -112,6 +113,7 @@ class TaskModel:
         self._alive: dict = {}
         self._partials = Memo(MEMO_LIMIT)
         self._solutions = Memo(SOLUTIONS_KEPT)
+        self._fixed = Memo(MEMO_LIMIT)            # start -> propositions fixed from there
         self._local = Memo(MEMO_LIMIT)
         self._assignments = Memo(MEMO_LIMIT)
 
@@ -219,9 +221,11 @@ class TaskModel:
         present progress, where they do not hold yet), so they leave its conditions.
         So do components whose self-loop does not hold in ``start``. ``start`` holds the
         facts; ``expected``, what earlier rounds expect others to observe, is how this
-        robot's outcomes are read (`_imagined`).
+        robot's outcomes are read (`_imagined`). Options are planned with what this
+        robot cannot change from ``start`` set in their conditions (`invariants`).
         """
         now = self.mdp.labels(start)
+        values = self._fixed.get(start, lambda: fixed(self.mdp, start))
         comps = self.automaton.components
         loops = {}
         for j in self.relevant:
@@ -234,6 +238,7 @@ class TaskModel:
             if j not in taken and G.holds(loop, now):
                 loops[j] = loop
         constraint = tuple(d for d in loops.values() if d != G.TRUE_DNF)
+        planned_constraint = simplified(constraint, values)   # it holds in start: never false
         # at the goal the other components may stay or move along (one observation can
         # move several: knowing the need moves both check_supplies patterns), but none
         # may lose every successor
@@ -253,7 +258,10 @@ class TaskModel:
                 if goal_i == G.FALSE_DNF or goal_i == G.TRUE_DNF:
                     continue
                 goal = (goal_i,) + tuple(d for j, d in alive.items() if j != i and d != G.TRUE_DNF)
-                solution = self._solution(goal, constraint)
+                planned_goal = simplified(goal, values)
+                if not planned_goal or G.FALSE_DNF in planned_goal:  # held, or out of reach
+                    continue
+                solution = self._solution(goal, constraint, planned_goal, planned_constraint)
                 option = solution.at(start)
                 if option is None or option.expected_duration <= 0.0:
                     continue
@@ -400,10 +408,15 @@ class TaskModel:
             loop = self._loops[(j, s)] = next((g for g, t in edges if t == s), G.FALSE_DNF)
         return self._partial(loop, others)
 
-    def _solution(self, goal: tuple, constraint: tuple) -> Solution:
-        """The option solved for every start: one solve per (goal, constraint)."""
-        return self._solutions.get((goal, constraint),
-                                   lambda: solve(self.mdp, goal, constraint, self.cache))
+    def _solution(self, goal: tuple, constraint: tuple, planned_goal: tuple,
+                  planned_constraint: tuple) -> Solution:
+        """The option for ``goal`` and ``constraint``, planned for ``planned_goal`` and
+        ``planned_constraint`` (the same wherever the robot can get to from the start,
+        `invariants`): one solve per pair planned. The executor tests the conditions
+        posed: they end the option if the team changes what this robot cannot."""
+        return self._solutions.get(
+            (planned_goal, planned_constraint, goal, constraint),
+            lambda: solve(self.mdp, planned_goal, planned_constraint, self.cache).posed(goal, constraint))
 
 
 class _Pricing:

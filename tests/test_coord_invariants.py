@@ -1,0 +1,79 @@
+"""Options planned with what the robot cannot change from its start set in their
+conditions: one plan for conditions that differ only there, and the same figures."""
+
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from coord_models import check_and_deliver, mobile
+from skillweave.coordinator.auction import Context
+from skillweave.coordinator.invariants import fixed, simplified
+from skillweave.coordinator.task_model import TaskModel
+from skillweave.coordinator.values import ValueTable
+from skillweave.policy.cache import PolicyCache
+from skillweave.policy.planner import plan
+
+MDP = mobile(("A1", "A2"), travel=4.0, fail=0.1).compile()
+PROPS = sorted(MDP.propositions)
+
+literals = st.tuples(st.sampled_from(PROPS), st.booleans())
+cubes = st.lists(literals, min_size=1, max_size=3).map(lambda c: tuple(sorted(dict(c).items())))
+dnfs = st.lists(cubes, min_size=1, max_size=3).map(tuple)
+conditions = st.lists(dnfs, max_size=3).map(tuple)
+
+
+def test_a_busy_station_is_fixed_for_a_base_and_an_unchecked_one_is_not():
+    busy = MDP.index({"loc": "home", "carry": "n", "status_A1": "u", "status_A2": "b",
+                      "delivered": "none"})
+    # nor can its product be delivered
+    assert fixed(MDP, busy) == {"A2_unknown": False, "A2_ready": False, "delivered_F_A2": False}
+    assert fixed(MDP, MDP.initial) == {}
+    away = ((("A2_unknown", True),), (("at_A2", False),))        # A2_unknown | !at_A2
+    checked = ((("A2_unknown", False), ("at_A2", False)),)       # !A2_unknown & !at_A2
+    stay_away = (((("at_A2", False),),),)
+    assert simplified((away,), fixed(MDP, busy)) == simplified((checked,), fixed(MDP, busy)) == stay_away
+    assert simplified((away,), fixed(MDP, MDP.initial)) == (away,)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, MDP.n_states - 1), conditions, conditions)
+def test_the_simplified_option_has_the_figures_of_the_posed_one(start, goal, constraint):
+    values = fixed(MDP, start)
+    posed = plan(MDP, start, goal, constraint)
+    planned = plan(MDP, start, simplified(goal, values), simplified(constraint, values))
+    assert (posed is None) == (planned is None)
+    if posed is not None:
+        assert planned.success_probability == pytest.approx(posed.success_probability, abs=1e-9)
+        assert planned.expected_duration == pytest.approx(posed.expected_duration, rel=1e-9)
+        assert sorted(s for _, s in planned.outcomes) == sorted(s for _, s in posed.outcomes)
+
+
+def test_progress_that_differs_only_in_what_the_robot_cannot_change_costs_no_plan():
+    """A2 was found busy: the base's model keeps it busy, so its component idling with
+    or without the check held (guards ``A2_unknown | !at_A2`` and ``!A2_unknown &
+    !at_A2``) asks the same of every option from here: stay away from A2."""
+    task = check_and_deliver("A1", "A2")
+    aut = task.automaton()
+    cache = PolicyCache()
+    model = TaskModel("M", aut, MDP, ValueTable(aut, 30.0), cache=cache)
+    start = MDP.index({"loc": "home", "carry": "n", "status_A1": "u", "status_A2": "b",
+                       "delivered": "none"})
+    a1, a2 = aut.components
+
+    def state(component, name):
+        return next(s for s in component.states if component.state_name(s).endswith(name))
+
+    options, plans = [], []
+    for held in ("(idle,free,free)", "(idle,free,held)"):
+        q = (state(a1, "(idle,free,free)"), state(a2, held))
+        ctx = Context(q, {"M": model.private(start)}, {"status_A1": "u", "status_A2": "b"})
+        options.append({c.name: c for c in model.candidates(ctx, start)})
+        plans.append(cache.misses)
+    assert plans[0] > 0 and plans[1] == plans[0]
+    first, second = options
+    assert first.keys() == second.keys()
+    for name, c in first.items():
+        other = second[name]
+        assert other.option.constraint != c.option.constraint   # posed differently ...
+        assert other.option.expected_duration == c.option.expected_duration   # ... one plan
+        ref = plan(MDP, start, other.option.goal, other.option.constraint)
+        assert other.option.expected_duration == pytest.approx(ref.expected_duration)
