@@ -1,18 +1,20 @@
-"""The propositions a robot's own actions cannot change from a state, and conditions
-simplified by them.
+"""What a robot's own actions cannot change from a state, and conditions simplified by it.
 
 An option is planned for every start state (its cache key holds no start), so two
 options whose goals and constraints differ only in what the robot can never change
 from where it stands would be two plans with the same policy there. A station the base
 found busy stays busy in its model (only the team's iteration reset clears it): a
 guard over that station's status is a constant for every option planned from such a
-state. Setting those constants in the goal and constraint makes such options one plan
-(paper 8.2: the cache pays off by options that recur). The plan is exact on every state
-the robot can reach from the start, as no such state changes those propositions; the
-executor still tests the conditions as posed (`TaskModel`).
+state. Setting those constants in the goal and constraint, and leaving out what holds
+(or cannot hold) wherever the robot can get to, makes such options one plan (paper 8.2:
+the cache pays off by options that recur) and plans each on fewer variables. The plan
+is exact on every state the robot can reach from the start; the executor still tests
+the conditions as posed (`TaskModel`).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.sparse.csgraph import breadth_first_order
@@ -21,16 +23,51 @@ from skillweave.coordinator import guards as G
 from skillweave.policy.mdp import CompiledMDP
 
 
-def fixed(mdp, state: int) -> dict[str, bool]:
-    """``{proposition: value}`` of the propositions that hold alike in every state of
-    ``mdp`` reachable from ``state`` (by any action, any outcome); none for an MDP
-    whose states are not all enumerated (its successors are not known ahead)."""
-    if not isinstance(mdp, CompiledMDP):
-        return {}
-    reached = breadth_first_order(mdp.graph, int(state), directed=True, return_predecessors=False)
-    labels = np.asarray(mdp.label_matrix[reached], dtype=bool)
-    true, false = labels.all(axis=0), ~labels.any(axis=0)
-    return {p: bool(true[j]) for j, p in enumerate(mdp.propositions) if true[j] or false[j]}
+@dataclass(frozen=True, eq=False)
+class Reach:
+    """The states of ``mdp`` reachable from one state (by any action, any outcome) and
+    the propositions that hold alike in all of them (``fixed``: proposition -> value).
+    For an MDP whose states are not all enumerated nothing is known ahead (``states``
+    None, nothing fixed)."""
+
+    mdp: object
+    states: np.ndarray | None
+    fixed: dict
+    _dnfs: dict = field(default_factory=dict)  # DNF -> as it is here (None: true)
+
+    @staticmethod
+    def of(mdp, state: int) -> "Reach":
+        if not isinstance(mdp, CompiledMDP):
+            return Reach(mdp, None, {})
+        order = breadth_first_order(mdp.graph, int(state), directed=True, return_predecessors=False)
+        states = np.zeros(mdp.n_states, dtype=bool)
+        states[order] = True
+        labels = np.asarray(mdp.label_matrix[order], dtype=bool)
+        true, false = labels.all(axis=0), ~labels.any(axis=0)
+        fixed = {p: bool(true[j]) for j, p in enumerate(mdp.propositions) if true[j] or false[j]}
+        return Reach(mdp, states, fixed)
+
+    def simplified(self, condition: tuple) -> tuple:
+        """A condition (DNFs that must all hold) as it is on these states: the fixed
+        propositions set, the cubes that hold in none of them left out, the DNFs that
+        hold in all of them left out, the rest once each in a canonical order (a DNF
+        that holds in none is false). ``condition`` itself if nothing is known."""
+        if self.states is None:
+            return condition
+        out = set()
+        for dnf in condition:
+            if dnf not in self._dnfs:
+                self._dnfs[dnf] = self._simplified(dnf)
+            out.add(self._dnfs[dnf])
+        out.discard(None)
+        return tuple(sorted(out))
+
+    def _simplified(self, dnf: tuple) -> tuple | None:
+        dnf = assigned(dnf, self.fixed)
+        if dnf == G.TRUE_DNF:
+            return None
+        dnf = tuple(c for c in dnf if (self.mdp.mask(((c,),)) & self.states).any())
+        return None if self.mdp.mask((dnf,))[self.states].all() else dnf
 
 
 def assigned(dnf: tuple, values: dict[str, bool]) -> tuple:
@@ -48,14 +85,3 @@ def assigned(dnf: tuple, values: dict[str, bool]) -> tuple:
                 return G.TRUE_DNF
             out.append(tuple(kept))
     return G.simplify(out)
-
-
-def simplified(condition: tuple, values: dict[str, bool]) -> tuple:
-    """A condition (DNFs that must all hold) with ``values`` set: each DNF simplified,
-    the true ones left out, each of the rest once, in a canonical order (``condition``
-    itself if there is nothing to set)."""
-    if not values:
-        return condition
-    out = {assigned(dnf, values) for dnf in condition}
-    out.discard(G.TRUE_DNF)
-    return tuple(sorted(out))

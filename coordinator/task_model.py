@@ -22,7 +22,7 @@ from typing import Any
 
 from skillweave.coordinator import guards as G
 from skillweave.coordinator.auction import Bid, Context, no_bid
-from skillweave.coordinator.invariants import fixed, simplified
+from skillweave.coordinator.invariants import Reach
 from skillweave.coordinator.knowledge import Profile, derived, profile, transient_propositions
 from skillweave.coordinator.preparation import Preparation, next_iteration
 from skillweave.coordinator.values import ValueTable, makespan, schedule
@@ -31,6 +31,7 @@ from skillweave.policy.planner import Option, Solution, solve
 
 MEMO_LIMIT = 20_000  # entries per robot memo (options, assignments, partial guards)
 SOLUTIONS_KEPT = 2_048  # solved options (every start state) kept per robot
+REACHES_KEPT = 1_024   # start states whose reachable states are kept per robot
 VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many extra moves
 PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V by more
 FLOW_WEIGHT = 0.25     # of the robots' mean finish time in a bid's value, after the team's finish
@@ -113,7 +114,7 @@ class TaskModel:
         self._alive: dict = {}
         self._partials = Memo(MEMO_LIMIT)
         self._solutions = Memo(SOLUTIONS_KEPT)
-        self._fixed = Memo(MEMO_LIMIT)            # start -> propositions fixed from there
+        self._reach = Memo(REACHES_KEPT)          # start -> what the robot can get to
         self._local = Memo(MEMO_LIMIT)
         self._assignments = Memo(MEMO_LIMIT)
 
@@ -221,11 +222,11 @@ class TaskModel:
         present progress, where they do not hold yet), so they leave its conditions.
         So do components whose self-loop does not hold in ``start``. ``start`` holds the
         facts; ``expected``, what earlier rounds expect others to observe, is how this
-        robot's outcomes are read (`_imagined`). Options are planned with what this
-        robot cannot change from ``start`` set in their conditions (`invariants`).
+        robot's outcomes are read (`_imagined`). Options are planned with their
+        conditions as they are where the robot can get to from ``start`` (`invariants`).
         """
         now = self.mdp.labels(start)
-        values = self._fixed.get(start, lambda: fixed(self.mdp, start))
+        reach = self._reach.get(start, lambda: Reach.of(self.mdp, start))
         comps = self.automaton.components
         loops = {}
         for j in self.relevant:
@@ -238,7 +239,7 @@ class TaskModel:
             if j not in taken and G.holds(loop, now):
                 loops[j] = loop
         constraint = tuple(d for d in loops.values() if d != G.TRUE_DNF)
-        planned_constraint = simplified(constraint, values)   # it holds in start: never false
+        planned_constraint = reach.simplified(constraint)   # it holds in start: never false
         # at the goal the other components may stay or move along (one observation can
         # move several: knowing the need moves both check_supplies patterns), but none
         # may lose every successor
@@ -258,7 +259,7 @@ class TaskModel:
                 if goal_i == G.FALSE_DNF or goal_i == G.TRUE_DNF:
                     continue
                 goal = (goal_i,) + tuple(d for j, d in alive.items() if j != i and d != G.TRUE_DNF)
-                planned_goal = simplified(goal, values)
+                planned_goal = reach.simplified(goal)
                 if not planned_goal or G.FALSE_DNF in planned_goal:  # held, or out of reach
                     continue
                 solution = self._solution(goal, constraint, planned_goal, planned_constraint)

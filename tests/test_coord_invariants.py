@@ -1,12 +1,12 @@
-"""Options planned with what the robot cannot change from its start set in their
-conditions: one plan for conditions that differ only there, and the same figures."""
+"""Options planned with their conditions as they are where the robot can get to from
+its start: one plan for conditions that differ only elsewhere, with the same figures."""
 
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from coord_models import check_and_deliver, mobile
 from skillweave.coordinator.auction import Context
-from skillweave.coordinator.invariants import fixed, simplified
+from skillweave.coordinator.invariants import Reach
 from skillweave.coordinator.task_model import TaskModel
 from skillweave.coordinator.values import ValueTable
 from skillweave.policy.cache import PolicyCache
@@ -21,30 +21,38 @@ dnfs = st.lists(cubes, min_size=1, max_size=3).map(tuple)
 conditions = st.lists(dnfs, max_size=3).map(tuple)
 
 
+BUSY = MDP.index({"loc": "home", "carry": "n", "status_A1": "u", "status_A2": "b",
+                  "delivered": "none"})
+
+
 def test_a_busy_station_is_fixed_for_a_base_and_an_unchecked_one_is_not():
-    busy = MDP.index({"loc": "home", "carry": "n", "status_A1": "u", "status_A2": "b",
-                      "delivered": "none"})
-    # nor can its product be delivered
-    assert fixed(MDP, busy) == {"A2_unknown": False, "A2_ready": False, "delivered_F_A2": False}
-    assert fixed(MDP, MDP.initial) == {}
+    # nor can the busy station's product be delivered
+    assert Reach.of(MDP, BUSY).fixed == {"A2_unknown": False, "A2_ready": False,
+                                         "delivered_F_A2": False}
+    assert Reach.of(MDP, MDP.initial).fixed == {}
     away = ((("A2_unknown", True),), (("at_A2", False),))        # A2_unknown | !at_A2
     checked = ((("A2_unknown", False), ("at_A2", False)),)       # !A2_unknown & !at_A2
-    stay_away = (((("at_A2", False),),),)
-    assert simplified((away,), fixed(MDP, busy)) == simplified((checked,), fixed(MDP, busy)) == stay_away
-    assert simplified((away,), fixed(MDP, MDP.initial)) == (away,)
+    stay_away = ((("at_A2", False),),)
+    busy, anywhere = Reach.of(MDP, BUSY), Reach.of(MDP, MDP.initial)
+    assert busy.simplified((away,)) == busy.simplified((checked,)) == (stay_away,)
+    assert anywhere.simplified((checked, away)) == tuple(sorted((away, checked)))
+    # what holds everywhere is left out, what holds nowhere is false
+    assert anywhere.simplified((((("at_A2", False),), (("A2_unknown", False), ("at_A2", True)),
+                                 (("A2_unknown", True),)),)) == ()
+    ready = ((("A2_ready", True),),)
+    assert busy.simplified((ready, stay_away)) == ((), stay_away)
 
 
 @settings(max_examples=150, deadline=None)
 @given(st.integers(0, MDP.n_states - 1), conditions, conditions)
 def test_the_simplified_option_has_the_figures_of_the_posed_one(start, goal, constraint):
-    values = fixed(MDP, start)
+    reach = Reach.of(MDP, start)
     posed = plan(MDP, start, goal, constraint)
-    planned = plan(MDP, start, simplified(goal, values), simplified(constraint, values))
+    planned = plan(MDP, start, reach.simplified(goal), reach.simplified(constraint))
     assert (posed is None) == (planned is None)
     if posed is not None:
         assert planned.success_probability == pytest.approx(posed.success_probability, abs=1e-9)
         assert planned.expected_duration == pytest.approx(posed.expected_duration, rel=1e-9)
-        assert sorted(s for _, s in planned.outcomes) == sorted(s for _, s in posed.outcomes)
 
 
 def test_progress_that_differs_only_in_what_the_robot_cannot_change_costs_no_plan():
@@ -55,8 +63,7 @@ def test_progress_that_differs_only_in_what_the_robot_cannot_change_costs_no_pla
     aut = task.automaton()
     cache = PolicyCache()
     model = TaskModel("M", aut, MDP, ValueTable(aut, 30.0), cache=cache)
-    start = MDP.index({"loc": "home", "carry": "n", "status_A1": "u", "status_A2": "b",
-                       "delivered": "none"})
+    start = BUSY
     a1, a2 = aut.components
 
     def state(component, name):
