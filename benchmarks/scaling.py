@@ -1,63 +1,131 @@
-"""Cost against the size of the world: one base's check-and-deliver model with more stations.
+"""Cost against the size of the world: Experiment I's check and deliver with more stations.
 
-For 3, 6 and 12 stations (generated: the model of ``tests/coord_models.mobile``, a
-base that checks stations, loads ready products and delivers them to F), the states
-of the skill MDP, the time to compile it, and the time to solve the options a
-check-and-deliver auction asks for: check a station, deliver its product (each for
-every start state, on the variables it depends on). Goal (issue 10): 6 stations at
-most 2x the time of 3, and 12 stations run. A model whose domains multiply past
-``LIMIT`` states is not compiled (the explicit MDP is the product of every station's
-status) and reported as such.
+For 3, 4, 5, 6 and 12 stations, the benchmark writes a user's files into a temporary
+folder -- the lab map with stations added (the shipped image, the shipped regions and
+new station regions on free floor), a task of one ``check_and_deliver`` pattern per
+station, and a scenario of two shipped TIAGo bases -- and runs each scenario for
+``DURATION`` simulated seconds by ``skillweave run --quiet --no-cache`` in a fresh
+process. It prints the wall time of each run, its ratio to the 3-station run of the
+same invocation, and the task's verdict. Goal (issue 10): 6 stations at most 2x the
+wall time of 3, and 12 stations run.
+
+``python benchmarks/scaling.py [SIZES...]`` (default 3 4 5 6 12); ``TIMEOUT`` (s, env)
+bounds a run, which then counts as not run.
 """
 
 from __future__ import annotations
 
-import math
+import json
 import os
+import shutil
+import subprocess
 import sys
+import tempfile
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
+import numpy as np
+import yaml
 
-from coord_models import mobile  # noqa: E402
-from skillweave.policy.planner import solve  # noqa: E402
-
-SIZES = (3, 6, 12)
-LIMIT = 2_000_000  # product of the domains beyond which the model is not compiled
-
-
-def options(stations):
-    first = stations[0]
-    check = ((((f"{first}_unknown", False), (f"at_{first}", True)),),)
-    deliver = ((((f"delivered_F_{first}", True),),),)
-    return {"check": (check, ((((f"{first}_unknown", True),), (("at_" + first, False),)),)),
-            "deliver": (deliver, ())}
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+MAPS = os.path.join(ROOT, "robots", "maps")
+DURATION = 300
+SIZES = (3, 4, 5, 6, 12)
+TIMEOUT = float(os.environ.get("TIMEOUT", "1800"))
+# station centres on the lab's free floor beyond the shipped A1-A3 (x, y in m), away
+# from its virtual obstacles; the worker stands 2 m below the centre
+EXTRA = ((5.5, 3.0), (11.0, 3.0), (17.0, 3.0), (23.0, 3.0), (6.0, 10.5), (24.5, 8.0),
+         (7.0, 14.5), (21.5, 10.0), (8.0, 18.0))
 
 
-def main() -> None:
-    print(f"{'stations':>8} {'states':>9} {'compile s':>10} {'check ms':>9} {'classes':>8} "
-          f"{'deliver ms':>10} {'classes':>8} {'total s':>8}")
-    base = None
-    for n in SIZES:
-        stations = tuple(f"A{i + 1}" for i in range(n))
-        model = mobile(stations)
-        product = math.prod(len(v.domain) for v in model.variables)
-        if product > LIMIT:
-            print(f"{n:>8} {'>' + format(product, '.1e'):>9}  not compiled: the explicit MDP multiplies "
-                  "every station's status")
-            continue
-        t0 = time.perf_counter()
-        mdp = model.compile()
-        compiled = time.perf_counter() - t0
-        row = [f"{n:>8} {mdp.n_states:>9} {compiled:>10.2f}"]
-        for goal, constraint in options(stations).values():
-            t = time.perf_counter()
-            solution = solve(mdp, goal, constraint)
-            row.append(f"{(time.perf_counter() - t) * 1e3:>9.1f} {solution.projection.size:>8}")
-        total = time.perf_counter() - t0
-        base = base or total
-        print(" ".join(row) + f" {total:>8.2f}   {total / base:.1f}x the {SIZES[0]}-station time")
+def free(cells: np.ndarray, resolution: float, x0: float, y0: float, x1: float, y1: float) -> bool:
+    """Whether the box is free floor of the map image (rows from the top)."""
+    rows = cells.shape[0]
+    r0, r1 = rows - int(np.ceil(y1 / resolution)), rows - int(y0 / resolution)
+    return bool((cells[r0:r1, int(x0 / resolution):int(np.ceil(x1 / resolution))] > 200).all())
+
+
+def world(folder: str, n: int) -> str:
+    """The scenario of ``n`` stations, written as a user writes it; its path."""
+    with open(os.path.join(MAPS, "lab.yaml")) as f:
+        lab = yaml.safe_load(f)
+    shutil.copy(os.path.join(MAPS, lab["map"]["image"]), folder)
+    with open(os.path.join(folder, lab["map"]["image"]), "rb") as f:
+        _, size, _, data = f.read().split(b"\n", 3)
+    width, height = map(int, size.split())
+    cells = np.frombuffer(data, np.uint8).reshape(height, width)
+    stations = [f"A{i + 1}" for i in range(n)]
+    for name, (x, y) in zip(stations[3:], EXTRA):
+        if not free(cells, lab["map"]["resolution"], x - 0.8, y - 2.3, x + 0.8, y + 0.7):
+            raise ValueError(f"station {name} at ({x}, {y}) is not on free floor")
+        lab["regions"][name] = {"center": [x, y], "size": [1.6, 1.4],
+                                "scan": {"center": [x, y - 1.0], "size": [1.6, 0.5]},
+                                "worker": [x, y - 2.0]}
+    with open(os.path.join(folder, "lab_more.yaml"), "w") as f:
+        yaml.safe_dump(lab, f, sort_keys=False)
+    os.makedirs(os.path.join(folder, "tasks"), exist_ok=True)
+    with open(os.path.join(folder, "tasks", "check_deliver.yaml"), "w") as f:
+        yaml.safe_dump({"task": {"name": f"check_deliver_{n}", "patterns": [
+            {"pattern": "check_and_deliver", "station": s, "target": "F"} for s in stations]}}, f,
+            sort_keys=False)
+    path = os.path.join(folder, f"stations{n}.yaml")
+    with open(path, "w") as f:
+        yaml.safe_dump({
+            "scenario": f"stations{n}",
+            "description": f"two TIAGo bases check and deliver at {n} stations of the lab",
+            "world": {"map": "lab_more.yaml",
+                      "products": {s: {"interval": [90, 240]} for s in stations},
+                      "handover": {"delay": [3, 8]}},
+            "team": [{"name": "M1", "robot": "tiago_base", "start": "home"},
+                     {"name": "M2", "robot": "tiago_base", "start": "F"}],
+            "task": "tasks/check_deliver.yaml",
+            "run": {"duration": DURATION, "seed": 1, "tick": 0.1}}, f, sort_keys=False)
+    return path
+
+
+def run(path: str, out: str) -> dict:
+    """One run by the command line in a fresh process: wall time, exit code, verdict."""
+    cmd = [sys.executable, "-c", "import sys; from skillweave.shell.cli import main; sys.exit(main())",
+           "run", path, "--duration", str(DURATION), "--quiet", "--no-cache", "--out", out]
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT)
+    except subprocess.TimeoutExpired:
+        return {"wall": None, "code": None, "verdict": f"timeout after {TIMEOUT:.0f} s"}
+    wall = time.perf_counter() - t0
+    verdict = "no verdict"
+    log = os.path.join(out, "mission.jsonl")
+    if os.path.exists(log):
+        with open(log) as f:
+            for line in f:
+                event = json.loads(line)
+                if event["kind"] == "run.verdict":
+                    d = event["data"]
+                    verdict = f"holds={d['holds']} accepting visits={d['accepting_visits']}"
+    if proc.returncode != 0 and verdict == "no verdict":
+        verdict = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["failed"]
+        verdict = verdict[0]
+    return {"wall": wall, "code": proc.returncode, "verdict": verdict}
+
+
+def main(sizes=SIZES) -> None:
+    print(f"{DURATION} simulated s, seed 1, `skillweave run --quiet --no-cache` in a fresh process")
+    print(f"{'stations':>8} {'wall s':>8} {'vs 3':>6}  verdict")
+    walls = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            folder = os.path.join(tmp, f"s{n}")
+            os.makedirs(folder)
+            r = run(world(folder, n), os.path.join(folder, "out"))
+            walls[n] = r["wall"]
+            ratio = (f"{r['wall'] / walls[sizes[0]]:.2f}x" if r["wall"] and walls.get(sizes[0])
+                     else "-")
+            wall = f"{r['wall']:.1f}" if r["wall"] is not None else "-"
+            print(f"{n:>8} {wall:>8} {ratio:>6}  exit {r['code']}, {r['verdict']}", flush=True)
+    if walls.get(3) and walls.get(6):
+        print(f"6 vs 3 stations: {walls[6] / walls[3]:.2f}x (goal: at most 2x)")
+    if 12 in walls:
+        print(f"12 stations: {'ran' if walls[12] else 'did not run'}")
 
 
 if __name__ == "__main__":
-    main()
+    main(tuple(int(a) for a in sys.argv[1:]) or SIZES)

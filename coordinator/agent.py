@@ -153,8 +153,7 @@ class Agent:
     @property
     def vocabulary(self) -> frozenset:
         """The propositions this robot can make true in some state of its model."""
-        return frozenset(p for p, on in zip(self.mdp.propositions, self.mdp.label_matrix.any(axis=0))
-                         if on)
+        return self.mdp.producible()
 
     def join(self, team: Sequence[str], rejoin: bool = False) -> None:
         """Connect to the team's bus (called by `Team`); ``rejoin``: the team runs already,

@@ -20,6 +20,8 @@ from typing import Mapping
 
 import numpy as np
 
+from skillweave.policy.regions import OpenMDP
+
 
 @dataclass(frozen=True)
 class Profile:
@@ -64,8 +66,11 @@ def tables(mdp, variables) -> dict[str, dict[str, frozenset]]:
     """``{var: {value: propositions}}`` for the propositions that belong to one variable.
 
     A proposition belongs to variable v when its truth is a function of v alone and
-    not constant; found from the label matrix grouped by v's value.
+    not constant; found from the label matrix grouped by v's value (an MDP too large to
+    enumerate says it from its labels' text, `OpenMDP.tables`).
     """
+    if isinstance(mdp, OpenMDP):
+        return mdp.tables(variables)
     labels = np.asarray(mdp.label_matrix, dtype=bool)
     table: dict[str, dict[str, frozenset]] = {}
     for var in variables:

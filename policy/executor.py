@@ -179,10 +179,10 @@ class PolicyExecutor:
     def _next(self) -> None:
         """Decide in the current state: done, or which action to run."""
         option, s = self.option, self.state
-        if self.mdp.mask(option.goal)[s]:
+        if self.mdp.holds(option.goal, s):
             self._finish(SUCCEEDED, "goal reached")
             return
-        if not self.mdp.mask(option.constraint)[s]:
+        if not self.mdp.holds(option.constraint, s):
             self._finish(VIOLATED, "constraint left: " + ", ".join(sorted(self.mdp.labels(s))))
             return
         if self._stopping:

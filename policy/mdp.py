@@ -26,6 +26,10 @@ import scipy.sparse as sp
 from skillweave.memo import Memo
 
 MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step costs time
+# product of the domains up to which `SkillMDP.compile` enumerates every state; beyond,
+# states are met as the team gets there and each option is planned on the states it
+# reaches (`regions.OpenMDP`): one station more must not multiply what every option costs
+EXPLICIT_LIMIT = 200_000
 
 
 @dataclass(frozen=True)
@@ -123,11 +127,17 @@ class SkillMDP:
         one robot file on one map share one MDP instead of compiling it each.
         """
         compiler = _Compiler(self, resources or {}, dict(initial or {}))
+        build = compiler.run
+        if compiler.product > EXPLICIT_LIMIT:
+            from skillweave.policy.regions import OpenMDP  # it plans with the planner, above
+
+            def build():
+                return OpenMDP.of(compiler, memo)
         if memo is None:
-            return compiler.run()
+            return build()
         key = (self, compiler.fingerprint())
         if key not in memo:
-            memo[key] = compiler.run()
+            memo[key] = build()
         return memo[key]
 
 
@@ -252,6 +262,14 @@ class CompiledMDP:
 
     def labels(self, i: int) -> frozenset[str]:
         return frozenset(p for p, on in zip(self.propositions, self.label_matrix[i]) if on)
+
+    def holds(self, condition, i: int) -> bool:
+        """State ``i``'s labels satisfy a Condition."""
+        return bool(self.mask(condition)[i])
+
+    def producible(self) -> frozenset[str]:
+        """The propositions true in some state."""
+        return frozenset(p for p, on in zip(self.propositions, self.label_matrix.any(axis=0)) if on)
 
     def mask(self, condition) -> np.ndarray:
         """States whose labels satisfy a Condition (a tuple of DNFs that must all hold)."""
@@ -516,7 +534,8 @@ class _Compiler:
         self.vars = list(model.variables)
         self.pos = {v.name: i for i, v in enumerate(self.vars)}
         self.sizes = np.array([len(v.domain) for v in self.vars], dtype=np.int64)
-        if math.prod(int(s) for s in self.sizes) >= 2 ** 62:
+        self.product = math.prod(int(s) for s in self.sizes)
+        if self.product >= 2 ** 62:
             raise ValueError("the product of the variables' domains is too large to encode")
         # the first variable varies slowest, so sorted codes are sorted assignments
         self.strides = np.ones(len(self.vars), dtype=np.int64)

@@ -158,8 +158,11 @@ def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = f
 
     ``blocked`` holds (state, action) pairs not to use (actions that just failed there);
     such solutions are planned on the whole MDP and not cached. ``project=False``
-    plans on the whole MDP too (the reference the projection is tested against).
+    plans on the whole MDP too (the reference the projection is tested against). An
+    MDP too large to enumerate (`regions.OpenMDP`) plans its options itself.
     """
+    if not isinstance(mdp, CompiledMDP):
+        return mdp.solve(goal, constraint, blocked)
     key = None
     if cache is not None and not blocked and project:
         key = option_key(mdp, goal, constraint)

@@ -253,7 +253,7 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
         model = models[path]
         initial = {"loc": start} if start and "loc" in {v.name for v in model.mdp.variables} else None
         compiled = model.mdp.compile(_AnyDuration(), initial)
-        producible |= {p for p, on in zip(compiled.propositions, compiled.label_matrix.any(axis=0)) if on}
+        producible |= compiled.producible()
     task_doc = load(scenario.task_file)
     problems = Problems(task_doc)
     for item, message in feasibility.problems(task.automaton(), frozenset(producible)):

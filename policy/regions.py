@@ -1,0 +1,426 @@
+"""Skill MDPs too large to enumerate: states met as the team gets there, options
+planned on the states they reach.
+
+A base that checks n stations has 4^n assignments of what the team knows about them,
+and the explicit MDP (`mdp.CompiledMDP`) enumerates them all: one station more
+multiplies what every option costs. Yet an option reaches few of them: the shared
+knowledge changes only through the robot's own actions while it runs, and most of
+those end it (an observation moves the task). So `OpenMDP` numbers a state when it
+is first met and computes its labels and choices once, in batches, from the
+compiler's tables; and `OpenSolution` plans an option, for a start state, on its
+*region* -- the states the option reaches from there before it ends (in the goal,
+outside the constraint) -- as an explicit `CompiledMDP` of tens of states, solved by
+`planner.solve`. That is exact for every state of the region: no other state can
+follow them before the option ends. A region answers for all its states, so a robot
+moving along its plan needs a new one only where the team's knowledge moved it
+elsewhere: the cost grows with the states the team meets, not with the world.
+
+Regions are not put in the policy cache: planning one costs less than a cache file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from functools import cached_property
+from typing import Mapping
+
+import numpy as np
+import scipy.sparse as sp
+
+from skillweave.memo import Memo
+from skillweave.policy.mdp import Action, CompiledMDP, Variable, _apply
+from skillweave.policy.planner import Option, Solution, solve
+
+REGIONS_KEPT = 256  # solved regions an option keeps
+SOLUTIONS_KEPT = 4_096  # options (goal, constraint) an MDP keeps for the robots sharing it
+CONDITIONS_KEPT = 200_000  # (condition, state) truths remembered per option
+
+
+class _States:
+    """The states of one model met so far, with their labels and choices; shared by
+    the robots of that model on one map (each an `OpenMDP` with its own initial state)."""
+
+    def __init__(self, compiler):
+        self.compiler = c = compiler
+        self.codes: list[int] = []
+        self.number: dict[int, int] = {}
+        self.labels: dict[int, frozenset[str]] = {}
+        self.rows: dict[int, np.ndarray] = {}  # state -> label row (bool)
+        # state -> ((action, duration, ((successor, probability), ...)), ...), by action
+        self.choices: dict[int, tuple] = {}
+        self.names = np.array([p for p, _ in c.model.labels], dtype=object)
+        texts = [t for _, t in c.model.labels] + [a.precondition for a in c.model.actions
+                                                  if a.precondition]
+        self.reads = {t: frozenset(c.vars[k].name for k in c.expression_table(t)[0]) for t in texts}
+        self.solutions = Memo(SOLUTIONS_KEPT)  # (goal, constraint) -> OpenSolution
+
+    def intern(self, code: int) -> int:
+        """The state of a code, numbered when first met."""
+        i = self.number.get(code)
+        if i is None:
+            i = self.number[code] = len(self.codes)
+            self.codes.append(code)
+        return i
+
+    def expand(self, states) -> None:
+        """Compute the labels and choices of those ``states`` not met before, at once."""
+        todo = [s for s in dict.fromkeys(states) if s not in self.choices]
+        if not todo:
+            return
+        c = self.compiler
+        codes = np.array([self.codes[s] for s in todo], dtype=np.int64)
+        idx = c.decode(codes)
+        rows = np.zeros((len(todo), len(self.names)), dtype=bool)
+        for j, (_, text) in enumerate(c.model.labels):
+            rows[:, j] = c.lookup(c.expression_table(text), idx)
+        found: list[list] = [[] for _ in todo]
+        for a, action in enumerate(c.model.actions):
+            d = c.enabled_durations(action, idx)
+            on = np.flatnonzero(np.isfinite(d))
+            if not on.size:
+                continue
+            targets = [(e.probability, (codes[on] + c.effect_delta(e, idx[on])).tolist())
+                       for e in action.effects]
+            for j, k in enumerate(on.tolist()):
+                out: dict[int, float] = {}
+                for p, succ in targets:
+                    t = self.intern(succ[j])
+                    out[t] = out.get(t, 0.0) + p
+                found[k].append((a, float(d[k]), tuple(sorted(out.items()))))
+        for s, row, choices in zip(todo, rows, found):
+            self.rows[s] = row
+            self.labels[s] = frozenset(self.names[row].tolist())
+            self.choices[s] = tuple(choices)
+
+
+class OpenMDP:
+    """A skill MDP whose states are met, not enumerated (see the module's docstring).
+
+    The per-state interface is `CompiledMDP`'s; unlike it, `index` accepts any
+    assignment of the domains (whether the robot could reach it is not known), and
+    `solve` plans options (`planner.solve` hands them here).
+    """
+
+    def __init__(self, states: _States, initial_code: int):
+        self._states = states
+        c = states.compiler
+        self.model = c.model
+        self.variables: dict[str, Variable] = {v.name: v for v in c.vars}
+        self._order = tuple(v.name for v in c.vars)
+        self.actions: tuple[Action, ...] = c.model.actions
+        self.propositions: tuple[str, ...] = tuple(p for p, _ in c.model.labels)
+        self.shared_variables: tuple[str, ...] = tuple(v.name for v in c.vars if v.shared)
+        self._action_index = {a.name: i for i, a in enumerate(self.actions)}
+        self._expression_reads = states.reads
+        self.initial = states.intern(int(initial_code))
+
+    @staticmethod
+    def of(compiler, memo: dict | None = None) -> "OpenMDP":
+        """The open MDP of a compiler's model and initial state; the robots of one model
+        and duration tables share its states through ``memo`` (`SkillMDP.compile`'s)."""
+        key = (compiler.model, "met states", compiler.fingerprint()[1])
+        if memo is None:
+            states = _States(compiler)
+        else:
+            states = memo.get(key) or memo.setdefault(key, _States(compiler))
+        return OpenMDP(states, int(compiler.init_idx @ compiler.strides))
+
+    # -- states -----------------------------------------------------------------
+
+    @property
+    def variable_names(self) -> tuple[str, ...]:
+        return self._order
+
+    @property
+    def n_states(self) -> int:
+        """The states met so far."""
+        return len(self._states.codes)
+
+    def code(self, i: int) -> int:
+        """State ``i``'s mixed-radix code (the first variable varies slowest)."""
+        return self._states.codes[i]
+
+    def state(self, i: int) -> dict[str, str]:
+        code, out = self._states.codes[i], {}
+        for v, stride, size in zip(self._states.compiler.vars, self._states.compiler.strides,
+                                   self._states.compiler.sizes):
+            out[v.name] = v.domain[(code // int(stride)) % int(size)]
+        return out
+
+    def index(self, assignment: Mapping[str, str]) -> int:
+        """The state of a complete assignment; ``KeyError`` for a value outside a domain."""
+        code = 0
+        for v, stride in zip(self._states.compiler.vars, self._states.compiler.strides):
+            if v.name not in assignment:
+                raise KeyError(f"assignment lacks variable {v.name!r}")
+            try:
+                code += v.domain.index(assignment[v.name]) * int(stride)
+            except ValueError:
+                raise KeyError(f"{assignment[v.name]!r} is not in the domain of {v.name!r}") from None
+        return self._states.intern(code)
+
+    def with_values(self, i: int, values: Mapping[str, str]) -> int:
+        assignment = self.state(i)
+        for name, value in values.items():
+            if name not in self.variables:
+                raise KeyError(f"unknown variable {name!r}")
+            assignment[name] = value
+        return self.index(assignment)
+
+    def alike(self, i: int, names) -> np.ndarray:
+        """The states met so far that agree with state ``i`` on ``names``."""
+        c = self._states.compiler
+        idx = c.decode(np.array(self._states.codes, dtype=np.int64))
+        cols = [c.pos[n] for n in names]
+        return np.flatnonzero((idx[:, cols] == idx[i, cols]).all(axis=1))
+
+    context = CompiledMDP.context
+    iteration_reset = CompiledMDP.iteration_reset
+    forget_triggers = CompiledMDP.forget_triggers
+    action_index = CompiledMDP.action_index
+
+    # -- labels and choices -----------------------------------------------------
+
+    def labels(self, i: int) -> frozenset[str]:
+        self._states.expand((i,))
+        return self._states.labels[i]
+
+    def holds(self, condition, i: int) -> bool:
+        """State ``i``'s labels satisfy a Condition (a tuple of DNFs that must all hold)."""
+        return _holds(condition, self.labels(i))
+
+    def choices(self, i: int) -> tuple:
+        """``((action, duration, ((successor, probability), ...)), ...)`` of state ``i``."""
+        self._states.expand((i,))
+        return self._states.choices[i]
+
+    def enabled(self, i: int) -> list[int]:
+        return [a for a, _, _ in self.choices(i)]
+
+    def duration(self, i: int, action: int) -> float:
+        for a, d, _ in self.choices(i):
+            if a == action:
+                return d
+        raise KeyError(f"action {self.actions[action].name!r} is not enabled in state {i}")
+
+    def successor(self, i: int, action: int, outcome: str) -> int | None:
+        effect = self.actions[action].effect(outcome)
+        if effect is None:
+            return None
+        return self.index(_apply(self.variables.values(), self.state(i), effect))
+
+    # -- options ----------------------------------------------------------------
+
+    def solve(self, goal, constraint, blocked: frozenset = frozenset()) -> "OpenSolution":
+        """The option (goal, constraint), shared by the robots of this MDP's states;
+        with ``blocked`` (state, action) pairs, one of its own."""
+        if blocked:
+            return OpenSolution(self, goal, constraint, blocked)
+        return self._states.solutions.get((goal, constraint),
+                                          lambda: OpenSolution(self, goal, constraint))
+
+    def region(self, start: int, acts) -> tuple[list[int], list[bool]]:
+        """The states reached from ``start`` through those where ``acts(state)`` (in
+        the constraint, outside the goal), and whether each acts; start first."""
+        order, seen, acting = [start], {start}, []
+        done = 0
+        while done < len(order):
+            batch = order[done:]
+            done = len(order)
+            self._states.expand(batch)
+            for s in batch:
+                on = acts(s)
+                acting.append(on)
+                if on:
+                    for _, _, succ in self._states.choices[s]:
+                        for t, _ in succ:
+                            if t not in seen:
+                                seen.add(t)
+                                order.append(t)
+        return order, acting
+
+    def explicit(self, states: list[int], acting: list[bool], start: int,
+                 blocked: frozenset = frozenset()) -> tuple[CompiledMDP, dict[int, int]]:
+        """The `CompiledMDP` of some states (sorted by code) with the choices of the
+        acting ones but the ``blocked`` (state, action) pairs, its initial state
+        ``start``; and where each state is in it."""
+        met = self._states
+        order = sorted(range(len(states)), key=lambda k: met.codes[states[k]])
+        region = [states[k] for k in order]
+        where = {s: pos for pos, s in enumerate(region)}
+        ptr, row_action, row_duration, rows, cols, probs = [0], [], [], [], [], []
+        for k in order:
+            s = states[k]
+            if acting[k]:
+                for a, d, succ in met.choices[s]:
+                    if (s, a) in blocked:
+                        continue
+                    for t, p in succ:
+                        rows.append(len(row_action))
+                        cols.append(where[t])
+                        probs.append(p)
+                    row_action.append(a)
+                    row_duration.append(d)
+            ptr.append(len(row_action))
+        n, m = len(region), len(row_action)
+        matrix = sp.csr_matrix((np.array(probs, dtype=float), (np.array(rows, dtype=np.int64),
+                                np.array(cols, dtype=np.int64))), shape=(m, n))
+        matrix.sum_duplicates()
+        labels = np.array([met.rows[s] for s in region], dtype=bool).reshape(n, len(met.names))
+        c = met.compiler
+        mdp = CompiledMDP(self.model, c.vars, np.array([met.codes[s] for s in region], dtype=np.int64),
+                          c.strides, np.array(ptr, dtype=np.int64), np.array(row_action, dtype=np.int32),
+                          np.array(row_duration, dtype=float), matrix, self.propositions, labels,
+                          where[start], met.reads)
+        return mdp, where
+
+    @cached_property
+    def digest(self) -> str:
+        """Content hash of the model and its duration tables (not the initial state)."""
+        h = hashlib.sha256(b"open")
+        for v in self.variables.values():
+            h.update(repr((v.name, v.domain, v.initial, v.shared, v.transient)).encode())
+        for a in self.actions:
+            h.update(repr((a.name, a.skill, a.behavior, a.params, a.precondition, a.effects)).encode())
+        h.update(repr(self.model.labels).encode())
+        h.update(repr(self._states.compiler.fingerprint()[1]).encode())
+        return h.hexdigest()
+
+    # -- what the model can say ---------------------------------------------------
+
+    def tables(self, variables) -> dict[str, dict[str, frozenset]]:
+        """``{var: {value: propositions}}`` of the labels that read ``var`` alone and
+        whose truth varies with it (`knowledge.tables`, from the labels' tables)."""
+        c = self._states.compiler
+        out = {}
+        for var in variables:
+            truth = {}
+            for p, text in c.model.labels:
+                names, table = c.expression_table(text)
+                if [c.vars[k].name for k in names] == [var] and 0 < table.sum() < table.size:
+                    truth[p] = table
+            out[var] = {value: frozenset(p for p, t in truth.items() if t[k])
+                        for k, value in enumerate(self.variables[var].domain)}
+        return out
+
+    def producible(self) -> frozenset[str]:
+        """The propositions true in some state the robot may reach: each variable's
+        values reachable when every action's effects count wherever its precondition
+        and duration allow it for some reachable values (the team sets shared ones at
+        will). This over-approximates: the values are taken as independent."""
+        c = self._states.compiler
+        reach = [{int(c.init_idx[i])} | (set(range(int(c.sizes[i]))) if v.shared else set())
+                 for i, v in enumerate(c.vars)]
+
+        def possible(table) -> bool:  # true (a label, a precondition) or finite (a duration)
+            names, values = table
+            sub = values[np.ix_(*[sorted(reach[k]) for k in names])] if names else values
+            return bool(np.isfinite(sub).any() if sub.dtype.kind == "f" else sub.any())
+
+        grown = True
+        while grown:
+            grown = False
+            for action in self.actions:
+                if action.precondition and not possible(c.expression_table(action.precondition)):
+                    continue
+                if not all(possible(c.duration_table(t)) for t in action.duration.terms()):
+                    continue
+                for e in action.effects:
+                    if not e.assign:
+                        continue
+                    changed = [(k, c.init_idx_of(k)) for k, v in enumerate(c.vars) if v.transient]
+                    changed += [(c.pos[name], c.vars[c.pos[name]].domain.index(value))
+                                for name, value in e.assign]
+                    for k, j in changed:
+                        if j not in reach[k]:
+                            reach[k].add(j)
+                            grown = True
+        return frozenset(p for p, text in c.model.labels if possible(c.expression_table(text)))
+
+    def __repr__(self) -> str:
+        return f"OpenMDP({self.n_states} states met, {len(self.actions)} actions)"
+
+
+class OpenSolution:
+    """One option on an `OpenMDP`, solved on the region of each state asked about.
+
+    ``policy``, ``success`` and ``duration`` are read per state (``solution.success[s]``)
+    as a `planner.Solution`'s arrays; a state outside the regions solved so far gets its
+    own. ``blocked`` (state, action) pairs count for every state that agrees with the
+    blocked one on what the action reads and writes (as the executor blocks them).
+    """
+
+    def __init__(self, mdp: OpenMDP, goal, constraint, blocked: frozenset = frozenset()):
+        self.mdp, self.goal, self.constraint = mdp, goal, constraint
+        self.blocked = blocked
+        self.digest = mdp.digest
+        self._where = Memo(REGIONS_KEPT * 64)  # state -> (region's Solution, position there)
+        self._acts = Memo(CONDITIONS_KEPT)  # state -> whether the option acts there
+        self._options = Memo(REGIONS_KEPT * 16)  # start -> Option | None
+        self._blocked = {(a, tuple((n, mdp.state(s)[n]) for n in mdp.context(a))) for s, a in blocked}
+        self.policy = _PerState(lambda s: int(self._figure(s, "class_policy")))
+        self.success = _PerState(lambda s: float(self._figure(s, "class_success")))
+        self.duration = _PerState(lambda s: float(self._figure(s, "class_duration")))
+
+    def _acting(self, s: int) -> bool:
+        return self._acts.get(s, lambda: _holds(self.constraint, self.mdp.labels(s))
+                              and not _holds(self.goal, self.mdp.labels(s)))
+
+    def _solved(self, state: int) -> tuple[Solution, int]:
+        """The solution of a region holding ``state``, and its position there."""
+        if state in self._where:
+            return self._where.get(state, None)
+        states, acting = self.mdp.region(state, self._acting)
+        region, where = self.mdp.explicit(states, acting, state, self._blocked_in(states))
+        solution = solve(region, self.goal, self.constraint)
+        for s, pos in where.items():  # a state in two regions keeps its first: both exact
+            self._where.get(s, lambda: (solution, pos))
+        return solution, where[state]
+
+    def _blocked_in(self, states) -> frozenset:
+        """The blocked pairs among ``states``."""
+        if not self._blocked:
+            return frozenset()
+        out = set()
+        for s in states:
+            values = self.mdp.state(s)
+            out.update((s, a) for a, pairs in self._blocked if all(values[n] == v for n, v in pairs))
+        return frozenset(out)
+
+    def _figure(self, state: int, field: str):
+        solution, pos = self._solved(int(state))
+        return getattr(solution, field)[solution.projection.index[pos]]
+
+    def can_start(self, state: int) -> bool:
+        return self.success[state] > 0.0
+
+    def at(self, start: int) -> Option | None:
+        """The option from ``start``; ``None`` if it cannot start there."""
+        return self._options.get(int(start), lambda: self._option(int(start)))
+
+    def _option(self, start: int) -> Option | None:
+        solution, pos = self._solved(start)
+        option = solution.at(pos)
+        if option is None:
+            return None
+        codes = solution.mdp._codes
+        met = self.mdp._states
+        outcomes = sorted(((p, met.intern(int(codes[s]))) for p, s in option.outcomes),
+                          key=lambda x: x[1])
+        return Option(self.policy, option.expected_duration, option.success_probability, outcomes,
+                      self.goal, self.constraint, start, self.digest)
+
+
+class _PerState:
+    """Per-state figures of an `OpenSolution`, read as ``view[state]``."""
+
+    def __init__(self, figure):
+        self._figure = figure
+
+    def __getitem__(self, state):
+        return self._figure(int(state))
+
+
+def _holds(condition, labels: frozenset) -> bool:
+    return all(any(all((p in labels) == v for p, v in cube) for cube in dnf) for dnf in condition)
+
