@@ -6,8 +6,10 @@ new station regions on free floor), a task of one ``check_and_deliver`` pattern 
 station, and a scenario of two shipped TIAGo bases -- and runs each scenario for
 ``DURATION`` simulated seconds by ``skillweave run --quiet --no-cache`` in a fresh
 process. It prints the wall time of each run, its ratio to the 3-station run of the
-same invocation, and the task's verdict. Goal (issue 10): 6 stations at most 2x the
-wall time of 3, and 12 stations run.
+same invocation, the run's CPU time (user + system of the child: the figure to trust
+on a shared machine, where wall time is what the other processes leave over), and the
+task's verdict. Goal (issue 10): 6 stations at most 2x the wall time of 3, and 12
+stations run.
 
 ``python benchmarks/scaling.py [SIZES...]`` (default 3 4 5 6 12); ``TIMEOUT`` (s, env)
 bounds a run, which then counts as not run.
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -82,16 +85,21 @@ def world(folder: str, n: int) -> str:
     return path
 
 
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def run(path: str, out: str) -> dict:
-    """One run by the command line in a fresh process: wall time, exit code, verdict."""
+    """One run by the command line in a fresh process: wall and CPU time, exit code, verdict."""
     cmd = [sys.executable, "-c", "import sys; from skillweave.shell.cli import main; sys.exit(main())",
            "run", path, "--duration", str(DURATION), "--quiet", "--no-cache", "--out", out]
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), _children_cpu()
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT)
     except subprocess.TimeoutExpired:
-        return {"wall": None, "code": None, "verdict": f"timeout after {TIMEOUT:.0f} s"}
-    wall = time.perf_counter() - t0
+        return {"wall": None, "cpu": None, "code": None, "verdict": f"timeout after {TIMEOUT:.0f} s"}
+    wall, cpu = time.perf_counter() - t0, _children_cpu() - cpu0
     verdict = "no verdict"
     log = os.path.join(out, "mission.jsonl")
     if os.path.exists(log):
@@ -104,27 +112,35 @@ def run(path: str, out: str) -> dict:
     if proc.returncode != 0 and verdict == "no verdict":
         verdict = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["failed"]
         verdict = verdict[0]
-    return {"wall": wall, "code": proc.returncode, "verdict": verdict}
+    return {"wall": wall, "cpu": cpu, "code": proc.returncode, "verdict": verdict}
 
 
 def main(sizes=SIZES) -> None:
     print(f"{DURATION} simulated s, seed 1, `skillweave run --quiet --no-cache` in a fresh process")
-    print(f"{'stations':>8} {'wall s':>8} {'vs 3':>6}  verdict")
-    walls = {}
+    print(f"{'stations':>8} {'wall s':>8} {'vs 3':>6} {'cpu s':>7} {'vs 3':>6} {'load':>5}  verdict")
+    runs: dict[int, dict] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             folder = os.path.join(tmp, f"s{n}")
             os.makedirs(folder)
-            r = run(world(folder, n), os.path.join(folder, "out"))
-            walls[n] = r["wall"]
-            ratio = (f"{r['wall'] / walls[sizes[0]]:.2f}x" if r["wall"] and walls.get(sizes[0])
-                     else "-")
-            wall = f"{r['wall']:.1f}" if r["wall"] is not None else "-"
-            print(f"{n:>8} {wall:>8} {ratio:>6}  exit {r['code']}, {r['verdict']}", flush=True)
-    if walls.get(3) and walls.get(6):
-        print(f"6 vs 3 stations: {walls[6] / walls[3]:.2f}x (goal: at most 2x)")
-    if 12 in walls:
-        print(f"12 stations: {'ran' if walls[12] else 'did not run'}")
+            r = runs[n] = run(world(folder, n), os.path.join(folder, "out"))
+            cells = []
+            for key in ("wall", "cpu"):
+                base = runs.get(3, {}).get(key)
+                cells.append(f"{r[key]:>8.1f}" if r[key] is not None else f"{'-':>8}")
+                cells.append(f"{r[key] / base:>5.2f}x" if r[key] and base else f"{'-':>6}")
+            print(f"{n:>8} {' '.join(cells)} {os.getloadavg()[0]:>5.1f}  exit {r['code']}, "
+                  f"{r['verdict']}", flush=True)
+    base = runs.get(3, {})
+    for n, goal in ((6, "goal: at most 2x"), (12, "goal: it runs")):
+        r = runs.get(n)
+        if r is None:
+            continue
+        if r["wall"] is None or r["code"] != 0:
+            print(f"{n} stations: did not run ({r['verdict']})")
+        elif base.get("wall"):
+            print(f"{n} vs 3 stations: {r['wall'] / base['wall']:.2f}x wall, "
+                  f"{r['cpu'] / base['cpu']:.2f}x cpu ({goal})")
 
 
 if __name__ == "__main__":

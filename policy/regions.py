@@ -8,10 +8,11 @@ knowledge changes only through the robot's own actions while it runs, and most o
 those end it (an observation moves the task). So `OpenMDP` numbers a state when it
 is first met and computes its labels and choices once, in batches, from the
 compiler's tables; and `OpenSolution` plans an option, for a start state, on its
-*region* -- the states the option reaches from there before it ends (in the goal,
-outside the constraint) -- as an explicit `CompiledMDP` of tens of states, solved by
-`planner.solve`. That is exact for every state of the region: no other state can
-follow them before the option ends. A region answers for all its states, so a robot
+*region* -- the states reached from there without leaving the option's constraint --
+as an explicit `CompiledMDP` of tens of states, solved by `planner.solve`. That is
+exact for every state of the region: no other state can follow them before the
+option ends. A region answers for all its states and serves every goal under that
+constraint (the options of one progress state share their constraint), so a robot
 moving along its plan needs a new one only where the team's knowledge moved it
 elsewhere: the cost grows with the states the team meets, not with the world.
 
@@ -31,9 +32,9 @@ from skillweave.memo import Memo
 from skillweave.policy.mdp import Action, CompiledMDP, Variable, _apply
 from skillweave.policy.planner import Option, Solution, solve
 
-REGIONS_KEPT = 256  # solved regions an option keeps
 SOLUTIONS_KEPT = 4_096  # options (goal, constraint) an MDP keeps for the robots sharing it
-CONDITIONS_KEPT = 200_000  # (condition, state) truths remembered per option
+CONDITIONS_KEPT = 1_024  # conditions kept compiled to label bits
+STATES_KEPT = 100_000  # (constraint, state) -> region, and per option state -> solution
 
 
 class _States:
@@ -46,6 +47,7 @@ class _States:
         self.number: dict[int, int] = {}
         self.labels: dict[int, frozenset[str]] = {}
         self.rows: dict[int, np.ndarray] = {}  # state -> label row (bool)
+        self.bits: dict[int, int] = {}  # state -> labels as bits (label j: bit j)
         # state -> ((action, duration, ((successor, probability), ...)), ...), by action
         self.choices: dict[int, tuple] = {}
         self.names = np.array([p for p, _ in c.model.labels], dtype=object)
@@ -53,6 +55,37 @@ class _States:
                                                   if a.precondition]
         self.reads = {t: frozenset(c.vars[k].name for k in c.expression_table(t)[0]) for t in texts}
         self.solutions = Memo(SOLUTIONS_KEPT)  # (goal, constraint) -> OpenSolution
+        self.regions = Memo(STATES_KEPT)  # (constraint, state) -> (region, where)
+        self._bit = {p: 1 << j for j, (p, _) in enumerate(c.model.labels)}
+        self._conditions = Memo(CONDITIONS_KEPT)
+
+    def condition(self, condition) -> tuple:
+        """A Condition as bits: per DNF, its cubes as (bits that must be set, bits that
+        must be clear); a cube on a proposition no label defines (false) is left out."""
+        def compile_():
+            out = []
+            for dnf in condition:
+                cubes = []
+                for cube in dnf:
+                    on = off = 0
+                    for p, polarity in cube:
+                        bit = self._bit.get(p, 0)
+                        if polarity and not bit:
+                            break
+                        if polarity:
+                            on |= bit
+                        else:
+                            off |= bit
+                    else:
+                        cubes.append((on, off))
+                out.append(tuple(cubes))
+            return tuple(out)
+        return self._conditions.get(condition, compile_)
+
+    def holds(self, compiled: tuple, state: int) -> bool:
+        """State ``state``'s labels satisfy a condition compiled by `condition`."""
+        bits = self.bits[state]
+        return all(any(bits & on == on and not bits & off for on, off in dnf) for dnf in compiled)
 
     def intern(self, code: int) -> int:
         """The state of a code, numbered when first met."""
@@ -89,6 +122,7 @@ class _States:
                 found[k].append((a, float(d[k]), tuple(sorted(out.items()))))
         for s, row, choices in zip(todo, rows, found):
             self.rows[s] = row
+            self.bits[s] = int.from_bytes(np.packbits(row, bitorder="little").tobytes(), "little")
             self.labels[s] = frozenset(self.names[row].tolist())
             self.choices[s] = tuple(choices)
 
@@ -187,7 +221,8 @@ class OpenMDP:
 
     def holds(self, condition, i: int) -> bool:
         """State ``i``'s labels satisfy a Condition (a tuple of DNFs that must all hold)."""
-        return _holds(condition, self.labels(i))
+        self._states.expand((i,))
+        return self._states.holds(self._states.condition(condition), i)
 
     def choices(self, i: int) -> tuple:
         """``((action, duration, ((successor, probability), ...)), ...)`` of state ``i``."""
@@ -219,31 +254,38 @@ class OpenMDP:
         return self._states.solutions.get((goal, constraint),
                                           lambda: OpenSolution(self, goal, constraint))
 
-    def region(self, start: int, acts) -> tuple[list[int], list[bool]]:
-        """The states reached from ``start`` through those where ``acts(state)`` (in
-        the constraint, outside the goal), and whether each acts; start first."""
-        order, seen, acting = [start], {start}, []
-        done = 0
+    def region(self, constraint, start: int,
+               blocked: frozenset = frozenset()) -> tuple[CompiledMDP, dict[int, int]]:
+        """The explicit MDP of the states reached from ``start`` without leaving the
+        constraint, with the choices of those inside it but the ``blocked`` (state,
+        action) pairs; and where each state is in it. Kept per (constraint, state) for
+        every state of it when nothing is blocked."""
+        met = self._states
+        if not blocked and (constraint, start) in met.regions:
+            return met.regions.get((constraint, start), None)
+        order, seen, inside = [start], {start}, []
+        compiled, done = met.condition(constraint), 0
         while done < len(order):
             batch = order[done:]
             done = len(order)
-            self._states.expand(batch)
+            met.expand(batch)
             for s in batch:
-                on = acts(s)
-                acting.append(on)
+                on = met.holds(compiled, s)
+                inside.append(on)
                 if on:
-                    for _, _, succ in self._states.choices[s]:
+                    for _, _, succ in met.choices[s]:
                         for t, _ in succ:
                             if t not in seen:
                                 seen.add(t)
                                 order.append(t)
-        return order, acting
+        found = self._explicit(order, inside, start, blocked)
+        if not blocked:
+            for s in order:
+                met.regions.get((constraint, s), lambda: found)
+        return found
 
-    def explicit(self, states: list[int], acting: list[bool], start: int,
-                 blocked: frozenset = frozenset()) -> tuple[CompiledMDP, dict[int, int]]:
-        """The `CompiledMDP` of some states (sorted by code) with the choices of the
-        acting ones but the ``blocked`` (state, action) pairs, its initial state
-        ``start``; and where each state is in it."""
+    def _explicit(self, states: list[int], inside: list[bool], start: int,
+                  blocked: frozenset) -> tuple[CompiledMDP, dict[int, int]]:
         met = self._states
         order = sorted(range(len(states)), key=lambda k: met.codes[states[k]])
         region = [states[k] for k in order]
@@ -251,7 +293,7 @@ class OpenMDP:
         ptr, row_action, row_duration, rows, cols, probs = [0], [], [], [], [], []
         for k in order:
             s = states[k]
-            if acting[k]:
+            if inside[k]:
                 for a, d, succ in met.choices[s]:
                     if (s, a) in blocked:
                         continue
@@ -354,35 +396,30 @@ class OpenSolution:
         self.mdp, self.goal, self.constraint = mdp, goal, constraint
         self.blocked = blocked
         self.digest = mdp.digest
-        self._where = Memo(REGIONS_KEPT * 64)  # state -> (region's Solution, position there)
-        self._acts = Memo(CONDITIONS_KEPT)  # state -> whether the option acts there
-        self._options = Memo(REGIONS_KEPT * 16)  # start -> Option | None
+        self._where = Memo(STATES_KEPT)  # state -> (its region's Solution, position there)
+        self._options = Memo(STATES_KEPT)  # start -> Option | None
         self._blocked = {(a, tuple((n, mdp.state(s)[n]) for n in mdp.context(a))) for s, a in blocked}
         self.policy = _PerState(lambda s: int(self._figure(s, "class_policy")))
         self.success = _PerState(lambda s: float(self._figure(s, "class_success")))
         self.duration = _PerState(lambda s: float(self._figure(s, "class_duration")))
 
-    def _acting(self, s: int) -> bool:
-        return self._acts.get(s, lambda: _holds(self.constraint, self.mdp.labels(s))
-                              and not _holds(self.goal, self.mdp.labels(s)))
-
     def _solved(self, state: int) -> tuple[Solution, int]:
-        """The solution of a region holding ``state``, and its position there."""
+        """The solution on a region holding ``state``, and its position there."""
         if state in self._where:
             return self._where.get(state, None)
-        states, acting = self.mdp.region(state, self._acting)
-        region, where = self.mdp.explicit(states, acting, state, self._blocked_in(states))
+        region, where = self.mdp.region(self.constraint, state, self._blocked_in(state))
         solution = solve(region, self.goal, self.constraint)
         for s, pos in where.items():  # a state in two regions keeps its first: both exact
             self._where.get(s, lambda: (solution, pos))
         return solution, where[state]
 
-    def _blocked_in(self, states) -> frozenset:
-        """The blocked pairs among ``states``."""
+    def _blocked_in(self, start: int) -> frozenset:
+        """The blocked pairs among the states of ``start``'s region."""
         if not self._blocked:
             return frozenset()
+        region, where = self.mdp.region(self.constraint, start)
         out = set()
-        for s in states:
+        for s in where:
             values = self.mdp.state(s)
             out.update((s, a) for a, pairs in self._blocked if all(values[n] == v for n, v in pairs))
         return frozenset(out)
@@ -419,8 +456,4 @@ class _PerState:
 
     def __getitem__(self, state):
         return self._figure(int(state))
-
-
-def _holds(condition, labels: frozenset) -> bool:
-    return all(any(all((p in labels) == v for p, v in cube) for cube in dnf) for dnf in condition)
 
