@@ -117,7 +117,8 @@ class SkillMDP:
     actions: tuple[Action, ...]
 
     def compile(self, resources: Mapping[str, Any] | None = None,
-                initial: Mapping[str, str] | None = None, memo: dict | None = None) -> "CompiledMDP":
+                initial: Mapping[str, str] | None = None, memo: dict | None = None,
+                explicit: bool | None = None) -> "CompiledMDP":
         """Enumerate the reachable states and build the sparse transition rows.
 
         ``resources`` are the robot's components, used by duration functions;
@@ -125,17 +126,20 @@ class SkillMDP:
         ``memo`` (a dict the caller keeps, e.g. a team's) gives back the MDP compiled
         before for the same model, initial state and duration tables: the members of
         one robot file on one map share one MDP instead of compiling it each.
+        ``explicit``: whether to enumerate; by default only up to `EXPLICIT_LIMIT`
+        assignments, beyond which the result is a `regions.OpenMDP` (False: always).
         """
         compiler = _Compiler(self, resources or {}, dict(initial or {}))
+        explicit = compiler.product <= EXPLICIT_LIMIT if explicit is None else explicit
         build = compiler.run
-        if compiler.product > EXPLICIT_LIMIT:
+        if not explicit:
             from skillweave.policy.regions import OpenMDP  # it plans with the planner, above
 
             def build():
                 return OpenMDP.of(compiler, memo)
         if memo is None:
             return build()
-        key = (self, compiler.fingerprint())
+        key = (self, compiler.fingerprint(), explicit)
         if key not in memo:
             memo[key] = build()
         return memo[key]

@@ -216,8 +216,11 @@ class OpenMDP:
     # -- labels and choices -----------------------------------------------------
 
     def labels(self, i: int) -> frozenset[str]:
-        self._states.expand((i,))
-        return self._states.labels[i]
+        found = self._states.labels.get(i)
+        if found is None:
+            self._states.expand((i,))
+            found = self._states.labels[i]
+        return found
 
     def holds(self, condition, i: int) -> bool:
         """State ``i``'s labels satisfy a Condition (a tuple of DNFs that must all hold)."""
