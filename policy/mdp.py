@@ -26,10 +26,13 @@ import scipy.sparse as sp
 from skillweave.memo import Memo
 
 MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step costs time
-# product of the domains up to which `SkillMDP.compile` enumerates every state; beyond,
-# states are met as the team gets there and each option is planned on the states it
-# reaches (`regions.OpenMDP`): one station more must not multiply what every option costs
-EXPLICIT_LIMIT = 200_000
+# product of the domains up to which `SkillMDP.compile` enumerates every state: an
+# explicit MDP solves an option once for all its states, and the policy cache keeps the
+# solutions across runs. Beyond, enumerating costs more than it saves (two bases, four
+# stations: 51,200 assignments, a cold 300 s run 15 s against 4 s), so states are met as
+# the team gets there and each option is planned on the states it reaches
+# (`regions.OpenMDP`): one station more must not multiply what every option costs
+EXPLICIT_LIMIT = 50_000
 
 
 @dataclass(frozen=True)
