@@ -22,6 +22,7 @@ Regions are not put in the policy cache: planning one costs less than a cache fi
 from __future__ import annotations
 
 import hashlib
+from dataclasses import dataclass
 from functools import cached_property
 from typing import Mapping
 
@@ -35,6 +36,18 @@ from skillweave.policy.planner import Option, Solution, solve
 SOLUTIONS_KEPT = 4_096  # options (goal, constraint) an MDP keeps for the robots sharing it
 CONDITIONS_KEPT = 1_024  # conditions kept compiled to label bits
 STATES_KEPT = 100_000  # (constraint, state) -> region, and per option state -> solution
+EXPANDED_KEPT = 200_000  # states whose labels and choices are kept (others recomputed)
+
+
+@dataclass(frozen=True)
+class _Met:
+    """What one state says: its labels (also as a bool row and as bits, label j bit j)
+    and its choices ``((action, duration, ((successor, probability), ...)), ...)``."""
+
+    labels: frozenset
+    row: np.ndarray
+    bits: int
+    choices: tuple
 
 
 class _States:
@@ -45,11 +58,7 @@ class _States:
         self.compiler = c = compiler
         self.codes: list[int] = []
         self.number: dict[int, int] = {}
-        self.labels: dict[int, frozenset[str]] = {}
-        self.rows: dict[int, np.ndarray] = {}  # state -> label row (bool)
-        self.bits: dict[int, int] = {}  # state -> labels as bits (label j: bit j)
-        # state -> ((action, duration, ((successor, probability), ...)), ...), by action
-        self.choices: dict[int, tuple] = {}
+        self.met = Memo(EXPANDED_KEPT)  # state -> _Met; a state's number stays for good
         self.names = np.array([p for p, _ in c.model.labels], dtype=object)
         texts = [t for _, t in c.model.labels] + [a.precondition for a in c.model.actions
                                                   if a.precondition]
@@ -84,7 +93,7 @@ class _States:
 
     def holds(self, compiled: tuple, state: int) -> bool:
         """State ``state``'s labels satisfy a condition compiled by `condition`."""
-        bits = self.bits[state]
+        bits = self.of(state).bits
         return all(any(bits & on == on and not bits & off for on, off in dnf) for dnf in compiled)
 
     def intern(self, code: int) -> int:
@@ -97,7 +106,7 @@ class _States:
 
     def expand(self, states) -> None:
         """Compute the labels and choices of those ``states`` not met before, at once."""
-        todo = [s for s in dict.fromkeys(states) if s not in self.choices]
+        todo = [s for s in dict.fromkeys(states) if s not in self.met]
         if not todo:
             return
         c = self.compiler
@@ -121,10 +130,15 @@ class _States:
                     out[t] = out.get(t, 0.0) + p
                 found[k].append((a, float(d[k]), tuple(sorted(out.items()))))
         for s, row, choices in zip(todo, rows, found):
-            self.rows[s] = row
-            self.bits[s] = int.from_bytes(np.packbits(row, bitorder="little").tobytes(), "little")
-            self.labels[s] = frozenset(self.names[row].tolist())
-            self.choices[s] = tuple(choices)
+            bits = int.from_bytes(np.packbits(row, bitorder="little").tobytes(), "little")
+            met = _Met(frozenset(self.names[row].tolist()), row, bits, tuple(choices))
+            self.met.get(s, lambda: met)
+
+    def of(self, state: int) -> _Met:
+        """What ``state`` says, computed if it is not kept."""
+        if state not in self.met:
+            self.expand((state,))
+        return self.met.get(state, None)
 
 
 class OpenMDP:
@@ -170,10 +184,6 @@ class OpenMDP:
         """The states met so far."""
         return len(self._states.codes)
 
-    def code(self, i: int) -> int:
-        """State ``i``'s mixed-radix code (the first variable varies slowest)."""
-        return self._states.codes[i]
-
     def state(self, i: int) -> dict[str, str]:
         code, out = self._states.codes[i], {}
         for v, stride, size in zip(self._states.compiler.vars, self._states.compiler.strides,
@@ -216,21 +226,15 @@ class OpenMDP:
     # -- labels and choices -----------------------------------------------------
 
     def labels(self, i: int) -> frozenset[str]:
-        found = self._states.labels.get(i)
-        if found is None:
-            self._states.expand((i,))
-            found = self._states.labels[i]
-        return found
+        return self._states.of(i).labels
 
     def holds(self, condition, i: int) -> bool:
         """State ``i``'s labels satisfy a Condition (a tuple of DNFs that must all hold)."""
-        self._states.expand((i,))
         return self._states.holds(self._states.condition(condition), i)
 
     def choices(self, i: int) -> tuple:
         """``((action, duration, ((successor, probability), ...)), ...)`` of state ``i``."""
-        self._states.expand((i,))
-        return self._states.choices[i]
+        return self._states.of(i).choices
 
     def enabled(self, i: int) -> list[int]:
         return [a for a, _, _ in self.choices(i)]
@@ -276,7 +280,7 @@ class OpenMDP:
                 on = met.holds(compiled, s)
                 inside.append(on)
                 if on:
-                    for _, _, succ in met.choices[s]:
+                    for _, _, succ in met.of(s).choices:
                         for t, _ in succ:
                             if t not in seen:
                                 seen.add(t)
@@ -297,7 +301,7 @@ class OpenMDP:
         for k in order:
             s = states[k]
             if inside[k]:
-                for a, d, succ in met.choices[s]:
+                for a, d, succ in met.of(s).choices:
                     if (s, a) in blocked:
                         continue
                     for t, p in succ:
@@ -311,7 +315,7 @@ class OpenMDP:
         matrix = sp.csr_matrix((np.array(probs, dtype=float), (np.array(rows, dtype=np.int64),
                                 np.array(cols, dtype=np.int64))), shape=(m, n))
         matrix.sum_duplicates()
-        labels = np.array([met.rows[s] for s in region], dtype=bool).reshape(n, len(met.names))
+        labels = np.array([met.of(s).row for s in region], dtype=bool).reshape(n, len(met.names))
         c = met.compiler
         mdp = CompiledMDP(self.model, c.vars, np.array([met.codes[s] for s in region], dtype=np.int64),
                           c.strides, np.array(ptr, dtype=np.int64), np.array(row_action, dtype=np.int32),
