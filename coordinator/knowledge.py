@@ -66,8 +66,8 @@ def tables(mdp, variables) -> dict[str, dict[str, frozenset]]:
     """``{var: {value: propositions}}`` for the propositions that belong to one variable.
 
     A proposition belongs to variable v when its truth is a function of v alone and
-    not constant; found from the label matrix grouped by v's value (an MDP too large to
-    enumerate says it from its labels' text, `OpenMDP.tables`).
+    not constant; found from the label matrix grouped by v's value (an open MDP, which
+    holds no label matrix, reads it from its labels' tables: `OpenMDP.tables`).
     """
     if isinstance(mdp, OpenMDP):
         return mdp.tables(variables)
