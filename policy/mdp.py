@@ -27,6 +27,13 @@ from skillweave.memo import Memo
 from skillweave.states.expressions import compile_expression
 
 MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step costs time
+# product of the domains up to which `SkillMDP.compile` enumerates every state: an
+# explicit MDP solves an option once for all its states, and the policy cache keeps the
+# solutions across runs. Beyond, enumerating costs more than it saves (two bases, four
+# stations: 51,200 assignments, a cold 300 s run 15 s against 4 s), so states are met as
+# the team gets there and each option is planned on the states it reaches
+# (`regions.OpenMDP`): one station more must not multiply what every option costs
+EXPLICIT_LIMIT = 50_000
 
 
 @dataclass(frozen=True)
@@ -107,7 +114,8 @@ class SkillMDP:
     actions: tuple[Action, ...]
 
     def compile(self, resources: Mapping[str, Any] | None = None,
-                initial: Mapping[str, str] | None = None, memo: dict | None = None) -> "CompiledMDP":
+                initial: Mapping[str, str] | None = None, memo: dict | None = None,
+                explicit: bool | None = None) -> "CompiledMDP":
         """Enumerate the reachable states and build the sparse transition rows.
 
         ``resources`` are the robot's components, used by duration functions;
@@ -115,13 +123,22 @@ class SkillMDP:
         ``memo`` (a dict the caller keeps, e.g. a team's) gives back the MDP compiled
         before for the same model, initial state and duration tables: the members of
         one robot file on one map share one MDP instead of compiling it each.
+        ``explicit``: whether to enumerate; by default only up to `EXPLICIT_LIMIT`
+        assignments, beyond which the result is a `regions.OpenMDP` (False: always).
         """
         compiler = _Compiler(self, resources or {}, dict(initial or {}))
+        explicit = compiler.product <= EXPLICIT_LIMIT if explicit is None else explicit
+        build = compiler.run
+        if not explicit:
+            from skillweave.policy.regions import OpenMDP  # it plans with the planner, above
+
+            def build():
+                return OpenMDP.of(compiler, memo)
         if memo is None:
-            return compiler.run()
-        key = (self, compiler.fingerprint())
+            return build()
+        key = (self, compiler.fingerprint(), explicit)
         if key not in memo:
-            memo[key] = compiler.run()
+            memo[key] = build()
         return memo[key]
 
 
@@ -278,6 +295,14 @@ class CompiledMDP:
 
     def labels(self, i: int) -> frozenset[str]:
         return frozenset(p for p, on in zip(self.propositions, self.label_matrix[i]) if on)
+
+    def holds(self, condition, i: int) -> bool:
+        """State ``i``'s labels satisfy a Condition."""
+        return bool(self.mask(condition)[i])
+
+    def producible(self) -> frozenset[str]:
+        """The propositions true in some state."""
+        return frozenset(p for p, on in zip(self.propositions, self.label_matrix.any(axis=0)) if on)
 
     def mask(self, condition) -> np.ndarray:
         """States whose labels satisfy a Condition (a tuple of DNFs that must all hold)."""
@@ -542,7 +567,8 @@ class _Compiler:
         self.vars = list(model.variables)
         self.pos = {v.name: i for i, v in enumerate(self.vars)}
         self.sizes = np.array([len(v.domain) for v in self.vars], dtype=np.int64)
-        if math.prod(int(s) for s in self.sizes) >= 2 ** 62:
+        self.product = math.prod(int(s) for s in self.sizes)
+        if self.product >= 2 ** 62:
             raise ValueError("the product of the variables' domains is too large to encode")
         # the first variable varies slowest, so sorted codes are sorted assignments
         self.strides = np.ones(len(self.vars), dtype=np.int64)
