@@ -26,7 +26,7 @@ from skillweave.coordinator.knowledge import Profile, derived, profile, transien
 from skillweave.coordinator.preparation import Preparation, next_iteration
 from skillweave.coordinator.values import ValueTable, makespan, schedule
 from skillweave.memo import Memo
-from skillweave.policy.planner import Option, Solution, solve
+from skillweave.policy.planner import Option, Solution, solve, solve_many
 
 MEMO_LIMIT = 20_000  # entries per robot memo (options, assignments, partial guards)
 SOLUTIONS_KEPT = 2_048  # solved options (every start state) kept per robot
@@ -240,7 +240,7 @@ class TaskModel:
         alive = {j: self._partial_alive(j, q[j], others) for j in self.relevant if j not in taken}
         if any(d == G.FALSE_DNF for d in alive.values()):
             return []
-        out = []
+        moves = []
         for i in self.relevant:
             s = q[i]
             kept = comps[i].accepting_marks(s)
@@ -253,23 +253,27 @@ class TaskModel:
                 if goal_i == G.FALSE_DNF or goal_i == G.TRUE_DNF:
                     continue
                 goal = (goal_i,) + tuple(d for j, d in alive.items() if j != i and d != G.TRUE_DNF)
-                solution = self._solution(goal, constraint)
-                option = solution.at(start)
-                if option is None or option.expected_duration <= 0.0:
-                    continue
-                outcomes: dict = {}
-                for p, state in option.outcomes:
-                    change = self._changes(q, others, self._imagined(state, start, expected))
-                    outcomes[change] = outcomes.get(change, 0.0) + p
-                total = sum(outcomes.values()) or 1.0
-                outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
-                                  key=lambda x: (-x[0], repr(x[1])))
-                end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
-                                     start, expected)
-                transition = self._transition(i, s, t)
-                out.append(Planned(option, i, s, t, "reach " + G.show(goal_i), transition,
-                                   tuple(outcomes), end, self._changes(q, others, end, keep=True),
-                                   solution))
+                moves.append((i, s, t, goal_i, goal))
+        self._prepare([(goal, constraint) for *_, goal in moves])
+        out = []
+        for i, s, t, goal_i, goal in moves:
+            solution = self._solution(goal, constraint)
+            option = solution.at(start)
+            if option is None or option.expected_duration <= 0.0:
+                continue
+            outcomes: dict = {}
+            for p, state in option.outcomes:
+                change = self._changes(q, others, self._imagined(state, start, expected))
+                outcomes[change] = outcomes.get(change, 0.0) + p
+            total = sum(outcomes.values()) or 1.0
+            outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
+                              key=lambda x: (-x[0], repr(x[1])))
+            end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
+                                 start, expected)
+            transition = self._transition(i, s, t)
+            out.append(Planned(option, i, s, t, "reach " + G.show(goal_i), transition,
+                               tuple(outcomes), end, self._changes(q, others, end, keep=True),
+                               solution))
         return out
 
     def _changes(self, q, others, state: int, keep: bool = False) -> tuple:
@@ -399,6 +403,13 @@ class TaskModel:
             edges = self.automaton.components[j].edges(s)
             loop = self._loops[(j, s)] = next((g for g, t in edges if t == s), G.FALSE_DNF)
         return self._partial(loop, others)
+
+    def _prepare(self, conditions) -> None:
+        """Solve the options of ``conditions`` not solved yet together (`solve_many`: on
+        small models several cost about what one does alone)."""
+        todo = [c for c in dict.fromkeys(conditions) if c not in self._solutions]
+        for c, solution in zip(todo, solve_many(self.mdp, todo, self.cache)):
+            self._solutions.get(c, lambda s=solution: s)
 
     def _solution(self, goal: tuple, constraint: tuple) -> Solution:
         """The option solved for every start: one solve per (goal, constraint)."""

@@ -39,6 +39,7 @@ MAX_SWEEPS = 100_000
 MAX_IMPROVEMENTS = 1_000
 TIME_SWEEPS = 10_000  # value iteration on durations; beyond, policy iteration takes over
 DURATION_TOLERANCE = 1e-10  # relative
+STAY_FLOOR = 1e-12  # a row that leaves its state with less probability only stays
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
 DENSE_CHAIN = 64  # chains up to this many states are solved densely (larger dense solves
 # go multithreaded in BLAS, which a shared machine punishes; sparse LU does not)
@@ -160,16 +161,40 @@ def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = f
     such solutions are planned on the whole MDP and not cached. ``project=False``
     plans on the whole MDP too (the reference the projection is tested against).
     """
-    key = None
-    if cache is not None and not blocked and project:
-        key = option_key(mdp, goal, constraint)
+    if cache is None or blocked or not project:
+        return _solve_all(mdp, [(goal, constraint, blocked, project and not blocked)])[0]
+    return solve_many(mdp, [(goal, constraint)], cache)[0]
+
+
+def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
+    """`solve` for several options of one MDP, ``(goal, constraint)`` each: those not
+    in ``cache`` are solved together, as one stacked system (one value iteration over
+    all their rows, one factorization of all their chains), since on small models a
+    solve costs its library calls rather than its arithmetic. Each solution is the one
+    `solve` gives alone: the options' rows do not mix, each stops iterating at its own
+    tolerance. Lookups and stores are those of solving one after another."""
+    conditions = list(conditions)
+    if cache is None:
+        return _solve_all(mdp, [(g, c, frozenset(), True) for g, c in conditions])
+    keys = [option_key(mdp, g, c) for g, c in conditions]
+    out: list = [None] * len(conditions)
+    first: dict[str, int] = {}  # key -> the condition solved for it
+    for i, key in enumerate(keys):
+        if key in first:
+            continue
         found = cache.lookup(key, mdp)
-        if found is not None:
-            return found.posed(goal, constraint)
-    solution = _solve(mdp, goal, constraint, blocked, project and not blocked)
-    if key is not None:
-        cache.store(key, solution)
-    return solution
+        if found is None:
+            first[key] = i
+        else:
+            out[i] = found.posed(*conditions[i])
+    todo = list(first.values())
+    for i, solution in zip(todo, _solve_all(mdp, [(*conditions[i], frozenset(), True) for i in todo])):
+        cache.store(keys[i], solution)
+        out[i] = solution
+    for i, key in enumerate(keys):
+        if out[i] is None:  # a key met twice: found now, as it would be one after another
+            out[i] = cache.lookup(key, mdp).posed(*conditions[i])
+    return out
 
 
 def plan(mdp: CompiledMDP, start: int, goal, constraint, cache=None,
@@ -183,68 +208,299 @@ def propositions(condition) -> frozenset[str]:
     return frozenset(p for dnf in condition for cube in dnf for p, _ in cube)
 
 
-def _solve(mdp: CompiledMDP, goal, constraint, blocked, project: bool) -> Solution:
+@dataclass(frozen=True, eq=False)
+class _Problem:
+    """One option to solve: its classes (``projection`` onto ``names``), which of them
+    are goal and transient, and the rows (choices) it may use."""
+
+    goal: tuple
+    constraint: tuple
+    names: tuple[str, ...]
+    projection: object
+    goal_l: np.ndarray
+    trans_l: np.ndarray
+    rows: np.ndarray
+
+
+def _solve_all(mdp: CompiledMDP, tasks) -> list[Solution]:
+    """Solutions of ``(goal, constraint, blocked, project)`` tasks, the nontrivial ones
+    solved stacked (`_Stack`)."""
+    out: list = [None] * len(tasks)
+    problems = []
+    for i, task in enumerate(tasks):
+        posed = _pose(mdp, *task)
+        if isinstance(posed, Solution):
+            out[i] = posed
+        else:
+            problems.append((i, posed))
+    if problems:
+        figures = _Stack(mdp, [p for _, p in problems]).solve()
+        for (i, p), (policy, success, duration) in zip(problems, figures):
+            out[i] = Solution(mdp, p.goal, p.constraint, p.names, policy, success, duration)
+    return out
+
+
+def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool):
+    """The option as a `_Problem`, or its `Solution` when that is trivial (no transient
+    state, no goal state, no row to use)."""
     in_goal, inside = mdp.mask(goal), mdp.mask(constraint)
-    names, usable = mdp.variable_names, np.ones(len(mdp.actions), dtype=bool)
+    names, usable = mdp.variable_names, None
     if project:
         wanted, needed = mdp.depends(propositions(goal) | propositions(constraint))
         if _resets_harmless(mdp, wanted, in_goal, inside):
             names, usable = wanted, needed
     proj = mdp.projection(names)
-    reps, k = proj.representative, proj.size
+    reps = proj.representative
     goal_l = in_goal[reps]
     trans_l = inside[reps] & ~goal_l
-    policy = np.full(k, -1, dtype=_policy_dtype(len(mdp.actions)))
-    success, duration = goal_l.astype(float), np.where(goal_l, 0.0, np.inf)
-    if not trans_l.any() or not goal_l.any():
-        return Solution(mdp, goal, constraint, names, policy, success, duration)
+    if trans_l.any() and goal_l.any():
+        # the choices of the transient classes (their representatives' rows), but for
+        # the actions the option cannot use and the blocked ones; all values are >= 0,
+        # so a row left out counts as 0 for the maximum and +inf for the minimum
+        allowed = trans_l[proj.row_state]
+        if usable is not None:
+            allowed &= usable[proj.row_action]
+        if blocked:
+            width = len(mdp.actions)
+            codes = np.array([s * width + a for s, a in blocked], dtype=np.int64)
+            allowed &= ~np.isin(reps[proj.row_state] * width + proj.row_action, codes)
+        rows = np.flatnonzero(allowed)
+        if rows.size:
+            return _Problem(goal, constraint, names, proj, goal_l, trans_l, rows)
+    policy = np.full(proj.size, -1, dtype=_policy_dtype(len(mdp.actions)))
+    return Solution(mdp, goal, constraint, names, policy, goal_l.astype(float),
+                    np.where(goal_l, 0.0, np.inf))
 
-    # the choices of the transient classes (their representatives' rows), but for
-    # the actions the option cannot use and the blocked ones; all values are >= 0, so
-    # a row left out counts as 0 for the maximum and +inf for the minimum
-    M, row_state, row_action, dur = proj.matrix, proj.row_state, proj.row_action, proj.row_duration
-    allowed = usable[row_action] & trans_l[row_state]
-    if blocked:
-        width = len(mdp.actions)
-        codes = np.array([s * width + a for s, a in blocked], dtype=np.int64)
-        allowed &= ~np.isin(reps[row_state] * width + row_action, codes)
-    # every sweep runs on the allowed rows only (an option acts in few of the states)
-    rows = np.flatnonzero(allowed)
-    sub, sub_state = _Rows(M, rows), row_state[rows]
-    acting, starts = _segments(sub_state)
 
-    # 1. maximal reach probability by value iteration from below; it also finds the
-    # states with no path to the goal: they stay at 0 once the positive set stops growing
-    x = goal_l.astype(float)
-    positive = int(np.count_nonzero(x))
+class _Stack:
+    """Several options of one MDP solved as one system: their classes side by side
+    (option j's class c is ``offset[j] + c``), the rows each may use one after another,
+    so no row of one option reads another's classes. A sweep updates every option with
+    the same few library calls, and an option whose iteration has settled is no longer
+    updated: its figures are those of solving it alone."""
+
+    def __init__(self, mdp: CompiledMDP, problems: list[_Problem]):
+        self.mdp, self.problems = mdp, problems
+        self.offset = np.cumsum([0] + [p.projection.size for p in problems])
+        self.row_offset = np.cumsum([0] + [p.rows.size for p in problems])
+        parts = [_entries(p.projection.matrix, p.rows) for p in problems]
+        self.row = np.concatenate([r + o for (r, _, _), o in zip(parts, self.row_offset)])
+        self.col = np.concatenate([c + o for (_, c, _), o in zip(parts, self.offset)])
+        self.value = np.concatenate([v for _, _, v in parts])
+        self.state = np.concatenate([p.projection.row_state[p.rows] + o
+                                     for p, o in zip(problems, self.offset)])
+        self.duration = np.concatenate([p.projection.row_duration[p.rows] for p in problems])
+        self.goal = np.concatenate([p.goal_l for p in problems])
+        self.trans = np.concatenate([p.trans_l for p in problems])
+
+    def solve(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Per option, its (policy, success, duration) per class."""
+        first = self.offset[:-1]
+        # 1. maximal reach probability by value iteration from below; it also finds the
+        # states with no path to the goal: they stay at 0 once the positive set stops growing
+        sub = _Rows(self.row, self.col, self.value, self.state.size)
+        loopless, scale = self._loopless()
+        x = _reach(loopless, self.state, self.goal.astype(float), first)
+        live = self.trans & (x > 0.0)  # the rest end the option: goal, violation or dead end
+        optimal = np.flatnonzero(live[self.state] & (sub @ x >= x[self.state] - TOLERANCE))
+
+        # 2. minimal expected duration among those rows: value iteration, then the exact
+        # figures of its greedy policy (proper, as every action takes time); policy
+        # iteration on an option's optimal rows alone where that does not settle
+        chosen, settled = _fastest(loopless.rows(optimal), self.duration[optimal] * scale[optimal],
+                                   self.state[optimal], first, x.size)
+        chosen = optimal[chosen]
+        owner = self._owner(chosen)
+        figures = self._figures(chosen[settled[owner]], live & np.repeat(settled, np.diff(self.offset)))
+
+        # 3. every state's figures from the final policy's chain
+        out = []
+        for j, p in enumerate(self.problems):
+            lo, hi = self.offset[j], self.offset[j + 1]
+            live_j = live[lo:hi]
+            policy = np.full(p.projection.size, -1, dtype=_policy_dtype(len(self.mdp.actions)))
+            success, duration = p.goal_l.astype(float), np.where(p.goal_l, 0.0, np.inf)
+            if live_j.any():
+                found = figures[j]
+                if found is None:
+                    mine = optimal[(optimal >= self.row_offset[j]) & (optimal < self.row_offset[j + 1])]
+                    policy_rows, found = _improved(p, p.rows[mine - self.row_offset[j]], live_j)
+                else:
+                    policy_rows = p.rows[chosen[owner == j] - self.row_offset[j]]
+                policy[live_j] = p.projection.row_action[policy_rows]
+                success[live_j], duration[live_j] = found
+            out.append((policy, success, duration))
+        return out
+
+    def _loopless(self) -> tuple["_Rows", np.ndarray]:
+        """The rows without their self-loops, and per row the factor ``1 / (1 - p)`` by
+        which that scales the rest (``p`` the row's probability of staying put; inf for a
+        row that only stays). A row's value ``v = p v + r`` is ``r / (1 - p)`` at the
+        fixed point, for reach probabilities and durations alike, so both iterations
+        have the same fixed points and optimal rows, but a retry (a failure that leaves
+        the state as it was) costs no sweeps: they settle in about as many sweeps as the
+        longest path of the policy has steps."""
+        stay = self.col == self.state[self.row]
+        p = np.bincount(self.row[stay], weights=self.value[stay], minlength=self.state.size)
+        left = 1.0 - p
+        scale = np.divide(1.0, left, out=np.full(left.size, np.inf), where=left > STAY_FLOOR)
+        keep = ~stay & np.isfinite(scale[self.row])
+        row = self.row[keep]
+        return _Rows(row, self.col[keep], self.value[keep] * scale[row], self.state.size), scale
+
+    def _owner(self, rows: np.ndarray) -> np.ndarray:
+        """The option of each of some stacked rows."""
+        return np.searchsorted(self.row_offset, rows, side="right") - 1
+
+    def _figures(self, chosen: np.ndarray, live: np.ndarray) -> list:
+        """Per option, the success probability and expected duration of its ``live``
+        classes under the rows ``chosen`` (one per live class, in order), from one
+        factorization of ``I - Q`` for all; None for an option not in ``live`` or whose
+        chain is singular (a loop that never ends it)."""
+        bounds = np.searchsorted(np.flatnonzero(live), self.offset)  # live classes per option
+        if not chosen.size:
+            return [None] * len(self.problems)
+        chain = _Rows(*_entries_of(self, chosen), chosen.size)
+        x = _absorption(chain, live, self.goal, self.duration[chosen])
+        if x is None:  # some option's chain is singular: find which, one by one
+            x = np.full((chosen.size, 2), np.nan)
+            for j in range(len(self.problems)):
+                lo, hi = bounds[j], bounds[j + 1]
+                if hi > lo:
+                    part = _Rows(*_entries_of(self, chosen[lo:hi]), hi - lo)
+                    mask = np.zeros(live.size, dtype=bool)
+                    mask[self.offset[j]:self.offset[j + 1]] = live[self.offset[j]:self.offset[j + 1]]
+                    found = _absorption(part, mask, self.goal, self.duration[chosen[lo:hi]])
+                    if found is not None:
+                        x[lo:hi] = found
+        out = []
+        for j in range(len(self.problems)):
+            success, times = x[bounds[j]:bounds[j + 1], 0], x[bounds[j]:bounds[j + 1], 1]
+            if bounds[j + 1] == bounds[j] or not (np.isfinite(times).all() and times.min() >= 0.0):
+                out.append(None)
+            else:
+                out.append((np.clip(success, 0.0, 1.0), times))
+        return out
+
+
+def _entries_of(stack: _Stack, rows: np.ndarray):
+    """The nonzeros of some stacked rows (sorted) as (position in ``rows``, column, value)."""
+    mark = np.zeros(stack.state.size, dtype=bool)
+    mark[rows] = True
+    keep = mark[stack.row]
+    return (np.cumsum(mark) - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
+
+
+def _reach(sub: "_Rows", state: np.ndarray, x: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """Value iteration from below for the maximal reach probability of the stacked
+    options (classes from ``first[j]`` on are option j's; ``x`` holds the goal's 1s);
+    each option stops once its change is below tolerance and its positive set has
+    stopped growing."""
+    acting, starts = _segments(state)
+    owner = np.searchsorted(first, acting, side="right") - 1
+    bounds = np.searchsorted(acting, first)  # every option acts somewhere
+    positive = np.add.reduceat(x > 0.0, first, dtype=np.int64)
+    active = np.ones(first.size, dtype=bool)
     for _ in range(MAX_SWEEPS):
-        best = np.maximum.reduceat(sub @ x, starts) if rows.size else np.zeros(0)
-        change = np.max(np.abs(best - x[acting]), initial=0.0)
-        x[acting] = best
-        grown, positive = np.count_nonzero(x) > positive, int(np.count_nonzero(x))
-        if change < TOLERANCE * 1e-2 and not grown:
+        best = np.maximum.reduceat(sub @ x, starts)
+        change = np.maximum.reduceat(np.abs(best - x[acting]), bounds)
+        if active.all():
+            x[acting] = best
+        else:
+            moving = active[owner]
+            x[acting[moving]] = best[moving]
+        count = np.add.reduceat(x > 0.0, first, dtype=np.int64)
+        active &= (change >= TOLERANCE * 1e-2) | (count > positive)
+        positive = count
+        if not active.any():
             break
-    live = trans_l & (x > 0.0)  # the rest end the option: goal, violation or dead end
-    if not live.any():
-        return Solution(mdp, goal, constraint, names, policy, success, duration)
-    optimal = rows[live[sub_state] & (sub @ x >= x[sub_state] - TOLERANCE)]
+    return x
 
-    # 2. minimal expected duration among those rows: value iteration, then the exact
-    # figures of its greedy policy (proper, as every action takes time); policy
-    # iteration on the optimal rows alone if that does not settle
-    policy_rows = _fastest_rows(M, dur, row_state, optimal, k)
-    figures = None if policy_rows is None else _figures(M, dur, policy_rows, live, goal_l)
-    if figures is None:
-        sub_state = row_state[optimal]
-        sub_starts = np.flatnonzero(np.diff(np.r_[-1, sub_state]))
-        chosen = _improve(M[optimal], sub_state, dur[optimal], sub_starts, live, k)
-        policy_rows = optimal[chosen]
-        figures = _figures(M, dur, policy_rows, live, goal_l)
 
-    # 3. every state's figures from the final policy's chain
-    policy[live] = row_action[policy_rows]
-    success[live], duration[live] = figures
-    return Solution(mdp, goal, constraint, names, policy, success, duration)
+def _fastest(sub: "_Rows", dur: np.ndarray, state: np.ndarray, first: np.ndarray, size: int):
+    """Per state of the stacked rows (sorted by state), the row of least expected
+    duration among them, by value iteration (positions in the rows), and per option
+    whether that settled."""
+    live, starts = _segments(state)
+    bounds = np.searchsorted(live, first)
+    active = np.diff(np.r_[bounds, live.size]) > 0  # the options with a live state
+    if not active.any():
+        return np.zeros(0, dtype=np.int64), np.ones(first.size, dtype=bool)
+    owner = np.searchsorted(first, live, side="right") - 1
+    acts = np.flatnonzero(active)
+    t = np.zeros(size)
+    for _ in range(TIME_SWEEPS):
+        best = np.minimum.reduceat(dur + sub @ t, starts)
+        change = np.maximum.reduceat(np.abs(best - t[live]), bounds[acts])
+        if active.all():
+            t[live] = best
+        else:
+            moving = active[owner]
+            t[live[moving]] = best[moving]
+        top = np.maximum.reduceat(t, first)[acts]
+        active[acts[change <= DURATION_TOLERANCE * np.maximum(1.0, top)]] = False
+        if not active.any():
+            break
+    return _argmin_rows(dur + sub @ t, starts), ~active
+
+
+def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndarray):
+    """Probability of ending in the goal and expected time to the end from each live
+    class (rows of ``chain``, one per live class in order), by one sparse LU of
+    ``I - Q``; None if that is singular."""
+    n = chain.size
+    r, c, p = chain.row, chain.col, chain.value
+    where = np.full(live.size, -1, dtype=np.int64)
+    where[live] = np.arange(n)
+    into_goal = np.bincount(r, weights=p * goal[c], minlength=n)
+    inner = where[c] >= 0
+    A = sp.csc_matrix((np.r_[np.ones(n), -p[inner]],
+                       (np.r_[np.arange(n), r[inner]], np.r_[np.arange(n), where[c[inner]]])),
+                      shape=(n, n))
+    try:
+        return splu(A).solve(np.column_stack([into_goal, dur]))
+    except RuntimeError:
+        return None
+
+
+def _improved(p: _Problem, optimal: np.ndarray, live: np.ndarray):
+    """Policy iteration on one option's optimal rows (rows of its projection), with the
+    figures of its result: for when value iteration does not settle."""
+    M, row_state, dur = p.projection.matrix, p.projection.row_state, p.projection.row_duration
+    sub_state = row_state[optimal]
+    starts = np.flatnonzero(np.diff(np.r_[-1, sub_state]))
+    policy_rows = optimal[_improve(M[optimal], sub_state, dur[optimal], starts, live, live.size)]
+    chain = _Rows(*_entries(M, policy_rows), policy_rows.size)
+    x = _absorption(chain, live, p.goal_l, dur[policy_rows])
+    return policy_rows, (np.clip(x[:, 0], 0.0, 1.0), x[:, 1])
+
+
+class _Rows:
+    """Rows of a sparse matrix as (row, column, value) entries, multiplied by vectors in
+    plain numpy: on the small models of most options a scipy product costs its call,
+    not its arithmetic. Same sums in the same order as scipy's (each row's entries from
+    0, left to right)."""
+
+    def __init__(self, row: np.ndarray, col: np.ndarray, value: np.ndarray, size: int):
+        self.row, self.col, self.value, self.size = row, col, value, size
+
+    def __matmul__(self, x: np.ndarray) -> np.ndarray:
+        return np.bincount(self.row, weights=self.value * x[self.col], minlength=self.size)
+
+    def rows(self, some: np.ndarray) -> "_Rows":
+        """Some of these rows (sorted), renumbered from 0."""
+        mark = np.zeros(self.size, dtype=bool)
+        mark[some] = True
+        keep = mark[self.row]
+        return _Rows((np.cumsum(mark) - 1)[self.row[keep]], self.col[keep], self.value[keep], some.size)
+
+
+def _entries(M: sp.csr_matrix, rows: np.ndarray):
+    """The nonzeros of some rows of ``M`` as (position in ``rows``, column, value)."""
+    lo, hi = M.indptr[rows], M.indptr[rows + 1]
+    counts = hi - lo
+    at = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
+    return np.repeat(np.arange(rows.size), counts), M.indices[at], M.data[at]
 
 
 def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
@@ -266,56 +522,6 @@ def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
     found = pos < proj.size
     found[found] &= proj.codes[pos[found]] == reset[moved][found]
     return bool(found.all() and acting[pos[found]].all())
-
-
-def _figures(M, dur, policy_rows, live, goal_l):
-    """Success probability and expected duration of every live state under the rows
-    chosen, from one factorization of ``I - Q``; ``None`` if that is singular (a loop
-    that never ends the option)."""
-    r, c, p = _entries(M, policy_rows)
-    where = np.full(live.size, -1, dtype=np.int64)
-    where[live] = np.arange(policy_rows.size)
-    into_goal = np.bincount(r, weights=p * goal_l[c], minlength=policy_rows.size)
-    inner = where[c] >= 0
-    rhs = np.column_stack([into_goal, dur[policy_rows]])
-    n = policy_rows.size
-    try:
-        if n <= DENSE_CHAIN:
-            A = np.eye(n)
-            np.add.at(A, (r[inner], where[c[inner]]), -p[inner])
-            x = np.linalg.solve(A, rhs)
-        else:
-            A = sp.csc_matrix((np.r_[np.ones(n), -p[inner]],
-                               (np.r_[np.arange(n), r[inner]], np.r_[np.arange(n), where[c[inner]]])),
-                              shape=(n, n))
-            x = splu(A).solve(rhs)
-    except (RuntimeError, np.linalg.LinAlgError):
-        return None
-    success, times = x[:, 0], x[:, 1]
-    if not (np.isfinite(times).all() and times.min(initial=0.0) >= 0.0):
-        return None
-    return np.clip(success, 0.0, 1.0), times
-
-
-class _Rows:
-    """Some rows of a CSR matrix, multiplied by vectors in plain numpy: on the small
-    models of most options a scipy product costs its call, not its arithmetic. Same
-    sums in the same order as scipy's (each row's entries from 0, left to right)."""
-
-    def __init__(self, M: sp.csr_matrix, rows: np.ndarray):
-        self.size = rows.size
-        self.row, self.col, self.value = _entries(M, rows)
-
-    def __matmul__(self, x: np.ndarray) -> np.ndarray:
-        return np.bincount(self.row, weights=self.value * x[self.col], minlength=self.size)
-
-
-def _entries(M: sp.csr_matrix, rows: np.ndarray):
-    """The nonzeros of some rows of ``M`` as (position in ``rows``, column, value)."""
-    lo, hi = M.indptr[rows], M.indptr[rows + 1]
-    counts = hi - lo
-    at = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
-    return np.repeat(np.arange(rows.size), counts), M.indices[at], M.data[at]
 
 
 def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
@@ -371,21 +577,6 @@ def _policy_dtype(n_actions: int):
 def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The states of some rows sorted by state, and where each state's rows begin."""
     return np.unique(row_state, return_index=True)
-
-
-def _fastest_rows(M, dur, row_state, rows, k) -> np.ndarray | None:
-    """Per state of ``rows`` (sorted by state), the row of least expected duration among
-    them, by value iteration; None if it did not settle."""
-    sub, sub_dur = _Rows(M, rows), dur[rows]
-    live, starts = _segments(row_state[rows])
-    t = np.zeros(k)
-    for _ in range(TIME_SWEEPS):
-        best = np.minimum.reduceat(sub_dur + sub @ t, starts)
-        change = np.max(np.abs(best - t[live]), initial=0.0)
-        t[live] = best
-        if change <= DURATION_TOLERANCE * max(1.0, float(t.max(initial=0.0))):
-            return rows[_argmin_rows(sub_dur + sub @ t, starts)]
-    return None
 
 
 def _argmin_rows(cost: np.ndarray, starts: np.ndarray) -> np.ndarray:

@@ -9,7 +9,7 @@ from coord_models import mobile
 from test_policy_planner import GOAL, SAFE, explicit_mdp, reference, small_mdps
 from skillweave.policy.mdp import Action, Duration, Effect, SkillMDP, Variable
 from skillweave.policy.cache import PolicyCache
-from skillweave.policy.planner import plan, solve
+from skillweave.policy.planner import option_key, plan, solve, solve_many
 
 
 @settings(max_examples=80, deadline=None)
@@ -84,6 +84,46 @@ def test_options_that_act_in_the_same_states_share_one_solve(goal, constraint, o
     assert (np.isfinite(second.duration) == finite).all()
     np.testing.assert_allclose(second.duration[finite], alone.duration[finite], rtol=1e-8)
     assert first.success.shape == second.success.shape
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(conditions(1), conditions(0)), min_size=1, max_size=4))
+def test_options_solved_together_are_those_solved_alone(options):
+    """`solve_many` stacks the options into one system: each gets the figures and the
+    policy it gets alone, and a cache sees the lookups and stores of one after another."""
+    cache = PolicyCache()
+    together = solve_many(TWO, options, cache)
+    for (goal, constraint), solution in zip(options, together):
+        alone = solve(TWO, goal, constraint)
+        assert (solution.goal, solution.constraint, solution.variables) == (goal, constraint, alone.variables)
+        np.testing.assert_array_equal(solution.class_policy, alone.class_policy)
+        np.testing.assert_allclose(solution.class_success, alone.class_success, atol=1e-12)
+        finite = np.isfinite(alone.class_duration)
+        assert (np.isfinite(solution.class_duration) == finite).all()
+        np.testing.assert_allclose(solution.class_duration[finite], alone.class_duration[finite],
+                                   rtol=1e-12)
+    keys = [option_key(TWO, g, c) for g, c in options]
+    assert (cache.misses, cache.hits) == (len(set(keys)), len(keys) - len(set(keys)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(small_mdps(), st.sets(st.integers(0, 5), min_size=1))
+def test_options_solved_together_against_brute_force(case, other_goal):
+    """Two options of a random MDP (retries, loops, rows that only stay put) solved as one
+    system, each against the lexicographic optimum by enumeration."""
+    n, transitions, goal, bad = case
+    mdp = explicit_mdp(n, transitions, {"g": goal, "h": {s for s in other_goal if s < n}, "bad": bad})
+    other = ((( ("h", True),),),)
+    inside = mdp.mask(SAFE)
+    for want, solution in zip((GOAL, other), solve_many(mdp, [(GOAL, SAFE), (other, SAFE)])):
+        goal_mask = mdp.mask(want)
+        for s in np.flatnonzero(inside & ~goal_mask):
+            want_p, want_t = reference(mdp, s, goal_mask, inside)
+            if want_p < 1e-12:
+                assert not solution.can_start(s)
+                continue
+            assert solution.success[s] == pytest.approx(want_p, abs=1e-8)
+            assert solution.duration[s] == pytest.approx(want_t, rel=1e-7)
 
 
 def test_an_option_over_few_variables_is_planned_in_them():
