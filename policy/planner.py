@@ -36,8 +36,10 @@ from skillweave.policy.mdp import CompiledMDP
 
 TOLERANCE = 1e-10  # on reach probabilities; actions within it of the best count as optimal
 MAX_SWEEPS = 100_000
+REACH_SWEEPS = 24  # value iteration on reach probabilities; beyond, policy iteration takes over
+NEAR_GREEDY = 1e-6  # relative: the rows policy iteration on reach probabilities may start from
 MAX_IMPROVEMENTS = 1_000
-TIME_SWEEPS = 10_000  # value iteration on durations; beyond, policy iteration takes over
+TIME_SWEEPS = 24  # value iteration on durations; beyond, policy iteration takes over
 DURATION_TOLERANCE = 1e-10  # relative
 STAY_FLOOR = 1e-12  # a row that leaves its state with less probability only stays
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
@@ -300,18 +302,22 @@ class _Stack:
         # states with no path to the goal: they stay at 0 once the positive set stops growing
         sub = _Rows(self.row, self.col, self.value, self.state.size)
         loopless, scale = self._loopless()
-        x = _reach(loopless, self.state, self.goal.astype(float), first)
+        x = self.goal.astype(float)
+        settled = _reach(loopless, self.state, x, first, REACH_SWEEPS)
         live = self.trans & (x > 0.0)  # the rest end the option: goal, violation or dead end
+        if not settled.all():
+            self._exact_reach(sub, loopless, x, live, settled)
         optimal = np.flatnonzero(live[self.state] & (sub @ x >= x[self.state] - TOLERANCE))
 
         # 2. minimal expected duration among those rows: value iteration, then the exact
         # figures of its greedy policy (proper, as every action takes time); policy
         # iteration on an option's optimal rows alone where that does not settle
-        chosen, settled = _fastest(loopless.rows(optimal), self.duration[optimal] * scale[optimal],
-                                   self.state[optimal], first, x.size)
-        chosen = optimal[chosen]
+        pick, settled = _fastest(loopless.rows(optimal), self.duration[optimal] * scale[optimal],
+                                 self.state[optimal], first, x.size)
+        figures = self._figures(optimal[pick], live)
+        pick = self._improve(sub.rows(optimal), optimal, pick, live, figures, settled)
+        chosen = optimal[pick]
         owner = self._owner(chosen)
-        figures = self._figures(chosen[settled[owner]], live & np.repeat(settled, np.diff(self.offset)))
 
         # 3. every state's figures from the final policy's chain
         out = []
@@ -331,6 +337,102 @@ class _Stack:
                 success[live_j], duration[live_j] = found
             out.append((policy, success, duration))
         return out
+
+    def _exact_reach(self, sub: "_Rows", loopless: "_Rows", x: np.ndarray, live: np.ndarray,
+                     settled: np.ndarray) -> None:
+        """The reach probabilities of the options whose iteration did not settle, in
+        ``x``: policy iteration from the rows greedy in ``x`` (it settles slowly where a
+        loop of several steps may reach the goal, as checking a station until it is
+        busy), each step taking a row that reaches the goal more surely under the exact
+        figures of the present ones. From a policy that reaches the goal from every live
+        class a step keeps one, so it ends at the least fixed point, the optimum. An
+        option whose greedy rows loop without end iterates on values instead."""
+        live_classes = np.flatnonzero(live)
+        owner = np.searchsorted(self.offset, live_classes, side="right") - 1
+        bounds = np.searchsorted(live_classes, self.offset)
+        rows = np.flatnonzero(live[self.state])
+        acting, starts = _segments(self.state[rows])  # acting == live_classes
+        mine = sub.rows(rows)
+        todo = ~settled
+        pick, lost = self._toward_goal(rows, mine @ x, starts, live_classes, owner)
+        todo &= ~lost
+        if lost.any():
+            _reach(loopless, self.state, x, self.offset[:-1], active=lost & ~settled)
+        for _ in range(MAX_IMPROVEMENTS):
+            if not todo.any():
+                break
+            lost = np.zeros(todo.size, dtype=bool)
+            found = self._figures(rows[pick[todo[owner]]], live & np.repeat(todo, np.diff(self.offset)))
+            for j in np.flatnonzero(todo):
+                y = None if found[j] is None else found[j][0]
+                if y is None or not (y > 0.0).all():  # a loop that never ends the option
+                    lost[j], todo[j] = True, False
+                else:
+                    x[live_classes[bounds[j]:bounds[j + 1]]] = y
+            if lost.any():
+                _reach(loopless, self.state, x, self.offset[:-1], active=lost)
+            if not todo.any():
+                break
+            value = mine @ x
+            best = _argmax_rows(value, starts)
+            better = todo[owner] & (value[best] > value[pick] + TOLERANCE * 1e-2)
+            changed = np.zeros(todo.size, dtype=bool)
+            changed[owner[better]] = True
+            todo &= changed
+            if not todo.any():
+                break
+            pick = np.where(better, best, pick)
+
+    def _toward_goal(self, rows: np.ndarray, value: np.ndarray, starts: np.ndarray,
+                     live_classes: np.ndarray, owner: np.ndarray):
+        """Per live class one of ``rows`` (a position) that is nearly greedy in ``value``
+        and steps closer to the goal along such rows, so the policy reaches the goal
+        from every live class (greedy rows alone tie in loops: where reaching is as
+        sure from two states, each may point to the other); and per option whether
+        some class has no such row."""
+        best = np.repeat(np.maximum.reduceat(value, starts), np.diff(np.r_[starts, value.size]))
+        near = np.flatnonzero((value > 0.0) & (value >= best * (1.0 - NEAR_GREEDY)))
+        r, c, p = _entries_of(self, rows[near])
+        M = sp.csr_matrix((p, (r, c)), shape=(near.size, self.goal.size))
+        choice = _proper_policy(M, self.state[rows[near]], self.goal, self.goal.size)[live_classes]
+        lost = np.zeros(self.offset.size - 1, dtype=bool)
+        lost[owner[choice < 0]] = True
+        return near[np.maximum(choice, 0)], lost
+
+    def _improve(self, rows: "_Rows", optimal: np.ndarray, pick: np.ndarray, live: np.ndarray,
+                 figures: list, settled: np.ndarray) -> np.ndarray:
+        """Policy iteration from the greedy rows ``pick`` (positions in ``optimal``, one
+        per live class) for the options whose iteration on durations did not settle but
+        whose greedy chain is proper: each step takes, per class, a row that is faster
+        under the present figures, until none is; it stays proper (every action takes
+        time), so it ends at the optimum. ``figures`` are updated in place."""
+        live_classes = np.flatnonzero(live)
+        owner = np.searchsorted(self.offset, live_classes, side="right") - 1
+        bounds = np.searchsorted(live_classes, self.offset)
+        _, starts = _segments(self.state[optimal])
+        dur = self.duration[optimal]
+        todo = ~settled & np.array([f is not None for f in figures])
+        for _ in range(MAX_IMPROVEMENTS):
+            if not todo.any():
+                break
+            t = np.zeros(live.size)
+            for j in np.flatnonzero(todo):
+                t[live_classes[bounds[j]:bounds[j + 1]]] = figures[j][1]
+            cost = dur + rows @ t
+            best = _argmin_rows(cost, starts)
+            better = todo[owner] & (cost[pick] > cost[best] + 1e-9 * np.maximum(1.0, np.abs(cost[best])))
+            changed = np.zeros(todo.size, dtype=bool)
+            changed[owner[better]] = True
+            todo &= changed
+            if not todo.any():
+                break
+            pick = np.where(better, best, pick)
+            mine = todo[owner]
+            found = self._figures(optimal[pick[mine]], live & np.repeat(todo, np.diff(self.offset)))
+            for j in np.flatnonzero(todo):
+                figures[j] = found[j]
+                todo[j] = found[j] is not None
+        return pick
 
     def _loopless(self) -> tuple["_Rows", np.ndarray]:
         """The rows without their self-loops, and per row the factor ``1 / (1 - p)`` by
@@ -391,30 +493,35 @@ def _entries_of(stack: _Stack, rows: np.ndarray):
     return (np.cumsum(mark) - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
 
 
-def _reach(sub: "_Rows", state: np.ndarray, x: np.ndarray, first: np.ndarray) -> np.ndarray:
+def _reach(sub: "_Rows", state: np.ndarray, x: np.ndarray, first: np.ndarray,
+           sweeps: int = MAX_SWEEPS, active: np.ndarray | None = None) -> np.ndarray:
     """Value iteration from below for the maximal reach probability of the stacked
-    options (classes from ``first[j]`` on are option j's; ``x`` holds the goal's 1s);
-    each option stops once its change is below tolerance and its positive set has
-    stopped growing."""
+    options (classes from ``first[j]`` on are option j's; ``x`` holds the goal's 1s),
+    in place, for the ``active`` options (default all). Each stops once its change is
+    below tolerance and its positive set has stopped growing, or after ``sweeps`` once
+    that set has stopped growing (it never grows again then: the states with a path to
+    the goal are found exactly). Per option, whether its values settled."""
     acting, starts = _segments(state)
     owner = np.searchsorted(first, acting, side="right") - 1
     bounds = np.searchsorted(acting, first)  # every option acts somewhere
-    positive = np.add.reduceat(x > 0.0, first, dtype=np.int64)
-    active = np.ones(first.size, dtype=bool)
-    for _ in range(MAX_SWEEPS):
+    active = np.ones(first.size, dtype=bool) if active is None else active.copy()
+    settled = ~active
+    for sweep in range(MAX_SWEEPS):
         best = np.maximum.reduceat(sub @ x, starts)
-        change = np.maximum.reduceat(np.abs(best - x[acting]), bounds)
+        was = x[acting]
+        grown = np.logical_or.reduceat((best > 0.0) & (was <= 0.0), bounds)
+        change = np.maximum.reduceat(np.abs(best - was), bounds)
         if active.all():
             x[acting] = best
         else:
             moving = active[owner]
             x[acting[moving]] = best[moving]
-        count = np.add.reduceat(x > 0.0, first, dtype=np.int64)
-        active &= (change >= TOLERANCE * 1e-2) | (count > positive)
-        positive = count
+        done = active & (change < TOLERANCE * 1e-2) & ~grown
+        settled |= done
+        active &= ~done & ~((sweep + 1 >= sweeps) & ~grown)
         if not active.any():
             break
-    return x
+    return settled
 
 
 def _fastest(sub: "_Rows", dur: np.ndarray, state: np.ndarray, first: np.ndarray, size: int):
@@ -577,6 +684,11 @@ def _policy_dtype(n_actions: int):
 def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The states of some rows sorted by state, and where each state's rows begin."""
     return np.unique(row_state, return_index=True)
+
+
+def _argmax_rows(value: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Per segment of rows (a state's choices), the first row of greatest value."""
+    return _argmin_rows(-value, starts)
 
 
 def _argmin_rows(cost: np.ndarray, starts: np.ndarray) -> np.ndarray:

@@ -109,6 +109,30 @@ def test_policy_iteration_fallback_against_brute_force(case):
         check_against_brute_force(case)
 
 
+@settings(max_examples=60, deadline=None)
+@given(small_mdps())
+def test_policy_iteration_on_reach_probabilities_against_brute_force(case):
+    with mock.patch.object(planner, "REACH_SWEEPS", 0):  # from where the positive set settles
+        check_against_brute_force(case)
+    with mock.patch.multiple(planner, REACH_SWEEPS=0, TIME_SWEEPS=0):
+        check_against_brute_force(case)
+
+
+@pytest.mark.parametrize("sweeps", [0, 1, 2, 1000])
+def test_a_sure_loop_beats_a_quick_gamble(sweeps):
+    """A gamble reaches the goal 80 % of the time; a loop of three steps that retries
+    does surely, but value iteration sees that late: s2 counts as able to reach the
+    goal (by a long shot) before the gamble's value has come round the loop, so the
+    first sweeps favour the gamble. Policy iteration from there ends at the loop."""
+    transitions = {(0, 0): (1.0, [(0.8, 3), (0.2, 4)]), (0, 1): (10.0, [(1.0, 1)]),
+                   (1, 0): (10.0, [(0.01, 3), (0.99, 2)]),
+                   (2, 0): (10.0, [(1.0, 0)]), (2, 1): (1.0, [(0.001, 3), (0.999, 4)])}
+    with mock.patch.object(planner, "REACH_SWEEPS", sweeps):
+        option = plan(explicit_mdp(5, transitions, {"g": {3}, "bad": set()}), 0, GOAL, SAFE)
+    assert option.success_probability == pytest.approx(1.0)
+    assert option.expected_duration == pytest.approx(2990.0)
+
+
 def check_against_brute_force(case):
     n, transitions, goal, bad = case
     mdp = explicit_mdp(n, transitions, {"g": goal, "bad": bad})

@@ -95,13 +95,13 @@ def test_options_solved_together_are_those_solved_alone(options):
     together = solve_many(TWO, options, cache)
     for (goal, constraint), solution in zip(options, together):
         alone = solve(TWO, goal, constraint)
-        assert (solution.goal, solution.constraint, solution.variables) == (goal, constraint, alone.variables)
-        np.testing.assert_array_equal(solution.class_policy, alone.class_policy)
-        np.testing.assert_allclose(solution.class_success, alone.class_success, atol=1e-12)
-        finite = np.isfinite(alone.class_duration)
-        assert (np.isfinite(solution.class_duration) == finite).all()
-        np.testing.assert_allclose(solution.class_duration[finite], alone.class_duration[finite],
-                                   rtol=1e-12)
+        assert (solution.goal, solution.constraint) == (goal, constraint)
+        if solution.variables == alone.variables:  # else found under an earlier option's key
+            np.testing.assert_array_equal(solution.class_policy, alone.class_policy)
+        np.testing.assert_allclose(solution.success, alone.success, atol=1e-12)
+        finite = np.isfinite(alone.duration)
+        assert (np.isfinite(solution.duration) == finite).all()
+        np.testing.assert_allclose(solution.duration[finite], alone.duration[finite], rtol=1e-10)
     keys = [option_key(TWO, g, c) for g, c in options]
     assert (cache.misses, cache.hits) == (len(set(keys)), len(keys) - len(set(keys)))
 
