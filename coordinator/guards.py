@@ -11,9 +11,33 @@ implicants (Minato–Morreale), cached per BDD node, so it is also the short for
 
 from __future__ import annotations
 
-try:  # the wheel ships CUDD; the pure-Python package is the fallback
-    from dd import cudd as _dd
+import sys
 
+
+def _import_dd():
+    """dd's CUDD bindings, else its pure-Python package (the wheel ships CUDD), without
+    networkx: dd imports it, when installed, only to draw BDDs as graphs, which nothing
+    here does, and that import was half a second of every command's start-up. A
+    ``None`` in ``sys.modules`` makes it an ImportError, which dd expects; the entry
+    goes again at once, so a later import of networkx works."""
+    blocked = "networkx" not in sys.modules
+    if blocked:
+        sys.modules["networkx"] = None
+    try:
+        try:
+            from dd import cudd
+            return cudd
+        except ImportError:  # pragma: no cover - depends on the installed wheel
+            from dd import autoref
+            return autoref
+    finally:
+        if blocked:
+            del sys.modules["networkx"]
+
+
+_dd = _import_dd()
+
+if _dd.__name__ == "dd.cudd":
     def _manager():
         # CUDD sizes its tables from these (they grow on demand): the defaults would
         # cost 12 ms and 6 MB per manager, and every automaton has one. Guards are
@@ -22,9 +46,7 @@ try:  # the wheel ships CUDD; the pure-Python package is the fallback
         bdd = _dd.BDD(memory_estimate=2 ** 20, initial_cache_size=2 ** 8)
         bdd.configure(reordering=False)
         return bdd
-except ImportError:  # pragma: no cover - depends on the installed wheel
-    from dd import autoref as _dd
-
+else:  # pragma: no cover - depends on the installed wheel
     def _manager():
         return _dd.BDD()
 
