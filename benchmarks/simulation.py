@@ -14,7 +14,8 @@ by ``SETUP_BASELINE`` in the same run. Goal (issue 10): at most 1.5 s.
 code of ``BASELINE`` (checked out into a temporary folder with ``git archive``) and by
 this tree, each in a fresh process, then this tree again on the cache the first run
 left (warm). Goals (issue 10): at least 3x fewer plans and 2.5x less wall time than
-the baseline; the warm run hits at least 90 % of its plans.
+the baseline; the warm run hits at least 90 % of its plans. CPU s is each process's
+CPU time, imports included: on a shared machine it varies less than the wall time.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ PACKAGES = ("states", "behaviors", "policy", "coordinator", "robots")
 
 # one run in a fresh process: wall and loop time, and the policy figures of its log
 RUN = """
-import json, sys, tempfile
+import json, sys, tempfile, time
 from skillweave.events import read_jsonl
 import importlib, os, skillweave
 # a baseline from before the shell moved has it in skillweave/ (the editable install would
@@ -52,7 +53,7 @@ with tempfile.TemporaryDirectory() as out:
     extra = {"cache": cache} if cache else {}
     r = run_scenario(scenario, duration=duration, seed=1, out=out, progress=False, **extra)
     stats = [e.data for e in read_jsonl(r.log_path) if e.kind == "run.policies"]
-print(json.dumps({"wall": r.wall, "loop": r.loop, "holds": r.task_holds,
+print(json.dumps({"wall": r.wall, "loop": r.loop, "holds": r.task_holds, "cpu": time.process_time(),
                   "plans": sum(s["misses"] for s in stats), "hits": sum(s["hits"] for s in stats)}))
 """
 
@@ -161,13 +162,15 @@ def against_baseline() -> None:
         cache = os.path.join(tmp, "cache")
         new = measure(ROOT, cache)
         warm = measure(ROOT, cache)
-    print(f"Experiment IV, {DURATION:.0f} s, seed 1       {'wall s':>7} {'loop s':>7} {'plans':>6} "
-          f"{'hits':>6}  holds")
+    print(f"Experiment IV, {DURATION:.0f} s, seed 1       {'wall s':>7} {'loop s':>7} {'CPU s':>7} "
+          f"{'plans':>6} {'hits':>6}  holds")
     for label, r in ((f"main {BASELINE}", old), ("this tree, cold cache", new), ("this tree, warm cache", warm)):
-        print(f"{label:30} {r['wall']:7.2f} {r['loop']:7.2f} {r['plans']:6d} {r['hits']:6d}  {r['holds']}")
+        print(f"{label:30} {r['wall']:7.2f} {r['loop']:7.2f} {r['cpu']:7.2f} {r['plans']:6d} "
+              f"{r['hits']:6d}  {r['holds']}")
     lookups = warm["plans"] + warm["hits"]
     print(f"plans: {old['plans'] / max(new['plans'], 1):.2f}x fewer (goal >= 3); "
-          f"wall: {old['wall'] / new['wall']:.2f}x less (goal >= 2.5); "
+          f"wall: {old['wall'] / new['wall']:.2f}x less (goal >= 2.5; CPU "
+          f"{old['cpu'] / new['cpu']:.2f}x less, the process's whole life, imports included); "
           f"warm run hits {100 * warm['hits'] / max(lookups, 1):.1f} % of its plans (goal >= 90)")
 
 
