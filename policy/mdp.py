@@ -13,6 +13,7 @@ lookup table), never once per state, so compiling 10^5 states stays vectorized.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import itertools
 import math
@@ -22,6 +23,7 @@ from typing import Any, Mapping
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order
 
 from skillweave.memo import Memo
 
@@ -120,15 +122,26 @@ class SkillMDP:
         ``initial`` overrides variables' initial values (e.g. a robot's start region).
         ``memo`` (a dict the caller keeps, e.g. a team's) gives back the MDP compiled
         before for the same model, initial state and duration tables: the members of
-        one robot file on one map share one MDP instead of compiling it each.
+        one robot file on one map share one MDP instead of compiling it each. A member
+        that starts elsewhere shares it too (`starting_at`: the same arrays and
+        memos) where the two starts reach each other, so the same states are reachable.
         """
         compiler = _Compiler(self, resources or {}, dict(initial or {}))
         if memo is None:
             return compiler.run()
         key = (self, compiler.fingerprint())
         if key not in memo:
-            memo[key] = compiler.run()
+            memo[key] = self._alike(memo, key[1][1], compiler.start_code()) or compiler.run()
         return memo[key]
+
+    def _alike(self, memo: dict, durations: tuple, start: int) -> "CompiledMDP | None":
+        """An MDP of ``memo`` compiled for this model and ``durations``, from ``start``."""
+        for (model, (_, tables)), mdp in memo.items():
+            if model == self and tables == durations:
+                found = mdp.starting_at(start)
+                if found is not None:
+                    return found
+        return None
 
 
 class CompiledMDP:
@@ -163,6 +176,20 @@ class CompiledMDP:
         self._closures = Memo(256)  # variables labels read -> `depends`
         self._acting = Memo(1024)  # (goal, constraint) -> `acting`
         self.shared_variables: tuple[str, ...] = tuple(v.name for v in variables if v.shared)
+
+    def starting_at(self, code: int) -> "CompiledMDP | None":
+        """This MDP from the state of mixed-radix ``code``, sharing its arrays and memos,
+        if that state is one of it and this one's initial state is reachable from it
+        (then both reach the same states); None otherwise."""
+        pos = int(np.searchsorted(self._codes, code))
+        if pos >= self._codes.size or self._codes[pos] != code:
+            return None
+        if pos != self.initial and self.initial not in breadth_first_order(
+                self.graph, pos, return_predecessors=False):
+            return None
+        other = copy.copy(self)
+        other.initial = pos
+        return other
 
     # -- states -----------------------------------------------------------------
 
@@ -570,6 +597,10 @@ class _Compiler:
 
         table = self._table(names, call)
         return names, np.where(np.isfinite(table), np.maximum(table, MIN_DURATION), np.inf)
+
+    def start_code(self) -> int:
+        """The initial state's mixed-radix code."""
+        return int(self.init_idx @ self.strides)
 
     def fingerprint(self) -> tuple:
         """The initial state and every duration table: with the model, all that the

@@ -315,7 +315,7 @@ class _Stack:
         pick, settled = _fastest(loopless.rows(optimal), self.duration[optimal] * scale[optimal],
                                  self.state[optimal], first, x.size)
         figures = self._figures(optimal[pick], live)
-        pick = self._improve(sub.rows(optimal), optimal, pick, live, figures, settled)
+        pick = self._improve(sub, optimal, pick, live, figures, settled)
         chosen = optimal[pick]
         owner = self._owner(chosen)
 
@@ -399,19 +399,22 @@ class _Stack:
         lost[owner[choice < 0]] = True
         return near[np.maximum(choice, 0)], lost
 
-    def _improve(self, rows: "_Rows", optimal: np.ndarray, pick: np.ndarray, live: np.ndarray,
+    def _improve(self, sub: "_Rows", optimal: np.ndarray, pick: np.ndarray, live: np.ndarray,
                  figures: list, settled: np.ndarray) -> np.ndarray:
-        """Policy iteration from the greedy rows ``pick`` (positions in ``optimal``, one
-        per live class) for the options whose iteration on durations did not settle but
+        """Policy iteration on the rows ``optimal`` of ``sub`` from the greedy ones
+        ``pick`` (positions in ``optimal``, one per live class) for the options whose iteration on durations did not settle but
         whose greedy chain is proper: each step takes, per class, a row that is faster
         under the present figures, until none is; it stays proper (every action takes
         time), so it ends at the optimum. ``figures`` are updated in place."""
+        todo = ~settled & np.array([f is not None for f in figures])
+        if not todo.any():
+            return pick
+        rows = sub.rows(optimal)
         live_classes = np.flatnonzero(live)
         owner = np.searchsorted(self.offset, live_classes, side="right") - 1
         bounds = np.searchsorted(live_classes, self.offset)
         _, starts = _segments(self.state[optimal])
         dur = self.duration[optimal]
-        todo = ~settled & np.array([f is not None for f in figures])
         for _ in range(MAX_IMPROVEMENTS):
             if not todo.any():
                 break

@@ -189,3 +189,21 @@ def test_members_alike_share_one_compiled_mdp():
     assert len({id(first), id(slower), id(elsewhere)}) == 3 and len(memo) == 3
     assert slower.duration(slower.initial, 0) == 3.0 and elsewhere.n_states == 1
     assert first.digest == SkillMDP(v, (), (go,)).compile({"base": Base(2.0)}).digest
+
+
+def test_members_that_start_apart_share_one_compiled_mdp():
+    """Where two starts reach each other the same states are reachable: the second
+    member gets the first one's MDP (its arrays and memos) from its own start."""
+    v = (Variable("loc", ("a", "b", "c"), "a"),)
+    go = tuple(Action(f"go_{r}", "s", "b", (), f"loc != '{r}'", (Effect(1.0, "ok", (("loc", r),)),),
+                      Duration(value=1.0)) for r in "ab")  # c is left for good
+    model = SkillMDP(v, (("at_a", "loc == 'a'"),), go)
+    memo = {}
+    first = model.compile(memo=memo)
+    second = model.compile(initial={"loc": "b"}, memo=memo)
+    third = model.compile(initial={"loc": "c"}, memo=memo)  # reaches a and b, not back
+    assert second.choice_matrix is first.choice_matrix
+    assert second.mask(((( ("at_a", True),),),)) is first.mask(((( ("at_a", True),),),))
+    assert (first.state(first.initial), second.state(second.initial)) == ({"loc": "a"}, {"loc": "b"})
+    assert third.n_states == 3 and first.n_states == 2
+    assert third.state(third.initial) == {"loc": "c"}

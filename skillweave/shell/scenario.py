@@ -247,12 +247,13 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
 
     producible: set[str] = set()
     models: dict = {}
+    compiled_memo: dict = {}  # members that start apart share one compiled MDP where they can
     for path, start in dict.fromkeys((m.robot_file, m.start) for m in scenario.team):
         if path not in models:  # members of one robot file and start are alike here
             models[path] = load_robot(path, scenario.behavior_dirs, scenario.names)
         model = models[path]
         initial = {"loc": start} if start and "loc" in {v.name for v in model.mdp.variables} else None
-        compiled = model.mdp.compile(_AnyDuration(), initial)
+        compiled = model.mdp.compile(_AnyDuration(), initial, compiled_memo)
         producible |= {p for p, on in zip(compiled.propositions, compiled.label_matrix.any(axis=0)) if on}
     task_doc = load(scenario.task_file)
     problems = Problems(task_doc)
