@@ -686,7 +686,9 @@ def _policy_dtype(n_actions: int):
 
 def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The states of some rows sorted by state, and where each state's rows begin."""
-    return np.unique(row_state, return_index=True)
+    starts = np.flatnonzero(np.r_[True, row_state[1:] != row_state[:-1]]) if row_state.size \
+        else np.zeros(0, dtype=np.int64)
+    return row_state[starts], starts
 
 
 def _argmax_rows(value: np.ndarray, starts: np.ndarray) -> np.ndarray:
