@@ -362,15 +362,6 @@ class CompiledMDP:
         g.data[:] = 1
         return g
 
-    @cached_property
-    def _predecessors(self) -> sp.csr_matrix:
-        """Row s': the states with a choice that may lead to s'."""
-        states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
-        m = self.choice_matrix
-        sources = np.repeat(states, np.diff(m.indptr))
-        return sp.csr_matrix((np.ones(m.indices.size, dtype=np.int8), (m.indices, sources)),
-                             shape=(self.n_states, self.n_states))
-
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the
         constraint's, remembered per pair of conditions (a cache lookup needs it)."""
@@ -379,20 +370,17 @@ class CompiledMDP:
 
     def reaching(self, target: np.ndarray, through: np.ndarray) -> np.ndarray:
         """The states of ``through`` with a path inside ``through`` to a ``target`` state
-        (where an option's reach probability is positive), by backward search."""
-        pred = self._predecessors
-        through = through & ~target
+        (where an option's reach probability is positive), by backward search: each
+        step one product of the adjacency with the last step's states."""
+        left = through & ~target
         found = np.zeros(self.n_states, dtype=bool)
-        frontier = np.flatnonzero(target)
-        while frontier.size:
-            lo, hi = pred.indptr[frontier], pred.indptr[frontier + 1]
-            counts = hi - lo
-            at = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
-            step = pred.indices[at]
-            step = np.unique(step[through[step] & ~found[step]])
-            found[step] = True
-            frontier = step
-        return found
+        step = target
+        while True:
+            step = (self.graph @ step.astype(float) > 0.0) & left
+            if not step.any():
+                return found
+            left &= ~step
+            found |= step
 
     @cached_property
     def digest(self) -> str:
