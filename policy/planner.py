@@ -11,14 +11,21 @@ every station's status in the robot's model. On those groups:
 
 1. value iteration from below for the maximal reach probability, to ``TOLERANCE``; it
    runs until the set of states with a positive value stops growing, so the states
-   with no path to the goal are found exactly and end the option as dead ends;
+   with no path to the goal are found exactly and end the option as dead ends; where
+   it has not settled after ``REACH_SWEEPS`` (a loop of several steps that may reach
+   the goal), policy iteration from a nearly greedy policy that steps toward the goal;
 2. among the probability-optimal actions, value iteration on expected durations (a
-   stochastic shortest path; every action takes time) and its greedy policy, or policy
-   iteration from a proper policy when that does not settle;
+   stochastic shortest path; every action takes time) and its greedy policy, then
+   policy iteration from it where that has not settled after ``TIME_SWEEPS`` (or from
+   a proper policy when the greedy one is not);
 3. the success probability and expected duration of every state from one
    factorization of the final policy's chain; the outcomes from one start
    (`Solution.at`) from the expected visits (paper section 4) on the chain that start
    reaches in the full MDP.
+
+Both iterations run with each row's self-loop divided out (a failed action that leaves
+the state as it was: same fixed points, no sweeps spent on retries), and the options
+one bid asks for are solved together (`solve_many`), as one stacked system.
 """
 
 from __future__ import annotations
