@@ -27,7 +27,7 @@ from skillweave.coordinator.knowledge import Profile, derived, profile, transien
 from skillweave.coordinator.preparation import Preparation, next_iteration
 from skillweave.coordinator.values import ValueTable, makespan, schedule
 from skillweave.memo import Memo
-from skillweave.policy.planner import Option, Solution, solve
+from skillweave.policy.planner import Option, Solution, solve, solve_many
 
 MEMO_LIMIT = 20_000  # entries per robot memo (options, assignments, partial guards)
 SOLUTIONS_KEPT = 2_048  # solved options (every start state) kept per robot
@@ -246,7 +246,7 @@ class TaskModel:
         alive = {j: self._partial_alive(j, q[j], others) for j in self.relevant if j not in taken}
         if any(d == guards.FALSE_DNF for d in alive.values()):
             return []
-        out = []
+        moves = []
         for i in self.relevant:
             s = q[i]
             kept = comps[i].accepting_marks(s)
@@ -262,23 +262,27 @@ class TaskModel:
                 planned_goal = reach.simplified(goal)
                 if not planned_goal or guards.FALSE_DNF in planned_goal:  # held, or out of reach
                     continue
-                solution = self._solution(goal, constraint, planned_goal, planned_constraint)
-                option = solution.at(start)
-                if option is None or option.expected_duration <= 0.0:
-                    continue
-                outcomes: dict = {}
-                for p, state in option.outcomes:
-                    change = self._changes(q, others, self._imagined(state, start, expected))
-                    outcomes[change] = outcomes.get(change, 0.0) + p
-                total = sum(outcomes.values()) or 1.0
-                outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
-                                  key=lambda x: (-x[0], repr(x[1])))
-                end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
-                                     start, expected)
-                transition = self._transition(i, s, t)
-                out.append(Planned(option, i, s, t, "reach " + guards.show(goal_i), transition,
-                                   tuple(outcomes), end, self._changes(q, others, end, keep=True),
-                                   solution))
+                moves.append((i, s, t, goal_i, (goal, constraint, planned_goal, planned_constraint)))
+        self._prepare([posed for *_, posed in moves])
+        out = []
+        for i, s, t, goal_i, posed in moves:
+            solution = self._solution(*posed)
+            option = solution.at(start)
+            if option is None or option.expected_duration <= 0.0:
+                continue
+            outcomes: dict = {}
+            for p, state in option.outcomes:
+                change = self._changes(q, others, self._imagined(state, start, expected))
+                outcomes[change] = outcomes.get(change, 0.0) + p
+            total = sum(outcomes.values()) or 1.0
+            outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
+                              key=lambda x: (-x[0], repr(x[1])))
+            end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
+                                 start, expected)
+            transition = self._transition(i, s, t)
+            out.append(Planned(option, i, s, t, "reach " + guards.show(goal_i), transition,
+                               tuple(outcomes), end, self._changes(q, others, end, keep=True),
+                               solution))
         return out
 
     def _changes(self, q, others, state: int, keep: bool = False) -> tuple:
@@ -408,6 +412,15 @@ class TaskModel:
             edges = self.automaton.components[j].edges(s)
             loop = self._loops[(j, s)] = next((g for g, t in edges if t == s), guards.FALSE_DNF)
         return self._partial(loop, others)
+
+    def _prepare(self, posed) -> None:
+        """Solve together the options of ``posed`` (the arguments of `_solution`) not
+        solved yet (`solve_many`: on small models several cost about what one does alone)."""
+        todo = [p for p in dict.fromkeys(posed) if (p[2], p[3], p[0], p[1]) not in self._solutions]
+        planned = solve_many(self.mdp, [(g, c) for _, _, g, c in todo], self.cache)
+        for (goal, constraint, planned_goal, planned_constraint), solution in zip(todo, planned):
+            self._solutions.get((planned_goal, planned_constraint, goal, constraint),
+                                lambda s=solution, g=goal, c=constraint: s.posed(g, c))
 
     def _solution(self, goal: tuple, constraint: tuple, planned_goal: tuple,
                   planned_constraint: tuple) -> Solution:

@@ -13,6 +13,7 @@ lookup table), never once per state, so compiling 10^5 states stays vectorized.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import itertools
 import math
@@ -22,6 +23,7 @@ from typing import Any, Mapping
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order
 
 from skillweave.memo import Memo
 from skillweave.states.expressions import compile_expression
@@ -122,7 +124,9 @@ class SkillMDP:
         ``initial`` overrides variables' initial values (e.g. a robot's start region).
         ``memo`` (a dict the caller keeps, e.g. a team's) gives back the MDP compiled
         before for the same model, initial state and duration tables: the members of
-        one robot file on one map share one MDP instead of compiling it each.
+        one robot file on one map share one MDP instead of compiling it each. A member
+        that starts elsewhere shares it too (`starting_at`: the same arrays and
+        memos) where the two starts reach each other, so the same states are reachable.
         ``explicit``: whether to enumerate; by default only up to `EXPLICIT_LIMIT`
         assignments, beyond which the result is a `regions.OpenMDP` (False: always).
         """
@@ -138,8 +142,17 @@ class SkillMDP:
             return build()
         key = (self, compiler.fingerprint(), explicit)
         if key not in memo:
-            memo[key] = build()
+            memo[key] = (explicit and self._alike(memo, key[1][1], compiler.start_code())) or build()
         return memo[key]
+
+    def _alike(self, memo: dict, durations: tuple, start: int) -> "CompiledMDP | None":
+        """An MDP of ``memo`` compiled for this model and ``durations``, from ``start``."""
+        for (model, (_, tables), explicit), mdp in memo.items():
+            if model == self and tables == durations and explicit:
+                found = mdp.starting_at(start)
+                if found is not None:
+                    return found
+        return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,6 +219,20 @@ class CompiledMDP:
         self._closures = Memo(256)  # variables labels read -> `depends`
         self._acting = Memo(1024)  # (goal, constraint) -> `acting`
         self.shared_variables: tuple[str, ...] = tuple(v.name for v in variables if v.shared)
+
+    def starting_at(self, code: int) -> "CompiledMDP | None":
+        """This MDP from the state of mixed-radix ``code``, sharing its arrays and memos,
+        if that state is one of it and this one's initial state is reachable from it
+        (then both reach the same states); None otherwise."""
+        pos = int(np.searchsorted(self._codes, code))
+        if pos >= self._codes.size or self._codes[pos] != code:
+            return None
+        if pos != self.initial and self.initial not in breadth_first_order(
+                self.graph, pos, return_predecessors=False):
+            return None
+        other = copy.copy(self)
+        other.initial = pos
+        return other
 
     # -- states -----------------------------------------------------------------
 
@@ -386,15 +413,6 @@ class CompiledMDP:
         g.data[:] = 1
         return g
 
-    @cached_property
-    def _predecessors(self) -> sp.csr_matrix:
-        """Row s': the states with a choice that may lead to s'."""
-        states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
-        m = self.choice_matrix
-        sources = np.repeat(states, np.diff(m.indptr))
-        return sp.csr_matrix((np.ones(m.indices.size, dtype=np.int8), (m.indices, sources)),
-                             shape=(self.n_states, self.n_states))
-
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the
         constraint's, remembered per pair of conditions (a cache lookup needs it)."""
@@ -403,20 +421,17 @@ class CompiledMDP:
 
     def reaching(self, target: np.ndarray, through: np.ndarray) -> np.ndarray:
         """The states of ``through`` with a path inside ``through`` to a ``target`` state
-        (where an option's reach probability is positive), by backward search."""
-        pred = self._predecessors
-        through = through & ~target
+        (where an option's reach probability is positive), by backward search: each
+        step one product of the adjacency with the last step's states."""
+        left = through & ~target
         found = np.zeros(self.n_states, dtype=bool)
-        frontier = np.flatnonzero(target)
-        while frontier.size:
-            lo, hi = pred.indptr[frontier], pred.indptr[frontier + 1]
-            counts = hi - lo
-            at = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
-            step = pred.indices[at]
-            step = np.unique(step[through[step] & ~found[step]])
-            found[step] = True
-            frontier = step
-        return found
+        step = target
+        while True:
+            step = (self.graph @ step.astype(float) > 0.0) & left
+            if not step.any():
+                return found
+            left &= ~step
+            found |= step
 
     @cached_property
     def digest(self) -> str:
@@ -622,6 +637,10 @@ class _Compiler:
 
         table = self._table(names, call)
         return names, np.where(np.isfinite(table), np.maximum(table, MIN_DURATION), np.inf)
+
+    def start_code(self) -> int:
+        """The initial state's mixed-radix code."""
+        return int(self.init_idx @ self.strides)
 
     def fingerprint(self) -> tuple:
         """The initial state and every duration table: with the model, all that the
