@@ -46,6 +46,7 @@ from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, EventBus, ITER
                                OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, TASK_LETTER,
                                TEAM_MEMBER_JOINED, TEAM_MEMBER_LOST)
 from skillweave.policy.executor import ExecutorSettings, PolicyExecutor
+from skillweave.policy.regions import OpenMDP
 from skillweave.userfiles import unknown_key
 
 TOPIC = "team"
@@ -115,7 +116,8 @@ class Agent:
         clock, events = context.clock, context.events
         self.name, self.clock, self.events, self.bus = name, clock, events, context.transport
         self.settings = s = Settings.of(context.settings)
-        self.mdp = robot_model.mdp.compile(resources, initial, context.compiled)
+        self.mdp = robot_model.mdp.compile(resources, initial, context.compiled,
+                                           open_mdp=OpenMDP.of)
         self.automaton = context.task.automaton()
         self.values = ValueTable(self.automaton, s.typical_duration, s.learning_rate)
         self.model = TaskModel(name, self.automaton, self.mdp, self.values, cache,

@@ -117,7 +117,7 @@ class SkillMDP:
 
     def compile(self, resources: Mapping[str, Any] | None = None,
                 initial: Mapping[str, str] | None = None, memo: dict | None = None,
-                explicit: bool | None = None) -> "CompiledMDP":
+                explicit: bool | None = None, open_mdp=None) -> "CompiledMDP":
         """Enumerate the reachable states and build the sparse transition rows.
 
         ``resources`` are the robot's components, used by duration functions;
@@ -127,17 +127,17 @@ class SkillMDP:
         one robot file on one map share one MDP instead of compiling it each. A member
         that starts elsewhere shares it too (`starting_at`: the same arrays and
         memos) where the two starts reach each other, so the same states are reachable.
-        ``explicit``: whether to enumerate; by default only up to `EXPLICIT_LIMIT`
-        assignments, beyond which the result is a `regions.OpenMDP` (False: always).
+        ``open_mdp(compiler, memo)`` builds the MDP instead where it is not enumerated
+        (``explicit`` False; by default beyond `EXPLICIT_LIMIT` assignments): it is
+        `regions.OpenMDP.of`, passed in by the caller because an open MDP plans with the
+        planner, which stands above this module. Without it every state is enumerated.
         """
         compiler = _Compiler(self, resources or {}, dict(initial or {}))
-        explicit = compiler.product <= EXPLICIT_LIMIT if explicit is None else explicit
-        build = compiler.run
-        if not explicit:
-            from skillweave.policy.regions import OpenMDP  # it plans with the planner, above
-
-            def build():
-                return OpenMDP.of(compiler, memo)
+        if open_mdp is None:
+            explicit = True
+        elif explicit is None:
+            explicit = compiler.product <= EXPLICIT_LIMIT
+        build = compiler.run if explicit else lambda: open_mdp(compiler, memo)
         if memo is None:
             return build()
         key = (self, compiler.fingerprint(), explicit)
@@ -147,8 +147,8 @@ class SkillMDP:
 
     def _alike(self, memo: dict, durations: tuple, start: int) -> "CompiledMDP | None":
         """An MDP of ``memo`` compiled for this model and ``durations``, from ``start``."""
-        for (model, (_, tables), explicit), mdp in memo.items():
-            if model == self and tables == durations and explicit:
+        for key, mdp in memo.items():  # an open MDP's entries hold its states, not an MDP
+            if isinstance(mdp, CompiledMDP) and key[0] == self and key[1][1] == durations:
                 found = mdp.starting_at(start)
                 if found is not None:
                     return found

@@ -30,7 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from skillweave.memo import Memo
-from skillweave.policy.mdp import Action, CompiledMDP, Variable, _apply
+from skillweave.policy.mdp import Action, Choices, CompiledMDP, Labels, StateSpace, Variable, _apply
 from skillweave.policy.planner import Option, Solution, solve
 
 SOLUTIONS_KEPT = 4_096  # options (goal, constraint) an MDP keeps for the robots sharing it
@@ -317,10 +317,11 @@ class OpenMDP:
         matrix.sum_duplicates()
         labels = np.array([met.of(s).row for s in region], dtype=bool).reshape(n, len(met.names))
         c = met.compiler
-        mdp = CompiledMDP(self.model, c.vars, np.array([met.codes[s] for s in region], dtype=np.int64),
-                          c.strides, np.array(ptr, dtype=np.int64), np.array(row_action, dtype=np.int32),
-                          np.array(row_duration, dtype=float), matrix, self.propositions, labels,
-                          where[start], met.reads)
+        space = StateSpace(tuple(c.vars), np.array([met.codes[s] for s in region], dtype=np.int64),
+                           c.strides, where[start])
+        choices = Choices(np.array(ptr, dtype=np.int64), np.array(row_action, dtype=np.int32),
+                          np.array(row_duration, dtype=float), matrix)
+        mdp = CompiledMDP(self.model, space, choices, Labels(self.propositions, labels, met.reads))
         return mdp, where
 
     @cached_property
@@ -409,6 +410,13 @@ class OpenSolution:
         self.policy = _PerState(lambda s: int(self._figure(s, "class_policy")))
         self.success = _PerState(lambda s: float(self._figure(s, "class_success")))
         self.duration = _PerState(lambda s: float(self._figure(s, "class_duration")))
+
+    def posed(self, goal, constraint) -> "OpenSolution":
+        """`Solution.posed`: an open MDP's options are planned with the conditions asked
+        (`invariants` knows nothing of states not met), so only those can pose them."""
+        if (goal, constraint) != (self.goal, self.constraint):
+            raise ValueError("an open MDP's option is posed by the conditions it was planned for")
+        return self
 
     def _solved(self, state: int) -> tuple[Solution, int]:
         """The solution on a region holding ``state``, and its position there."""

@@ -13,7 +13,7 @@ from coord_models import BEHAVIORS, Robot, check_and_deliver, mobile
 from test_coord_team import of, run
 from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
-from skillweave.coordinator.agent import Agent, Team
+from skillweave.coordinator.agent import Agent, Team, TeamContext
 from skillweave.coordinator.knowledge import tables
 from skillweave.coordinator.transport import LocalBus
 from skillweave.events import EventBus
@@ -23,7 +23,7 @@ from skillweave.policy.regions import OpenMDP
 
 MODEL = mobile(("A1", "A2", "A3"), travel=6.0, fail=0.1)
 FULL = MODEL.compile()
-OPEN = MODEL.compile(explicit=False)
+OPEN = MODEL.compile(explicit=False, open_mdp=OpenMDP.of)
 LIBRARY = BehaviorLibrary([BEHAVIORS])
 LITERALS = [(p, v) for p in FULL.propositions for v in (True, False)]
 SAMPLE = range(0, FULL.n_states, 7)  # start states where random options are compared
@@ -110,18 +110,18 @@ def test_what_the_team_reads_of_the_model_is_the_same():
     load = FULL.action_index("load_A1")
     assert OPEN.duration(o, load) == FULL.duration(s, load)
     assert OPEN.state(OPEN.successor(o, load, "loaded")) == FULL.state(FULL.successor(s, load, "loaded"))
-    assert OPEN.digest == MODEL.compile(explicit=False).digest
+    assert OPEN.digest == MODEL.compile(explicit=False, open_mdp=OpenMDP.of).digest
     with pytest.raises(KeyError):
         OPEN.index({**FULL.state(s), "loc": "nowhere"})
 
 
 def test_a_world_too_large_to_enumerate_compiles_open():
     stations = tuple(f"A{i + 1}" for i in range(12))
-    mdp = mobile(stations).compile()
+    mdp = mobile(stations).compile(open_mdp=OpenMDP.of)
     assert isinstance(mdp, OpenMDP)
     assert np.prod([len(v.domain) for v in mobile(stations).variables]) > EXPLICIT_LIMIT
     assert mdp.state(mdp.initial)["loc"] == "home"
-    assert isinstance(mobile(("A1",)).compile(), type(FULL))
+    assert isinstance(mobile(("A1",)).compile(open_mdp=OpenMDP.of), type(FULL))
 
 
 @dataclass(frozen=True)
@@ -130,15 +130,16 @@ class OpenSkills:
 
     skill: SkillMDP
 
-    def compile(self, resources=None, initial=None, memo=None):
-        return self.skill.compile(resources, initial, memo, explicit=False)
+    def compile(self, resources=None, initial=None, memo=None, open_mdp=None):
+        return self.skill.compile(resources, initial, memo, explicit=False, open_mdp=open_mdp)
 
 
 def team(task, robots, seed=0):
     """``robots``: name -> what an Agent takes as its robot file. (team, clock, events)."""
     clock, bus, events, log = SimClock(), LocalBus(), EventBus(), []
     events.subscribe(log.append)
-    agents = [Agent(name, robot, {}, task, bus, clock, events, LIBRARY, rng=np.random.default_rng(seed + i))
+    context = TeamContext(task, bus, clock, events, LIBRARY)
+    agents = [Agent(name, robot, {}, context, rng=np.random.default_rng(seed + i))
               for i, (name, robot) in enumerate(robots.items())]
     return Team(agents, bus), clock, log
 

@@ -245,6 +245,7 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
     """The task must be feasible for the team: reported at the task item it concerns."""
     from skillweave.coordinator import feasibility
     from skillweave.policy.robotfile import load_robot
+    from skillweave.policy.regions import OpenMDP
 
     producible: set[str] = set()
     models: dict = {}
@@ -254,7 +255,7 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
             models[path] = load_robot(path, scenario.behavior_dirs, scenario.names)
         model = models[path]
         initial = {"loc": start} if start and "loc" in {v.name for v in model.mdp.variables} else None
-        compiled = model.mdp.compile(_AnyDuration(), initial, compiled_memo)
+        compiled = model.mdp.compile(_AnyDuration(), initial, compiled_memo, open_mdp=OpenMDP.of)
         producible |= compiled.producible()
     task_doc = load(scenario.task_file)
     problems = Problems(task_doc)
