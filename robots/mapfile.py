@@ -102,10 +102,10 @@ def validate_map_document(doc) -> list:
         if "negate" in header and header["negate"] not in (0, 1):
             problems.error(("map", "negate"), "expected 0 or 1")
     polygons = _check_polygons(data.get("virtual_obstacles", []), problems)
-    regions = _check_regions(data.get("regions"), problems)
+    _check_regions(data.get("regions"), problems)
     if not problems and grey is not None:
         grid = _grid(header, grey).with_polygons(polygons)
-        for name, spec in regions.items():
+        for name, spec in data["regions"].items():  # all of them without a mistake
             if not grid.is_free(*map(float, spec["center"])):
                 problems.error(("regions", name, "center"), "lies on a blocked cell or outside the map")
             if spec.get("scan") and not grid.inside(*grid.cell(*map(float, spec["scan"]["center"]))):
@@ -145,18 +145,17 @@ def _check_polygons(value, problems) -> list:
     return polygons
 
 
-def _check_regions(value, problems) -> dict:
-    """The specs of the regions without a mistake, by name (checked, not yet built)."""
+def _check_regions(value, problems) -> None:
+    """Every mistake of the regions (checked, not yet built; nothing kept: a map may have
+    hundreds of thousands)."""
     if not isinstance(value, dict) or not value:
         problems.error(("regions",), "expected a mapping of region names to {center, size}")
-        return {}
-    regions = {}
+        return
     for name, spec in value.items():
         path = ("regions", name)
         if not isinstance(spec, dict):
             problems.error(path, "expected a mapping with center and size")
             continue
-        before = len(problems)
         for key in spec:
             if key not in REGION_KEYS:
                 problems.error(path + (key,), unknown_key(key, sorted(REGION_KEYS)),
@@ -176,9 +175,6 @@ def _check_regions(value, problems) -> dict:
         indicators = spec.get("indicators", {})
         if not (isinstance(indicators, dict) and all(_vector(p, 3) for p in indicators.values())):
             problems.error(path + ("indicators",), "expected a mapping of supply names to [x, y, z]")
-        if len(problems) == before:
-            regions[name] = spec
-    return regions
 
 
 def _region(name: str, spec: dict) -> Region:

@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import functools
 import re
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 DEPTH = 32  # deeper files are left to the full reader, which enforces the nesting limit
+SHARED = 1 << 14  # distinct keys shared before the sharing starts over
 
 
 class NotPlain(Exception):
@@ -33,30 +34,29 @@ _FLOW_PLAIN = rf"{_FIRST}{_FLOW_CHARS}*(?: +{_FLOW_CHARS}+)*"
 
 # One line: indentation, a dash, a key, then a value in one of the commonest forms (a row
 # of plain scalars, a plain or a quoted scalar) or nothing or any other text (read below).
-_LINES = re.compile(
-    rf"^( *)(- +)?(?:({_KEY}):(?= |$) *)?"
+_LINE = re.compile(
+    rf"( *)(- +)?(?:({_KEY}):(?= |$) *)?"
     rf"(?:(?:(\[ *((?:{_FLOW_PLAIN})(?: *, *(?:{_FLOW_PLAIN}))*)? *\])|({_BLOCK_PLAIN})|({_QUOTED}))(?: +#.*| *)$"
-    rf"|(?:#.*)?$|(.+)$)", re.M).finditer
+    rf"|(?:#.*)?$|(.+)$)").match
 _END = re.compile(r" *| +#.*").fullmatch  # what may follow a value on its line
 _FLOW_ITEM = re.compile(rf" *(?:({_QUOTED})|({_FLOW_PLAIN})) *([,\]}}])").match
 _FLOW_KEY = re.compile(rf" *({_KEY}): +").match
 _FLOW_STOP = re.compile(r" *([,}])").match
 _FLOW_EMPTY = re.compile(r" *[\]}]").match
 _BLOCK_VALUE = re.compile(rf"({_QUOTED})|({_BLOCK_PLAIN})").match
-_UNSAFE = re.compile(r"[^\n -~]|^(?:---|\.\.\.|%)", re.M).search
+_UNSAFE = re.compile(r"[^\n -~]|^(?:---|\.\.\.|%)").search  # in one line
 _ROW = 1 << 62
 _VALUE, _TEXT = 1, 2  # a token's value: read already, or text to read
 
 
-def compose(text: str, scalar: Callable[[str], Any], add: Callable[[Any, list], None]) -> tuple[Any, int]:
-    """The document's value and its root position (line << 32 | column, both 1-based).
-    ``scalar(raw)`` gives a plain scalar's value (raising NotPlain to refuse it);
-    ``add(container, positions)`` records a container's entries (a mapping's as key and
-    value positions, a list's as its items'), except a row (a flow list of scalars), whose
-    position has bit 62 set instead. Raises NotPlain for what it leaves to libyaml."""
-    if _UNSAFE(text):
-        raise NotPlain
-    reader = _Reader(_tokens(text, scalar), scalar, add)
+def compose(lines: Iterable[str], scalar: Callable[[str], Any], add: Callable[[Any, list], None]) -> tuple[Any, int]:
+    """The value of the document whose lines (each may end with its newline) are ``lines``,
+    and its root position (line << 32 | column, both 1-based): a file is read as it goes,
+    never held whole. ``scalar(raw)`` gives a plain scalar's value (raising NotPlain to
+    refuse it); ``add(container, positions)`` records a container's entries (a mapping's as
+    key and value positions, a list's as its items'), except a row (a flow list of scalars),
+    whose position has bit 62 set instead. Raises NotPlain for what it leaves to libyaml."""
+    reader = _Reader(_tokens(lines, scalar), scalar, add)
     if reader.tok is None:
         raise NotPlain
     value, at = reader.node(0, 0)
@@ -65,27 +65,46 @@ def compose(text: str, scalar: Callable[[str], Any], add: Callable[[Any, list], 
     return value, at
 
 
-def _tokens(text: str, scalar) -> Iterator[tuple]:
+def lines_of(text: str) -> Iterator[str]:
+    """The lines of ``text`` split at newlines only (libyaml's other line breaks are
+    characters this reader refuses), without a list of them all."""
+    start, end = 0, text.find("\n")
+    while end >= 0:
+        yield text[start:end]
+        start, end = end + 1, text.find("\n", end + 1)
+    yield text[start:]
+
+
+def _tokens(lines: Iterable[str], scalar) -> Iterator[tuple]:
     """(line, column, key or None or "-", kind, value or text, its column) of each line
     that holds more than a comment; a dash first gives a token of its own."""
-    number = 0
-    for m in _LINES(text):
+    number, keys = 0, {}
+    for line in lines:
         number += 1
+        if line.endswith("\n"):
+            line = line[:-1]
+        if _UNSAFE(line):
+            raise NotPlain
+        m = _LINE(line)
         indent, dash, key, row, inner, plain, quoted, other = m.groups()
+        if key is not None:
+            key = keys.setdefault(key, key)  # one string for a key written on many lines
+            if len(keys) > SHARED:
+                keys.clear()
         col = len(indent) + 1
         if dash:
             yield number, col, "-", 0, None, 0
             col += len(dash)
         if row is not None:
-            at = m.start(4) - m.start() + 1
+            at = m.start(4) + 1
             value = list(tuple(scalar(item.strip()) for item in inner.split(","))) if inner else []
             yield number, col, key, _VALUE, (value, number << 32 | at | _ROW), at
         elif plain is not None:
-            yield number, col, key, _VALUE, (scalar(plain), number << 32 | (m.start(6) - m.start() + 1)), 0
+            yield number, col, key, _VALUE, (scalar(plain), number << 32 | (m.start(6) + 1)), 0
         elif quoted is not None:
-            yield number, col, key, _VALUE, (quoted[1:-1], number << 32 | (m.start(7) - m.start() + 1)), 0
+            yield number, col, key, _VALUE, (quoted[1:-1], number << 32 | (m.start(7) + 1)), 0
         elif other is not None:
-            yield number, col, key, _TEXT, other, m.start(8) - m.start() + 1
+            yield number, col, key, _TEXT, other, m.start(8) + 1
         elif key is not None:
             yield number, col, key, 0, None, 0
         elif dash:
@@ -98,6 +117,7 @@ class _Reader:
     def __init__(self, tokens: Iterator[tuple], scalar, add):
         self.next = functools.partial(next, tokens, None)
         self.scalar, self.add = scalar, add
+        self.keys: dict[str, str] = {}  # a flow mapping's keys, shared as _tokens shares the others
         self.tok = self.next()
 
     def node(self, above: int, depth: int) -> tuple[Any, int]:
@@ -237,7 +257,10 @@ class _Reader:
                 quoted, plain, stop = m.groups()
                 value = quoted[1:-1] if quoted else self.scalar(plain)
             pos = m.end()
-            out[k.group(1)] = value
+            key = k.group(1)
+            out[self.keys.setdefault(key, key)] = value
+            if len(self.keys) > SHARED:
+                self.keys.clear()
             entries += (number << 32 | (col + k.start(1)), at)
             if stop == "}":
                 self.add(out, entries)

@@ -221,11 +221,20 @@ def loads(text: str, file: str = "<string>") -> Document:
         raise UserFileError([Problem(file, 1, 1, "(document)",
                                      f"the file is larger than {MAX_BYTES // 2**20} MB")])
     try:
-        positions = _Positions(text)
-        data, positions.root = plainyaml.compose(text, _PlainScalars().value, positions.add)
-        return Document(file, data, positions)
+        return _plain(plainyaml.lines_of(text), file, lambda: text)
     except plainyaml.NotPlain:
-        pass  # libyaml reads it (and locates its mistakes)
+        return _libyaml(text, file)  # which locates the mistakes
+
+
+def _plain(lines, file: str, text) -> Document:
+    """The document read by ``plainyaml`` (NotPlain if it leaves it to libyaml); ``text()``
+    gives the whole text when a message needs a row's item."""
+    positions = _Positions(text)
+    data, positions.root = plainyaml.compose(lines, _PlainScalars().value, positions.add)
+    return Document(file, data, positions)
+
+
+def _libyaml(text: str, file: str) -> Document:
     parser = _Parser(text)
     composer = _Composer(file, text)
     try:
@@ -290,12 +299,27 @@ def load(path: str | os.PathLike) -> Document:
     path = os.fspath(path)
     try:
         with open(path, encoding="utf-8") as f:
+            if os.fstat(f.fileno()).st_size <= MAX_BYTES:  # read line by line, never held whole
+                try:
+                    return _plain(f, path, lambda: _text(path))
+                except plainyaml.NotPlain:
+                    f.seek(0)
             text = f.read()
     except OSError as e:
         raise UserFileError([Problem(path, 1, 1, "(document)", f"cannot read file: {e.strerror}")]) from None
     except UnicodeDecodeError:
         raise UserFileError([Problem(path, 1, 1, "(document)", "file is not UTF-8 text")]) from None
-    return loads(text, path)
+    if len(text) > MAX_BYTES:
+        raise UserFileError([Problem(path, 1, 1, "(document)",
+                                     f"the file is larger than {MAX_BYTES // 2**20} MB")])
+    return _libyaml(text, path)
+
+
+def _text(path: str) -> str:
+    """A file's text read again, for the position of a row's item in a message (the file
+    read line by line is not kept: it would double the memory a big file takes)."""
+    with open(path, encoding="utf-8") as f:
+        return f.read()
 
 
 def _at(mark) -> int:
@@ -316,19 +340,29 @@ class _Positions:
     A row (a flow list of scalars on one line, such as ``[1.0, 2.5]``) keeps nothing: its items
     are found again by re-reading that line when a message needs one."""
 
-    def __init__(self, text: str):
-        self.text = text
+    def __init__(self, text):
+        self._text = text  # the text, or a function that gives it when first asked
         self._lines: array | None = None  # where each line starts in text, built when first asked
         self.table = array("q")
-        # id(container) -> its first entry in table; a mapping's: (first entry, its keys as written)
-        self.start: dict[int, int | tuple] = {}
+        # id(container) -> its first entry in table; a mapping's packed with its keys as written
+        # (first entry << 24 | index in key_sets): mappings of the same keys share one tuple
+        self.start: dict[int, int] = {}
+        self.key_sets: list[tuple] = []
+        self._key_set: dict[tuple, int] = {}
         self.kept: list = []
         self.aliased: set[tuple[int, int]] = set()  # (id(container), slot) written as an alias
         self.root = 1 << 32 | 1
         self._slots: dict[int, dict] = {}  # id(mapping) -> key -> slot, built when first asked
 
     def add(self, container, entries: list) -> None:
-        self.start[id(container)] = (len(self.table), *container) if type(container) is dict else len(self.table)
+        if type(container) is dict:
+            keys = tuple(container)
+            index = self._key_set.setdefault(keys, len(self.key_sets))
+            if index == len(self.key_sets):
+                self.key_sets.append(keys)
+            self.start[id(container)] = len(self.table) << 24 | index
+        else:
+            self.start[id(container)] = len(self.table)
         self.table.extend(entries)
         self.kept.append(container)
 
@@ -341,7 +375,7 @@ class _Positions:
                     pos = self._item(pos, part)
                 break
             if type(node) is dict:
-                start, slot = start[0], self._slot(node, start, part)
+                start, slot = start >> 24, self._slot(node, self.key_sets[start & 0xFFFFFF], part)
                 if slot is None:
                     break
                 if key and i == len(path) - 1:
@@ -362,12 +396,15 @@ class _Positions:
         """The position of a row's item ``index``, read again from the row's line (columns kept
         by blanking what precedes the row)."""
         line, col = pos >> 32 & _LINE, pos & 0xFFFFFFFF
+        if callable(self._text):
+            self._text = self._text()
+        text = self._text
         if self._lines is None:
-            self._lines = array("q", [1 if self.text[:1] == "\ufeff" else 0])  # a BOM is no column
-            self._lines.extend(m.end() for m in _BREAKS.finditer(self.text))
+            self._lines = array("q", [1 if text[:1] == "\ufeff" else 0])  # a BOM is no column
+            self._lines.extend(m.end() for m in _BREAKS.finditer(text))
         begin = self._lines[line - 1]
-        end = self._lines[line] if line < len(self._lines) else len(self.text)
-        parser = _Parser(" " * (col - 1) + self.text[begin + col - 1:end])
+        end = self._lines[line] if line < len(self._lines) else len(text)
+        parser = _Parser(" " * (col - 1) + text[begin + col - 1:end])
         try:
             for _ in range(3):  # the stream, the document, the row
                 event = parser.get_event()
@@ -383,10 +420,10 @@ class _Positions:
         finally:
             parser.dispose()
 
-    def _slot(self, mapping: dict, start: tuple, key) -> int | None:
+    def _slot(self, mapping: dict, keys: tuple, key) -> int | None:
         slots = self._slots.get(id(mapping))
         if slots is None:
-            slots = self._slots[id(mapping)] = {k: i for i, k in enumerate(start[1:])}
+            slots = self._slots[id(mapping)] = {k: i for i, k in enumerate(keys)}
         try:
             return slots.get(key)
         except TypeError:  # an unhashable path part names nothing

@@ -107,7 +107,7 @@ def _plain_reading(text):
     from skillweave.userfiles import Document, _PlainScalars, _Positions
 
     positions = _Positions(text)
-    data, positions.root = plainyaml.compose(text, _PlainScalars().value, positions.add)
+    data, positions.root = plainyaml.compose(plainyaml.lines_of(text), _PlainScalars().value, positions.add)
     return Document("<string>", data, positions)
 
 
@@ -157,3 +157,16 @@ def test_the_line_reader_reads_the_common_forms_and_refuses_the_rest():
         except plainyaml.NotPlain:
             continue
         raise AssertionError(f"read {text!r}")
+
+
+def test_a_file_read_line_by_line_gives_what_its_text_gives(tmp_path):
+    """``load`` reads a file without holding its text; a row's items are found again."""
+    from skillweave.userfiles import load
+
+    for i, text in enumerate(PLAIN + ROWS):
+        path = tmp_path / f"f{i}.yaml"
+        path.write_text(text, encoding="utf-8", newline="")
+        doc = load(path)
+        assert doc.data == loads(text).data, text
+        for p, at, _ in positions(yaml.compose(text, Loader=Reference)):
+            assert doc.where(p) == at, (text, p)
