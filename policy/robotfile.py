@@ -22,15 +22,18 @@ import math
 import os
 import re
 from dataclasses import dataclass
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.behaviors.reading import parameter_mistakes
-from skillweave.policy.mdp import Action, Duration, Effect, SkillMDP, Variable
+from skillweave.policy.model import Action, Duration, Effect, Variable
 from skillweave.robots import ROLES, Role, check_settings, component_schema
 from skillweave.states.base import check_value
 from skillweave.states.expressions import ExpressionError, compile_expression
 from skillweave.userfiles import Document, Problem, Problems, UserFileError, load, suggest
+
+if TYPE_CHECKING:
+    from skillweave.policy.mdp import SkillMDP
 
 NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 PLACEHOLDER = re.compile(r"\{(\w*(?:\.value)?)\}")
@@ -106,7 +109,7 @@ def validate_document(doc: Document, behavior_dirs: Sequence[str] = (),
                       world: WorldNames | None = None) -> list[Problem]:
     """All problems of a robot file read for ``world`` (on its own: :data:`STAND_IN`)."""
     reader = RobotFileReader(doc, behavior_dirs, world)
-    reader.read()
+    reader.check()
     return reader.problems.items
 
 
@@ -153,6 +156,19 @@ class RobotFileReader:
 
     def read(self) -> RobotModel | None:
         """The model of the file, or None when it has problems (then see ``problems``)."""
+        parts = self.check()
+        if parts is None:
+            return None
+        # the MDP's module compiles models with numpy and scipy, which checking a file
+        # (``validate``) does not need and would wait for at start-up
+        from skillweave.policy.mdp import SkillMDP
+
+        description, components, labels, skills, actions = parts
+        mdp = SkillMDP(tuple(self.variables.values()), tuple(labels), tuple(actions))
+        return RobotModel(self.doc.file, self.kind, description, components, mdp, tuple(skills))
+
+    def check(self) -> tuple | None:
+        """Every problem of the file; the parts of its model when there is none."""
         p, doc = self.p, self.doc
         root = doc.data.get("robot") if isinstance(doc.data, dict) else None
         if not isinstance(root, dict):
@@ -182,8 +198,7 @@ class RobotFileReader:
             self.check_regions(root, actions, base)
         if p:
             return None
-        mdp = SkillMDP(tuple(self.variables.values()), tuple(labels), tuple(actions))
-        return RobotModel(doc.file, self.kind, description, components, mdp, tuple(skills))
+        return description, components, labels, skills, actions
 
     # -- helpers ------------------------------------------------------------------------
 
