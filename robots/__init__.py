@@ -29,6 +29,7 @@ SCHEMAS = MappingProxyType({
 })
 ARM_KINDS = ("hebi_station", "panda_station")
 KINDS = ("tiago_base", "assembly_station") + ARM_KINDS
+FAULT_KINDS = ("navigation_blocked", "grasp_failed", "missed_detection")  # robots.faults injects them
 
 
 @dataclass(frozen=True)

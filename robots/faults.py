@@ -12,8 +12,7 @@ from typing import Callable
 import numpy as np
 
 from skillweave.events import WORLD_FAULT
-
-KINDS = ("navigation_blocked", "grasp_failed", "missed_detection")
+from skillweave.robots import FAULT_KINDS as KINDS
 
 
 class FaultInjector:

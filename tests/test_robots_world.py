@@ -16,7 +16,8 @@ from skillweave.robots import KINDS, build_components, check_settings, component
 from skillweave.robots.faults import FaultInjector
 from skillweave.robots.gridmap import GridMap, occupancy, read_pgm, write_pgm
 from skillweave.robots.mapfile import load_map
-from skillweave.robots.world import World, resolve_map, validate_map_document, validate_world_config
+from skillweave.robots.mapfile import validate_map_document
+from skillweave.robots.world import World, resolve_map, validate_world_config
 from skillweave.userfiles import UserFileError, loads
 from skillweave.shell.validate import validate_paths
 

@@ -172,7 +172,7 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
             problems.in_range(("run", key), run[key], 0, what="a positive number of seconds", low_open=True)
     if problems:
         return None, problems.items
-    from skillweave.robots.world import DEFAULT_MAP, resolve_map
+    from skillweave.robots.worldfile import DEFAULT_MAP, resolve_map
 
     map_path = resolve_map(data["world"].get("map", DEFAULT_MAP), os.path.dirname(os.path.abspath(doc.file)))
     scenario = Scenario(data["scenario"], data.get("description", ""), doc.file, map_path,
@@ -210,7 +210,7 @@ def world_names(world: dict, regions: dict, task):
     """What the robot files of a scenario are read for: its map's regions, its stations,
     the task's delivery targets and the supplies with their pick-up regions."""
     from skillweave.policy.robotfile import WorldNames
-    from skillweave.robots.world import world_stations
+    from skillweave.robots.worldfile import world_stations
 
     targets = []
     for pattern in task.patterns:
@@ -264,7 +264,7 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
 
 def _validate_world(problems: Problems, doc: Document, world: dict) -> dict:
     """The world section is the components layer's to check; the regions are ours to use."""
-    from skillweave.robots.world import DEFAULT_MAP, resolve_map, validate_world_config
+    from skillweave.robots.worldfile import DEFAULT_MAP, resolve_map, validate_world_config
 
     world_problems = validate_world_config(world, doc, ("world",))
     problems.extend(world_problems)

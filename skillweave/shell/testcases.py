@@ -279,7 +279,7 @@ def _check_components(p: Problems, case: Case) -> None:
     """``kind``, ``components``, ``world`` and forced ``faults`` of state and behaviour cases."""
     from skillweave.robots import KINDS, check_settings
     from skillweave.robots.faults import KINDS as FAULTS
-    from skillweave.robots.world import validate_world_config
+    from skillweave.robots.worldfile import validate_world_config
 
     spec, path = case.data, case.path
     kind = spec.get("kind")
@@ -537,7 +537,7 @@ def _once(suite: Suite, path: str, load_it):
 
 def _check_policy(p: Problems, case: Case, library) -> None:
     from skillweave.robots import check_settings
-    from skillweave.robots.world import validate_world_config
+    from skillweave.robots.worldfile import validate_world_config
     from skillweave.shell.scenario import robot_file
 
     spec, path = case.data, case.path
@@ -638,7 +638,7 @@ def _no_scenario(p: Problems, case: Case) -> bool:
 
 
 def _check_team(p: Problems, case: Case, library) -> None:
-    from skillweave.robots.world import validate_world_config
+    from skillweave.robots.worldfile import validate_world_config
 
     spec, path = case.data, case.path
     if _no_scenario(p, case):

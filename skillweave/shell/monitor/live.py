@@ -90,7 +90,7 @@ def _found(recorded: str, log_path: str) -> str | None:
 
 def _map_file(recorded: str | None, log_path: str) -> str | None:
     """The map the run used: where it was, else beside the log, else a shipped map of its name."""
-    from skillweave.robots.world import resolve_map
+    from skillweave.robots.worldfile import resolve_map
 
     if not recorded:
         return None
