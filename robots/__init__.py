@@ -29,6 +29,7 @@ SCHEMAS = MappingProxyType({
 })
 ARM_KIND_NAMES = ("hebi_station", "panda_station")  # the kinds with an arm (robots.arm.ARM_KINDS)
 KINDS = ("tiago_base", "assembly_station") + ARM_KIND_NAMES
+FAULT_KINDS = ("navigation_blocked", "grasp_failed", "missed_detection")  # robots.faults injects them
 
 
 @dataclass(frozen=True)
