@@ -198,4 +198,3 @@ class _WorldCheck:
 
 def _number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
-=======
