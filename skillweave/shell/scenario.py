@@ -23,7 +23,15 @@ from importlib import resources
 from dataclasses import dataclass, field
 from typing import Any
 
+from skillweave.coordinator import feasibility, taskspec
+from skillweave.coordinator.taskspec import load_task
+from skillweave.policy import robotfile
+from skillweave.policy.regions import OpenMDP
+from skillweave.policy.robotfile import WorldNames, load_robot
+from skillweave.robots import check_settings
+from skillweave.robots.worldfile import DEFAULT_MAP, resolve_map, validate_world_config, world_stations
 from skillweave.shell.filekinds import file_kind
+from skillweave.shell.report import REFERENCES
 from skillweave.userfiles import Document, Problem, Problems, UserFileError, load
 
 # the shipped robot files, wherever the package is installed
@@ -163,7 +171,6 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
         problems.error(("team",), "the team has no robot")
 
     if isinstance(data.get("compare"), str):
-        from skillweave.shell.report import REFERENCES
         problems.reference(("compare",), data["compare"], sorted(REFERENCES), "reference run")
     run = data.get("run", {})
     _check_keys(problems, run, ("run",), RUN_KEYS)
@@ -172,8 +179,6 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
             problems.in_range(("run", key), run[key], 0, what="a positive number of seconds", low_open=True)
     if problems:
         return None, problems.items
-    from skillweave.robots.worldfile import DEFAULT_MAP, resolve_map
-
     map_path = resolve_map(data["world"].get("map", DEFAULT_MAP), os.path.dirname(os.path.abspath(doc.file)))
     scenario = Scenario(data["scenario"], data.get("description", ""), doc.file, map_path,
                         dict(data["world"]), team, tfile, {**RUN_DEFAULTS, **run}, dirs, names,
@@ -184,8 +189,6 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
 
 def _check_components(problems: Problems, path: tuple, rfile: str, settings: dict) -> None:
     """A member's own component settings: the same checks as the robot file's (ranges too)."""
-    from skillweave.robots import check_settings
-
     for key_path, message in check_settings(load(rfile).data["robot"]["kind"], settings):
         problems.error(path + tuple(key_path), message, key=message.startswith("unknown"))
 
@@ -209,9 +212,6 @@ def _behavior_dirs(problems: Problems, doc: Document, value) -> tuple[str, ...]:
 def world_names(world: dict, regions: dict, task):
     """What the robot files of a scenario are read for: its map's regions, its stations,
     the task's delivery targets and the supplies with their pick-up regions."""
-    from skillweave.policy.robotfile import WorldNames
-    from skillweave.robots.worldfile import world_stations
-
     targets = []
     for pattern in task.patterns:
         target = pattern.params.get("target")
@@ -243,10 +243,6 @@ class _OneSecond:
 
 def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
     """The task must be feasible for the team: reported at the task item it concerns."""
-    from skillweave.coordinator import feasibility
-    from skillweave.policy.robotfile import load_robot
-    from skillweave.policy.regions import OpenMDP
-
     producible: set[str] = set()
     models: dict = {}
     compiled_memo: dict = {}  # members that start apart share one compiled MDP where they can
@@ -266,8 +262,6 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
 
 def _validate_world(problems: Problems, doc: Document, world: dict) -> dict:
     """The world section is the components layer's to check; the regions are ours to use."""
-    from skillweave.robots.worldfile import DEFAULT_MAP, resolve_map, validate_world_config
-
     world_problems = validate_world_config(world, doc, ("world",))
     problems.extend(world_problems)
     if world_problems or not isinstance(world, dict):
@@ -280,8 +274,6 @@ def _validate_world(problems: Problems, doc: Document, world: dict) -> dict:
 def _check_trackable(problems: Problems, task_file: str):
     """The team follows progress on a deterministic automaton; a nondeterministic one
     (an ``ltl:`` item such as ``F G p``) is valid as a spec but cannot be run."""
-    from skillweave.coordinator.taskspec import load_task
-
     task = load_task(task_file)
     if not task.automaton().is_deterministic:
         problems.error(("task",), "the task's automaton is not deterministic (an ltl: item such as "
@@ -299,12 +291,8 @@ def _validate_other(path: str, kind: str, behavior_dirs=(), names=None) -> list[
     if found != kind:
         return [Problem(path, 1, 1, "(document)", f"expected a {kind} file, found {found or 'no known kind'}")]
     if kind == "robot":
-        from skillweave.policy.robotfile import validate_document as robot
-
-        return robot(doc, behavior_dirs, world=names)
-    from skillweave.coordinator.taskspec import validate_document as task
-
-    return task(doc)
+        return robotfile.validate_document(doc, behavior_dirs, world=names)
+    return taskspec.validate_document(doc)
 
 
 def load_scenario(path: str, behavior_dirs=()) -> Scenario:
