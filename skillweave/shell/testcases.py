@@ -19,6 +19,10 @@ from typing import Any, Sequence
 
 from skillweave.userfiles import Document, Problem, Problems, UserFileError, load
 
+# The layers are imported inside the checks that use them: `skillweave validate` of a
+# test file then starts without the automata and the planner (0.5-0.6 s against 0.9-1.2 s
+# with every import here, measured at this module's commit).
+
 SUFFIX = ".test.yaml"
 SCHEMA = Path(__file__).with_name("testcase.schema.json")
 LEVELS = ("state", "behavior", "policy", "team")
