@@ -405,13 +405,22 @@ class CompiledMDP:
 
     @cached_property
     def graph(self) -> sp.csr_matrix:
-        """State adjacency (s -> s' if some enabled action may lead there), as 0/1 int8."""
-        states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
-        coo = self.choice_matrix.tocoo()
-        g = sp.csr_matrix((np.ones(coo.nnz, dtype=np.int8), (states[coo.row], coo.col)),
+        """State adjacency (s -> s' if some enabled action may lead there), as 0/1 int8:
+        a state's row holds the entries of its choices' rows (they are consecutive), a
+        successor met by several choices once."""
+        M = self.choice_matrix
+        g = sp.csr_matrix((np.ones(M.nnz, dtype=np.int8), M.indices.copy(), M.indptr[self.choice_ptr]),
                           shape=(self.n_states, self.n_states))
+        g.sum_duplicates()
         g.data[:] = 1
         return g
+
+    @cached_property
+    def _edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """`graph`'s edges as (source, target) arrays, for searches in plain numpy (on
+        small models a scipy product costs its call, not its arithmetic)."""
+        g = self.graph
+        return np.repeat(np.arange(self.n_states), np.diff(g.indptr)), g.indices
 
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the
@@ -426,8 +435,11 @@ class CompiledMDP:
         left = through & ~target
         found = np.zeros(self.n_states, dtype=bool)
         step = target
+        source, target_of = self._edges
         while True:
-            step = (self.graph @ step.astype(float) > 0.0) & left
+            reached = np.zeros(self.n_states, dtype=bool)
+            reached[source[step[target_of]]] = True
+            step = reached & left
             if not step.any():
                 return found
             left &= ~step
