@@ -15,7 +15,6 @@ import subprocess
 import sys
 import time
 
-from skillweave.coordinator.feasibility import TaskInfeasible
 from skillweave.errors import InputError
 
 EXIT_CODES = """exit codes:
@@ -398,10 +397,6 @@ def main(argv: list[str] | None = None) -> int:
         return e.code
     try:
         return args.func(args)
-    except TaskInfeasible as e:
-        for line in str(e).splitlines():
-            print(f"{getattr(args, 'scenario', '')}: the task is infeasible: {line}")
-        return 1
     except InputError as e:  # a user file's problems, a busy output folder, a taken port...
         if str(e):
             print(e)  # one line per problem

@@ -26,7 +26,6 @@ from typing import Any
 from skillweave.coordinator import feasibility, taskspec
 from skillweave.coordinator.taskspec import load_task
 from skillweave.policy import robotfile
-from skillweave.policy.regions import OpenMDP
 from skillweave.policy.robotfile import WorldNames, load_robot
 from skillweave.robots import check_settings
 from skillweave.robots.worldfile import DEFAULT_MAP, resolve_map, validate_world_config, world_stations
@@ -242,7 +241,12 @@ class _OneSecond:
 
 
 def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
-    """The task must be feasible for the team: reported at the task item it concerns."""
+    """The task must be feasible for the team: reported at the task item it concerns.
+
+    Compiling the robots' models needs numpy and scipy (0.6 s of start-up), imported here:
+    a scenario with problems of its own never comes this far, and is answered without them."""
+    from skillweave.policy.regions import OpenMDP
+
     producible: set[str] = set()
     models: dict = {}
     compiled_memo: dict = {}  # members that start apart share one compiled MDP where they can
