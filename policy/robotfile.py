@@ -42,6 +42,11 @@ FAILED = "failed"
 PROBABILITY_TOLERANCE = 1e-6
 
 
+def _may_name(value) -> bool:
+    """Whether ``value`` is or may hold a ``$name`` of the world."""
+    return isinstance(value, (dict, list)) or isinstance(value, str) and value.startswith("$")
+
+
 @dataclass(frozen=True)
 class WorldNames:
     """The names of the world a robot file is read for: the scenario's map and task.
@@ -212,10 +217,10 @@ class RobotFileReader:
                 return value
             found = lists[name]
             return _WorldMap(found) if isinstance(found, dict) else _WorldList(found)
-        if isinstance(value, dict):
-            return {k: self.world_lists(v, lists, path + (k,)) for k, v in value.items()}
+        if isinstance(value, dict):  # a value that holds no $name is taken as it is (most are)
+            return {k: self.world_lists(v, lists, path + (k,)) if _may_name(v) else v for k, v in value.items()}
         if isinstance(value, list):
-            return [self.world_lists(v, lists, path + (i,)) for i, v in enumerate(value)]
+            return [self.world_lists(v, lists, path + (i,)) if _may_name(v) else v for i, v in enumerate(value)]
         return value
 
     def check_regions(self, root: dict, actions, base) -> None:

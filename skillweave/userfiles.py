@@ -368,27 +368,37 @@ class _Positions:
         self.kept.append(container)
 
     def where(self, data, path: tuple, key: bool) -> tuple[int, int]:
+        # one call per problem, tens of thousands in a big broken file: the lookups are local
         pos, node = self.root, data
+        starts, table, aliased, slots_of = self.start, self.table, self.aliased, self._slots
+        last = len(path) - 1
         for i, part in enumerate(path):
-            start = self.start.get(id(node))
+            start = starts.get(id(node))
             if start is None:
                 if pos & _ROW and type(node) is list and type(part) is int and 0 <= part < len(node):
                     pos = self._item(pos, part)
                 break
             if type(node) is dict:
-                start, slot = start >> 24, self._slot(node, self.key_sets[start & 0xFFFFFF], part)
+                slots = slots_of.get(id(node))
+                if slots is None:
+                    slots = slots_of[id(node)] = {k: n for n, k in enumerate(self.key_sets[start & 0xFFFFFF])}
+                try:
+                    slot = slots.get(part)
+                except TypeError:  # an unhashable path part names nothing
+                    break
                 if slot is None:
                     break
-                if key and i == len(path) - 1:
-                    pos = self.table[start + 2 * slot]
+                start >>= 24
+                if key and i == last:
+                    pos = table[start + 2 * slot]
                     break
-                pos = self.table[start + 2 * slot + 1]
+                pos = table[start + 2 * slot + 1]
             else:
                 if type(part) is not int or not 0 <= part < len(node):
                     break
                 slot = part
-                pos = self.table[start + slot]
-            if (id(node), slot) in self.aliased:
+                pos = table[start + slot]
+            if aliased and (id(node), slot) in aliased:
                 break  # below an alias, its own position answers
             node = node[part]
         return pos >> 32 & _LINE, pos & 0xFFFFFFFF
@@ -420,15 +430,6 @@ class _Positions:
             return pos & ~_ROW
         finally:
             parser.dispose()
-
-    def _slot(self, mapping: dict, keys: tuple, key) -> int | None:
-        slots = self._slots.get(id(mapping))
-        if slots is None:
-            slots = self._slots[id(mapping)] = {k: i for i, k in enumerate(keys)}
-        try:
-            return slots.get(key)
-        except TypeError:  # an unhashable path part names nothing
-            return None
 
 
 class _Open:
