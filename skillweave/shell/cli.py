@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import gc
 import math
 import os
 import shutil
@@ -42,10 +43,18 @@ ROBOT_EXIT_CODES = """exit codes:
 def _cmd_validate(args) -> int:
     from skillweave.shell.validate import validate_paths
 
-    problems = validate_paths(args.files, behavior_dirs=args.behaviors)
-    for p in problems:
-        print(p)
-    if not problems:
+    # The files become trees of new containers, none in a cycle, yet every 700 of them start a
+    # garbage collection that walks the others (0.15 s of a 100,000-line file's 2): none here.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        problems = validate_paths(args.files, behavior_dirs=args.behaviors)
+    finally:
+        if collecting:
+            gc.enable()
+    if problems:
+        print("\n".join(map(str, problems)))  # in one go: a big file has tens of thousands
+    else:
         print(f"{len(args.files)} file(s) valid")
     return 1 if problems else 0
 
