@@ -31,7 +31,6 @@ from typing import Callable, Sequence
 from skillweave.coordinator.signing import Rejected, Signer
 from skillweave.events import TRANSPORT_REJECTED, Event, EventBus
 
-LOOPBACK = "tcp/127.0.0.1:7447"   # where a world listens and its robots connect by default
 _BAD_CHUNK = set("/*$?#")
 
 
@@ -45,7 +44,7 @@ def key_chunk(name: str, what: str) -> str:
 
 def config(listen: Sequence[str] = (), connect: Sequence[str] = ()):
     """A peer's Zenoh configuration: no multicast scouting, loopback unless told otherwise."""
-    import zenoh  # a native library (30 ms): loaded for a bus, not for LOOPBACK or key_chunk
+    import zenoh  # a native library (30 ms): loaded for a bus, not for key_chunk
 
     c = zenoh.Config()
     c.insert_json5("mode", '"peer"')

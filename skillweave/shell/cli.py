@@ -193,7 +193,7 @@ _seconds = _between(0.0, math.inf, "seconds >= 0")
 
 def _team_options(p, connect: bool, listen_default: str | None = None) -> None:
     """The options of a process that joins a team over Zenoh."""
-    from skillweave.coordinator.zenoh_bus import LOOPBACK
+    from skillweave.coordinator import LOOPBACK
 
     if connect:
         p.add_argument("--connect", metavar="ENDPOINT", type=_endpoint, default=LOOPBACK,

@@ -18,8 +18,9 @@ import time
 import zlib
 
 from skillweave.clock import SimClock
+from skillweave.coordinator import LOOPBACK
 from skillweave.coordinator.signing import require_loopback, team_key
-from skillweave.coordinator.zenoh_bus import LOOPBACK, ZenohBus, key_chunk
+from skillweave.coordinator.zenoh_bus import ZenohBus, key_chunk
 from skillweave.events import EventBus
 from skillweave.policy.cache import default_folder
 from skillweave.shell.lockstep import Connection
