@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import gc
 import math
 import os
 import shutil
@@ -15,7 +16,6 @@ import subprocess
 import sys
 import time
 
-from skillweave.coordinator.feasibility import TaskInfeasible
 from skillweave.errors import InputError
 
 EXIT_CODES = """exit codes:
@@ -43,10 +43,18 @@ ROBOT_EXIT_CODES = """exit codes:
 def _cmd_validate(args) -> int:
     from skillweave.shell.validate import validate_paths
 
-    problems = validate_paths(args.files, behavior_dirs=args.behaviors)
-    for p in problems:
-        print(p)
-    if not problems:
+    # The files become trees of new containers, none in a cycle, yet every 700 of them start a
+    # garbage collection that walks the others (0.15 s of a 100,000-line file's 2): none here.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        problems = validate_paths(args.files, behavior_dirs=args.behaviors)
+    finally:
+        if collecting:
+            gc.enable()
+    if problems:
+        print("\n".join(map(str, problems)))  # in one go: a big file has tens of thousands
+    else:
         print(f"{len(args.files)} file(s) valid")
     return 1 if problems else 0
 
@@ -185,7 +193,7 @@ _seconds = _between(0.0, math.inf, "seconds >= 0")
 
 def _team_options(p, connect: bool, listen_default: str | None = None) -> None:
     """The options of a process that joins a team over Zenoh."""
-    from skillweave.coordinator.zenoh_bus import LOOPBACK
+    from skillweave.coordinator import LOOPBACK
 
     if connect:
         p.add_argument("--connect", metavar="ENDPOINT", type=_endpoint, default=LOOPBACK,
@@ -398,10 +406,6 @@ def main(argv: list[str] | None = None) -> int:
         return e.code
     try:
         return args.func(args)
-    except TaskInfeasible as e:
-        for line in str(e).splitlines():
-            print(f"{getattr(args, 'scenario', '')}: the task is infeasible: {line}")
-        return 1
     except InputError as e:  # a user file's problems, a busy output folder, a taken port...
         if str(e):
             print(e)  # one line per problem
