@@ -87,6 +87,12 @@ class SkillMDP:
         return None
 
 
+def assignment(code: int, variables, strides) -> dict[str, str]:
+    """The values of a mixed-radix state ``code`` (digit weights ``strides``)."""
+    return {v.name: v.domain[(code // int(stride)) % len(v.domain)]
+            for v, stride in zip(variables, strides)}
+
+
 @dataclass(frozen=True, eq=False)
 class StateSpace:
     """The reachable states: sorted mixed-radix ``codes`` over ``variables`` (digit
@@ -183,12 +189,7 @@ class CompiledMDP:
 
     def state(self, i: int) -> dict[str, str]:
         """The assignment of state ``i``."""
-        code = int(self._codes[i])
-        out = {}
-        for name, stride in zip(self._order, self._strides):
-            dom = self.variables[name].domain
-            out[name] = dom[(code // int(stride)) % len(dom)]
-        return out
+        return assignment(int(self._codes[i]), self.variables.values(), self._strides)
 
     def digits(self, name: str) -> np.ndarray:
         """Per state, the domain index of variable ``name``."""

@@ -30,7 +30,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from skillweave.memo import Memo
-from skillweave.policy.mdp import Action, Choices, CompiledMDP, Labels, StateSpace, Variable, _apply
+from skillweave.policy.mdp import (Action, Choices, CompiledMDP, Labels, StateSpace, Variable, _apply,
+                                   assignment)
 from skillweave.policy.planner import Option, Solution, solve
 
 SOLUTIONS_KEPT = 4_096  # options (goal, constraint) an MDP keeps for the robots sharing it
@@ -185,11 +186,8 @@ class OpenMDP:
         return len(self._states.codes)
 
     def state(self, i: int) -> dict[str, str]:
-        code, out = self._states.codes[i], {}
-        for v, stride, size in zip(self._states.compiler.vars, self._states.compiler.strides,
-                                   self._states.compiler.sizes):
-            out[v.name] = v.domain[(code // int(stride)) % int(size)]
-        return out
+        c = self._states.compiler
+        return assignment(int(self._states.codes[i]), c.vars, c.strides)
 
     def index(self, assignment: Mapping[str, str]) -> int:
         """The state of a complete assignment; ``KeyError`` for a value outside a domain."""
