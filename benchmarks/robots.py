@@ -25,7 +25,7 @@ from skillweave.events import EventBus
 from skillweave.robots import build_components
 from skillweave.robots.gridmap import GridMap
 from skillweave.robots.mapfile import FactoryMap, Region
-from skillweave.robots.navigation import HarmonicPlanner, Navigation
+from skillweave.robots.navigation import Navigation
 from skillweave.robots.world import World
 
 DT = 0.1

@@ -41,10 +41,9 @@ from skillweave.coordinator.replica import Replica
 from skillweave.coordinator.task_model import Candidate, TaskModel
 from skillweave.coordinator.values import ValueTable
 from skillweave.coordinator.transport import Bus, Endpoint, Message
-from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, EventBus, ITERATION_COMPLETED,
-                               KNOWLEDGE_OBSERVED, LABELS_CHANGED, LOG, OPTION_FAILED,
-                               OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, TASK_LETTER,
-                               TEAM_MEMBER_JOINED, TEAM_MEMBER_LOST)
+from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, EventBus, KNOWLEDGE_OBSERVED,
+                               LABELS_CHANGED, LOG, OPTION_FAILED, OPTION_FINISHED,
+                               OPTION_STARTED, TEAM_MEMBER_JOINED, TEAM_MEMBER_LOST)
 from skillweave.policy.executor import ExecutorSettings, PolicyExecutor
 from skillweave.policy.regions import OpenMDP
 from skillweave.userfiles import unknown_key

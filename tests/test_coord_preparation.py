@@ -6,7 +6,6 @@ option begins with an action of its robot, and the HEBI station starts its next
 routine while the iteration it assembled for is still open.
 """
 
-import os
 import sys
 from pathlib import Path
 

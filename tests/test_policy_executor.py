@@ -316,8 +316,6 @@ def test_a_skill_that_is_not_preemptible_finishes_before_the_stop(tmp_path):
 
 def test_tiago_checks_a_station_in_the_simulated_world():
     """End to end: the package's robot file, behaviours and components."""
-    from pathlib import Path
-
     import skillweave.robots
     from skillweave.robots import build_components
     from skillweave.robots.world import World

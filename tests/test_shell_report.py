@@ -1,7 +1,5 @@
 """Table 1, the counts and the timeline are built from the mission log alone."""
 
-import os
-
 from skillweave.shell.cli import main
 from skillweave.events import Event, JsonlSink
 from skillweave.shell.report import summarize, table1
