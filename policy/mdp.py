@@ -93,6 +93,20 @@ def assignment(code: int, variables, strides) -> dict[str, str]:
             for v, stride in zip(variables, strides)}
 
 
+def code_of(values: Mapping[str, str], variables, strides) -> int:
+    """The mixed-radix code of a complete assignment; ``KeyError`` for a variable
+    missing or a value outside its domain."""
+    code = 0
+    for v, stride in zip(variables, strides):
+        if v.name not in values:
+            raise KeyError(f"assignment lacks variable {v.name!r}")
+        try:
+            code += v.domain.index(values[v.name]) * int(stride)
+        except ValueError:
+            raise KeyError(f"{values[v.name]!r} is not in the domain of {v.name!r}") from None
+    return code
+
+
 @dataclass(frozen=True, eq=False)
 class StateSpace:
     """The reachable states: sorted mixed-radix ``codes`` over ``variables`` (digit
@@ -202,15 +216,7 @@ class CompiledMDP:
 
     def index(self, assignment: Mapping[str, str]) -> int:
         """The state of a complete assignment; ``KeyError`` if it is not reachable."""
-        code = 0
-        for name, stride in zip(self._order, self._strides):
-            if name not in assignment:
-                raise KeyError(f"assignment lacks variable {name!r}")
-            dom = self.variables[name].domain
-            try:
-                code += dom.index(assignment[name]) * int(stride)
-            except ValueError:
-                raise KeyError(f"{assignment[name]!r} is not in the domain of {name!r}") from None
+        code = code_of(assignment, self.variables.values(), self._strides)
         pos = int(np.searchsorted(self._codes, code))
         if pos >= self._codes.size or self._codes[pos] != code:
             raise KeyError(f"state {dict(assignment)} is not reachable in this MDP")

@@ -31,7 +31,7 @@ import scipy.sparse as sp
 
 from skillweave.memo import Memo
 from skillweave.policy.mdp import (Action, Choices, CompiledMDP, Labels, StateSpace, Variable, _apply,
-                                   assignment)
+                                   assignment, code_of)
 from skillweave.policy.planner import Option, Solution, solve
 
 SOLUTIONS_KEPT = 4_096  # options (goal, constraint) an MDP keeps for the robots sharing it
@@ -191,23 +191,10 @@ class OpenMDP:
 
     def index(self, assignment: Mapping[str, str]) -> int:
         """The state of a complete assignment; ``KeyError`` for a value outside a domain."""
-        code = 0
-        for v, stride in zip(self._states.compiler.vars, self._states.compiler.strides):
-            if v.name not in assignment:
-                raise KeyError(f"assignment lacks variable {v.name!r}")
-            try:
-                code += v.domain.index(assignment[v.name]) * int(stride)
-            except ValueError:
-                raise KeyError(f"{assignment[v.name]!r} is not in the domain of {v.name!r}") from None
-        return self._states.intern(code)
+        c = self._states.compiler
+        return self._states.intern(code_of(assignment, c.vars, c.strides))
 
-    def with_values(self, i: int, values: Mapping[str, str]) -> int:
-        assignment = self.state(i)
-        for name, value in values.items():
-            if name not in self.variables:
-                raise KeyError(f"unknown variable {name!r}")
-            assignment[name] = value
-        return self.index(assignment)
+    with_values = CompiledMDP.with_values
 
     def alike(self, i: int, names) -> np.ndarray:
         """The states met so far that agree with state ``i`` on ``names``."""
