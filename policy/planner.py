@@ -286,6 +286,14 @@ def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool):
                     np.where(goal_l, 0.0, np.inf))
 
 
+def _improving(todo: np.ndarray, owner: np.ndarray, better: np.ndarray) -> np.ndarray:
+    """``todo`` left with the options some of whose classes (``owner`` per class) found
+    a ``better`` row: policy iteration goes on for those only."""
+    changed = np.zeros(todo.size, dtype=bool)
+    changed[owner[better]] = True
+    return todo & changed
+
+
 class _Stack:
     """Several options of one MDP solved as one system: their classes side by side
     (option j's class c is ``offset[j] + c``), the rows each may use one after another,
@@ -359,9 +367,7 @@ class _Stack:
         figures of the present ones. From a policy that reaches the goal from every live
         class a step keeps one, so it ends at the least fixed point, the optimum. An
         option whose greedy rows loop without end iterates on values instead."""
-        live_classes = np.flatnonzero(live)
-        owner = np.searchsorted(self.offset, live_classes, side="right") - 1
-        bounds = np.searchsorted(live_classes, self.offset)
+        live_classes, owner, bounds = self._groups(live)
         rows = np.flatnonzero(live[self.state])
         acting, starts = _segments(self.state[rows])  # acting == live_classes
         mine = sub.rows(rows)
@@ -388,12 +394,17 @@ class _Stack:
             value = mine @ x
             best = _argmax_rows(value, starts)
             better = todo[owner] & (value[best] > value[pick] + TOLERANCE * 1e-2)
-            changed = np.zeros(todo.size, dtype=bool)
-            changed[owner[better]] = True
-            todo &= changed
+            todo = _improving(todo, owner, better)
             if not todo.any():
                 break
             pick = np.where(better, best, pick)
+
+    def _groups(self, live: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The ``live`` classes, the option each is of, and where each option's begin
+        among them."""
+        live_classes = np.flatnonzero(live)
+        return (live_classes, np.searchsorted(self.offset, live_classes, side="right") - 1,
+                np.searchsorted(live_classes, self.offset))
 
     def _toward_goal(self, rows: np.ndarray, value: np.ndarray, starts: np.ndarray,
                      live_classes: np.ndarray, owner: np.ndarray):
@@ -422,9 +433,7 @@ class _Stack:
         if not todo.any():
             return pick
         rows = sub.rows(optimal)
-        live_classes = np.flatnonzero(live)
-        owner = np.searchsorted(self.offset, live_classes, side="right") - 1
-        bounds = np.searchsorted(live_classes, self.offset)
+        live_classes, owner, bounds = self._groups(live)
         _, starts = _segments(self.state[optimal])
         dur = self.duration[optimal]
         for _ in range(MAX_IMPROVEMENTS):
@@ -436,9 +445,7 @@ class _Stack:
             cost = dur + rows @ t
             best = _argmin_rows(cost, starts)
             better = todo[owner] & (cost[pick] > cost[best] + 1e-9 * np.maximum(1.0, np.abs(cost[best])))
-            changed = np.zeros(todo.size, dtype=bool)
-            changed[owner[better]] = True
-            todo &= changed
+            todo = _improving(todo, owner, better)
             if not todo.any():
                 break
             pick = np.where(better, best, pick)
