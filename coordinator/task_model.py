@@ -416,10 +416,12 @@ class TaskModel:
     def _prepare(self, posed) -> None:
         """Solve together the options of ``posed`` (the arguments of `_solution`) not
         solved yet (`solve_many`: on small models several cost about what one does alone)."""
-        todo = [p for p in dict.fromkeys(posed) if (p[2], p[3], p[0], p[1]) not in self._solutions]
-        planned = solve_many(self.mdp, [(g, c) for _, _, g, c in todo], self.cache)
-        for (goal, constraint, planned_goal, planned_constraint), solution in zip(todo, planned):
-            self._solutions.get((planned_goal, planned_constraint, goal, constraint),
+        todo = [p for p in dict.fromkeys(posed) if p not in self._solutions]
+        pairs = list(dict.fromkeys((g, c) for _, _, g, c in todo))  # each planned pair once
+        planned = dict(zip(pairs, solve_many(self.mdp, pairs, self.cache)))
+        for goal, constraint, planned_goal, planned_constraint in todo:
+            solution = planned[planned_goal, planned_constraint]
+            self._solutions.get((goal, constraint, planned_goal, planned_constraint),
                                 lambda s=solution, g=goal, c=constraint: s.posed(g, c))
 
     def _solution(self, goal: tuple, constraint: tuple, planned_goal: tuple,
@@ -429,7 +431,7 @@ class TaskModel:
         `invariants`): one solve per pair planned. The executor tests the conditions
         posed: they end the option if the team changes what this robot cannot."""
         return self._solutions.get(
-            (planned_goal, planned_constraint, goal, constraint),
+            (goal, constraint, planned_goal, planned_constraint),
             lambda: solve(self.mdp, planned_goal, planned_constraint, self.cache).posed(goal, constraint))
 
 
