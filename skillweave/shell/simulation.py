@@ -28,8 +28,6 @@ from skillweave.policy.cache import PolicyCache
 from skillweave.policy.robotfile import load_robot
 from skillweave.robots import build_components, component_schema
 from skillweave.robots.world import World
-from skillweave.shell.monitor.live import LiveMonitor
-from skillweave.shell.monitor.server import parse_address
 from skillweave.shell.outfolder import OutFolder, Refused, refusals
 from skillweave.shell.report import write_report
 from skillweave.shell.scenario import Scenario, load_scenario
@@ -299,6 +297,9 @@ def _run(path, duration, seed, out, watch, progress, behavior_dirs, monitor, rea
             run.events.subscribe(display.view)
         live = None
         if monitor is not None:
+            from skillweave.shell.monitor.live import LiveMonitor  # its server, only when asked for
+            from skillweave.shell.monitor.server import parse_address
+
             live = LiveMonitor(run, *parse_address(monitor)).start()
             (announce or (lambda url: print(f"monitor:  {url}", file=sys.stderr)))(live.server.url)
         run.events.emit(first)  # already the log's first line: the sink subscribes after it

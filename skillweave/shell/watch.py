@@ -4,15 +4,14 @@ robot's active behaviour path, its option, the task's progress state and the las
 from __future__ import annotations
 
 import time
-
-from rich.console import Console, Group
-from rich.live import Live
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-from rich.table import Table
+from typing import TYPE_CHECKING
 
 from skillweave.events import (AUCTION_AWARD, Event, ITERATION_COMPLETED, OPTION_FAILED,
                                OPTION_FINISHED, OPTION_STARTED, PROGRESS_CHANGED, STATE_ENTERED)
 from skillweave.shell.report import clock_text
+
+if TYPE_CHECKING:
+    from rich.console import Group
 
 
 class TeamView:
@@ -43,6 +42,9 @@ class TeamView:
                                  f"{e.data.get('winner', e.source)} ← {e.data.get('option', '')}")
 
     def render(self) -> Group:
+        from rich.console import Group  # rich only for a view shown (a quiet run never is)
+        from rich.table import Table
+
         table = Table(title=f"t = {clock_text(self.time)}   iterations: {self.iterations}")
         table.add_column("robot")
         table.add_column("active behaviour path")
@@ -65,11 +67,15 @@ class Display:
         self.view = TeamView()
         self._period = 1.0 / refresh_hz
         self._last = 0.0
-        self._console = Console(stderr=True)
 
     def __enter__(self) -> "Display":
         if not self.enabled:
             return self
+        from rich.console import Console  # (see TeamView.render)
+        from rich.live import Live
+        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+        self._console = Console(stderr=True)
         if self.watch:
             self._live = Live(self.view.render(), console=self._console, auto_refresh=False)
             self._live.__enter__()

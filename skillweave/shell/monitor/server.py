@@ -11,7 +11,6 @@ between steps.
 
 from __future__ import annotations
 
-import asyncio
 import json
 import secrets
 import socket
@@ -154,7 +153,9 @@ class MonitorServer:
                                  Mount("/static", StaticFiles(directory=str(static)), name="static")])
 
     async def _socket_endpoint(self, ws) -> None:
-        from starlette.websockets import WebSocketDisconnect  # (see __init__)
+        import asyncio  # (see __init__)
+
+        from starlette.websockets import WebSocketDisconnect
 
         if not self._allowed(ws.query_params):
             await ws.close(code=1008)
