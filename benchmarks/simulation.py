@@ -16,6 +16,9 @@ this tree, each in a fresh process, then this tree again on the cache the first 
 left (warm). Goals (issue 10): at least 3x fewer plans and 2.5x less wall time than
 the baseline; the warm run hits at least 90 % of its plans. CPU s is each process's
 CPU time, imports included: on a shared machine it varies less than the wall time.
+Both trees are byte-compiled first, as an installed package is: with
+PYTHONDONTWRITEBYTECODE set no run would keep its .pyc, and each would compile its
+modules from source again (0.2-0.4 s a run that no user's run pays).
 """
 
 from __future__ import annotations
@@ -146,6 +149,13 @@ def checkout(commit: str, folder: str) -> str:
     return folder
 
 
+def byte_compiled(source: str) -> str:
+    """``source`` with every module of the package compiled to its ``__pycache__``."""
+    folders = [os.path.join(source, name) for name in ("skillweave", *PACKAGES)]
+    subprocess.run([sys.executable, "-m", "compileall", "-q", *folders], check=True, capture_output=True)
+    return source
+
+
 def measure(source: str, cache: str = "") -> dict:
     """One run of Experiment IV by the code in ``source`` (its folder first on the path),
     as that tree defines the scenario."""
@@ -158,9 +168,9 @@ def measure(source: str, cache: str = "") -> dict:
 
 def against_baseline() -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        old = measure(checkout(BASELINE, os.path.join(tmp, "old")))
+        old = measure(byte_compiled(checkout(BASELINE, os.path.join(tmp, "old"))))
         cache = os.path.join(tmp, "cache")
-        new = measure(ROOT, cache)
+        new = measure(byte_compiled(ROOT), cache)
         warm = measure(ROOT, cache)
     print(f"Experiment IV, {DURATION:.0f} s, seed 1       {'wall s':>7} {'loop s':>7} {'CPU s':>7} "
           f"{'plans':>6} {'hits':>6}  holds")
