@@ -59,6 +59,10 @@ class BuchiAutomaton(ABC):
     def guard_edges(self, q) -> Sequence[tuple[object, State]]:
         """The edges of ``q``, one per target, guards BDDs of ``space``."""
 
+    def targets(self, q) -> list[State]:
+        """The states ``q`` has an edge to, in the order of its edges."""
+        return list(map(TARGET, self.guard_edges(q)))
+
     @abstractmethod
     def is_live(self, q) -> bool:
         """True iff some accepting run starts in ``q``."""
@@ -152,14 +156,19 @@ class Automaton(BuchiAutomaton):
     """An explicit automaton: states are ``0..n-1``, one edge per target.
 
     ``edges`` maps a state to ``(guard, target)`` pairs, guards either DNF tuples or BDDs
-    of ``space`` (then the automaton shares that space)."""
+    of ``space`` (then the automaton shares that space); or it is a function giving the
+    space and that mapping, called when a guard or the space is first needed (a renamed
+    copy's: most are only read through their DNF edges, which it brings along)."""
 
-    def __init__(self, n_states: int, initial: int, edges: dict, acceptance: list,
+    def __init__(self, n_states: int, initial: int, edges, acceptance: list,
                  names: Sequence[str] | None = None, space: Space | None = None):
         self.states = list(range(n_states))
         self.initial = initial
-        self.space = S = space or Space()
-        self._guards = {q: _merged(S, edges.get(q, ())) for q in self.states}
+        self._space = space
+        self._guards: dict | None = None
+        self._pending = edges
+        if not callable(edges):
+            self._load()
         self._dnf_edges: dict[int, list] = {}
         self.acceptance = [frozenset(s) for s in acceptance] or [frozenset(self.states)]
         self.names = list(names) if names else [str(q) for q in self.states]
@@ -168,20 +177,40 @@ class Automaton(BuchiAutomaton):
         self._live: frozenset | None = None
         self._dist: dict | None = None
 
+    def _load(self) -> None:
+        edges = self._pending
+        if callable(edges):
+            self._space, edges = edges()
+        S = self._space = self._space or Space()
+        self._guards = {q: _merged(S, edges.get(q, ())) for q in self.states}
+        self._pending = None
+
+    @property
+    def space(self) -> Space:
+        if self._guards is None:
+            self._load()
+        return self._space
+
     def guard_edges(self, q) -> "Rows":
+        if self._guards is None:
+            self._load()
         return self._guards[q]
+
+    def targets(self, q) -> list[int]:
+        rows = self._dnf_edges.get(q) if self._guards is None else None
+        return list(map(TARGET, rows if rows is not None else self.guard_edges(q)))
 
     def edges(self, q) -> list[tuple[tuple, int]]:
         got = self._dnf_edges.get(q)
         if got is None:
-            got = self._dnf_edges[q] = [(self.space.dnf(u), t) for u, t in self._guards[q]]
+            got = self._dnf_edges[q] = [(self.space.dnf(u), t) for u, t in self.guard_edges(q)]
         return got
 
     @property
     def props(self) -> frozenset[str]:
         if self._props is None:
-            self._props = frozenset().union(*(self.space.props(u) for es in self._guards.values()
-                                              for u, _ in es))
+            self._props = frozenset().union(*(self.space.props(u) for q in self.states
+                                              for u, _ in self.guard_edges(q)))
         return self._props
 
     def state_name(self, q) -> str:
@@ -190,7 +219,7 @@ class Automaton(BuchiAutomaton):
     @property
     def is_deterministic(self) -> bool:
         if self._det is None:
-            self._det = all(_disjoint(self.space, [u for u, _ in self._guards[q]])
+            self._det = all(_disjoint(self.space, [u for u, _ in self.guard_edges(q)])
                             for q in self.states)
         return self._det
 
@@ -227,7 +256,7 @@ class Automaton(BuchiAutomaton):
             new = {}
             for q in self.states:
                 by_block: dict = {}
-                for u, t in self._guards[q]:
+                for u, t in self.guard_edges(q):
                     b = block[t]
                     by_block[b] = by_block[b] | u if b in by_block else u
                 new[q] = ids.setdefault((block[q], frozenset(by_block.items())), len(ids))
@@ -247,7 +276,7 @@ class Automaton(BuchiAutomaton):
             k = number[q]
             if k not in edges:
                 names[k] = self.names[q]
-                edges[k] = [(u, number[t]) for u, t in self._guards[q]]
+                edges[k] = [(u, number[t]) for u, t in self.guard_edges(q)]
         acc = [{number[q] for q in s} for s in self.acceptance]
         return Automaton(len(edges), number[self.initial], edges, acc,
                          [names[k] for k in range(len(edges))], self.space)
@@ -259,7 +288,7 @@ class Automaton(BuchiAutomaton):
         reaches one). Otherwise, or if already deterministic, the automaton itself."""
         if self.is_deterministic:
             return self
-        succ = lambda q: [t for _, t in self._guards[q]]  # noqa: E731
+        succ = self.targets
         safety, terminal = True, True
         for comp, cyclic in scc_iter([self.initial], succ):
             if not cyclic:
@@ -296,23 +325,50 @@ class Automaton(BuchiAutomaton):
 
     def _universal(self, q) -> bool:
         return (all(q in acc for acc in self.acceptance)
-                and any(t == q and u == self.space.true for u, t in self._guards[q]))
+                and any(t == q and u == self.space.true for u, t in self.guard_edges(q)))
 
     def trimmed(self) -> "Automaton":
         """The same language without states that cannot reach an accepting cycle."""
         live = self.live_states()
-        keep = [q for q in reachable(self.initial, lambda q: [t for _, t in self._guards[q]])
-                if q in live]
+        keep = [q for q in reachable(self.initial, self.targets) if q in live]
         if self.initial not in live:
             keep = [self.initial]
         if len(keep) == len(self.states):
             return self
         number = {q: k for k, q in enumerate(keep)}
-        edges = {number[q]: [(u, number[t]) for u, t in self._guards[q] if t in number]
+        edges = {number[q]: [(u, number[t]) for u, t in self.guard_edges(q) if t in number]
                  for q in keep}
         acc = [[number[q] for q in s if q in number] for s in self.acceptance]
         return Automaton(len(keep), number[self.initial], edges, acc,
                          [self.names[q] for q in keep], self.space)
+
+
+    def renamed(self, to: dict, names: Sequence[str]) -> "Automaton":
+        """This automaton over other propositions: ``to`` maps each variable of its space,
+        one to one and keeping their sorted order. The copy's guards are the same BDDs but
+        for the names, in a space of its own with the same variable order, so their DNF
+        views (sorted) are this one's renamed: copied, not computed, like the liveness,
+        distances and determinism found here; its BDDs are made when first needed."""
+        old = self.space.bdd
+        if [to[v] for v in sorted(to)] != sorted(to.values()) or not old.vars <= to.keys():
+            raise ValueError("a renaming must keep the propositions' order")
+        order = [to[v] for v in sorted(old.vars, key=old.level_of_var)]
+        lit = {(p, v): (to[p], v) for p in to for v in (False, True)}.__getitem__
+        dnf_edges = {q: [(tuple(tuple(map(lit, c)) for c in g), t) for g, t in self.edges(q)]
+                     for q in self.states}
+
+        def make():
+            space = Space()
+            for v in order:
+                space.var(v)
+            return space, {q: [(space.of_cover(g), t) for g, t in es]
+                           for q, es in dnf_edges.items()}
+        out = Automaton(len(self.states), self.initial, make, self.acceptance, names)
+        self.moves_to_accept(self.initial)
+        out._dnf_edges, out._dist = dnf_edges, self._dist
+        out._live, out._det = self.live_states(), self.is_deterministic
+        out._props = frozenset(to[p] for p in self.props)
+        return out
 
 
 def _merged(space: Space, edges) -> "Rows":

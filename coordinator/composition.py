@@ -22,6 +22,7 @@ through the general translator.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import partial
 from typing import Any, Callable
 
 from skillweave.coordinator import blocks, guards
@@ -29,6 +30,7 @@ from skillweave.coordinator.automata import Automaton, intersect, starting_with,
 from skillweave.coordinator.ltl import (TRUE, And, Formula, Implies, LTLSyntaxError, Not, Or, G,
                                         is_propositional, parse)
 from skillweave.coordinator.patterns import PatternError, chain, catalog, instantiate
+from skillweave.coordinator.shapes import Shapes
 from skillweave.userfiles import Problems, unknown_key
 
 __all__ = ["Compiled", "compile_item", "KINDS"]
@@ -47,13 +49,15 @@ class Compiled:
     pattern: Any = None
 
 
-def compile_item(entry: Any, path: tuple, problems: Problems) -> Compiled | None:
-    """Compile one item, or report its problems and return None."""
+def compile_item(entry: Any, path: tuple, problems: Problems,
+                 shapes: Shapes | None = None) -> Compiled | None:
+    """Compile one item, or report its problems and return None; its patterns'
+    automata come from ``shapes`` when given (one per shape, renamed)."""
     if not isinstance(entry, dict):
         problems.error(path, f"expected a mapping with one of: {', '.join(KINDS)}")
         return None
     if "pattern" in entry:  # its parameters sit beside it and may share an operator's name
-        return _pattern_item(entry, path, problems)
+        return _pattern_item(entry, path, problems, shapes)
     kinds = [k for k in KINDS if k in entry]
     if len(kinds) != 1:
         what = "only one" if kinds else "one"
@@ -64,11 +68,12 @@ def compile_item(entry: Any, path: tuple, problems: Problems) -> Compiled | None
     bad_keys = [k for k in entry if k not in allowed]
     for k in bad_keys:
         problems.error(path + (k,), f"unknown key beside '{kind}'", key=True)
-    result = _COMPILERS[kind](entry, path, problems)
+    result = _COMPILERS[kind](entry, path, problems, shapes)
     return None if bad_keys else result
 
 
-def _pattern_item(entry: dict, path: tuple, problems: Problems) -> Compiled | None:
+def _pattern_item(entry: dict, path: tuple, problems: Problems,
+                  shapes: Shapes | None) -> Compiled | None:
     name = entry["pattern"]
     if not isinstance(name, str) or name not in catalog():
         known = ", ".join(sorted(catalog()))
@@ -82,10 +87,10 @@ def _pattern_item(entry: dict, path: tuple, problems: Problems) -> Compiled | No
             problems.error(path + ((param,) if param else ()), message,
                            key=message.startswith("unknown parameter"))
         return None
-    return Compiled(pattern.label, pattern.formula, pattern.automaton, pattern)
+    return Compiled(pattern.label, pattern.formula, partial(pattern.automaton, shapes), pattern)
 
 
-def _ltl_item(entry, path, problems):
+def _ltl_item(entry, path, problems, shapes):
     text = entry["ltl"]
     try:
         formula = parse(text)
@@ -96,20 +101,20 @@ def _ltl_item(entry, path, problems):
     return Compiled(str(formula), formula, lambda: blocks.recognize(formula) or translate(formula))
 
 
-def _sub_items(entry, kind, path, problems, least=1):
+def _sub_items(entry, kind, path, problems, shapes, least=1):
     subs = entry[kind]
     if not isinstance(subs, list) or len(subs) < least:
         problems.error(path + (kind,), f"expected a list of at least {least} item(s)")
         return None
-    compiled = [compile_item(s, path + (kind, i), problems) for i, s in enumerate(subs)]
+    compiled = [compile_item(s, path + (kind, i), problems, shapes) for i, s in enumerate(subs)]
     return None if any(c is None for c in compiled) else compiled
 
 
 def _junction(kind):
     conj = kind in ("all", "parallel")
 
-    def compile_(entry, path, problems):
-        items = _sub_items(entry, kind, path, problems)
+    def compile_(entry, path, problems, shapes):
+        items = _sub_items(entry, kind, path, problems, shapes)
         if items is None:
             return None
         word = " and " if conj else " or "
@@ -144,7 +149,7 @@ def _goal(value, path, problems) -> Formula | None:
     return f
 
 
-def _sequence_item(entry, path, problems):
+def _sequence_item(entry, path, problems, shapes):
     steps = entry["sequence"]
     repeat = entry.get("repeat", False)
     if not isinstance(repeat, bool):
@@ -177,15 +182,15 @@ def _mapping(entry, kind, path, problems, required, optional=()):
     return None if missing else body
 
 
-def _condition_item(entry, path, problems):
+def _condition_item(entry, path, problems, shapes):
     before = len(problems)
     body = _mapping(entry, "condition", path, problems, ("if", "then"), ("else",))
     if body is None:
         return None
     base = path + ("condition",)
     cond = _goal(body["if"], base + ("if",), problems)
-    then = compile_item(body["then"], base + ("then",), problems)
-    other = compile_item(body["else"], base + ("else",), problems) if "else" in body else None
+    then = compile_item(body["then"], base + ("then",), problems, shapes)
+    other = compile_item(body["else"], base + ("else",), problems, shapes) if "else" in body else None
     if len(problems) > before:
         return None
     formula = And(Implies(cond, then.formula), Implies(Not(cond), other.formula if other else TRUE))
@@ -200,15 +205,16 @@ def _condition_item(entry, path, problems):
     return Compiled(label, formula, build)
 
 
-def _event_item(entry, path, problems):
+def _event_item(entry, path, problems, shapes):
     before = len(problems)
     body = _mapping(entry, "event_handler", path, problems, ("event", "handler"), ("default",))
     if body is None:
         return None
     base = path + ("event_handler",)
     event = _goal(body["event"], base + ("event",), problems)
-    handler = compile_item(body["handler"], base + ("handler",), problems)
-    default = compile_item(body["default"], base + ("default",), problems) if "default" in body else None
+    handler = compile_item(body["handler"], base + ("handler",), problems, shapes)
+    default = (compile_item(body["default"], base + ("default",), problems, shapes)
+               if "default" in body else None)
     if len(problems) > before:
         return None
     formula = G(Implies(event, handler.formula))

@@ -175,13 +175,17 @@ class Space:
         self.bdd = _manager()
         self.true = self.bdd.true
         self.false = self.bdd.false
+        self._vars: dict = {}
         self._of_dnf: dict = {}
         self._dnf: dict = {}
 
     def var(self, p: str):
-        if p not in self.bdd.vars:
-            self.bdd.declare(p)
-        return self.bdd.var(p)
+        got = self._vars.get(p)
+        if got is None:
+            if p not in self.bdd.vars:
+                self.bdd.declare(p)
+            got = self._vars[p] = self.bdd.var(p)
+        return got
 
     def of_dnf(self, dnf: tuple):
         got = self._of_dnf.get(dnf)
@@ -205,6 +209,14 @@ class Space:
             cubes = self._isop(u, u, {})[0]
             got = self._dnf[u] = tuple(sorted(tuple(sorted(c)) for c in cubes))
         return got
+
+    def of_cover(self, cover: tuple):
+        """The BDD of ``cover``, a sorted irredundant cover that ``dnf`` is known to give
+        it in this space's variable order (a renamed automaton's guards), kept as its
+        DNF view so that it is not computed again."""
+        u = self.of_dnf(cover)
+        self._dnf[u] = cover
+        return u
 
     def show(self, u) -> str:
         return show(self.dnf(u))

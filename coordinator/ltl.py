@@ -18,7 +18,7 @@ from skillweave.errors import InputError
 __all__ = [
     "Formula", "LTLSyntaxError", "parse", "prop", "TRUE", "FALSE", "Not", "And", "Or",
     "Implies", "Iff", "X", "F", "G", "U", "R", "W", "M", "props", "nnf", "simplify",
-    "to_spin", "is_propositional", "RESERVED",
+    "to_spin", "is_propositional", "rename", "RESERVED",
 ]
 
 RESERVED = frozenset({"true", "false", "X", "F", "G", "U", "R", "V", "W", "M"})
@@ -263,6 +263,15 @@ def props(f: Formula) -> frozenset[str]:
     for a in f.args:
         out |= props(a)
     return out
+
+
+def rename(f: Formula, to) -> Formula:
+    """``f`` with each proposition ``p`` that ``to`` maps replaced by ``to[p]``."""
+    if f.op == "ap":
+        return Formula("ap", (), to.get(f.name, f.name))
+    if not f.args:
+        return f
+    return Formula(f.op, tuple(rename(a, to) for a in f.args))
 
 
 def is_propositional(f: Formula) -> bool:

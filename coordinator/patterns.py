@@ -3,19 +3,23 @@
 The 22 patterns of Menghi et al. ("Specification patterns for robotic missions", IEEE
 TSE 2019) and the paper's "check and deliver", "check supplies" and "assembly" patterns.
 Each pattern gives its formula and, built from the same structure, a deterministic
-Büchi automaton (see ``blocks.py``). docs/patterns.md lists the templates and sources.
+Büchi automaton (see ``blocks.py``): its blocks are kept as calls until the automaton is
+needed, so that ``shapes.py`` can build it once per shape. docs/patterns.md lists the
+templates and sources.
 """
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any, Callable
 
 from skillweave.coordinator import blocks
-from skillweave.coordinator.automata import Automaton, intersect
+from skillweave.coordinator.automata import Automaton
 from skillweave.coordinator.ltl import (And, Formula, Iff, Implies, LTLSyntaxError, Not,
                                         Or, F, G, U, W, X, is_propositional, parse, prop, props)
+from skillweave.coordinator.shapes import Shapes, built
 from skillweave.errors import InputError
 
 __all__ = ["Param", "PatternSpec", "Pattern", "PatternError", "catalog", "instantiate"]
@@ -61,7 +65,7 @@ class PatternError(InputError, ValueError):
 class Pattern:
     """A pattern with its parameters bound: ``formula`` and a deterministic ``automaton()``."""
 
-    def __init__(self, name: str, params: dict, formula: Formula, parts: list[Automaton]):
+    def __init__(self, name: str, params: dict, formula: Formula, parts: list[partial]):
         self.name = name
         self.params = params
         self.formula = formula
@@ -72,11 +76,14 @@ class Pattern:
     def propositions(self) -> frozenset[str]:
         return props(self.formula)
 
-    def automaton(self) -> Automaton:
+    def automaton(self, shapes: Shapes | None = None) -> Automaton:
+        """Built from the blocks on first use; renamed from the template of its shape
+        when ``shapes`` is given (the same automaton, see ``shapes.py``)."""
         if self._aut is None:
-            self._aut = self._parts[0] if len(self._parts) == 1 else intersect(self._parts)
-            self._parts = []  # each block holds a BDD manager (~80 KB): a long task keeps none
-            self._aut.names = [f"{self.label}:{n}" for n in self._aut.names]
+            self._aut = built(self._parts) if shapes is None else shapes.automaton(self._parts)
+            self._parts = []
+            label = self.label
+            self._aut.names = [f"{label}:{n}" for n in self._aut.names]
         return self._aut
 
     @property
@@ -198,17 +205,17 @@ def _check_and_deliver(station, target, literal, at, unknown, ready, delivered):
     seen_ready = And(at, Not(u), r)
     seen_busy = And(at, Not(u), Not(r))
     live = G(F(And(at, Not(u), Implies(r, F(d)))))
-    parts = [blocks.recurrent_response(seen_busy, seen_ready, d)]
+    parts = [partial(blocks.recurrent_response, seen_busy, seen_ready, d)]
     if literal:
         formula = And(live, G(Implies(seen_ready, G(Not(And(at, Not(r), Not(u)))))),
                       G(Implies(seen_busy, G(Not(And(at, r))))))
-        parts += [blocks.always_after(seen_ready, Not(seen_busy)),
-                  blocks.always_after(seen_busy, Not(And(at, r)))]
+        parts += [partial(blocks.always_after, seen_ready, Not(seen_busy)),
+                  partial(blocks.always_after, seen_busy, Not(And(at, r)))]
     else:
         formula = And(live, G(Implies(seen_ready, W(Not(seen_busy), d))),
                       G(Implies(seen_busy, W(Not(seen_ready), u))))
-        parts += [blocks.guarded_weak_until(seen_ready, Not(seen_busy), d),
-                  blocks.guarded_weak_until(seen_busy, Not(seen_ready), u)]
+        parts += [partial(blocks.guarded_weak_until, seen_ready, Not(seen_busy), d),
+                  partial(blocks.guarded_weak_until, seen_busy, Not(seen_ready), u)]
     return formula, parts
 
 
@@ -229,13 +236,13 @@ def _check_supplies(station, supply, literal, at, need, need_unknown, delivered)
     seen_need = And(at, Not(nu), n)
     seen_none = And(at, Not(nu), Not(n))
     live = G(F(And(at, Not(nu), Implies(n, F(d)))))
-    parts = [blocks.recurrent_response(seen_none, seen_need, d)]
+    parts = [partial(blocks.recurrent_response, seen_none, seen_need, d)]
     if literal:
         formula = And(live, G(Implies(seen_need, G(Not(seen_none)))))
-        parts.append(blocks.always_after(seen_need, Not(seen_none)))
+        parts.append(partial(blocks.always_after, seen_need, Not(seen_none)))
     else:
         formula = And(live, G(Implies(seen_need, W(Not(seen_none), d))))
-        parts.append(blocks.guarded_weak_until(seen_need, Not(seen_none), d))
+        parts.append(partial(blocks.guarded_weak_until, seen_need, Not(seen_none), d))
     return formula, parts
 
 
@@ -249,9 +256,9 @@ def _assembly(station, need_constraint, assembled, need_unknown):
     a = _prop_or(assembled, f"assembled_{station}")
     nu = _prop_or(need_unknown, "need_unknown")
     if not need_constraint:
-        return G(F(a)), [blocks.recurrence(a)]
+        return G(F(a)), [partial(blocks.recurrence, a)]
     return (And(G(F(a)), G(Implies(Not(a), nu))),
-            [blocks.recurrence(a), blocks.always(Or(a, nu))])
+            [partial(blocks.recurrence, a), partial(blocks.always, Or(a, nu))])
 
 
 # -------------------------------------------------------------- the catalog (TSE 2019)
@@ -269,31 +276,31 @@ def chain(ls: list[Formula]) -> Formula:
 
 def _order(ls):
     return [U(Not(ls[i + 1]), ls[i]) for i in range(len(ls) - 1)], \
-        [blocks.until(Not(ls[i + 1]), ls[i]) for i in range(len(ls) - 1)]
+        [partial(blocks.until, Not(ls[i + 1]), ls[i]) for i in range(len(ls) - 1)]
 
 
 @_pattern("visit", "core movement", _L)
 def _visit(locations):
     """Visit every location, in any order."""
-    return And(*(F(l) for l in locations)), [blocks.eventually(l) for l in locations]
+    return And(*(F(l) for l in locations)), [partial(blocks.eventually, l) for l in locations]
 
 
 @_pattern("sequenced_visit", "core movement", _L)
 def _sequenced_visit(locations):
     """Visit the locations in sequence (others may come in between)."""
-    return chain(locations), [blocks.sequence(locations)]
+    return chain(locations), [partial(blocks.sequence, locations)]
 
 
 @_pattern("ordered_visit", "core movement", _L)
 def _ordered_visit(locations):
     """Visit in sequence, and never a successor before its predecessor."""
     fs, bs = _order(locations)
-    return And(chain(locations), *fs), [blocks.sequence(locations)] + bs
+    return And(chain(locations), *fs), [partial(blocks.sequence, locations)] + bs
 
 
 def _strict_visit_parts(ls):
     fs = [U(Not(ls[i]), And(ls[i], X(U(Not(ls[i]), ls[i + 1])))) for i in range(len(ls) - 1)]
-    bs = [blocks.first_then(ls[i], ls[i + 1]) for i in range(len(ls) - 1)]
+    bs = [partial(blocks.first_then, ls[i], ls[i + 1]) for i in range(len(ls) - 1)]
     return fs, bs
 
 
@@ -302,13 +309,13 @@ def _strict_ordered_visit(locations):
     """Ordered visit where no location is visited twice before its successor."""
     fo, bo = _order(locations)
     fs, bs = _strict_visit_parts(locations)
-    return And(chain(locations), *fo, *fs), [blocks.sequence(locations)] + bo + bs
+    return And(chain(locations), *fo, *fs), [partial(blocks.sequence, locations)] + bo + bs
 
 
 def _fair_parts(ls):
     n = len(ls)
     fs = [G(Implies(ls[i], X(W(Not(ls[i]), ls[(i + 1) % n])))) for i in range(n)]
-    bs = [blocks.trigger_until(ls[i], Not(ls[i]), ls[(i + 1) % n], weak=True) for i in range(n)]
+    bs = [partial(blocks.trigger_until, ls[i], Not(ls[i]), ls[(i + 1) % n], weak=True) for i in range(n)]
     return fs, bs
 
 
@@ -316,25 +323,25 @@ def _fair_parts(ls):
 def _fair_visit(locations):
     """Visit every location; between two visits of one, its successor is visited."""
     fs, bs = _fair_parts(locations)
-    return And(*(F(l) for l in locations), *fs), [blocks.eventually(l) for l in locations] + bs
+    return And(*(F(l) for l in locations), *fs), [partial(blocks.eventually, l) for l in locations] + bs
 
 
 @_pattern("patrolling", "core movement", _L)
 def _patrolling(locations):
     """Keep visiting every location, in any order."""
-    return And(*(G(F(l)) for l in locations)), [blocks.recurrence(l) for l in locations]
+    return And(*(G(F(l)) for l in locations)), [partial(blocks.recurrence, l) for l in locations]
 
 
 @_pattern("sequenced_patrolling", "core movement", _L)
 def _sequenced_patrolling(locations):
     """Keep visiting the locations in sequence."""
-    return G(chain(locations)), [blocks.sequence(locations, repeat=True)]
+    return G(chain(locations)), [partial(blocks.sequence, locations, repeat=True)]
 
 
 def _cyclic_order(ls):
     n = len(ls)
     fs = [G(Implies(ls[(i + 1) % n], X(U(Not(ls[(i + 1) % n]), ls[i])))) for i in range(n)]
-    bs = [blocks.trigger_until(ls[(i + 1) % n], Not(ls[(i + 1) % n]), ls[i]) for i in range(n)]
+    bs = [partial(blocks.trigger_until, ls[(i + 1) % n], Not(ls[(i + 1) % n]), ls[i]) for i in range(n)]
     return fs, bs
 
 
@@ -344,7 +351,7 @@ def _ordered_patrolling(locations):
     fo, bo = _order(locations)
     fc, bc = _cyclic_order(locations)
     return (And(G(chain(locations)), *fo, *fc),
-            [blocks.sequence(locations, repeat=True)] + bo + bc)
+            [partial(blocks.sequence, locations, repeat=True)] + bo + bc)
 
 
 @_pattern("strict_ordered_patrolling", "core movement", _L)
@@ -354,9 +361,9 @@ def _strict_ordered_patrolling(locations):
     fo, bo = _order(ls)
     fc, bc = _cyclic_order(ls)
     fs = [G(Implies(ls[i], X(U(Not(ls[i]), ls[i + 1])))) for i in range(len(ls) - 1)]
-    bs = [blocks.trigger_until(ls[i], Not(ls[i]), ls[i + 1]) for i in range(len(ls) - 1)]
+    bs = [partial(blocks.trigger_until, ls[i], Not(ls[i]), ls[i + 1]) for i in range(len(ls) - 1)]
     return (And(G(chain(ls)), *fo, *fc, *fs),
-            [blocks.sequence(ls, repeat=True)] + bo + bc + bs)
+            [partial(blocks.sequence, ls, repeat=True)] + bo + bc + bs)
 
 
 @_pattern("fair_patrolling", "core movement", _L)
@@ -364,7 +371,7 @@ def _fair_patrolling(locations):
     """Keep visiting every location; between two visits of one, its successor is visited."""
     fs, bs = _fair_parts(locations)
     return (And(*(G(F(l)) for l in locations), *fs),
-            [blocks.recurrence(l) for l in locations] + bs)
+            [partial(blocks.recurrence, l) for l in locations] + bs)
 
 
 @_pattern("past_avoidance", "avoidance",
@@ -372,13 +379,13 @@ def _fair_patrolling(locations):
           Param("condition", "prop", doc="condition that lifts the ban"))
 def _past_avoidance(location, condition):
     """Do not enter the location until the condition holds."""
-    return U(Not(location), condition), [blocks.until(Not(location), condition)]
+    return U(Not(location), condition), [partial(blocks.until, Not(location), condition)]
 
 
 @_pattern("global_avoidance", "avoidance", Param("location", "prop", doc="location never to enter"))
 def _global_avoidance(location):
     """Never enter the location."""
-    return G(Not(location)), [blocks.always(Not(location))]
+    return G(Not(location)), [partial(blocks.always, Not(location))]
 
 
 @_pattern("future_avoidance", "avoidance",
@@ -386,7 +393,7 @@ def _global_avoidance(location):
           Param("location", "prop", doc="location to avoid once triggered"))
 def _future_avoidance(condition, location):
     """Once the condition held, never enter the location."""
-    return G(Implies(condition, G(Not(location)))), [blocks.always_after(condition, Not(location))]
+    return G(Implies(condition, G(Not(location)))), [partial(blocks.always_after, condition, Not(location))]
 
 
 def _times(l: Formula, n: int) -> Formula:
@@ -402,13 +409,13 @@ _N = Param("n", "int", doc="number of visits")
 @_pattern("lower_restricted_avoidance", "avoidance", Param("location", "prop"), _N)
 def _lower_restricted(location, n):
     """Enter the location at least n times."""
-    return _times(location, n), [blocks.at_least(location, n)]
+    return _times(location, n), [partial(blocks.at_least, location, n)]
 
 
 @_pattern("upper_restricted_avoidance", "avoidance", Param("location", "prop"), _N)
 def _upper_restricted(location, n):
     """Enter the location at most n times."""
-    return Not(_times(location, n + 1)), [blocks.fewer_than(location, n + 1)]
+    return Not(_times(location, n + 1)), [partial(blocks.fewer_than, location, n + 1)]
 
 
 @_pattern("exact_restricted_avoidance", "avoidance", Param("location", "prop"), _N)
@@ -417,7 +424,7 @@ def _exact_restricted(location, n):
     out = And(location, X(G(Not(location))))
     for _ in range(n - 1):
         out = And(location, X(U(Not(location), out)))
-    return U(Not(location), out), [blocks.exactly(location, n)]
+    return U(Not(location), out), [partial(blocks.exactly, location, n)]
 
 
 _P1 = Param("trigger", "prop", doc="stimulus p1")
@@ -427,31 +434,31 @@ _P2 = Param("reaction", "prop", doc="counteraction p2")
 @_pattern("instantaneous_reaction", "trigger", _P1, _P2)
 def _instantaneous_reaction(trigger, reaction):
     """Whenever the trigger holds, the reaction holds at the same instant."""
-    return G(Implies(trigger, reaction)), [blocks.always(Implies(trigger, reaction))]
+    return G(Implies(trigger, reaction)), [partial(blocks.always, Implies(trigger, reaction))]
 
 
 @_pattern("delayed_reaction", "trigger", _P1, _P2)
 def _delayed_reaction(trigger, reaction):
     """Whenever the trigger holds, the reaction follows eventually."""
-    return G(Implies(trigger, F(reaction))), [blocks.response(trigger, reaction)]
+    return G(Implies(trigger, F(reaction))), [partial(blocks.response, trigger, reaction)]
 
 
 @_pattern("prompt_reaction", "trigger", _P1, _P2)
 def _prompt_reaction(trigger, reaction):
     """Whenever the trigger holds, the reaction holds at the next instant."""
-    return G(Implies(trigger, X(reaction))), [blocks.next_response(trigger, reaction)]
+    return G(Implies(trigger, X(reaction))), [partial(blocks.next_response, trigger, reaction)]
 
 
 @_pattern("bound_reaction", "trigger", _P1, _P2)
 def _bound_reaction(trigger, reaction):
     """The reaction holds exactly when the trigger holds."""
-    return G(Iff(trigger, reaction)), [blocks.always(Iff(trigger, reaction))]
+    return G(Iff(trigger, reaction)), [partial(blocks.always, Iff(trigger, reaction))]
 
 
 @_pattern("bound_delay", "trigger", _P1, _P2)
 def _bound_delay(trigger, reaction):
     """The reaction holds exactly one instant after each trigger, and only then."""
-    return G(Iff(trigger, X(reaction))), [blocks.next_iff(trigger, reaction)]
+    return G(Iff(trigger, X(reaction))), [partial(blocks.next_iff, trigger, reaction)]
 
 
 @_pattern("wait", "trigger",
@@ -459,5 +466,5 @@ def _bound_delay(trigger, reaction):
           Param("condition", "prop", doc="what to wait for"))
 def _wait(location, condition):
     """Stay in the location until the condition holds."""
-    return U(location, condition), [blocks.until(location, condition)]
+    return U(location, condition), [partial(blocks.until, location, condition)]
 

@@ -287,19 +287,30 @@ class Product(BuchiAutomaton):
         TooLarge (naming the cluster's members) when one has more than ``max_states``
         states and edges."""
         if self._cluster_live is None:
-            out = []
-            for k, members in enumerate(self.clusters()):
-                edges = functools.partial(self._cluster_edges, k)
-                start = tuple(self.components[i].initial for i in members)
-                try:
-                    states = reachable(start, lambda q: [t for _, t in edges(q)], max_states)
-                except TooLarge as e:
-                    raise TooLarge(str(e), members) from None
-                acceptance = [_Acceptance(j, s) for j, i in enumerate(members)
-                              for s in self.components[i].acceptance]
-                out.append((states, live_states(states, edges, acceptance)))
-            self._cluster_live = out
+            self._cluster_live = [self._group_analysis(k, members, max_states)
+                                  for k, members in enumerate(self.clusters())]
         return self._cluster_live
+
+    def _group_analysis(self, k: int, members: list[int], max_states: int | None) -> tuple:
+        """Cluster k's reachable states and live ones. A cluster of one component is
+        that component (a long task's usual case): asked directly, and no guard is
+        made (a renamed pattern automaton has none until one is needed)."""
+        if len(members) == 1:
+            c = self.components[members[0]]
+            succ = lambda q: [(t,) for t in c.targets(q[0])]  # noqa: E731
+            live = lambda states: frozenset(q for q in states if c.is_live(q[0]))  # noqa: E731
+        else:
+            edges = functools.partial(self._cluster_edges, k)
+            succ = lambda q: [t for _, t in edges(q)]  # noqa: E731
+            acceptance = [_Acceptance(j, s) for j, i in enumerate(members)
+                          for s in self.components[i].acceptance]
+            live = lambda states: live_states(states, edges, acceptance)  # noqa: E731
+        start = tuple(self.components[i].initial for i in members)
+        try:
+            states = reachable(start, succ, max_states)
+        except TooLarge as e:
+            raise TooLarge(str(e), members) from None
+        return states, live(states)
 
     def is_live(self, q) -> bool:
         """True iff some accepting run starts in ``q`` (exact; ``q`` must be reachable)."""

@@ -27,6 +27,7 @@ from skillweave.coordinator.automata import Product, TooLarge
 from skillweave.coordinator.composition import Compiled, compile_item
 from skillweave.coordinator.ltl import And, props
 from skillweave.coordinator.patterns import Pattern
+from skillweave.coordinator.shapes import Shapes
 from skillweave.userfiles import Document, Problem, Problems, load, loads
 
 __all__ = ["Task", "load_task", "validate_document", "task_from_data"]
@@ -125,8 +126,9 @@ def _items_of(doc: Document, problems: Problems, max_patterns: int = MAX_PATTERN
         return None
     before = len(problems)
     items, automata = [], []
+    shapes = Shapes()  # patterns of one shape share their automaton's making
     for i, entry in enumerate(entries):
-        item = compile_item(entry, ("task", "patterns", i), problems)
+        item = compile_item(entry, ("task", "patterns", i), problems, shapes)
         if item is not None:
             items.append(item)
             if len(problems) == before:  # built at once, so its blocks are freed at once
