@@ -80,9 +80,10 @@ class Task:
 
 
 # What validation checks, bounded so that any file is answered in seconds and a few
-# hundred MB: each pattern costs about 5 ms and 0.1 MB (its automaton's BDD manager),
-# and patterns sharing propositions are checked in one product, whose states and edges
-# multiply (independent groups are checked one by one, exactly).
+# hundred MB: a pattern of a new shape costs about 5 ms and 0.1 MB (a BDD manager), one
+# of a shape met before a tenth of a millisecond (shapes.py), and patterns sharing
+# propositions are checked in one product, whose states and edges multiply (independent
+# groups are checked one by one, exactly).
 MAX_PATTERNS = 1000
 MAX_GROUP_STATES = 200_000  # states and edges of one group
 
