@@ -63,6 +63,10 @@ class BuchiAutomaton(ABC):
         """The states ``q`` has an edge to, in the order of its edges."""
         return list(map(TARGET, self.guard_edges(q)))
 
+    def guards_in(self, space: Space) -> bool:
+        """True iff the guards already are BDDs of ``space`` (need no copying into it)."""
+        return self.space is space
+
     @abstractmethod
     def is_live(self, q) -> bool:
         """True iff some accepting run starts in ``q``."""
@@ -195,6 +199,9 @@ class Automaton(BuchiAutomaton):
         if self._guards is None:
             self._load()
         return self._guards[q]
+
+    def guards_in(self, space: Space) -> bool:
+        return self._guards is not None and self._space is space
 
     def targets(self, q) -> list[int]:
         rows = self._dnf_edges.get(q) if self._guards is None else None
@@ -341,7 +348,6 @@ class Automaton(BuchiAutomaton):
         acc = [[number[q] for q in s if q in number] for s in self.acceptance]
         return Automaton(len(keep), number[self.initial], edges, acc,
                          [self.names[q] for q in keep], self.space)
-
 
     def renamed(self, to: dict, names: Sequence[str]) -> "Automaton":
         """This automaton over other propositions: ``to`` maps each variable of its space,

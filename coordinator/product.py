@@ -32,7 +32,7 @@ class _Component:
     def at(self, q) -> list[tuple[object, State]]:
         got = self.moves.get(q)
         if got is None:
-            if self.aut.space is self.space:
+            if self.aut.guards_in(self.space):
                 got = self.aut.guard_edges(q)
             else:
                 got = [(self.space.of_dnf(g), t) for g, t in self.aut.edges(q)]
