@@ -190,7 +190,8 @@ def _condition_item(entry, path, problems, shapes):
     base = path + ("condition",)
     cond = _goal(body["if"], base + ("if",), problems)
     then = compile_item(body["then"], base + ("then",), problems, shapes)
-    other = compile_item(body["else"], base + ("else",), problems, shapes) if "else" in body else None
+    other = (compile_item(body["else"], base + ("else",), problems, shapes)
+             if "else" in body else None)
     if len(problems) > before:
         return None
     formula = And(Implies(cond, then.formula), Implies(Not(cond), other.formula if other else TRUE))

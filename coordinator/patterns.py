@@ -315,7 +315,8 @@ def _strict_ordered_visit(locations):
 def _fair_parts(ls):
     n = len(ls)
     fs = [G(Implies(ls[i], X(W(Not(ls[i]), ls[(i + 1) % n])))) for i in range(n)]
-    bs = [partial(blocks.trigger_until, ls[i], Not(ls[i]), ls[(i + 1) % n], weak=True) for i in range(n)]
+    bs = [partial(blocks.trigger_until, ls[i], Not(ls[i]), ls[(i + 1) % n], weak=True)
+          for i in range(n)]
     return fs, bs
 
 
@@ -323,7 +324,8 @@ def _fair_parts(ls):
 def _fair_visit(locations):
     """Visit every location; between two visits of one, its successor is visited."""
     fs, bs = _fair_parts(locations)
-    return And(*(F(l) for l in locations), *fs), [partial(blocks.eventually, l) for l in locations] + bs
+    return (And(*(F(l) for l in locations), *fs),
+            [partial(blocks.eventually, l) for l in locations] + bs)
 
 
 @_pattern("patrolling", "core movement", _L)
@@ -341,7 +343,8 @@ def _sequenced_patrolling(locations):
 def _cyclic_order(ls):
     n = len(ls)
     fs = [G(Implies(ls[(i + 1) % n], X(U(Not(ls[(i + 1) % n]), ls[i])))) for i in range(n)]
-    bs = [partial(blocks.trigger_until, ls[(i + 1) % n], Not(ls[(i + 1) % n]), ls[i]) for i in range(n)]
+    bs = [partial(blocks.trigger_until, ls[(i + 1) % n], Not(ls[(i + 1) % n]), ls[i])
+          for i in range(n)]
     return fs, bs
 
 
@@ -393,7 +396,8 @@ def _global_avoidance(location):
           Param("location", "prop", doc="location to avoid once triggered"))
 def _future_avoidance(condition, location):
     """Once the condition held, never enter the location."""
-    return G(Implies(condition, G(Not(location)))), [partial(blocks.always_after, condition, Not(location))]
+    return (G(Implies(condition, G(Not(location)))),
+            [partial(blocks.always_after, condition, Not(location))])
 
 
 def _times(l: Formula, n: int) -> Formula:
