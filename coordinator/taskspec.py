@@ -27,6 +27,7 @@ from skillweave.coordinator.automata import Product, TooLarge
 from skillweave.coordinator.composition import Compiled, compile_item
 from skillweave.coordinator.ltl import And, props
 from skillweave.coordinator.patterns import Pattern
+from skillweave.coordinator.shapes import Shapes
 from skillweave.userfiles import Document, Problem, Problems, load, loads
 
 __all__ = ["Task", "load_task", "validate_document", "task_from_data"]
@@ -79,9 +80,10 @@ class Task:
 
 
 # What validation checks, bounded so that any file is answered in seconds and a few
-# hundred MB: each pattern costs about 5 ms and 0.1 MB (its automaton's BDD manager),
-# and patterns sharing propositions are checked in one product, whose states and edges
-# multiply (independent groups are checked one by one, exactly).
+# hundred MB: a pattern of a new shape costs about 5 ms and 0.1 MB (a BDD manager), one
+# of a shape met before a tenth of a millisecond (shapes.py), and patterns sharing
+# propositions are checked in one product, whose states and edges multiply (independent
+# groups are checked one by one, exactly).
 MAX_PATTERNS = 1000
 MAX_GROUP_STATES = 200_000  # states and edges of one group
 
@@ -125,8 +127,9 @@ def _items_of(doc: Document, problems: Problems, max_patterns: int = MAX_PATTERN
         return None
     before = len(problems)
     items, automata = [], []
+    shapes = Shapes()  # patterns of one shape share their automaton's making
     for i, entry in enumerate(entries):
-        item = compile_item(entry, ("task", "patterns", i), problems)
+        item = compile_item(entry, ("task", "patterns", i), problems, shapes)
         if item is not None:
             items.append(item)
             if len(problems) == before:  # built at once, so its blocks are freed at once
