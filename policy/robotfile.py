@@ -44,7 +44,7 @@ PROBABILITY_TOLERANCE = 1e-6
 
 def _may_name(value) -> bool:
     """Whether ``value`` is or may hold a ``$name`` of the world."""
-    return isinstance(value, (dict, list)) or isinstance(value, str) and value.startswith("$")
+    return type(value) is str and value[:1] == "$" or isinstance(value, (dict, list)) and bool(value)
 
 
 @dataclass(frozen=True)
@@ -154,6 +154,7 @@ class RobotFileReader:
         self.roles: dict[str, Role] | None = None  # None: the kind is unknown, nothing to check
         self.variables: dict[str, Variable] = {}
         self.broken: set[str] = set()  # variables reported as invalid: their uses say nothing more
+        self.shapes: dict[str, frozenset] = {}  # an expression's text, quoted values as '' -> its names
 
     @property
     def problems(self) -> Problems:
@@ -217,10 +218,14 @@ class RobotFileReader:
                 return value
             found = lists[name]
             return _WorldMap(found) if isinstance(found, dict) else _WorldList(found)
-        if isinstance(value, dict):  # a value that holds no $name is taken as it is (most are)
-            return {k: self.world_lists(v, lists, path + (k,)) if _may_name(v) else v for k, v in value.items()}
-        if isinstance(value, list):
-            return [self.world_lists(v, lists, path + (i,)) if _may_name(v) else v for i, v in enumerate(value)]
+        if isinstance(value, (dict, list)):  # one that holds no $name is taken as it is (most are)
+            out = None
+            for k, v in value.items() if isinstance(value, dict) else enumerate(value):
+                if _may_name(v) and (new := self.world_lists(v, lists, path + (k,))) is not v:
+                    if out is None:
+                        out = type(value)(value)
+                    out[k] = new
+            return value if out is None else out
         return value
 
     def check_regions(self, root: dict, actions, base) -> None:
@@ -335,29 +340,51 @@ class RobotFileReader:
             members.append((name, self.substitute(body, params, path), path))
         return members
 
-    def expression(self, text, path, what):
-        """Compile a precondition or label; check its names and quoted values."""
+    def expression(self, text, path, what) -> bool:
+        """Check a precondition or label: that it parses, its names and its quoted values."""
         p, variables = self.p, self.variables
         if not isinstance(text, (str, bool)):
             p.error(path, f"{what}: expected an expression (text)")
-            return None
+            return False
         try:
-            expr = compile_expression(text)
+            names, literals = self.parse(text)
         except ExpressionError as e:
             p.error(path, f"{what}: {e}")
-            return None
-        unknown = sorted(set(expr.names) - set(variables))
+            return False
+        unknown = sorted(names - set(variables))
         for name in (n for n in unknown if n not in self.broken):
             p.error(path, f"{what}: unknown variable {name!r}{suggest(name, variables)}")
-        if unknown or not isinstance(text, str):
-            return expr
-        values = {v for name in expr.names for v in variables[name].domain}
-        for m in QUOTED.finditer(text):
-            literal = m.group(1) if m.group(1) is not None else m.group(2)
+        if unknown or not literals:
+            return True
+        values = {v for name in names for v in variables[name].domain}
+        for literal in literals:
             if literal not in values:
                 p.error(path, f"{what}: {literal!r} is not a value of "
-                        + (", ".join(sorted(expr.names)) or "any variable it mentions"))
-        return expr
+                        + (", ".join(sorted(names)) or "any variable it mentions"))
+        return True
+
+    def parse(self, text) -> tuple[frozenset, list]:
+        """The names an expression reads and its quoted values as written; its ExpressionError
+        if it does not parse. Texts that differ only in quoted values (``loc != 'R1'``, a
+        family's members or a long list of actions) parse alike: one parse per shape."""
+        if not isinstance(text, str):
+            return compile_expression(text).names, []
+        literals, pieces, end = [], [], 0
+        for m in QUOTED.finditer(text):
+            pieces.append(text[end:m.start()])
+            literals.append(m.group(1) if m.group(1) is not None else m.group(2))
+            end = m.end()
+        pieces.append(text[end:])
+        if any("'" in piece or '"' in piece for piece in pieces):  # a quote left open
+            return compile_expression(text).names, literals
+        shape = "''".join(pieces)
+        names = self.shapes.get(shape)
+        if names is None:
+            try:
+                names = self.shapes[shape] = compile_expression(shape).names
+            except ExpressionError:  # the text's own error, at its own offset
+                names = compile_expression(text).names
+        return names, literals
 
     def role(self, role: str, path) -> Role | None:
         """The kind's component ``role``, or None (reported unless the kind is unknown)."""
@@ -486,7 +513,7 @@ class RobotFileReader:
                 if name in out:
                     p.error(lpath, f"duplicate proposition {name!r}", key=True)
                     continue
-                if self.expression(spec, lpath, f"label {name}") is not None:
+                if self.expression(spec, lpath, f"label {name}"):
                     out[name] = spec if isinstance(spec, str) else str(spec).lower()
         return list(out.items())
 

@@ -353,7 +353,7 @@ class _Positions:
         self.kept: list = []
         self.aliased: set[tuple[int, int]] = set()  # (id(container), slot) written as an alias
         self.root = 1 << 32 | 1
-        self._slots: dict[int, dict] = {}  # id(mapping) -> key -> slot, built when first asked
+        self._slots: dict[int, dict] = {}  # index in key_sets -> key -> slot, built when first asked
 
     def add(self, container, entries: list) -> None:
         if type(container) is dict:
@@ -379,9 +379,9 @@ class _Positions:
                     pos = self._item(pos, part)
                 break
             if type(node) is dict:
-                slots = slots_of.get(id(node))
+                slots = slots_of.get(start & 0xFFFFFF)
                 if slots is None:
-                    slots = slots_of[id(node)] = {k: n for n, k in enumerate(self.key_sets[start & 0xFFFFFF])}
+                    slots = slots_of[start & 0xFFFFFF] = {k: n for n, k in enumerate(self.key_sets[start & 0xFFFFFF])}
                 try:
                     slot = slots.get(part)
                 except TypeError:  # an unhashable path part names nothing
