@@ -42,9 +42,27 @@ FAILED = "failed"
 PROBABILITY_TOLERANCE = 1e-6
 
 
-def _may_name(value) -> bool:
-    """Whether ``value`` is or may hold a ``$name`` of the world."""
-    return type(value) is str and value[:1] == "$" or isinstance(value, (dict, list)) and bool(value)
+def _names_at(value) -> list[tuple]:
+    """The key paths (below ``value``, in the file's order) of every ``$name`` it holds:
+    one loop over the whole file with no call or path built per container."""
+    if not isinstance(value, (dict, list)):
+        return [()] if isinstance(value, str) and value.startswith("$") else []
+    found, keys = [], []
+    entries = [iter(value.items() if isinstance(value, dict) else enumerate(value))]
+    while entries:
+        for k, v in entries[-1]:
+            if type(v) is str:
+                if v[:1] == "$":
+                    found.append((*keys, k))
+            elif (type(v) is dict or type(v) is list) and v:
+                keys.append(k)
+                entries.append(iter(v.items() if type(v) is dict else enumerate(v)))
+                break
+        else:
+            entries.pop()
+            if keys:
+                keys.pop()
+    return found
 
 
 @dataclass(frozen=True)
@@ -209,8 +227,14 @@ class RobotFileReader:
     # -- helpers ------------------------------------------------------------------------
 
     def world_lists(self, value, lists: dict, path):
-        """``value`` with every ``$name`` replaced by that list of the world."""
-        if isinstance(value, str) and value.startswith("$"):
+        """``value`` with every ``$name`` replaced by that list of the world: the containers
+        on the way to one are copied, all others (most) are the document's own."""
+        holding = {path + where[:i] for where in _names_at(value) for i in range(len(where) + 1)}
+        return self._replace_names(value, lists, path, holding) if holding else value
+
+    def _replace_names(self, value, lists: dict, path, holding: set):
+        """``world_lists`` below ``path``, which is or holds a ``$name`` (one of ``holding``)."""
+        if isinstance(value, str):
             name = value[1:]
             if name not in lists:
                 self.p.error(path, f"unknown world list {value!r}{suggest(value, ['$' + k for k in lists])}; "
@@ -218,15 +242,11 @@ class RobotFileReader:
                 return value
             found = lists[name]
             return _WorldMap(found) if isinstance(found, dict) else _WorldList(found)
-        if isinstance(value, (dict, list)):  # one that holds no $name is taken as it is (most are)
-            out = None
-            for k, v in value.items() if isinstance(value, dict) else enumerate(value):
-                if _may_name(v) and (new := self.world_lists(v, lists, path + (k,))) is not v:
-                    if out is None:
-                        out = type(value)(value)
-                    out[k] = new
-            return value if out is None else out
-        return value
+        out = type(value)(value)
+        for k, v in value.items() if isinstance(value, dict) else enumerate(value):
+            if path + (k,) in holding:
+                out[k] = self._replace_names(v, lists, path + (k,), holding)
+        return out
 
     def check_regions(self, root: dict, actions, base) -> None:
         """Every region the file names must be a region of the scenario's map."""
