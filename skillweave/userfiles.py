@@ -354,6 +354,8 @@ class _Positions:
         self.aliased: set[tuple[int, int]] = set()  # (id(container), slot) written as an alias
         self.root = 1 << 32 | 1
         self._slots: dict[int, dict] = {}  # index in key_sets -> key -> slot, built when first asked
+        self._walked: list[tuple[int, Any]] = []  # (position, node) entering each part of _walked_path
+        self._walked_path: tuple = ()
 
     def add(self, container, entries: list) -> None:
         if type(container) is dict:
@@ -368,11 +370,22 @@ class _Positions:
         self.kept.append(container)
 
     def where(self, data, path: tuple, key: bool) -> tuple[int, int]:
-        # one call per problem, tens of thousands in a big broken file: the lookups are local
-        pos, node = self.root, data
+        # one call per problem, tens of thousands in a big broken file: the lookups are local,
+        # and a path resumes below the parts that are the very objects of the last path's
+        # (problems come in runs at one place: the walk there is the same)
+        walked, before = self._walked, self._walked_path
+        if not walked or walked[0][1] is not data:
+            walked[:], before = [(self.root, data)], ()
+        i, top = 0, min(len(path) - 1 if key else len(path), len(walked) - 1)  # a key's is in its level
+        while i < top and path[i] is before[i]:
+            i += 1
+        del walked[i + 1:]
+        self._walked_path = path
+        pos, node = walked[i]
         starts, table, aliased, slots_of = self.start, self.table, self.aliased, self._slots
         last = len(path) - 1
-        for i, part in enumerate(path):
+        for i in range(i, len(path)):
+            part = path[i]
             start = starts.get(id(node))
             if start is None:
                 if pos & _ROW and type(node) is list and type(part) is int and 0 <= part < len(node):
@@ -401,6 +414,7 @@ class _Positions:
             if aliased and (id(node), slot) in aliased:
                 break  # below an alias, its own position answers
             node = node[part]
+            walked.append((pos, node))
         return pos >> 32 & _LINE, pos & 0xFFFFFFFF
 
     def _item(self, pos: int, index: int) -> int:

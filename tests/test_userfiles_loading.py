@@ -55,6 +55,23 @@ def test_values_and_positions_are_pyyamls(data, flow):
     assert doc.where(("no such key",)) == doc.where(())
 
 
+@settings(max_examples=100, deadline=None)
+@given(documents.filter(lambda d: isinstance(d, (list, dict))), st.sampled_from([None, True, False]), st.randoms())
+def test_positions_do_not_depend_on_the_order_they_are_asked_in(data, flow, rnd):
+    """``where`` resumes below the parts a path shares with the one asked before: any order
+    of values, keys and missing keys gives each its own answer."""
+    text = yaml.dump(data, default_flow_style=flow, allow_unicode=True, width=40)
+    doc = loads(text)
+    asked = []
+    for path, at, key_at in positions(yaml.compose(text, Loader=Reference)):
+        asked += [(path, False, at), (path + ("no such key",), False, at), (path + ("no such key",), True, at)]
+        if key_at is not None:
+            asked.append((path, True, key_at))
+    rnd.shuffle(asked)
+    for path, key, at in asked:
+        assert doc.where(path, key=key) == at, (text, path, key)
+
+
 def test_written_forms_of_numbers_dates_and_nulls_read_as_pyyaml_reads_them():
     text = ("a: [1.5, -2.25, 1.0e-3, .inf, 0x1F, 017, 1_000, +7, -0, 1:30, 2001-12-14, ~, null, '', true, on, "
             "'3', \"4.5\", !!str 6, !!float 7, !!int '8']\n")
