@@ -44,6 +44,7 @@ _LINE = re.compile(
 _END = re.compile(r" *| +#.*").fullmatch  # what may follow a value on its line
 _FLOW_ITEM = re.compile(rf" *(?:({_QUOTED})|({_FLOW_PLAIN})) *([,\]}}])").match
 _FLOW_KEY = re.compile(rf" *({_KEY}): +").match
+_FLOW_PAIR = re.compile(rf" *({_KEY}): +(?:({_QUOTED})|({_FLOW_PLAIN})) *([,}}])").match  # key: scalar, at once
 _FLOW_STOP = re.compile(r" *([,}])").match
 _FLOW_EMPTY = re.compile(r" *[\]}]").match
 _BLOCK_VALUE = re.compile(rf"({_QUOTED})|({_BLOCK_PLAIN})").match
@@ -233,6 +234,22 @@ class _Reader:
             self.add(out, entries)
             return out, empty.end()
         while True:
+            m = _FLOW_PAIR(rest, pos)
+            if m is not None:  # the commonest entry: a key and a scalar
+                key, quoted, plain, stop = m.groups()
+                if key in out:
+                    raise NotPlain
+                out[self.keys.setdefault(key, key)] = quoted[1:-1] if quoted else self.scalar(plain)
+                if len(self.keys) > SHARED:
+                    self.keys.clear()
+                entries += (number << 32 | (col + m.start(1)), number << 32 | (col + m.start(2 if quoted else 3)))
+                pos = m.end()
+                if stop == "}":
+                    self.add(out, entries)
+                    return out, pos
+                if _FLOW_EMPTY(rest, pos):
+                    raise NotPlain  # a trailing comma
+                continue
             k = _FLOW_KEY(rest, pos)
             if k is None or k.group(1) in out:
                 raise NotPlain
