@@ -148,13 +148,14 @@ class _Problems(Problems):
         self.counted = 0
 
     def error(self, path, message, key=False, at=None) -> None:
-        super().error(path, message, key=key, at=at)
-        last = self.items.pop()
-        spot = (last.line, last.col, last.path)
-        self.seen.update(self.items[self.counted:])  # items added by extend()
-        self.counted = len(self.items)
-        if last not in self.seen and not (self.repeat and spot in self.spots):
-            self.items.append(last)
+        problem, items = self.located(path, message, key, at), self.items
+        if len(items) > self.counted:
+            self.seen.update(items[self.counted:])  # items added by extend()
+        spot = (problem.line, problem.col, problem.path)
+        if problem not in self.seen and not (self.repeat and spot in self.spots):
+            items.append(problem)
+            self.seen.add(problem)
+        self.counted = len(items)
         self.spots.add(spot)
 
 
@@ -173,6 +174,7 @@ class RobotFileReader:
         self.variables: dict[str, Variable] = {}
         self.broken: set[str] = set()  # variables reported as invalid: their uses say nothing more
         self.shapes: dict[str, frozenset] = {}  # an expression's text, quoted values as '' -> its names
+        self.close: dict = {}  # a name that is no variable -> the suggestion for it
 
     @property
     def problems(self) -> Problems:
@@ -331,7 +333,7 @@ class RobotFileReader:
                 if values in self.broken:
                     return []
                 if values not in self.variables:
-                    p.error(fpath + (param,), f"unknown variable {values!r}{suggest(values, self.variables)} "
+                    p.error(fpath + (param,), f"unknown variable {values!r}{self.close_variable(values)} "
                             "(expected a list or a variable name)")
                     return []
                 values = list(self.variables[values].domain)
@@ -373,7 +375,7 @@ class RobotFileReader:
             return False
         unknown = sorted(names - set(variables))
         for name in (n for n in unknown if n not in self.broken):
-            p.error(path, f"{what}: unknown variable {name!r}{suggest(name, variables)}")
+            p.error(path, f"{what}: unknown variable {name!r}{self.close_variable(name)}")
         if unknown or not literals:
             return True
         values = {v for name in names for v in variables[name].domain}
@@ -405,6 +407,12 @@ class RobotFileReader:
             except ExpressionError:  # the text's own error, at its own offset
                 names = compile_expression(text).names
         return names, literals
+
+    def close_variable(self, name) -> str:
+        """``suggest(name, variables)``, once per name: a big file repeats its mistakes."""
+        if name not in self.close:
+            self.close[name] = suggest(name, self.variables)
+        return self.close[name]
 
     def role(self, role: str, path) -> Role | None:
         """The kind's component ``role``, or None (reported unless the kind is unknown)."""
@@ -650,6 +658,7 @@ class RobotFileReader:
         return Duration(function=of, args=tuple(sorted(args.items())))
 
     def effects(self, value, info: "_Behavior | None", path) -> tuple[Effect, ...]:
+        """An action's effects; none when they have a mistake (the action is not built then)."""
         p, variables = self.p, self.variables
         if not isinstance(value, list) or not value:
             p.error(path, "expected a list of effects [{p, outcome, set}]")
@@ -657,6 +666,7 @@ class RobotFileReader:
         out = []
         seen = set()
         total = 0.0
+        errors = len(p)
         for i, spec in enumerate(value):
             epath = path + (i,)
             if not isinstance(spec, dict):
@@ -686,13 +696,16 @@ class RobotFileReader:
                 p.error(epath + ("set",), "a failed outcome leaves the state unchanged; remove set")
             for var, val in assign.items():  # keys may be expanded family names: locate the mapping
                 if var not in variables:
-                    p.error(epath + ("set",), f"unknown variable {var!r}{suggest(var, variables)}")
+                    p.error(epath + ("set",), f"unknown variable {var!r}{self.close_variable(var)}")
                 elif val not in variables[var].domain:
                     p.error(epath + ("set",), f"{var}: {val!r} is not in the domain {list(variables[var].domain)}")
-            out.append(Effect(float(prob), outcome, tuple(sorted((str(k), str(v)) for k, v in assign.items()))))
+            out.append((prob, outcome, assign))
         if value and abs(total - 1.0) > PROBABILITY_TOLERANCE:
             p.error(path, f"effect probabilities sum to {total:.6g}, not 1")
-        return tuple(out)
+        if len(p) > errors:  # the action is not built: its effects are not either
+            return ()
+        return tuple(Effect(float(prob), outcome, tuple(sorted((str(k), str(v)) for k, v in assign.items())))
+                     for prob, outcome, assign in out)
 
 
 @dataclass(frozen=True)

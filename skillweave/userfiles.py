@@ -47,7 +47,9 @@ def format_path(path: KeyPath) -> str:
     """``("states", "go", "transitions")`` -> ``states.go.transitions``; indices as ``[2]``."""
     out = ""
     for part in path:
-        if isinstance(part, int):
+        if type(part) is str and out:  # the commonest: a key after the first
+            out += "." + part
+        elif isinstance(part, int):
             out += f"[{part}]"
         else:
             out += ("." if out else "") + str(part)
@@ -95,8 +97,13 @@ class Problems:
 
     def error(self, path: KeyPath, message: str, key: bool = False,
               at: tuple[int, int] | None = None) -> None:
+        self.items.append(self.located(path, message, key, at))
+
+    def located(self, path: KeyPath, message: str, key: bool = False,
+                at: tuple[int, int] | None = None) -> Problem:
+        """The problem ``error`` reports, not yet reported."""
         line, col = at if at else (self.doc.where(path, key=key) if self.doc else (1, 1))
-        self.items.append(Problem(self.file, line, col, format_path(tuple(path)), message))
+        return Problem(self.file, line, col, format_path(tuple(path)), message)
 
     def extend(self, problems: Iterable[Problem]) -> None:
         self.items.extend(problems)
