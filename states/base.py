@@ -15,7 +15,6 @@ import functools
 import threading
 import types
 import typing
-from importlib import metadata
 from typing import Any, Callable, Iterator, Mapping
 
 from skillweave.errors import InputError
@@ -304,6 +303,8 @@ class Registry:
             package = importlib.import_module("skillweave.states")
             for info in pkgutil.iter_modules(package.__path__, "skillweave.states."):
                 importlib.import_module(info.name)
+            from importlib import metadata  # with email and more: imported when first looked up, not at start-up
+
             register_entry_points(metadata.entry_points(group=ENTRY_POINT_GROUP))
             _LOADED = True
 
