@@ -31,9 +31,12 @@ def validate_paths(paths: Sequence[str], behavior_dirs: Sequence[str] = ()) -> l
 def _once(problems: list[Problem]) -> list[Problem]:
     """Each problem once, however often its file was reached (a robot and its scenario)."""
     seen: set = set()
+    files: dict[str, str] = {}  # file -> its absolute path, made once per file, not per problem
     out = []
     for p in problems:
-        key = (os.path.abspath(p.file), p.line, p.col, p.path, p.message)
+        if p.file not in files:
+            files[p.file] = os.path.abspath(p.file)
+        key = (files[p.file], p.line, p.col, p.path, p.message)
         if key not in seen:
             seen.add(key)
             out.append(p)
