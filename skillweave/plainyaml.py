@@ -48,7 +48,6 @@ _FLOW_PAIR = re.compile(rf" *({_KEY}): +(?:({_QUOTED})|({_FLOW_PLAIN})) *([,}}])
 _FLOW_STOP = re.compile(r" *([,}])").match
 _FLOW_EMPTY = re.compile(r" *[\]}]").match
 _BLOCK_VALUE = re.compile(rf"({_QUOTED})|({_BLOCK_PLAIN})").match
-_UNSAFE = re.compile(r"[^\n -~]|^(?:---|\.\.\.|%)").search  # in one line
 _ROW = 1 << 62
 _VALUE, _TEXT = 1, 2  # a token's value: read already, or text to read
 
@@ -87,8 +86,8 @@ def _tokens(lines: Iterable[str], scalar) -> Iterator[tuple]:
         number += 1
         if line.endswith("\n"):
             line = line[:-1]
-        if _UNSAFE(line):
-            raise NotPlain
+        if not (line.isascii() and line.isprintable()) or line.startswith(("---", "...", "%")):
+            raise NotPlain  # beyond printable ASCII (a line holds no newline), or a directive or document mark
         m = _LINE(line)
         indent, dash, key, row, inner, plain, quoted, other = m.groups()
         if key is not None:
