@@ -42,9 +42,27 @@ FAILED = "failed"
 PROBABILITY_TOLERANCE = 1e-6
 
 
-def _may_name(value) -> bool:
-    """Whether ``value`` is or may hold a ``$name`` of the world."""
-    return isinstance(value, (dict, list)) or isinstance(value, str) and value.startswith("$")
+def _names_at(value) -> list[tuple]:
+    """The key paths (below ``value``, in the file's order) of every ``$name`` it holds:
+    one loop over the whole file with no call or path built per container."""
+    if not isinstance(value, (dict, list)):
+        return [()] if isinstance(value, str) and value.startswith("$") else []
+    found, keys = [], []
+    entries = [iter(value.items() if isinstance(value, dict) else enumerate(value))]
+    while entries:
+        for k, v in entries[-1]:
+            if type(v) is str:
+                if v[:1] == "$":
+                    found.append((*keys, k))
+            elif (type(v) is dict or type(v) is list) and v:
+                keys.append(k)
+                entries.append(iter(v.items() if type(v) is dict else enumerate(v)))
+                break
+        else:
+            entries.pop()
+            if keys:
+                keys.pop()
+    return found
 
 
 @dataclass(frozen=True)
@@ -130,13 +148,14 @@ class _Problems(Problems):
         self.counted = 0
 
     def error(self, path, message, key=False, at=None) -> None:
-        super().error(path, message, key=key, at=at)
-        last = self.items.pop()
-        spot = (last.line, last.col, last.path)
-        self.seen.update(self.items[self.counted:])  # items added by extend()
-        self.counted = len(self.items)
-        if last not in self.seen and not (self.repeat and spot in self.spots):
-            self.items.append(last)
+        problem, items = self.located(path, message, key, at), self.items
+        if len(items) > self.counted:
+            self.seen.update(items[self.counted:])  # items added by extend()
+        spot = (problem.line, problem.col, problem.path)
+        if problem not in self.seen and not (self.repeat and spot in self.spots):
+            items.append(problem)
+            self.seen.add(problem)
+        self.counted = len(items)
         self.spots.add(spot)
 
 
@@ -154,6 +173,8 @@ class RobotFileReader:
         self.roles: dict[str, Role] | None = None  # None: the kind is unknown, nothing to check
         self.variables: dict[str, Variable] = {}
         self.broken: set[str] = set()  # variables reported as invalid: their uses say nothing more
+        self.shapes: dict[str, frozenset] = {}  # an expression's text, quoted values as '' -> its names
+        self.close: dict = {}  # a name that is no variable -> the suggestion for it
 
     @property
     def problems(self) -> Problems:
@@ -208,8 +229,14 @@ class RobotFileReader:
     # -- helpers ------------------------------------------------------------------------
 
     def world_lists(self, value, lists: dict, path):
-        """``value`` with every ``$name`` replaced by that list of the world."""
-        if isinstance(value, str) and value.startswith("$"):
+        """``value`` with every ``$name`` replaced by that list of the world: the containers
+        on the way to one are copied, all others (most) are the document's own."""
+        holding = {path + where[:i] for where in _names_at(value) for i in range(len(where) + 1)}
+        return self._replace_names(value, lists, path, holding) if holding else value
+
+    def _replace_names(self, value, lists: dict, path, holding: set):
+        """``world_lists`` below ``path``, which is or holds a ``$name`` (one of ``holding``)."""
+        if isinstance(value, str):
             name = value[1:]
             if name not in lists:
                 self.p.error(path, f"unknown world list {value!r}{suggest(value, ['$' + k for k in lists])}; "
@@ -217,11 +244,11 @@ class RobotFileReader:
                 return value
             found = lists[name]
             return _WorldMap(found) if isinstance(found, dict) else _WorldList(found)
-        if isinstance(value, dict):  # a value that holds no $name is taken as it is (most are)
-            return {k: self.world_lists(v, lists, path + (k,)) if _may_name(v) else v for k, v in value.items()}
-        if isinstance(value, list):
-            return [self.world_lists(v, lists, path + (i,)) if _may_name(v) else v for i, v in enumerate(value)]
-        return value
+        out = type(value)(value)
+        for k, v in value.items() if isinstance(value, dict) else enumerate(value):
+            if path + (k,) in holding:
+                out[k] = self._replace_names(v, lists, path + (k,), holding)
+        return out
 
     def check_regions(self, root: dict, actions, base) -> None:
         """Every region the file names must be a region of the scenario's map."""
@@ -306,7 +333,7 @@ class RobotFileReader:
                 if values in self.broken:
                     return []
                 if values not in self.variables:
-                    p.error(fpath + (param,), f"unknown variable {values!r}{suggest(values, self.variables)} "
+                    p.error(fpath + (param,), f"unknown variable {values!r}{self.close_variable(values)} "
                             "(expected a list or a variable name)")
                     return []
                 values = list(self.variables[values].domain)
@@ -335,29 +362,57 @@ class RobotFileReader:
             members.append((name, self.substitute(body, params, path), path))
         return members
 
-    def expression(self, text, path, what):
-        """Compile a precondition or label; check its names and quoted values."""
+    def expression(self, text, path, what) -> bool:
+        """Check a precondition or label: that it parses, its names and its quoted values."""
         p, variables = self.p, self.variables
         if not isinstance(text, (str, bool)):
             p.error(path, f"{what}: expected an expression (text)")
-            return None
+            return False
         try:
-            expr = compile_expression(text)
+            names, literals = self.parse(text)
         except ExpressionError as e:
             p.error(path, f"{what}: {e}")
-            return None
-        unknown = sorted(set(expr.names) - set(variables))
+            return False
+        unknown = sorted(names - set(variables))
         for name in (n for n in unknown if n not in self.broken):
-            p.error(path, f"{what}: unknown variable {name!r}{suggest(name, variables)}")
-        if unknown or not isinstance(text, str):
-            return expr
-        values = {v for name in expr.names for v in variables[name].domain}
-        for m in QUOTED.finditer(text):
-            literal = m.group(1) if m.group(1) is not None else m.group(2)
+            p.error(path, f"{what}: unknown variable {name!r}{self.close_variable(name)}")
+        if unknown or not literals:
+            return True
+        values = {v for name in names for v in variables[name].domain}
+        for literal in literals:
             if literal not in values:
                 p.error(path, f"{what}: {literal!r} is not a value of "
-                        + (", ".join(sorted(expr.names)) or "any variable it mentions"))
-        return expr
+                        + (", ".join(sorted(names)) or "any variable it mentions"))
+        return True
+
+    def parse(self, text) -> tuple[frozenset, list]:
+        """The names an expression reads and its quoted values as written; its ExpressionError
+        if it does not parse. Texts that differ only in quoted values (``loc != 'R1'``, a
+        family's members or a long list of actions) parse alike: one parse per shape."""
+        if not isinstance(text, str):
+            return compile_expression(text).names, []
+        literals, pieces, end = [], [], 0
+        for m in QUOTED.finditer(text):
+            pieces.append(text[end:m.start()])
+            literals.append(m.group(1) if m.group(1) is not None else m.group(2))
+            end = m.end()
+        pieces.append(text[end:])
+        if any("'" in piece or '"' in piece for piece in pieces):  # a quote left open
+            return compile_expression(text).names, literals
+        shape = "''".join(pieces)
+        names = self.shapes.get(shape)
+        if names is None:
+            try:
+                names = self.shapes[shape] = compile_expression(shape).names
+            except ExpressionError:  # the text's own error, at its own offset
+                names = compile_expression(text).names
+        return names, literals
+
+    def close_variable(self, name) -> str:
+        """``suggest(name, variables)``, once per name: a big file repeats its mistakes."""
+        if name not in self.close:
+            self.close[name] = suggest(name, self.variables)
+        return self.close[name]
 
     def role(self, role: str, path) -> Role | None:
         """The kind's component ``role``, or None (reported unless the kind is unknown)."""
@@ -486,7 +541,7 @@ class RobotFileReader:
                 if name in out:
                     p.error(lpath, f"duplicate proposition {name!r}", key=True)
                     continue
-                if self.expression(spec, lpath, f"label {name}") is not None:
+                if self.expression(spec, lpath, f"label {name}"):
                     out[name] = spec if isinstance(spec, str) else str(spec).lower()
         return list(out.items())
 
@@ -603,6 +658,7 @@ class RobotFileReader:
         return Duration(function=of, args=tuple(sorted(args.items())))
 
     def effects(self, value, info: "_Behavior | None", path) -> tuple[Effect, ...]:
+        """An action's effects; none when they have a mistake (the action is not built then)."""
         p, variables = self.p, self.variables
         if not isinstance(value, list) or not value:
             p.error(path, "expected a list of effects [{p, outcome, set}]")
@@ -610,6 +666,7 @@ class RobotFileReader:
         out = []
         seen = set()
         total = 0.0
+        errors = len(p)
         for i, spec in enumerate(value):
             epath = path + (i,)
             if not isinstance(spec, dict):
@@ -639,13 +696,16 @@ class RobotFileReader:
                 p.error(epath + ("set",), "a failed outcome leaves the state unchanged; remove set")
             for var, val in assign.items():  # keys may be expanded family names: locate the mapping
                 if var not in variables:
-                    p.error(epath + ("set",), f"unknown variable {var!r}{suggest(var, variables)}")
+                    p.error(epath + ("set",), f"unknown variable {var!r}{self.close_variable(var)}")
                 elif val not in variables[var].domain:
                     p.error(epath + ("set",), f"{var}: {val!r} is not in the domain {list(variables[var].domain)}")
-            out.append(Effect(float(prob), outcome, tuple(sorted((str(k), str(v)) for k, v in assign.items()))))
+            out.append((prob, outcome, assign))
         if value and abs(total - 1.0) > PROBABILITY_TOLERANCE:
             p.error(path, f"effect probabilities sum to {total:.6g}, not 1")
-        return tuple(out)
+        if len(p) > errors:  # the action is not built: its effects are not either
+            return ()
+        return tuple(Effect(float(prob), outcome, tuple(sorted((str(k), str(v)) for k, v in assign.items())))
+                     for prob, outcome, assign in out)
 
 
 @dataclass(frozen=True)
