@@ -66,8 +66,12 @@ class Reach:
         dnf = assigned(dnf, self.fixed)
         if dnf == guards.TRUE_DNF:
             return None
-        dnf = tuple(c for c in dnf if (self.mdp.mask(((c,),)) & self.states).any())
-        return None if self.mdp.mask((dnf,))[self.states].all() else dnf
+        if not dnf:
+            return dnf
+        hits = self.mdp.cube_hits(dnf, self.states)  # the cubes on these states
+        kept = hits.any(axis=1)
+        dnf = tuple(c for c, k in zip(dnf, kept.tolist()) if k)
+        return None if hits[kept].any(axis=0).all() else dnf
 
 
 def assigned(dnf: tuple, values: dict[str, bool]) -> tuple:

@@ -29,6 +29,7 @@ from skillweave.memo import Memo
 from skillweave.policy.model import Action, Duration, Effect, Variable
 from skillweave.states.expressions import compile_expression
 
+_WORD = (1 << 64) - 1  # the bits of one word of `CompiledMDP._label_bits`
 MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step costs time
 # product of the domains up to which `SkillMDP.compile` enumerates every state: an
 # explicit MDP solves an option once for all its states, and the policy cache keeps the
@@ -275,21 +276,56 @@ class CompiledMDP:
         return self._masks.get(condition, lambda: self._condition_mask(condition))
 
     def _condition_mask(self, condition) -> np.ndarray:
-        m = np.ones(self.n_states, dtype=bool)
+        if not all(condition):  # a false DNF
+            return _frozen(np.zeros(self.n_states, dtype=bool))
+        if not condition:
+            return _frozen(np.ones(self.n_states, dtype=bool))
+        hits = self.cube_hits([c for dnf in condition for c in dnf])
+        out, lo = None, 0
         for dnf in condition:
-            m &= self._dnf_mask(dnf)
-        return _frozen(m)
+            held = hits[lo] if len(dnf) == 1 else hits[lo:lo + len(dnf)].any(axis=0)
+            out, lo = (held if out is None else out & held), lo + len(dnf)
+        return _frozen(out)
 
-    def _dnf_mask(self, dnf) -> np.ndarray:
-        out = np.zeros(self.n_states, dtype=bool)
-        for cube in dnf:
-            m = np.ones(self.n_states, dtype=bool)
+    def cube_hits(self, cubes, states: np.ndarray | None = None) -> np.ndarray:
+        """Per cube and state (of ``states``, default all), whether the cube holds there:
+        each state's labels as bits compared with every cube's at once (a few numpy
+        calls per condition, however many literals it has)."""
+        index, care, want = self._prop_index, [], []
+        for cube in cubes:
+            c = w = 0
             for prop, polarity in cube:
-                j = self._prop_index.get(prop)
-                column = self.label_matrix[:, j] if j is not None else np.zeros(self.n_states, bool)
-                m &= column if polarity else ~column
-            out |= m
-        return out
+                j = index.get(prop)
+                if j is None:   # a proposition this MDP never makes true
+                    if polarity:  # the cube holds nowhere: (bits & 0) == 1 is never true
+                        c, w = 0, 1
+                        break
+                    continue
+                c |= 1 << j
+                w |= polarity << j
+            care.append(c)
+            want.append(w)
+        hits = None
+        for k, bits in enumerate(self._label_bits):  # 64 propositions per word
+            if states is not None:
+                bits = bits[states]
+            low = 64 * k
+            word = (np.array([(c >> low) & _WORD for c in care], dtype=np.uint64)[:, None] & bits) \
+                == np.array([(w >> low) & _WORD for w in want], dtype=np.uint64)[:, None]
+            hits = word if hits is None else hits & word
+        return hits
+
+    @cached_property
+    def _label_bits(self) -> tuple[np.ndarray, ...]:
+        """Each state's labels as bits, 64 to a word (proposition j: bit j % 64 of word
+        j // 64); at least one word."""
+        out = []
+        for low in range(0, max(1, len(self.propositions)), 64):
+            part = self.label_matrix[:, low:low + 64]
+            weights = np.left_shift(np.uint64(1), np.arange(part.shape[1], dtype=np.uint64))
+            out.append(np.bitwise_or.reduce(np.where(part, weights, np.uint64(0)), axis=1)
+                       if part.shape[1] else np.zeros(self.n_states, dtype=np.uint64))
+        return tuple(out)
 
     # -- actions ----------------------------------------------------------------
 

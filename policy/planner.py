@@ -174,7 +174,7 @@ def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = f
     if not isinstance(mdp, CompiledMDP):
         return mdp.solve(goal, constraint, blocked)
     if cache is None or blocked or not project:
-        return _solve_all(mdp, [(goal, constraint, blocked, project and not blocked)])[0]
+        return _solve_all(mdp, [(goal, constraint, blocked, project and not blocked, None)])[0]
     return solve_many(mdp, [(goal, constraint)], cache)[0]
 
 
@@ -189,7 +189,7 @@ def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
     if not isinstance(mdp, CompiledMDP):
         return [mdp.solve(g, c, frozenset()) for g, c in conditions]
     if cache is None:
-        return _solve_all(mdp, [(g, c, frozenset(), True) for g, c in conditions])
+        return _solve_all(mdp, [(g, c, frozenset(), True, None) for g, c in conditions])
     keys = [option_key(mdp, g, c) for g, c in conditions]
     out: list = [None] * len(conditions)
     first: dict[str, int] = {}  # key -> the condition solved for it
@@ -202,7 +202,8 @@ def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
         else:
             out[i] = found.posed(*conditions[i])
     todo = list(first.values())
-    for i, solution in zip(todo, _solve_all(mdp, [(*conditions[i], frozenset(), True) for i in todo])):
+    tasks = [(*conditions[i], frozenset(), True, mdp.acting(*conditions[i])) for i in todo]  # as keyed
+    for i, solution in zip(todo, _solve_all(mdp, tasks)):
         cache.store(keys[i], solution)
         out[i] = solution
     for i, key in enumerate(keys):
@@ -237,8 +238,8 @@ class _Problem:
 
 
 def _solve_all(mdp: CompiledMDP, tasks) -> list[Solution]:
-    """Solutions of ``(goal, constraint, blocked, project)`` tasks, the nontrivial ones
-    solved stacked (`_Stack`)."""
+    """Solutions of ``(goal, constraint, blocked, project, acting)`` tasks (`_pose`), the
+    nontrivial ones solved stacked (`_Stack`)."""
     out: list = [None] * len(tasks)
     problems = []
     for i, task in enumerate(tasks):
@@ -254,9 +255,12 @@ def _solve_all(mdp: CompiledMDP, tasks) -> list[Solution]:
     return out
 
 
-def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool):
+def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool, acting=None):
     """The option as a `_Problem`, or its `Solution` when that is trivial (no transient
-    state, no goal state, no row to use)."""
+    state, no goal state, no row to use). ``acting``, where known (`CompiledMDP.acting`,
+    which the cache key computes): the states with a path to the goal inside the
+    constraint; the others' rows are left out, as their values stay 0 in every iteration
+    (no row of theirs reaches a class with a positive one), so the figures are the same."""
     in_goal, inside = mdp.mask(goal), mdp.mask(constraint)
     names, usable = mdp.variable_names, None
     if project:
@@ -271,7 +275,7 @@ def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool):
         # the choices of the transient classes (their representatives' rows), but for
         # the actions the option cannot use and the blocked ones; all values are >= 0,
         # so a row left out counts as 0 for the maximum and +inf for the minimum
-        allowed = trans_l[proj.row_state]
+        allowed = (trans_l if acting is None else acting[reps])[proj.row_state]
         if usable is not None:
             allowed &= usable[proj.row_action]
         if blocked:
