@@ -501,8 +501,12 @@ class CompiledMDP:
         if rows.size == self.n_choices and first.size == self.n_states:  # every variable
             matrix = self.choice_matrix
         else:
-            sub = self.choice_matrix[rows]
-            matrix = sp.csr_matrix((sub.data, index[sub.indices], sub.indptr),
+            # the rows' entries gathered in numpy (scipy's row indexing costs more here)
+            M = self.choice_matrix
+            lo, size = M.indptr[rows], np.diff(M.indptr)[rows]
+            ends = np.cumsum(size)
+            at = np.arange(int(ends[-1]) if ends.size else 0) + np.repeat(lo - (ends - size), size)
+            matrix = sp.csr_matrix((M.data[at], index[M.indices[at]], np.concatenate(([0], ends))),
                                    shape=(rows.size, first.size))
             matrix.sum_duplicates()
         return Projection(names, index, first, classes, strides, sizes, matrix,

@@ -417,7 +417,7 @@ class _Stack:
         from every live class (greedy rows alone tie in loops: where reaching is as
         sure from two states, each may point to the other); and per option whether
         some class has no such row."""
-        best = np.repeat(np.maximum.reduceat(value, starts), np.diff(np.r_[starts, value.size]))
+        best = np.repeat(np.maximum.reduceat(value, starts), np.diff(starts, append=value.size))
         near = np.flatnonzero((value > 0.0) & (value >= best * (1.0 - NEAR_GREEDY)))
         r, c, p = _entries_of(self, rows[near])
         M = sp.csr_matrix((p, (r, c)), shape=(near.size, self.goal.size))
@@ -556,7 +556,7 @@ def _fastest(sub: "_Rows", dur: np.ndarray, state: np.ndarray, first: np.ndarray
     whether that settled."""
     live, starts = _segments(state)
     bounds = np.searchsorted(live, first)
-    active = np.diff(np.r_[bounds, live.size]) > 0  # the options with a live state
+    active = np.diff(bounds, append=live.size) > 0  # the options with a live state
     if not active.any():
         return np.zeros(0, dtype=np.int64), np.ones(first.size, dtype=bool)
     owner = np.searchsorted(first, live, side="right") - 1
@@ -587,13 +587,26 @@ def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndar
     where[live] = np.arange(n)
     into_goal = np.bincount(r, weights=p * goal[c], minlength=n)
     inner = where[c] >= 0
-    A = sp.csc_matrix((np.r_[np.ones(n), -p[inner]],
-                       (np.r_[np.arange(n), r[inner]], np.r_[np.arange(n), where[c[inner]]])),
-                      shape=(n, n))
     try:
-        return splu(A).solve(np.column_stack([into_goal, dur]))
+        return splu(_csc(n, r[inner], where[c[inner]], -p[inner])).solve(np.column_stack([into_goal, dur]))
     except RuntimeError:
         return None
+
+
+def _csc(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> sp.csc_matrix:
+    """``I + (rows, cols, values)`` as a canonical CSC matrix (by column, then row, each
+    entry once), built in numpy: scipy's conversion from triplets costs several times
+    as much on these small chains, and gives the same arrays."""
+    diagonal = np.arange(n)
+    rows, cols = np.concatenate((diagonal, rows)), np.concatenate((diagonal, cols))
+    values = np.concatenate((np.ones(n), values))
+    order = np.lexsort((rows, cols))
+    rows, cols, values = rows[order], cols[order], values[order]
+    new = np.ones(rows.size, dtype=bool)
+    new[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])
+    if not new.all():  # a self-loop on the diagonal (at most two entries: the sum is exact)
+        values, rows, cols = np.add.reduceat(values, np.flatnonzero(new)), rows[new], cols[new]
+    return sp.csc_matrix((values, rows, np.searchsorted(cols, np.arange(n + 1))), shape=(n, n))
 
 
 def _improved(p: _Problem, optimal: np.ndarray, live: np.ndarray):
@@ -709,8 +722,12 @@ def _policy_dtype(n_actions: int):
 
 def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The states of some rows sorted by state, and where each state's rows begin."""
-    starts = np.flatnonzero(np.r_[True, row_state[1:] != row_state[:-1]]) if row_state.size \
-        else np.zeros(0, dtype=np.int64)
+    if not row_state.size:
+        return row_state, np.zeros(0, dtype=np.int64)
+    new = np.empty(row_state.size, dtype=bool)
+    new[0] = True
+    np.not_equal(row_state[1:], row_state[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
     return row_state[starts], starts
 
 
@@ -721,7 +738,7 @@ def _argmax_rows(value: np.ndarray, starts: np.ndarray) -> np.ndarray:
 
 def _argmin_rows(cost: np.ndarray, starts: np.ndarray) -> np.ndarray:
     """Per segment of rows (a state's choices), the first row of least cost."""
-    best = np.repeat(np.minimum.reduceat(cost, starts), np.diff(np.r_[starts, cost.size]))
+    best = np.repeat(np.minimum.reduceat(cost, starts), np.diff(starts, append=cost.size))
     index = np.where(cost <= best, np.arange(cost.size), cost.size)
     return np.minimum.reduceat(index, starts)
 
