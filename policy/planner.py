@@ -174,7 +174,7 @@ def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = f
     if not isinstance(mdp, CompiledMDP):
         return mdp.solve(goal, constraint, blocked)
     if cache is None or blocked or not project:
-        return _solve_all(mdp, [(goal, constraint, blocked, project and not blocked)])[0]
+        return _solve_all(mdp, [(goal, constraint, blocked, project and not blocked, None)])[0]
     return solve_many(mdp, [(goal, constraint)], cache)[0]
 
 
@@ -189,7 +189,7 @@ def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
     if not isinstance(mdp, CompiledMDP):
         return [mdp.solve(g, c, frozenset()) for g, c in conditions]
     if cache is None:
-        return _solve_all(mdp, [(g, c, frozenset(), True) for g, c in conditions])
+        return _solve_all(mdp, [(g, c, frozenset(), True, None) for g, c in conditions])
     keys = [option_key(mdp, g, c) for g, c in conditions]
     out: list = [None] * len(conditions)
     first: dict[str, int] = {}  # key -> the condition solved for it
@@ -202,7 +202,8 @@ def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
         else:
             out[i] = found.posed(*conditions[i])
     todo = list(first.values())
-    for i, solution in zip(todo, _solve_all(mdp, [(*conditions[i], frozenset(), True) for i in todo])):
+    tasks = [(*conditions[i], frozenset(), True, mdp.acting(*conditions[i])) for i in todo]  # as keyed
+    for i, solution in zip(todo, _solve_all(mdp, tasks)):
         cache.store(keys[i], solution)
         out[i] = solution
     for i, key in enumerate(keys):
@@ -237,8 +238,8 @@ class _Problem:
 
 
 def _solve_all(mdp: CompiledMDP, tasks) -> list[Solution]:
-    """Solutions of ``(goal, constraint, blocked, project)`` tasks, the nontrivial ones
-    solved stacked (`_Stack`)."""
+    """Solutions of ``(goal, constraint, blocked, project, acting)`` tasks (`_pose`), the
+    nontrivial ones solved stacked (`_Stack`)."""
     out: list = [None] * len(tasks)
     problems = []
     for i, task in enumerate(tasks):
@@ -254,9 +255,12 @@ def _solve_all(mdp: CompiledMDP, tasks) -> list[Solution]:
     return out
 
 
-def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool):
+def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool, acting=None):
     """The option as a `_Problem`, or its `Solution` when that is trivial (no transient
-    state, no goal state, no row to use)."""
+    state, no goal state, no row to use). ``acting``, where known (`CompiledMDP.acting`,
+    which the cache key computes): the states with a path to the goal inside the
+    constraint; the others' rows are left out, as their values stay 0 in every iteration
+    (no row of theirs reaches a class with a positive one), so the figures are the same."""
     in_goal, inside = mdp.mask(goal), mdp.mask(constraint)
     names, usable = mdp.variable_names, None
     if project:
@@ -271,7 +275,7 @@ def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool):
         # the choices of the transient classes (their representatives' rows), but for
         # the actions the option cannot use and the blocked ones; all values are >= 0,
         # so a row left out counts as 0 for the maximum and +inf for the minimum
-        allowed = trans_l[proj.row_state]
+        allowed = (trans_l if acting is None else acting[reps])[proj.row_state]
         if usable is not None:
             allowed &= usable[proj.row_action]
         if blocked:
@@ -413,7 +417,7 @@ class _Stack:
         from every live class (greedy rows alone tie in loops: where reaching is as
         sure from two states, each may point to the other); and per option whether
         some class has no such row."""
-        best = np.repeat(np.maximum.reduceat(value, starts), np.diff(np.r_[starts, value.size]))
+        best = np.repeat(np.maximum.reduceat(value, starts), np.diff(starts, append=value.size))
         near = np.flatnonzero((value > 0.0) & (value >= best * (1.0 - NEAR_GREEDY)))
         r, c, p = _entries_of(self, rows[near])
         M = sp.csr_matrix((p, (r, c)), shape=(near.size, self.goal.size))
@@ -552,7 +556,7 @@ def _fastest(sub: "_Rows", dur: np.ndarray, state: np.ndarray, first: np.ndarray
     whether that settled."""
     live, starts = _segments(state)
     bounds = np.searchsorted(live, first)
-    active = np.diff(np.r_[bounds, live.size]) > 0  # the options with a live state
+    active = np.diff(bounds, append=live.size) > 0  # the options with a live state
     if not active.any():
         return np.zeros(0, dtype=np.int64), np.ones(first.size, dtype=bool)
     owner = np.searchsorted(first, live, side="right") - 1
@@ -583,13 +587,26 @@ def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndar
     where[live] = np.arange(n)
     into_goal = np.bincount(r, weights=p * goal[c], minlength=n)
     inner = where[c] >= 0
-    A = sp.csc_matrix((np.r_[np.ones(n), -p[inner]],
-                       (np.r_[np.arange(n), r[inner]], np.r_[np.arange(n), where[c[inner]]])),
-                      shape=(n, n))
     try:
-        return splu(A).solve(np.column_stack([into_goal, dur]))
+        return splu(_csc(n, r[inner], where[c[inner]], -p[inner])).solve(np.column_stack([into_goal, dur]))
     except RuntimeError:
         return None
+
+
+def _csc(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> sp.csc_matrix:
+    """``I + (rows, cols, values)`` as a canonical CSC matrix (by column, then row, each
+    entry once), built in numpy: scipy's conversion from triplets costs several times
+    as much on these small chains, and gives the same arrays."""
+    diagonal = np.arange(n)
+    rows, cols = np.concatenate((diagonal, rows)), np.concatenate((diagonal, cols))
+    values = np.concatenate((np.ones(n), values))
+    order = np.lexsort((rows, cols))
+    rows, cols, values = rows[order], cols[order], values[order]
+    new = np.ones(rows.size, dtype=bool)
+    new[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])
+    if not new.all():  # a self-loop on the diagonal (at most two entries: the sum is exact)
+        values, rows, cols = np.add.reduceat(values, np.flatnonzero(new)), rows[new], cols[new]
+    return sp.csc_matrix((values, rows, np.searchsorted(cols, np.arange(n + 1))), shape=(n, n))
 
 
 def _improved(p: _Problem, optimal: np.ndarray, live: np.ndarray):
@@ -705,8 +722,12 @@ def _policy_dtype(n_actions: int):
 
 def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The states of some rows sorted by state, and where each state's rows begin."""
-    starts = np.flatnonzero(np.r_[True, row_state[1:] != row_state[:-1]]) if row_state.size \
-        else np.zeros(0, dtype=np.int64)
+    if not row_state.size:
+        return row_state, np.zeros(0, dtype=np.int64)
+    new = np.empty(row_state.size, dtype=bool)
+    new[0] = True
+    np.not_equal(row_state[1:], row_state[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
     return row_state[starts], starts
 
 
@@ -717,7 +738,7 @@ def _argmax_rows(value: np.ndarray, starts: np.ndarray) -> np.ndarray:
 
 def _argmin_rows(cost: np.ndarray, starts: np.ndarray) -> np.ndarray:
     """Per segment of rows (a state's choices), the first row of least cost."""
-    best = np.repeat(np.minimum.reduceat(cost, starts), np.diff(np.r_[starts, cost.size]))
+    best = np.repeat(np.minimum.reduceat(cost, starts), np.diff(starts, append=cost.size))
     index = np.where(cost <= best, np.arange(cost.size), cost.size)
     return np.minimum.reduceat(index, starts)
 
