@@ -27,18 +27,23 @@ from skillweave.policy.mdp import CompiledMDP
 class Reach:
     """The states of ``mdp`` reachable from one state (by any action, any outcome) and
     the propositions that hold alike in all of them (``fixed``: proposition -> value).
-    For an MDP whose states are not all enumerated nothing is known ahead (``states``
-    None, nothing fixed)."""
+    An MDP whose states are not all enumerated (`regions.OpenMDP`) bounds them instead:
+    ``states`` is per variable the values it may take (`OpenMDP.box`), and what holds
+    on all of their product (or on none of it) holds on every reachable state (or on
+    none) -- a superset, so the simplification stays exact, and it needs only the
+    values of the variables a condition reads: an option's conditions lose what no
+    station's status changes, not the product of every station's."""
 
     mdp: object
-    states: np.ndarray | None
+    states: object  # bool per state (explicit), or per variable its values (open)
     fixed: dict
     _dnfs: dict = field(default_factory=dict)  # DNF -> as it is here (None: true)
 
     @staticmethod
     def of(mdp, state: int) -> "Reach":
         if not isinstance(mdp, CompiledMDP):
-            return Reach(mdp, None, {})
+            box = mdp.box(state)
+            return Reach(mdp, box, mdp.fixed(box))
         order = breadth_first_order(mdp.graph, int(state), directed=True, return_predecessors=False)
         states = np.zeros(mdp.n_states, dtype=bool)
         states[order] = True
@@ -51,9 +56,7 @@ class Reach:
         """A condition (DNFs that must all hold) as it is on these states: the fixed
         propositions set, the cubes that hold in none of them left out, the DNFs that
         hold in all of them left out, the rest once each in a canonical order (a DNF
-        that holds in none is false). ``condition`` itself if nothing is known."""
-        if self.states is None:
-            return condition
+        that holds in none is false)."""
         out = set()
         for dnf in condition:
             if dnf not in self._dnfs:
@@ -66,8 +69,22 @@ class Reach:
         dnf = assigned(dnf, self.fixed)
         if dnf == guards.TRUE_DNF:
             return None
-        dnf = tuple(c for c in dnf if (self.mdp.mask(((c,),)) & self.states).any())
-        return None if self.mdp.mask((dnf,))[self.states].all() else dnf
+        dnf = tuple(c for c in dnf if self._somewhere((c,)))
+        return None if self._everywhere(dnf) else dnf
+
+    def _holds(self, dnf: tuple) -> np.ndarray | None:
+        """Where ``dnf`` holds on these states (None: too many to tell)."""
+        if isinstance(self.mdp, CompiledMDP):
+            return self.mdp.mask((dnf,))[self.states]
+        return self.mdp.extent(dnf, self.states)
+
+    def _somewhere(self, dnf: tuple) -> bool:
+        found = self._holds(dnf)
+        return found is None or bool(found.any())
+
+    def _everywhere(self, dnf: tuple) -> bool:
+        found = self._holds(dnf)
+        return found is not None and bool(found.all())
 
 
 def assigned(dnf: tuple, values: dict[str, bool]) -> tuple:

@@ -21,7 +21,9 @@ Regions are not put in the policy cache: planning one costs less than a cache fi
 
 from __future__ import annotations
 
+import copy
 import hashlib
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Mapping
@@ -32,12 +34,13 @@ import scipy.sparse as sp
 from skillweave.memo import Memo
 from skillweave.policy.mdp import (Action, Choices, CompiledMDP, Labels, StateSpace, Variable, _apply,
                                    assignment, code_of)
-from skillweave.policy.planner import Option, Solution, solve
+from skillweave.policy.planner import Option, Solution, solve, solve_many
 
 SOLUTIONS_KEPT = 4_096  # options (goal, constraint) an MDP keeps for the robots sharing it
 CONDITIONS_KEPT = 1_024  # conditions kept compiled to label bits
 STATES_KEPT = 100_000  # (constraint, state) -> region, and per option state -> solution
 EXPANDED_KEPT = 200_000  # states whose labels and choices are kept (others recomputed)
+EXTENT_KEPT = 100_000  # value combinations a condition is evaluated on (`OpenMDP.extent`)
 
 
 @dataclass(frozen=True)
@@ -61,13 +64,36 @@ class _States:
         self.number: dict[int, int] = {}
         self.met = Memo(EXPANDED_KEPT)  # state -> _Met; a state's number stays for good
         self.names = np.array([p for p, _ in c.model.labels], dtype=object)
+        self.texts = dict(c.model.labels)  # proposition -> its label's expression
         texts = [t for _, t in c.model.labels] + [a.precondition for a in c.model.actions
                                                   if a.precondition]
         self.reads = {t: frozenset(c.vars[k].name for k in c.expression_table(t)[0]) for t in texts}
         self.solutions = Memo(SOLUTIONS_KEPT)  # (goal, constraint) -> OpenSolution
+        self.goals = Memo(SOLUTIONS_KEPT)  # constraint -> {goal: None}, as `solutions` met them
         self.regions = Memo(STATES_KEPT)  # (constraint, state) -> (region, where)
         self._bit = {p: 1 << j for j, (p, _) in enumerate(c.model.labels)}
         self._conditions = Memo(CONDITIONS_KEPT)
+        self.constants = Memo(STATES_KEPT)  # (label, values) -> `_constant`
+        self.extents = Memo(STATES_KEPT)  # (DNF, variables, values) -> `_extent`
+
+    @cached_property
+    def rules(self) -> tuple[list, dict[int, list[int]]]:
+        """For `OpenMDP._grown`: per action the tables that enable it (precondition,
+        durations) and the (variable, value) pairs its effects set; per variable the
+        actions whose tables read it."""
+        c = self.compiler
+        transient = [(k, c.init_idx_of(k)) for k, v in enumerate(c.vars) if v.transient]
+        rules, readers = [], {k: [] for k in range(len(c.vars))}
+        for a, action in enumerate(c.model.actions):
+            tables = [c.duration_table(t) for t in action.duration.terms()]
+            if action.precondition:
+                tables.insert(0, c.expression_table(action.precondition))
+            changes = dict.fromkeys(pair for e in action.effects if e.assign for pair in transient + [
+                (c.pos[name], c.vars[c.pos[name]].domain.index(value)) for name, value in e.assign])
+            rules.append((tables, tuple(changes)))
+            for k in set().union(*(names for names, _ in tables)):
+                readers[k].append(a)
+        return rules, readers
 
     def condition(self, condition) -> tuple:
         """A Condition as bits: per DNF, its cubes as (bits that must be set, bits that
@@ -243,8 +269,22 @@ class OpenMDP:
         with ``blocked`` (state, action) pairs, one of its own."""
         if blocked:
             return OpenSolution(self, goal, constraint, blocked)
-        return self._states.solutions.get((goal, constraint),
-                                          lambda: OpenSolution(self, goal, constraint))
+        met = self._states
+        met.goals.get(constraint, dict).setdefault(goal, None)
+        return met.solutions.get((goal, constraint), lambda: OpenSolution(self, goal, constraint))
+
+    def _solve_region(self, constraint, start: int) -> None:
+        """Plan every option under ``constraint`` (the options of one progress state
+        share it) on the region of ``start`` at once, as one stacked system
+        (`planner.solve_many`): on regions of tens of states a solve costs its library
+        calls, not its arithmetic, and a bid asks for all of them there."""
+        met = self._states
+        region, where = self.region(constraint, start)
+        todo = [met.solutions.get((g, constraint), None) for g in met.goals.get(constraint, dict)
+                if (g, constraint) in met.solutions]
+        todo = [s for s in todo if start not in s._where]
+        for option, solution in zip(todo, solve_many(region, [(s.goal, s.constraint) for s in todo])):
+            option._keep(solution, where)
 
     def region(self, constraint, start: int,
                blocked: frozenset = frozenset()) -> tuple[CompiledMDP, dict[int, int]]:
@@ -344,36 +384,97 @@ class OpenMDP:
         and duration allow it for some reachable values (the team sets shared ones at
         will). This over-approximates: the values are taken as independent."""
         c = self._states.compiler
-        reach = [{int(c.init_idx[i])} | (set(range(int(c.sizes[i]))) if v.shared else set())
-                 for i, v in enumerate(c.vars)]
+        box = self._grown([{int(c.init_idx[i])} | (set(range(int(c.sizes[i]))) if v.shared else set())
+                           for i, v in enumerate(c.vars)])
+        return frozenset(p for p, text in c.model.labels
+                         if _possible(c.expression_table(text), box))
 
-        def possible(table) -> bool:  # true (a label, a precondition) or finite (a duration)
-            names, values = table
-            sub = values[np.ix_(*[sorted(reach[k]) for k in names])] if names else values
-            return bool(np.isfinite(sub).any() if sub.dtype.kind == "f" else sub.any())
+    def box(self, start: int) -> tuple[tuple[int, ...], ...]:
+        """Per variable, the values (indices in its domain) the robot's own actions may
+        give it from state ``start``, as `producible` grows them: each variable on its
+        own, so every state the robot can reach from there lies in their product."""
+        c = self._states.compiler
+        idx = c.decode(np.array([self._states.codes[start]], dtype=np.int64))[0]
+        return tuple(tuple(sorted(values)) for values in self._grown([{int(k)} for k in idx]))
 
-        grown = True
-        while grown:
-            grown = False
-            for action in self.actions:
-                if action.precondition and not possible(c.expression_table(action.precondition)):
-                    continue
-                if not all(possible(c.duration_table(t)) for t in action.duration.terms()):
-                    continue
-                for e in action.effects:
-                    if not e.assign:
-                        continue
-                    changed = [(k, c.init_idx_of(k)) for k, v in enumerate(c.vars) if v.transient]
-                    changed += [(c.pos[name], c.vars[c.pos[name]].domain.index(value))
-                                for name, value in e.assign]
-                    for k, j in changed:
-                        if j not in reach[k]:
-                            reach[k].add(j)
-                            grown = True
-        return frozenset(p for p, text in c.model.labels if possible(c.expression_table(text)))
+    def _grown(self, reach: list[set[int]]) -> list[set[int]]:
+        """``reach`` (per variable a set of values) closed under the actions that some
+        of its values enable, in place: an action is tested again only when a variable
+        it reads grew, and once it is enabled its effects are in for good."""
+        rules, readers = self._states.rules
+        todo, fired = set(range(len(rules))), set()
+        while todo:
+            a = todo.pop()
+            tables, changes = rules[a]
+            if not all(_possible(t, reach) for t in tables):
+                continue
+            fired.add(a)
+            for k, j in changes:
+                if j not in reach[k]:
+                    reach[k].add(j)
+                    todo.update(b for b in readers[k] if b not in fired)
+        return reach
+
+    def fixed(self, box) -> dict[str, bool]:
+        """The propositions whose labels are constant on the product of ``box``
+        (`box`), with their value."""
+        c, met = self._states.compiler, self._states
+        out = {}
+        for p, text in c.model.labels:
+            names, table = c.expression_table(text)
+            values = tuple(box[k] for k in names)
+            found = met.constants.get((text, values), lambda: _constant(table, values))
+            if found is not None:
+                out[p] = found
+        return out
+
+    def extent(self, dnf, box) -> np.ndarray | None:
+        """Where ``dnf`` holds on the product of ``box`` (`box`), over the values of the
+        variables its propositions read (a proposition no label defines is false);
+        None where those values have more than `EXTENT_KEPT` combinations."""
+        c, met = self._states.compiler, self._states
+        tables = {p: c.expression_table(met.texts[p]) for cube in dnf for p, _ in cube if p in met.texts}
+        axes = sorted(set().union(*(names for names, _ in tables.values())))
+        values = tuple(box[k] for k in axes)
+        return met.extents.get((dnf, tuple(axes), values), lambda: _extent(dnf, tables, axes, values))
 
     def __repr__(self) -> str:
         return f"OpenMDP({self.n_states} states met, {len(self.actions)} actions)"
+
+
+def _constant(table: np.ndarray, values: tuple) -> bool | None:
+    """The value of a truth table on the product of ``values`` (per axis) if it is
+    the same everywhere there, else None."""
+    sub = table[np.ix_(*values)] if values else table
+    return bool(sub.flat[0]) if sub.all() or not sub.any() else None
+
+
+def _extent(dnf, tables: dict, axes: list[int], values: tuple) -> np.ndarray | None:
+    """`OpenMDP.extent` on the product of ``values`` (per variable of ``axes``)."""
+    shape = tuple(len(v) for v in values)
+    if math.prod(shape) > EXTENT_KEPT:
+        return None
+    out = np.zeros(shape, dtype=bool)
+    for cube in dnf:
+        m = np.ones(shape, dtype=bool)
+        for p, polarity in cube:
+            if p not in tables:
+                m &= not polarity
+                continue
+            names, table = tables[p]
+            sub = table[np.ix_(*[values[axes.index(k)] for k in names])] if names else table
+            m &= (sub if polarity else ~sub).reshape([len(values[axes.index(k)]) if k in names else 1
+                                                      for k in axes])
+        out |= m
+    return out
+
+
+def _possible(table, reach) -> bool:
+    """A table (a label's or a precondition's truth, a duration) is true, or finite, for
+    some of the values ``reach`` (per variable) allows."""
+    names, values = table
+    sub = values[np.ix_(*[sorted(reach[k]) for k in names])] if names else values
+    return bool(np.isfinite(sub).any() if sub.dtype.kind == "f" else sub.any())
 
 
 class OpenSolution:
@@ -387,6 +488,7 @@ class OpenSolution:
 
     def __init__(self, mdp: OpenMDP, goal, constraint, blocked: frozenset = frozenset()):
         self.mdp, self.goal, self.constraint = mdp, goal, constraint
+        self.asked = (goal, constraint)  # the conditions its options carry (`posed`)
         self.blocked = blocked
         self.digest = mdp.digest
         self._where = Memo(STATES_KEPT)  # state -> (its region's Solution, position there)
@@ -397,21 +499,28 @@ class OpenSolution:
         self.duration = _PerState(lambda s: float(self._figure(s, "class_duration")))
 
     def posed(self, goal, constraint) -> "OpenSolution":
-        """`Solution.posed`: an open MDP's options are planned with the conditions asked
-        (`invariants` knows nothing of states not met), so only those can pose them."""
-        if (goal, constraint) != (self.goal, self.constraint):
-            raise ValueError("an open MDP's option is posed by the conditions it was planned for")
-        return self
+        """`Solution.posed`: the same figures (planned on the same regions), its options
+        carrying the conditions asked for (the executor tests them)."""
+        if (goal, constraint) == self.asked:
+            return self
+        twin = copy.copy(self)
+        twin.asked, twin._options = (goal, constraint), Memo(STATES_KEPT)
+        return twin
 
     def _solved(self, state: int) -> tuple[Solution, int]:
         """The solution on a region holding ``state``, and its position there."""
-        if state in self._where:
-            return self._where.get(state, None)
-        region, where = self.mdp.region(self.constraint, state, self._blocked_in(state))
-        solution = solve(region, self.goal, self.constraint)
+        if state not in self._where:
+            if self.blocked:
+                region, where = self.mdp.region(self.constraint, state, self._blocked_in(state))
+                self._keep(solve(region, self.goal, self.constraint), where)
+            else:
+                self.mdp._solve_region(self.constraint, state)
+        return self._where.get(state, None)
+
+    def _keep(self, solution: Solution, where: dict[int, int]) -> None:
+        """``solution`` on a region (``where``: its states' positions) answers for them."""
         for s, pos in where.items():  # a state in two regions keeps its first: both exact
             self._where.get(s, lambda: (solution, pos))
-        return solution, where[state]
 
     def _blocked_in(self, start: int) -> frozenset:
         """The blocked pairs among the states of ``start``'s region."""
@@ -445,7 +554,7 @@ class OpenSolution:
         outcomes = sorted(((p, met.intern(int(codes[s]))) for p, s in option.outcomes),
                           key=lambda x: x[1])
         return Option(self.policy, option.expected_duration, option.success_probability, outcomes,
-                      self.goal, self.constraint, start, self.digest)
+                      *self.asked, start, self.digest)
 
 
 class _PerState:
