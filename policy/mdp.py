@@ -620,6 +620,20 @@ class _Compiler:
             d = np.where(self.lookup(self.expression_table(action.precondition), idx), d, np.inf)
         return d
 
+    def enabled(self, action: Action, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The rows of ``idx`` where ``action`` is enabled, and its durations there: the
+        precondition first, so an action enabled nowhere costs one lookup."""
+        if action.precondition is None:
+            on = np.arange(idx.shape[0])
+        else:
+            on = np.flatnonzero(self.lookup(self.expression_table(action.precondition), idx))
+        if not on.size:
+            return on, np.zeros(0)
+        sub = idx[on]
+        d = sum(self.lookup(self.duration_table(t), sub).astype(float) for t in action.duration.terms())
+        keep = np.isfinite(d)
+        return on[keep], d[keep]
+
     def effect_delta(self, effect: Effect, idx: np.ndarray) -> np.ndarray:
         """Code change that ``effect`` causes per row of ``idx``."""
         if not effect.assign:

@@ -144,18 +144,17 @@ class _States:
             rows[:, j] = c.lookup(c.expression_table(text), idx)
         found: list[list] = [[] for _ in todo]
         for a, action in enumerate(c.model.actions):
-            d = c.enabled_durations(action, idx)
-            on = np.flatnonzero(np.isfinite(d))
+            on, d = c.enabled(action, idx)
             if not on.size:
                 continue
             targets = [(e.probability, (codes[on] + c.effect_delta(e, idx[on])).tolist())
                        for e in action.effects]
-            for j, k in enumerate(on.tolist()):
+            for j, (k, duration) in enumerate(zip(on.tolist(), d.tolist())):
                 out: dict[int, float] = {}
                 for p, succ in targets:
                     t = self.intern(succ[j])
                     out[t] = out.get(t, 0.0) + p
-                found[k].append((a, float(d[k]), tuple(sorted(out.items()))))
+                found[k].append((a, duration, tuple(sorted(out.items()))))
         for s, row, choices in zip(todo, rows, found):
             bits = int.from_bytes(np.packbits(row, bitorder="little").tobytes(), "little")
             met = _Met(frozenset(self.names[row].tolist()), row, bits, tuple(choices))
