@@ -11,6 +11,7 @@ from skillweave.coordinator.task_model import TaskModel
 from skillweave.coordinator.values import ValueTable
 from skillweave.policy.cache import PolicyCache
 from skillweave.policy.planner import plan
+from skillweave.policy.regions import OpenMDP
 
 MDP = mobile(("A1", "A2"), travel=4.0, fail=0.1).compile()
 PROPS = sorted(MDP.propositions)
@@ -84,3 +85,33 @@ def test_progress_that_differs_only_in_what_the_robot_cannot_change_costs_no_pla
         assert other.option.expected_duration == c.option.expected_duration   # ... one plan
         ref = plan(MDP, start, other.option.goal, other.option.constraint)
         assert other.option.expected_duration == pytest.approx(ref.expected_duration)
+
+
+OPEN = mobile(("A1", "A2"), travel=4.0, fail=0.1).compile(explicit=False, open_mdp=OpenMDP.of)
+
+
+def test_an_open_mdp_bounds_what_the_robot_can_reach_by_the_values_of_each_variable():
+    """It enumerates no states ahead: the values each variable can take from the start
+    bound them, and a busy station is fixed there as in the compiled MDP."""
+    busy = Reach.of(OPEN, OPEN.index(MDP.state(BUSY)))
+    assert busy.fixed == Reach.of(MDP, BUSY).fixed
+    away = ((("A2_unknown", True),), (("at_A2", False),))
+    checked = ((("A2_unknown", False), ("at_A2", False)),)
+    assert busy.simplified((away,)) == busy.simplified((checked,)) == (((("at_A2", False),),),)
+    # a DNF true whatever the values (!A2_unknown & at_A2 | A2_unknown | !at_A2) is left out
+    anywhere = Reach.of(OPEN, OPEN.initial)
+    assert anywhere.simplified((((("A2_unknown", False), ("at_A2", True)), (("A2_unknown", True),),
+                                 (("at_A2", False),)),)) == ()
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, MDP.n_states - 1), conditions, conditions)
+def test_the_simplified_option_on_an_open_mdp_has_the_figures_of_the_posed_one(start, goal, constraint):
+    start = OPEN.index(MDP.state(start))
+    reach = Reach.of(OPEN, start)
+    posed = plan(OPEN, start, goal, constraint)
+    planned = plan(OPEN, start, reach.simplified(goal), reach.simplified(constraint))
+    assert (posed is None) == (planned is None)
+    if posed is not None:
+        assert planned.success_probability == pytest.approx(posed.success_probability, abs=1e-9)
+        assert planned.expected_duration == pytest.approx(posed.expected_duration, rel=1e-9)

@@ -82,6 +82,38 @@ def test_every_start_state_of_a_task_option_has_the_compiled_figures(goal, const
         assert_same_option(full.at(s), opened.at(OPEN.index(FULL.state(s))))
 
 
+def test_the_options_of_one_constraint_are_planned_together_as_each_alone():
+    """A region is solved for every option met under its constraint at once."""
+    constraint = CHECK[1]
+    goals = [CHECK[0], (((("at_F", True),),),), (((("at_A2", True),), (("at_A3", True),)),)]
+    mdp = MODEL.compile(explicit=False, open_mdp=OpenMDP.of)
+    opened = [solve(mdp, g, constraint) for g in goals]
+    start = mdp.index(FULL.state(FULL.initial))
+    opened[1].at(start)  # plans all three on the start's region
+    assert all(start in o._where for o in opened)
+    for g, o in zip(goals, opened):
+        full = solve(FULL, g, constraint)
+        for s in SAMPLE:
+            here = mdp.index(FULL.state(s))
+            assert o.success[here] == pytest.approx(full.success[s], abs=1e-9)
+            assert o.duration[here] == pytest.approx(full.duration[s], rel=1e-9)
+            assert o.policy[here] == full.policy[s]
+        assert o.at(start).expected_duration == pytest.approx(full.at(FULL.initial).expected_duration)
+
+
+def test_an_open_option_posed_by_other_conditions_carries_them_with_the_same_figures():
+    goal, constraint = CHECK
+    opened = solve(OPEN, goal, constraint)
+    asked = (goal + (((("at_home", False),), (("at_home", True),)),), constraint)
+    twin = opened.posed(*asked)
+    start = OPEN.index(FULL.state(FULL.initial))
+    option = twin.at(start)
+    assert (option.goal, option.constraint) == asked
+    assert opened.at(start).goal == goal
+    assert option.expected_duration == opened.at(start).expected_duration
+    assert opened.posed(goal, constraint) is opened
+
+
 def test_a_blocked_action_counts_wherever_its_situation_is_the_same():
     goal, constraint = DELIVER_A2
     start = FULL.index({"loc": "home", "carry": "pA2", "status_A1": "u", "status_A2": "l",
