@@ -272,18 +272,21 @@ class OpenMDP:
         met.goals.get(constraint, dict).setdefault(goal, None)
         return met.solutions.get((goal, constraint), lambda: OpenSolution(self, goal, constraint))
 
-    def _solve_region(self, constraint, start: int) -> None:
-        """Plan every option under ``constraint`` (the options of one progress state
-        share it) on the region of ``start`` at once, as one stacked system
-        (`planner.solve_many`): on regions of tens of states a solve costs its library
-        calls, not its arithmetic, and a bid asks for all of them there."""
-        met = self._states
+    def _solve_region(self, option: "OpenSolution", start: int) -> None:
+        """Plan ``option`` on the region of ``start`` together with every other option
+        met under its constraint (the options of one progress state share it), as one
+        stacked system (`planner.solve_many`): on regions of tens of states a solve
+        costs its library calls, not its arithmetic, and a bid asks for all of them."""
+        met, constraint = self._states, option.constraint
         region, where = self.region(constraint, start)
-        todo = [met.solutions.get((g, constraint), None) for g in met.goals.get(constraint, dict)
-                if (g, constraint) in met.solutions]
-        todo = [s for s in todo if start not in s._where]
-        for option, solution in zip(todo, solve_many(region, [(s.goal, s.constraint) for s in todo])):
-            option._keep(solution, where)
+        todo = {id(option._where): option}
+        for goal in met.goals.get(constraint, dict):
+            other = met.solutions.get((goal, constraint), None) if (goal, constraint) in met.solutions else None
+            if other is not None and start not in other._where:
+                todo.setdefault(id(other._where), other)
+        todo = list(todo.values())
+        for o, solution in zip(todo, solve_many(region, [(o.goal, o.constraint) for o in todo])):
+            o._keep(solution, where)
 
     def region(self, constraint, start: int,
                blocked: frozenset = frozenset()) -> tuple[CompiledMDP, dict[int, int]]:
@@ -513,7 +516,7 @@ class OpenSolution:
                 region, where = self.mdp.region(self.constraint, state, self._blocked_in(state))
                 self._keep(solve(region, self.goal, self.constraint), where)
             else:
-                self.mdp._solve_region(self.constraint, state)
+                self.mdp._solve_region(self, state)
         return self._where.get(state, None)
 
     def _keep(self, solution: Solution, where: dict[int, int]) -> None:
