@@ -34,7 +34,7 @@ import scipy.sparse as sp
 from skillweave.memo import Memo
 from skillweave.policy.mdp import (Action, Choices, CompiledMDP, Labels, StateSpace, Variable, _apply,
                                    assignment, code_of)
-from skillweave.policy.planner import Option, Solution, solve, solve_many
+from skillweave.policy.planner import Option, Solution, _solve_all, solve
 
 SOLUTIONS_KEPT = 4_096  # options (goal, constraint) an MDP keeps for the robots sharing it
 CONDITIONS_KEPT = 1_024  # conditions kept compiled to label bits
@@ -275,8 +275,10 @@ class OpenMDP:
     def _solve_region(self, option: "OpenSolution", start: int) -> None:
         """Plan ``option`` on the region of ``start`` together with every other option
         met under its constraint (the options of one progress state share it), as one
-        stacked system (`planner.solve_many`): on regions of tens of states a solve
-        costs its library calls, not its arithmetic, and a bid asks for all of them."""
+        stacked system (`planner.solve_many`'s): on regions of tens of states a solve
+        costs its library calls, not its arithmetic, and a bid asks for all of them.
+        Not projected: a region holds only the states reached, and grouping them by each
+        option's variables cost more than it saved (the figures are the same)."""
         met, constraint = self._states, option.constraint
         region, where = self.region(constraint, start)
         todo = {id(option._where): option}
@@ -285,7 +287,8 @@ class OpenMDP:
             if other is not None and start not in other._where:
                 todo.setdefault(id(other._where), other)
         todo = list(todo.values())
-        for o, solution in zip(todo, solve_many(region, [(o.goal, o.constraint) for o in todo])):
+        tasks = [(o.goal, o.constraint, frozenset(), False) for o in todo]
+        for o, solution in zip(todo, _solve_all(region, tasks)):
             o._keep(solution, where)
 
     def region(self, constraint, start: int,
