@@ -9,12 +9,14 @@ those end it (an observation moves the task). So `OpenMDP` numbers a state when 
 is first met and computes its labels and choices once, in batches, from the
 compiler's tables; and `OpenSolution` plans an option, for a start state, on its
 *region* -- the states reached from there without leaving the option's constraint --
-as an explicit `CompiledMDP` of tens of states, solved by `planner.solve`. That is
-exact for every state of the region: no other state can follow them before the
-option ends. A region answers for all its states and serves every goal under that
-constraint (the options of one progress state share their constraint), so a robot
-moving along its plan needs a new one only where the team's knowledge moved it
-elsewhere: the cost grows with the states the team meets, not with the world.
+as an explicit `CompiledMDP` of tens of states, solved for every goal met under that
+constraint at once (the options of one progress state share their constraint). That
+is exact for every state of the region: no other state can follow them before the
+option ends. A region answers for all its states, so a robot moving along its plan
+needs a new one only where the team's knowledge moved it elsewhere: the cost grows
+with the states the team meets, not with the world. The conditions are simplified
+first on the values each variable can take from the start (`box`, `invariants.Reach`),
+so an option does not carry what the robot cannot change.
 
 Regions are not put in the policy cache: planning one costs less than a cache file.
 """
