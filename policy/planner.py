@@ -174,7 +174,7 @@ def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = f
     if not isinstance(mdp, CompiledMDP):
         return mdp.solve(goal, constraint, blocked)
     if cache is None or blocked or not project:
-        return _solve_all(mdp, [(goal, constraint, blocked, project and not blocked, None)])[0]
+        return solve_stacked(mdp, [(goal, constraint, blocked, project and not blocked, None)])[0]
     return solve_many(mdp, [(goal, constraint)], cache)[0]
 
 
@@ -189,7 +189,7 @@ def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
     if not isinstance(mdp, CompiledMDP):
         return [mdp.solve(g, c, frozenset()) for g, c in conditions]
     if cache is None:
-        return _solve_all(mdp, [(g, c, frozenset(), True, None) for g, c in conditions])
+        return solve_stacked(mdp, [(g, c, frozenset(), True, None) for g, c in conditions])
     keys = [option_key(mdp, g, c) for g, c in conditions]
     out: list = [None] * len(conditions)
     first: dict[str, int] = {}  # key -> the condition solved for it
@@ -203,7 +203,7 @@ def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
             out[i] = found.posed(*conditions[i])
     todo = list(first.values())
     tasks = [(*conditions[i], frozenset(), True, mdp.acting(*conditions[i])) for i in todo]  # as keyed
-    for i, solution in zip(todo, _solve_all(mdp, tasks)):
+    for i, solution in zip(todo, solve_stacked(mdp, tasks)):
         cache.store(keys[i], solution)
         out[i] = solution
     for i, key in enumerate(keys):
@@ -237,7 +237,7 @@ class _Problem:
     rows: np.ndarray
 
 
-def _solve_all(mdp: CompiledMDP, tasks) -> list[Solution]:
+def solve_stacked(mdp: CompiledMDP, tasks) -> list[Solution]:
     """Solutions of ``(goal, constraint, blocked, project, acting)`` tasks (`_pose`), the
     nontrivial ones solved stacked (`_Stack`)."""
     out: list = [None] * len(tasks)
