@@ -47,9 +47,14 @@ def test_a_busy_station_is_fixed_for_a_base_and_an_unchecked_one_is_not():
 @settings(max_examples=150, deadline=None)
 @given(st.integers(0, MDP.n_states - 1), conditions, conditions)
 def test_the_simplified_option_has_the_figures_of_the_posed_one(start, goal, constraint):
-    reach = Reach.of(MDP, start)
-    posed = plan(MDP, start, goal, constraint)
-    planned = plan(MDP, start, reach.simplified(goal), reach.simplified(constraint))
+    _same_figures(MDP, start, goal, constraint)
+
+
+def _same_figures(mdp, start, goal, constraint):
+    """The option planned on the simplified conditions has the posed one's figures."""
+    reach = Reach.of(mdp, start)
+    posed = plan(mdp, start, goal, constraint)
+    planned = plan(mdp, start, reach.simplified(goal), reach.simplified(constraint))
     assert (posed is None) == (planned is None)
     if posed is not None:
         assert planned.success_probability == pytest.approx(posed.success_probability, abs=1e-9)
@@ -107,11 +112,4 @@ def test_an_open_mdp_bounds_what_the_robot_can_reach_by_the_values_of_each_varia
 @settings(max_examples=100, deadline=None)
 @given(st.integers(0, MDP.n_states - 1), conditions, conditions)
 def test_the_simplified_option_on_an_open_mdp_has_the_figures_of_the_posed_one(start, goal, constraint):
-    start = OPEN.index(MDP.state(start))
-    reach = Reach.of(OPEN, start)
-    posed = plan(OPEN, start, goal, constraint)
-    planned = plan(OPEN, start, reach.simplified(goal), reach.simplified(constraint))
-    assert (posed is None) == (planned is None)
-    if posed is not None:
-        assert planned.success_probability == pytest.approx(posed.success_probability, abs=1e-9)
-        assert planned.expected_duration == pytest.approx(posed.expected_duration, rel=1e-9)
+    _same_figures(OPEN, OPEN.index(MDP.state(start)), goal, constraint)
