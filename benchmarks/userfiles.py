@@ -8,7 +8,9 @@ this machine is shared). Also timed: ``skillweave validate FILE`` as a user runs
 console script, start-up included), with bytecode caching as this environment has it
 (PYTHONDONTWRITEBYTECODE=1: our modules compiled at every start) and with it allowed after
 one warm-up run (``.pyc`` kept, as an installed package has them). Goals (issue 13): a
-100,000-line file in < 2 s; any file within 1 s per MB and 200 MB.
+100,000-line file in < 2 s; any file within 1 s per MB and 200 MB. A file under 1 MB counts as
+1 MB (no command answers in 1 us per byte: Python alone starts in 20 ms), so ``budget`` is
+the ``skillweave validate`` time over max(1, MB) seconds: at most 1 meets the goal.
 Run: .venv/bin/python benchmarks/userfiles.py [WORD ...]  (only the cases whose name has a WORD)
 BEFORE=old_userfiles.py (e.g. ``git show COMMIT:skillweave/userfiles.py > /tmp/old.py``) also
 validates each file with that loader in its own fresh processes, for a before/after in one run.
@@ -210,7 +212,7 @@ def main() -> None:
                 print(f"{name}{label} ({mb:.2f} MB): validate {r['validate_s']:.3f} s ({r['validate_s'] / mb:.2f} s/MB, "
                       f"loading {r['load_s']:.3f} s), peak {r['peak_mb']:.0f} MB "
                       f"({r['peak_mb'] - r['imports_mb']:.0f} above the imports); `skillweave validate` {cli:.2f} s "
-                      f"({cli_pyc:.2f} s with .pyc); "
+                      f"({cli_pyc:.2f} s with .pyc; budget {cli / max(1.0, mb):.2f}); "
                       f"CSafeLoader load {base} {ratio}; {r['problems']} problems: {r['first']}", flush=True)
 
 
