@@ -88,6 +88,13 @@ class SkillMDP:
         return None
 
 
+def spans(lo: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """``lo[k], lo[k] + 1, ..., lo[k] + counts[k] - 1`` for every k, one after another:
+    the positions of some rows' entries in a CSR array, gathered without a loop."""
+    ends = np.cumsum(counts)
+    return np.arange(int(ends[-1]) if ends.size else 0) + np.repeat(lo - (ends - counts), counts)
+
+
 def assignment(code: int, variables, strides) -> dict[str, str]:
     """The values of a mixed-radix state ``code`` (digit weights ``strides``)."""
     return {v.name: v.domain[(code // int(stride)) % len(v.domain)]
@@ -497,16 +504,15 @@ class CompiledMDP:
         # the choices of each class are those of its representative, to classes
         lo, hi = self.choice_ptr[first], self.choice_ptr[first + 1]
         counts = hi - lo
-        rows = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
+        rows = spans(lo, counts)
         if rows.size == self.n_choices and first.size == self.n_states:  # every variable
             matrix = self.choice_matrix
         else:
             # the rows' entries gathered in numpy (scipy's row indexing costs more here)
             M = self.choice_matrix
-            lo, size = M.indptr[rows], np.diff(M.indptr)[rows]
-            ends = np.cumsum(size)
-            at = np.arange(int(ends[-1]) if ends.size else 0) + np.repeat(lo - (ends - size), size)
-            matrix = sp.csr_matrix((M.data[at], index[M.indices[at]], np.concatenate(([0], ends))),
+            size = np.diff(M.indptr)[rows]
+            at = spans(M.indptr[rows], size)
+            matrix = sp.csr_matrix((M.data[at], index[M.indices[at]], np.concatenate(([0], np.cumsum(size)))),
                                    shape=(rows.size, first.size))
             matrix.sum_duplicates()
         return Projection(names, index, first, classes, strides, sizes, matrix,

@@ -39,7 +39,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import shortest_path
 from scipy.sparse.linalg import splu
 
-from skillweave.policy.mdp import CompiledMDP
+from skillweave.policy.mdp import CompiledMDP, spans
 
 TOLERANCE = 1e-10  # on reach probabilities; actions within it of the best count as optimal
 MAX_SWEEPS = 100_000
@@ -645,7 +645,7 @@ def _entries(M: sp.csr_matrix, rows: np.ndarray):
     """The nonzeros of some rows of ``M`` as (position in ``rows``, column, value)."""
     lo, hi = M.indptr[rows], M.indptr[rows + 1]
     counts = hi - lo
-    at = np.arange(int(counts.sum())) + np.repeat(lo - (np.cumsum(counts) - counts), counts)
+    at = spans(lo, counts)
     return np.repeat(np.arange(rows.size), counts), M.indices[at], M.data[at]
 
 
