@@ -166,7 +166,7 @@ class _States:
         """What ``state`` says, computed if it is not kept."""
         if state not in self.met:
             self.expand((state,))
-        return self.met.get(state, None)
+        return self.met.peek(state)
 
 
 class OpenMDP:
@@ -283,9 +283,9 @@ class OpenMDP:
         option's variables cost more than it saved (the figures are the same)."""
         met, constraint = self._states, option.constraint
         region, where = self.region(constraint, start)
-        todo = {id(option._where): option}
+        todo = {id(option._where): option}  # posed twins share their regions: planned once
         for goal in met.goals.get(constraint, dict):
-            other = met.solutions.get((goal, constraint), None) if (goal, constraint) in met.solutions else None
+            other = met.solutions.peek((goal, constraint))
             if other is not None and start not in other._where:
                 todo.setdefault(id(other._where), other)
         todo = list(todo.values())
@@ -522,7 +522,7 @@ class OpenSolution:
                 self._keep(solve(region, self.goal, self.constraint), where)
             else:
                 self.mdp._solve_region(self, state)
-        return self._where.get(state, None)
+        return self._where.peek(state)
 
     def _keep(self, solution: Solution, where: dict[int, int]) -> None:
         """``solution`` on a region (``where``: its states' positions) answers for them."""

@@ -32,6 +32,14 @@ class Memo:
             self._data.move_to_end(key)
         return value
 
+    def peek(self, key: Hashable, default=None):
+        """The remembered value (kept as recently used), or ``default``: nothing computed."""
+        value = self._data.get(key, _MISSING)
+        if value is _MISSING:
+            return default
+        self._data.move_to_end(key)
+        return value
+
     def __len__(self) -> int:
         return len(self._data)
 

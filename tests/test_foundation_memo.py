@@ -25,3 +25,13 @@ def test_bounded_and_least_recently_used_goes_first():
 def test_limit_must_be_positive():
     with pytest.raises(ValueError):
         Memo(0)
+
+
+def test_peek_computes_nothing_and_counts_as_a_use():
+    memo = Memo(2)
+    memo.get("a", lambda: 1)
+    memo.get("b", lambda: 2)
+    assert memo.peek("a") == 1 and memo.peek("z") is None and memo.peek("z", 0) == 0
+    assert "z" not in memo and len(memo) == 2
+    memo.get("c", lambda: 3)          # a was peeked: b is the oldest
+    assert "a" in memo and "b" not in memo
