@@ -245,11 +245,15 @@ class Automaton(BuchiAutomaton):
     def moves_to_accept(self, q) -> float:
         """Fewest state changes from ``q`` to a state of every acceptance set, in order
         of whichever is nearest; 0 when ``q`` is in all of them (a planning heuristic)."""
+        dist = self._distances()
+        return max((dist[i].get(q, float("inf")) for i in dist), default=0)
+
+    def _distances(self) -> dict:
+        """Per acceptance set, each state's fewest moves to it (found once)."""
         if self._dist is None:
-            self._dist = {}
-            for i, acc in enumerate(self.acceptance):
-                self._dist[i] = distances_to(self.states, self.guard_edges, acc)
-        return max((self._dist[i].get(q, float("inf")) for i in self._dist), default=0)
+            self._dist = {i: distances_to(self.states, self.guard_edges, acc)
+                          for i, acc in enumerate(self.acceptance)}
+        return self._dist
 
     def reduced(self) -> "Automaton":
         """The quotient by bisimulation (states with the same acceptance marks that move,
@@ -370,8 +374,7 @@ class Automaton(BuchiAutomaton):
             return space, {q: [(space.of_cover(g), t) for g, t in es]
                            for q, es in dnf_edges.items()}
         out = Automaton(len(self.states), self.initial, make, self.acceptance, names)
-        self.moves_to_accept(self.initial)
-        out._dnf_edges, out._dist = dnf_edges, self._dist
+        out._dnf_edges, out._dist = dnf_edges, self._distances()
         out._live, out._det = self.live_states(), self.is_deterministic
         out._props = frozenset(to[p] for p in self.props)
         return out
