@@ -233,49 +233,30 @@ class _Reader:
             self.add(out, entries)
             return out, empty.end()
         while True:
-            m = _FLOW_PAIR(rest, pos)
-            if m is not None:  # the commonest entry: a key and a scalar
-                key, quoted, plain, stop = m.groups()
-                if key in out:
-                    raise NotPlain
-                out[self.keys.setdefault(key, key)] = quoted[1:-1] if quoted else self.scalar(plain)
-                if len(self.keys) > SHARED:
-                    self.keys.clear()
-                entries += (number << 32 | (col + m.start(1)), number << 32 | (col + m.start(2 if quoted else 3)))
-                pos = m.end()
-                if stop == "}":
-                    self.add(out, entries)
-                    return out, pos
-                if _FLOW_EMPTY(rest, pos):
-                    raise NotPlain  # a trailing comma
-                continue
-            k = _FLOW_KEY(rest, pos)
+            pair = _FLOW_PAIR(rest, pos)  # the commonest entry: a key and a scalar, at once
+            k = pair or _FLOW_KEY(rest, pos)
             if k is None or k.group(1) in out:
                 raise NotPlain
-            pos = k.end()
-            at = number << 32 | (col + pos)
-            if rest.startswith("{", pos):
-                if depth >= DEPTH:
-                    raise NotPlain
-                value, pos = self.flow_map(rest, number, col, depth + 1, pos)
-                m = _FLOW_STOP(rest, pos)
-                if m is None:
-                    raise NotPlain
-                stop = m.group(1)
-            elif rest.startswith("[", pos):
-                items, pos = self.flow_list(rest, pos + 1)
-                value, at = list(items), at | _ROW
-                m = _FLOW_STOP(rest, pos)
-                if m is None:
-                    raise NotPlain
-                stop = m.group(1)
-            else:
-                m = _FLOW_ITEM(rest, pos)
-                if m is None or m.start(1 if m.group(1) is not None else 2) != pos:
-                    raise NotPlain
-                quoted, plain, stop = m.groups()
+            if pair is not None:
+                _, quoted, plain, stop = pair.groups()
                 value = quoted[1:-1] if quoted else self.scalar(plain)
-            pos = m.end()
+                at, pos = number << 32 | (col + pair.start(2 if quoted else 3)), pair.end()
+            else:  # a flow collection (a scalar here is one the pair did not match: no plain entry)
+                pos = k.end()
+                at = number << 32 | (col + pos)
+                if rest.startswith("{", pos):
+                    if depth >= DEPTH:
+                        raise NotPlain
+                    value, pos = self.flow_map(rest, number, col, depth + 1, pos)
+                elif rest.startswith("[", pos):
+                    items, pos = self.flow_list(rest, pos + 1)
+                    value, at = list(items), at | _ROW
+                else:
+                    raise NotPlain
+                m = _FLOW_STOP(rest, pos)
+                if m is None:
+                    raise NotPlain
+                stop, pos = m.group(1), m.end()
             key = k.group(1)
             out[self.keys.setdefault(key, key)] = value
             if len(self.keys) > SHARED:
