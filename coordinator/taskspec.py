@@ -30,7 +30,7 @@ from skillweave.coordinator.patterns import Pattern
 from skillweave.coordinator.shapes import Shapes
 from skillweave.userfiles import Document, Problem, Problems, load, loads
 
-__all__ = ["Task", "load_task", "validate_document", "task_from_data"]
+__all__ = ["Task", "load_task", "read_document", "validate_document", "task_from_data"]
 
 _TASK_KEYS = {"name", "description", "patterns"}
 
@@ -94,6 +94,14 @@ def validate_document(doc: Document, max_patterns: int = MAX_PATTERNS,
     problems = Problems(doc)
     _items_of(doc, problems, max_patterns, max_states)
     return problems.items
+
+
+def read_document(doc: Document) -> tuple[Task | None, list[Problem]]:
+    """The task of a document (None when it has problems) and its problems: what
+    ``validate_document`` and ``load_task`` find, for a caller that needs both."""
+    problems = Problems(doc)
+    task = _items_of(doc, problems)
+    return (None if problems else task), problems.items
 
 
 def _items_of(doc: Document, problems: Problems, max_patterns: int = MAX_PATTERNS,

@@ -183,8 +183,11 @@ class RobotFileReader:
     def read(self) -> RobotModel | None:
         """The model of the file, or None when it has problems (then see ``problems``)."""
         parts = self.check()
-        if parts is None:
-            return None
+        return None if parts is None else self.model(parts)
+
+    def model(self, parts: tuple) -> RobotModel:
+        """The model of the parts that ``check`` gave: a file checked once is not checked
+        again to be built (a scenario checks its robot files before it builds them)."""
         # the MDP's module compiles models with numpy and scipy, which checking a file
         # (``validate``) does not need and would wait for at start-up
         from skillweave.policy.mdp import SkillMDP

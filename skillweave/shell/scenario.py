@@ -24,9 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from skillweave.coordinator import feasibility, taskspec
-from skillweave.coordinator.taskspec import load_task
-from skillweave.policy import robotfile
-from skillweave.policy.robotfile import WorldNames, load_robot
+from skillweave.policy.robotfile import RobotFileReader, WorldNames
 from skillweave.robots import check_settings
 from skillweave.robots.worldfile import DEFAULT_MAP, resolve_map, validate_world_config, world_stations
 from skillweave.shell.filekinds import file_kind
@@ -67,6 +65,11 @@ class Scenario:
     names: Any = None  # policy.robotfile.WorldNames: what the robot files are read for
     stations: tuple[str, ...] = ()  # the task's stations, in order (the report's columns)
     compare: str | None = None  # the reference run the report sets this run next to
+    # what validation read, so that a run does not read it again: the task (a
+    # coordinator.taskspec.Task) and the robot models by robot file, read for
+    # ``behavior_dirs`` and ``names``
+    task: Any = None
+    models: dict = field(default_factory=dict)
 
 
 def _type_name(t) -> str:
@@ -126,15 +129,17 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
     if not os.path.exists(tfile):
         problems.error(("task",), f"no task spec '{data['task']}'")
     else:
-        task_problems = _validate_other(tfile, "task")
+        task_doc, task_problems = _document(tfile, "task")
+        if task_doc is not None:
+            task, task_problems = taskspec.read_document(task_doc)
         problems.extend(task_problems)
-        if not task_problems:
-            task = _check_trackable(problems, tfile)
+        if task is not None:
+            task = _check_trackable(problems, task)
     names = world_names(data["world"], regions, task) if regions and task else None
 
     team: list[Member] = []
     seen: dict[str, int] = {}
-    checked: dict[str, bool] = {}  # robot file -> valid (each file checked once)
+    checked: dict[str, tuple | None] = {}  # robot file -> its reader and parts, None: invalid (checked once)
     for i, member in enumerate(data["team"]):
         path = ("team", i)
         if not isinstance(member, dict):
@@ -158,11 +163,11 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
             if not os.path.exists(rfile):
                 problems.error(path + ("robot",), f"no robot description '{ref}'")
             elif names is not None and rfile not in checked:
-                found = _validate_other(rfile, "robot", dirs, names)
+                found, checked[rfile] = _check_robot(rfile, dirs, names)
                 problems.extend(found)
-                checked[rfile] = not found
             if checked.get(rfile) and isinstance(member.get("components"), dict):
-                _check_components(problems, path + ("components",), rfile, member["components"])
+                _check_components(problems, path + ("components",), checked[rfile][0].kind,
+                                  member["components"])
             if checked.get(rfile) and isinstance(name, str):
                 team.append(Member(name, rfile, start if isinstance(start, str) else None,
                                    member.get("components", {})))
@@ -179,16 +184,17 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
     if problems:
         return None, problems.items
     map_path = resolve_map(data["world"].get("map", DEFAULT_MAP), os.path.dirname(os.path.abspath(doc.file)))
+    models = {rfile: reader.model(parts) for rfile, (reader, parts) in checked.items()}
     scenario = Scenario(data["scenario"], data.get("description", ""), doc.file, map_path,
                         dict(data["world"]), team, tfile, {**RUN_DEFAULTS, **run}, dirs, names,
-                        tuple(task.stations()), data.get("compare"))
+                        tuple(task.stations()), data.get("compare"), task, models)
     problems.extend(_check_team(scenario, doc, task))
     return (None if problems else scenario), problems.items
 
 
-def _check_components(problems: Problems, path: tuple, rfile: str, settings: dict) -> None:
+def _check_components(problems: Problems, path: tuple, kind: str, settings: dict) -> None:
     """A member's own component settings: the same checks as the robot file's (ranges too)."""
-    for key_path, message in check_settings(load(rfile).data["robot"]["kind"], settings):
+    for key_path, message in check_settings(kind, settings):
         problems.error(path + tuple(key_path), message, key=message.startswith("unknown"))
 
 
@@ -251,9 +257,7 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
     models: dict = {}
     compiled_memo: dict = {}  # members that start apart share one compiled MDP where they can
     for path, start in dict.fromkeys((m.robot_file, m.start) for m in scenario.team):
-        if path not in models:  # members of one robot file and start are alike here
-            models[path] = load_robot(path, scenario.behavior_dirs, scenario.names)
-        model = models[path]
+        model = scenario.models[path]  # members of one robot file and start are alike here
         initial = {"loc": start} if start and "loc" in {v.name for v in model.mdp.variables} else None
         compiled = model.mdp.compile(_AnyDuration(), initial, compiled_memo, open_mdp=OpenMDP.of)
         producible |= compiled.producible()
@@ -275,10 +279,9 @@ def _validate_world(problems: Problems, doc: Document, world: dict) -> dict:
     return dict(regions) if isinstance(regions, dict) else {}
 
 
-def _check_trackable(problems: Problems, task_file: str):
+def _check_trackable(problems: Problems, task):
     """The team follows progress on a deterministic automaton; a nondeterministic one
     (an ``ltl:`` item such as ``F G p``) is valid as a spec but cannot be run."""
-    task = load_task(task_file)
     if not task.automaton().is_deterministic:
         problems.error(("task",), "the task's automaton is not deterministic (an ltl: item such as "
                                   "'F G p'); a team can only run tasks whose progress is deterministic")
@@ -286,17 +289,27 @@ def _check_trackable(problems: Problems, task_file: str):
     return task
 
 
-def _validate_other(path: str, kind: str, behavior_dirs=(), names=None) -> list[Problem]:
+def _document(path: str, kind: str) -> tuple[Document | None, list[Problem]]:
+    """The file at ``path`` if it reads as a ``kind`` file, else None and why not."""
     try:
         doc = load(path)
     except UserFileError as e:
-        return e.problems
+        return None, e.problems
     found = file_kind(doc.data)
     if found != kind:
-        return [Problem(path, 1, 1, "(document)", f"expected a {kind} file, found {found or 'no known kind'}")]
-    if kind == "robot":
-        return robotfile.validate_document(doc, behavior_dirs, world=names)
-    return taskspec.validate_document(doc)
+        return None, [Problem(path, 1, 1, "(document)", f"expected a {kind} file, found {found or 'no known kind'}")]
+    return doc, []
+
+
+def _check_robot(path: str, behavior_dirs, names) -> tuple[list[Problem], tuple | None]:
+    """The problems of a robot file read for the scenario's world, and (when it has
+    none) its reader and the parts it read, which build the model without a second check."""
+    doc, problems = _document(path, "robot")
+    if doc is None:
+        return problems, None
+    reader = RobotFileReader(doc, behavior_dirs, names)
+    parts = reader.check()
+    return reader.problems.items, (None if parts is None else (reader, parts))
 
 
 def load_scenario(path: str, behavior_dirs=()) -> Scenario:

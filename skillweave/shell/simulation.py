@@ -162,7 +162,7 @@ class Run:
         self.clock = SimClock()
         self.events = EventBus()
         self.world = World(scenario.map_file, seed=seed, config=scenario.world, events=self.events)
-        self.task = load_task(scenario.task_file)
+        self.task = scenario.task if scenario.task is not None else load_task(scenario.task_file)
         self.transport = LocalBus()
         dirs = (*scenario.behavior_dirs, *behavior_dirs)  # the scenario's, then the caller's
         self.library = library = BehaviorLibrary(search_dirs=dirs)
@@ -197,9 +197,11 @@ class Run:
 
 def team_bodies(scenario: Scenario, world, behavior_dirs) -> tuple[dict, dict]:
     """Every member's components in ``world`` by name, and the robot models by robot
-    file (each loaded once for the team): what the in-process run and the world
-    process both build."""
+    file (each loaded once for the team; those validation read, for the same behaviour
+    folders, as it read them): what the in-process run and the world process both build."""
     bodies, models = {}, {}
+    if tuple(behavior_dirs) == scenario.behavior_dirs:
+        models.update(scenario.models)
     for member in scenario.team:
         if member.robot_file not in models:
             models[member.robot_file] = load_robot(member.robot_file, behavior_dirs, scenario.names)

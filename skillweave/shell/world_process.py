@@ -49,7 +49,7 @@ def _world(path, connection, duration, seed, out, progress, behavior_dirs, waiti
     began = time.perf_counter()
     scenario, duration, seed = checked(path, duration, seed, out, behavior_dirs, stop)
     tick = float(scenario.run["tick"])
-    task = load_task(scenario.task_file)
+    task = scenario.task if scenario.task is not None else load_task(scenario.task_file)
     team = [m.name for m in scenario.team]
     settings = {"executor_retries": scenario.run["retries"],
                 "failure_penalty": scenario.run["failure_penalty"]}
