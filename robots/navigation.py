@@ -80,16 +80,22 @@ class HarmonicPlanner:
         padded = np.pad(np.where(free, phi, -np.inf), 1, constant_values=-np.inf)
         open_ = np.pad(free, 1, constant_values=False)
         rows, cols = phi.shape
-        slopes = np.empty((len(_STEPS),) + phi.shape)
+        # the first steepest step, as argmax over the eight slopes would find it (no slope
+        # is NaN), one slope at a time: no (8, rows, cols) array to reduce across
+        step = np.zeros(phi.shape, dtype=np.intp)
+        best = None
         for k, (dr, dc) in enumerate(_STEPS):
             neighbour = padded[1 + dr:1 + dr + rows, 1 + dc:1 + dc + cols]
             slope = (neighbour - phi) / math.hypot(dr, dc)
             if dr and dc:  # a diagonal step needs both orthogonal cells free
                 corner = (open_[1 + dr:1 + dr + rows, 1:1 + cols] & open_[1:1 + rows, 1 + dc:1 + dc + cols])
                 slope = np.where(corner, slope, -np.inf)
-            slopes[k] = slope
-        step = np.argmax(slopes, axis=0)
-        best = np.take_along_axis(slopes, step[None], axis=0)[0]
+            if best is None:
+                best = slope
+            else:
+                steeper = slope > best
+                step[steeper] = k
+                best = np.where(steeper, slope, best)
         step[~(best > 0) | ~free] = -1
         step[goal] = -1
         self._fields[goal] = (phi, step)
@@ -117,16 +123,25 @@ class HarmonicPlanner:
         points = [tuple(start)] + [grid.point(r, c) for r, c in cells[1:-1]] + [tuple(goal)]
         return self._shortcut(np.asarray(points, dtype=float))
 
-    def visible(self, a: np.ndarray, b: np.ndarray) -> bool:
-        """Whether the straight segment a-b stays on free cells (sampled every quarter cell)."""
+    def visible(self, a, b) -> bool:
+        """Whether the straight segment a-b stays on free cells (sampled every quarter cell).
+
+        The samples are ``np.linspace(0, 1, n)`` of the way, computed as linspace does
+        (``k * (1 / (n - 1))``, the last exactly 1) on plain floats: the segments of a
+        path's shortcut are many and short, and numpy's cost per call was most of it. A
+        coordinate moves monotonically along the segment, so the samples' extreme cells
+        are the two ends' and only they are checked against the grid's bounds."""
         grid = self.grid
-        n = max(2, int(math.ceil(np.hypot(*(b - a)) / grid.resolution * 4)) + 1)
-        t = np.linspace(0.0, 1.0, n)[:, None]
-        pts = a + t * (b - a)
-        cols = np.floor((pts[:, 0] - grid.origin[0]) / grid.resolution).astype(int)
-        rows = np.floor((pts[:, 1] - grid.origin[1]) / grid.resolution).astype(int)
+        ax, ay = float(a[0]), float(a[1])
+        dx, dy = float(b[0]) - ax, float(b[1]) - ay
+        n = max(2, int(math.ceil(np.hypot(dx, dy) / grid.resolution * 4)) + 1)
+        t = np.arange(n) * (1.0 / (n - 1))
+        t[-1] = 1.0
+        cols = np.floor((ax + t * dx - grid.origin[0]) / grid.resolution).astype(int)
+        rows = np.floor((ay + t * dy - grid.origin[1]) / grid.resolution).astype(int)
         h, w = grid.shape
-        if rows.min() < 0 or cols.min() < 0 or rows.max() >= h or cols.max() >= w:
+        r0, r1, c0, c1 = int(rows[0]), int(rows[-1]), int(cols[0]), int(cols[-1])
+        if min(r0, r1) < 0 or min(c0, c1) < 0 or max(r0, r1) >= h or max(c0, c1) >= w:
             return False
         return not grid.blocked[rows, cols].any()
 
@@ -135,14 +150,15 @@ class HarmonicPlanner:
         an obstacle; the far end is found by galloping, then halving, over the path."""
         keep = [0]
         i, last = 0, len(points) - 1
+        pts = points.tolist()
         while i < last:
             j, step = i + 1, 1
-            while j + step <= last and self.visible(points[i], points[j + step]):
+            while j + step <= last and self.visible(pts[i], pts[j + step]):
                 j += step
                 step *= 2
             while step > 1:
                 step //= 2
-                if j + step <= last and self.visible(points[i], points[j + step]):
+                if j + step <= last and self.visible(pts[i], pts[j + step]):
                     j += step
             keep.append(j)
             i = j
