@@ -16,7 +16,6 @@ from skillweave.events import (AUCTION_AWARD, AUCTION_BID, Event, ITERATION_COMP
                                KNOWLEDGE_OBSERVED, LABELS_CHANGED, RUN_INTERRUPTED, RUN_POLICIES,
                                RUN_STARTED, RUN_VERDICT, RUNGS, read_log)
 from skillweave.shell.outfolder import OutFolder, Refused, refusals
-from skillweave.shell.timeline import plot_timeline
 from skillweave.userfiles import Problem, UserFileError
 
 RUNG_NAMES = {1: "state retry", 2: "behaviour recovery branch",
@@ -308,6 +307,9 @@ REFERENCES = {"paper-experiment4": side_by_side}
 def write_report(events: list[Event], folder: str, s: Summary | None = None) -> list[str]:
     """report.md and timeline.png in ``folder`` (timeline first: the report points at it);
     returns their paths. ``s`` is the events' summary if it is already made."""
+    # Pillow's import (15-40 ms) waits until a run is over, not in every run's set-up
+    from skillweave.shell.timeline import plot_timeline
+
     s = s or summarize(events)
     png = os.path.join(folder, "timeline.png")
     plot_timeline(events, s.iteration_ends, png)
