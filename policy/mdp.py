@@ -70,7 +70,7 @@ class SkillMDP:
             explicit = True
         elif explicit is None:
             explicit = compiler.product <= EXPLICIT_LIMIT
-        build = compiler.run if explicit else lambda: open_mdp(compiler, memo)
+        build = (lambda: compiler.run(memo)) if explicit else lambda: open_mdp(compiler, memo)
         if memo is None:
             return build()
         key = (self, compiler.fingerprint(), explicit)
@@ -706,7 +706,25 @@ class _Compiler:
                     out.append(codes[on] + self.effect_delta(effect, idx[on]))
         return np.unique(np.concatenate(out)) if out else np.empty(0, dtype=np.int64)
 
-    def reachable(self) -> np.ndarray:
+    def reachable(self, memo: dict | None = None) -> np.ndarray:
+        """The codes of the states reachable from the initial one, sorted. They depend on
+        the durations only through where they are finite: ``memo`` (`SkillMDP.compile`'s)
+        keeps them for a model and start whose durations are finite everywhere, so that
+        one compiled with stand-in durations (the scenario's feasibility check) and then
+        with the robot's own shares them."""
+        if memo is None or not self._finite():
+            return self._reachable()
+        key = ("reachable states", self.model, self.start_code())
+        if key not in memo:
+            memo[key] = _frozen(self._reachable())
+        return memo[key]
+
+    def _finite(self) -> bool:
+        """Whether every duration of every action is finite in every state."""
+        terms = dict.fromkeys(t for a in self.model.actions for t in a.duration.terms())
+        return all(np.isfinite(self.duration_table(t)[1]).all() for t in terms)
+
+    def _reachable(self) -> np.ndarray:
         shared = [i for i, v in enumerate(self.vars) if v.shared]
         shared_mask = np.zeros(len(self.vars), dtype=bool)
         shared_mask[shared] = True
@@ -731,8 +749,8 @@ class _Compiler:
 
     # -- rows -------------------------------------------------------------------
 
-    def run(self) -> CompiledMDP:
-        codes = self.reachable()
+    def run(self, memo: dict | None = None) -> CompiledMDP:
+        codes = self.reachable(memo)
         n = codes.size
         idx = self.decode(codes)
         rows_state, rows_action, rows_duration = [], [], []

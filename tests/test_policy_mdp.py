@@ -206,7 +206,8 @@ def test_members_alike_share_one_compiled_mdp():
     assert model.compile({"base": Base(2.0)}, memo=memo) is first
     slower = model.compile({"base": Base(3.0)}, memo=memo)
     elsewhere = model.compile({"base": Base(2.0)}, {"loc": "b"}, memo=memo)
-    assert len({id(first), id(slower), id(elsewhere)}) == 3 and len(memo) == 3
+    mdps = [v for k, v in memo.items() if k[0] is model]  # the memo keeps reachable states too
+    assert len({id(first), id(slower), id(elsewhere)}) == 3 and len(mdps) == 3
     assert slower.duration(slower.initial, 0) == 3.0 and elsewhere.n_states == 1
     assert first.digest == SkillMDP(v, (), (go,)).compile({"base": Base(2.0)}).digest
 

@@ -70,6 +70,9 @@ class Scenario:
     # ``behavior_dirs`` and ``names``
     task: Any = None
     models: dict = field(default_factory=dict)
+    # `SkillMDP.compile`'s memo as the feasibility check left it (stand-in durations):
+    # the states it found reachable, which a run's compiles need not search again
+    compiled: dict = field(default_factory=dict)
 
 
 def _type_name(t) -> str:
@@ -254,12 +257,11 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
     from skillweave.policy.regions import OpenMDP
 
     producible: set[str] = set()
-    models: dict = {}
-    compiled_memo: dict = {}  # members that start apart share one compiled MDP where they can
     for path, start in dict.fromkeys((m.robot_file, m.start) for m in scenario.team):
         model = scenario.models[path]  # members of one robot file and start are alike here
         initial = {"loc": start} if start and "loc" in {v.name for v in model.mdp.variables} else None
-        compiled = model.mdp.compile(_AnyDuration(), initial, compiled_memo, open_mdp=OpenMDP.of)
+        # members that start apart share one compiled MDP where they can
+        compiled = model.mdp.compile(_AnyDuration(), initial, scenario.compiled, open_mdp=OpenMDP.of)
         producible |= compiled.producible()
     task_doc = load(scenario.task_file)
     problems = Problems(task_doc)

@@ -172,8 +172,10 @@ class Run:
         self.cache = PolicyCache(folder=cache)
         self.caches: dict = {}
         bodies, models = team_bodies(scenario, self.world, dirs)
+        # members alike share one MDP (`SkillMDP.compile`); the validation's memo (a copy:
+        # runs of one scenario do not share MDPs) lends them the states it found reachable
         shared = TeamContext(self.task, self.transport, self.clock, self.events, library, settings,
-                             compiled={})  # members alike share one MDP (`SkillMDP.compile`)
+                             compiled=dict(scenario.compiled))
         for member in scenario.team:
             model, resources = models[member.robot_file], bodies[member.name]
             view = self.caches[member.name] = self.cache.view()
