@@ -308,7 +308,11 @@ class CompiledMDP:
                         c, w = 0, 1
                         break
                     continue
-                c |= 1 << j
+                bit = 1 << j
+                if c & bit and bool(w & bit) != polarity:  # p and not p: the cube holds nowhere
+                    c, w = 0, 1
+                    break
+                c |= bit
                 w |= polarity << j
             care.append(c)
             want.append(w)

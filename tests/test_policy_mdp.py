@@ -124,7 +124,8 @@ def test_compiler_matches_enumeration(model):
 @given(st.integers(1, 140), st.data())
 def test_masks_match_the_labels(n_props, data):
     """Conditions evaluated on the labels as bits (several words past 64 propositions)
-    against a plain test of each state's labels; a proposition the MDP lacks is false."""
+    against a plain test of each state's labels; a proposition the MDP lacks is false, a
+    cube with p and not p holds nowhere."""
     domain = tuple(f"v{k}" for k in range(n_props))
     v = (Variable("x", domain, domain[0]),)
     go = tuple(Action(f"go{k}", "s", "b", (), None, (Effect(1.0, "ok", (("x", d),)),), Duration(value=1.0))
@@ -132,8 +133,8 @@ def test_masks_match_the_labels(n_props, data):
     labels = tuple((f"p{k}", f"x == 'v{k}' or x == 'v{(k * 7) % n_props}'") for k in range(n_props))
     mdp = SkillMDP(v, labels, go).compile()
     props = [f"p{k}" for k in range(n_props)] + ["missing"]
-    cube = st.lists(st.tuples(st.sampled_from(props), st.booleans()), max_size=3,
-                    unique_by=lambda x: x[0]).map(lambda c: tuple(sorted(c)))
+    cube = st.lists(st.tuples(st.sampled_from(props), st.booleans()), max_size=3).map(
+        lambda c: tuple(sorted(c)))
     condition = data.draw(st.lists(st.lists(cube, max_size=3).map(tuple), max_size=3).map(tuple))
     want = [all(any(all((p in mdp.labels(i)) == v for p, v in c) for c in dnf) for dnf in condition)
             for i in range(mdp.n_states)]
