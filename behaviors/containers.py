@@ -156,7 +156,10 @@ class _Child:
         if self.broken:
             self.broken = False
             return FAILED
-        return execute(self.state, self.view)
+        state = self.state
+        if isinstance(state, Container):   # guards its own children: no guard around it
+            return state.execute(self.view)
+        return execute(state, self.view)
 
 
 class Container(State):

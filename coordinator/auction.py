@@ -199,7 +199,7 @@ def encode(q: Any) -> Any:
 def decode(data: Any) -> Any:
     """The inverse of `encode`."""
     if isinstance(data, list):
-        return tuple(decode(x) for x in data)
+        return tuple(map(decode, data))
     if isinstance(data, dict) and set(data) == {"set"}:
         return frozenset(decode(x) for x in data["set"])
     return data

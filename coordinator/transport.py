@@ -395,7 +395,9 @@ class Endpoint:
                 self._send(self._make("hello"))
             return
         if self._alive is not None:
-            self._watch(self._alive())
+            alive = self._alive()
+            if alive is not self._watched:
+                self._watch(alive)
         if self._got_undelivered():
             if self._stuck_since is None:
                 self._stuck_since = now
@@ -407,7 +409,7 @@ class Endpoint:
             acks = {p: self._contig[p] for p in self.peers}
             self._send(self._make("beat", body=self._seq, acks=acks, sync=self._sync_due))
             self._beat_due = self._sync_due = False
-        for seq, (m, waiting, sent_at) in list(self._unacked.items()):
+        for seq, (m, waiting, sent_at) in list(self._unacked.items()) if self._unacked else ():
             if now - sent_at >= self.retry:
                 for peer in sorted(waiting):
                     self.bus.send(self.name, peer, m.text)
@@ -415,7 +417,7 @@ class Endpoint:
         if self._relay and now - self._relay_at >= self.retry:
             self._relay_at = now
             self._relay_cut()
-        for pid, p in list(self._pending.items()):
+        for pid, p in list(self._pending.items()) if self._pending else ():
             if now >= p.deadline:
                 if p.tries >= self.retries:
                     del self._pending[pid]
@@ -438,9 +440,8 @@ class Endpoint:
 
     def _watch(self, alive: frozenset) -> None:
         """Peers the bus once had and has no more are lost; the leader cuts them out.
-        (Only when the bus's members or ours changed: a bus returns the same set till then.)"""
-        if alive is self._watched:
-            return
+        (`flush` calls it only when the bus's members or ours changed: a bus returns the
+        same set till then.)"""
         self._watched = alive
         for p in self.peers:
             if p in alive:

@@ -315,7 +315,7 @@ class Arm:
 
     # simulation -------------------------------------------------------------------
     def _set_joints(self, q) -> None:
-        p.resetJointStatesMultiDof(self.body, self._joint_index, [[float(v)] for v in q],
+        p.resetJointStatesMultiDof(self.body, self._joint_index, [[v] for v in np.asarray(q, float).tolist()],
                                    physicsClientId=self.client)
 
     def set_fingers(self, opening: float) -> None:

@@ -63,7 +63,10 @@ class Motion:
         return np.array(pos), np.array(vel), np.array(acc)
 
     def position(self, t: float) -> np.ndarray:
-        return self.at(t)[0]
+        """The position of `at` alone (the arm sets it every tick: no velocity arrays)."""
+        if self._trajectory is None or t >= self.duration:
+            return self.goal.copy()
+        return np.array(self._trajectory.at_time(max(0.0, float(t)))[0])
 
 
 def plan(start, goal, limits: JointLimits) -> Motion:

@@ -134,10 +134,8 @@ class Event:
 
     @cached_property
     def _line(self) -> str:
-        return json.dumps(
-            {"time": round(self.time, 6), "kind": self.kind, "source": self.source,
-             "path": self.path, "data": self.data},
-            sort_keys=True, separators=(",", ":"), default=_jsonable)
+        return _encode({"time": round(self.time, 6), "kind": self.kind, "source": self.source,
+                        "path": self.path, "data": self.data})
 
     @staticmethod
     def from_json(line: str) -> "Event":
@@ -154,6 +152,9 @@ def _jsonable(value: Any) -> Any:
     return str(value)
 
 
+# one encoder for every line (``json.dumps`` with options builds a new one per call)
+_encode = json.JSONEncoder(sort_keys=True, separators=(",", ":"), default=_jsonable).encode
+
 Subscriber = Callable[[Event], None]
 
 
@@ -161,14 +162,20 @@ class EventBus:
     """Fan-out of events to subscribers. One bus per robot or per run: never a global."""
 
     def __init__(self):
-        self._subscribers: list[Subscriber] = []
+        # a tuple, replaced on (un)subscribing: an emit goes to those subscribed when it began
+        self._subscribers: tuple[Subscriber, ...] = ()
 
     def subscribe(self, callback: Subscriber) -> Callable[[], None]:
-        self._subscribers.append(callback)
-        return lambda: self._subscribers.remove(callback)
+        self._subscribers += (callback,)
+        return lambda: self._unsubscribe(callback)
+
+    def _unsubscribe(self, callback: Subscriber) -> None:
+        subscribers = list(self._subscribers)
+        subscribers.remove(callback)
+        self._subscribers = tuple(subscribers)
 
     def emit(self, event: Event) -> None:
-        for callback in list(self._subscribers):
+        for callback in self._subscribers:
             callback(event)
 
 
