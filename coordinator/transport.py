@@ -625,8 +625,12 @@ class Endpoint:
     def _claim(self, peer: str, seq: int, time: int) -> None:
         """``peer`` had sent ``seq`` ordered messages when its clock read ``time``."""
         claims = self._claims[peer]
-        claims.append((seq, time))
         contig = self._contig[peer]
+        if seq <= contig and not claims:               # the usual case: nothing to keep
+            if time > self._horizon[peer]:
+                self._horizon[peer] = time
+            return
+        claims.append((seq, time))
         keep = []
         for s, t in claims:
             if s <= contig:
