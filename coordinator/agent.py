@@ -393,17 +393,18 @@ class Agent:
         state, name = ex.state, ex.action
         if name is None:
             return state, 0.0
-        action = self.mdp.actions[self.mdp.action_index(name)]
+        index = self.mdp.action_index(name)
+        action = self.mdp.actions[index]
         effects = [e for e in action.effects if e.assign]
         if action.preemptible or not effects:
             return state, 0.0
         try:
-            duration = self.mdp.duration(state, self.mdp.action_index(name))
+            duration = self.mdp.duration(state, index)
         except KeyError:          # the team's news disabled it meanwhile: it still ends
             duration = 0.0
         likely = max(effects, key=lambda e: e.probability)
         remaining = max(0.0, duration - (self.clock.now() - self._last_outcome))
-        return self.mdp.successor(state, self.mdp.action_index(name), likely.outcome), remaining
+        return self.mdp.successor(state, index, likely.outcome), remaining
 
     def _bid(self) -> None:
         a = self.auction

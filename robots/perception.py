@@ -35,6 +35,7 @@ class RegionScanner:
         self.rng = world.rng("scanner/" + base.name)
         self.station: str | None = None
         self.missed = False
+        self._rays: tuple = (None, None)   # where from, and the fan of rays from there
 
     def start(self, station: str) -> None:
         """Begin an observation of a station; a ``missed_detection`` fault blinds all of it."""
@@ -48,14 +49,7 @@ class RegionScanner:
         """One sweep over the scan area of the started station: the number of hits inside it."""
         (cx, cy), (w, h) = self.world.regions[self.station].scan
         x, y = self.base.position
-        corners = [(cx + sx * w / 2, cy + sy * h / 2) for sx in (-1, 1) for sy in (-1, 1)]
-        angles = np.array([math.atan2(py - y, px - x) for px, py in corners])
-        centre = math.atan2(cy - y, cx - x)
-        offsets = (angles - centre + math.pi) % (2 * math.pi) - math.pi
-        reach = max(math.hypot(px - x, py - y) for px, py in corners) + 0.5
-        fan = centre + np.linspace(offsets.min() - 0.05, offsets.max() + 0.05, self.rays)
-        starts = [(x, y, self.height)] * self.rays
-        ends = [(x + reach * math.cos(a), y + reach * math.sin(a), self.height) for a in fan]
+        fan, reach, starts, ends = self._fan(self.station, x, y)
         results = pb.rayTestBatch(starts, ends, physicsClientId=self.world.physics)
         if self.missed:
             return 0
@@ -68,6 +62,23 @@ class RegionScanner:
             if abs(px - cx) <= w / 2 and abs(py - cy) <= h / 2:
                 hits += 1
         return hits
+
+    def _fan(self, station: str, x: float, y: float) -> tuple[list, float, list, list]:
+        """The rays' angles, length, starts and ends from ``(x, y)`` over the station's area:
+        the same for every scan of one observation (the base stands still), so made once."""
+        key = (station, x, y, self.rays, self.height)
+        if self._rays[0] != key:
+            (cx, cy), (w, h) = self.world.regions[station].scan
+            corners = [(cx + sx * w / 2, cy + sy * h / 2) for sx in (-1, 1) for sy in (-1, 1)]
+            angles = np.array([math.atan2(py - y, px - x) for px, py in corners])
+            centre = math.atan2(cy - y, cx - x)
+            offsets = (angles - centre + math.pi) % (2 * math.pi) - math.pi
+            reach = max(math.hypot(px - x, py - y) for px, py in corners) + 0.5
+            fan = (centre + np.linspace(offsets.min() - 0.05, offsets.max() + 0.05, self.rays)).tolist()
+            starts = [(x, y, self.height)] * self.rays
+            ends = [(x + reach * math.cos(a), y + reach * math.sin(a), self.height) for a in fan]
+            self._rays = (key, (fan, reach, starts, ends))
+        return self._rays[1]
 
 
 @dataclass(frozen=True)
