@@ -190,7 +190,7 @@ def run_auction(bidders: Mapping[str, Bidder], context: Context, depth: int = 1)
 def encode(q: Any) -> Any:
     """A progress state as JSON data (tuples become lists, sets sorted lists)."""
     if isinstance(q, tuple):
-        return [encode(x) for x in q]
+        return [encode(x) if isinstance(x, (tuple, set, frozenset)) else x for x in q]
     if isinstance(q, (set, frozenset)):
         return {"set": sorted(encode(x) for x in q)}
     return q
@@ -198,8 +198,8 @@ def encode(q: Any) -> Any:
 
 def decode(data: Any) -> Any:
     """The inverse of `encode`."""
-    if isinstance(data, list):
-        return tuple(map(decode, data))
+    if isinstance(data, list):   # a progress state: mostly plain numbers, decoded in place
+        return tuple([decode(x) if isinstance(x, (list, dict)) else x for x in data])
     if isinstance(data, dict) and set(data) == {"set"}:
         return frozenset(decode(x) for x in data["set"])
     return data
