@@ -76,9 +76,10 @@ class Message:
     def from_json(text: str) -> "Message":
         return Message(**json.loads(text))
 
-    @property
+    @cached_property
     def stream(self) -> str:
-        """The sender's incarnation: what its ids start with (a restarted robot has a new one)."""
+        """The sender's incarnation: what its ids start with (a restarted robot has a new one);
+        made once, as every peer that receives the message asks."""
         return self.id.rpartition(":")[0]
 
 
