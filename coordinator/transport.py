@@ -1,8 +1,9 @@
 """Messages between robots: a raw datagram bus and, on top of it, each robot's endpoint.
 
-The *bus* only carries JSON text from one robot to another (or to all) and may lose,
-delay, duplicate or reorder it: `LocalBus` is the perfect in-process bus, `LossyBus`
-makes any bus unreliable (tests, fault injection), and a network bus
+The *bus* only carries JSON text from one robot to another (or to all; an in-process
+bus may take the message itself, `LocalBus.carry`) and may lose, delay, duplicate or
+reorder it: `LocalBus` is the perfect in-process bus, `LossyBus` makes any bus
+unreliable (tests, fault injection), and a network bus
 (`zenoh_bus.ZenohBus`) needs only ``join``, ``send``, ``receive`` and, for membership,
 ``alive``. The *endpoint* makes the bus usable by the task layer:
 
@@ -104,18 +105,22 @@ class Bus(Protocol):
 class LocalBus:
     """A perfect in-process bus: every datagram arrives, in order, at the next ``receive``.
 
-    Its members share one process, so a text is decoded once for all of them (`decode`):
-    they get the same message, which nobody changes (`Endpoint.publish`)."""
+    Its members share one process, so an endpoint hands it its ordered messages and
+    heartbeats themselves (`carry`), never encoded nor decoded, and any other text is
+    decoded once for all of them (`decode`): they get the same message, which nobody
+    changes (`Endpoint.publish`)."""
 
     MEMO = 4096   # decoded texts kept; every member polls each tick, so a few ticks' worth
 
     def __init__(self):
-        self._inbox: dict[str, list[str]] = {}
+        self._inbox: dict[str, list] = {}      # texts, and messages carried as they are
         self._decoded: dict[str, Message] = {}
         self._alive: frozenset[str] = frozenset()
         self.sent = 0
 
-    def decode(self, text: str) -> "Message":
+    def decode(self, text: "str | Message") -> "Message":
+        if isinstance(text, Message):       # carried: nothing to decode
+            return text
         m = self._decoded.get(text)
         if m is None:
             if len(self._decoded) >= self.MEMO:
@@ -148,7 +153,11 @@ class LocalBus:
                 self.sent += 1
                 self._inbox[name].append(text)
 
-    def receive(self, name: str) -> list[str]:
+    def carry(self, sender: str, to: str, message: "Message") -> None:
+        """Send the message itself, as `send` would send its text (`decode` passes it on)."""
+        self.send(sender, to, message)
+
+    def receive(self, name: str) -> list:
         inbox = self._inbox[name]
         if not inbox:
             return inbox
@@ -237,6 +246,9 @@ class _Pending:
 
 
 CONTROL = "~team"   # the ordered topic of membership changes (not handed to subscribers)
+# what an endpoint hands an in-process bus as it is (`LocalBus.carry`): the ordered stream and
+# heartbeats, whose bodies nobody changes; requests, replies and membership go as text
+_CARRIED = frozenset({"data", "beat"})
 
 
 class Endpoint:
@@ -273,6 +285,7 @@ class Endpoint:
         self._servers: dict[str, Callable[[Any, str], Any]] = {}
         self._alive = getattr(bus, "alive", None)
         self._decode = getattr(bus, "decode", Message.from_json)
+        self._carry = getattr(bus, "carry", None)      # an in-process bus takes messages as they are
         self._reset(joining)
         bus.join(name)
 
@@ -555,7 +568,10 @@ class Endpoint:
         return Message(kind, self.name, f"{self.stream}:{self._n}", self.time, **fields)
 
     def _send(self, m: Message) -> None:
-        self.bus.send(self.name, m.to, m.text)
+        if self._carry is not None and m.kind in _CARRIED:
+            self._carry(self.name, m.to, m)
+        else:
+            self.bus.send(self.name, m.to, m.text)
 
     def _receive(self, m: Message) -> None:
         if m.sender == self.name:
