@@ -379,8 +379,8 @@ class Agent:
         self._queue = []
         # what each robot said its next moves take after its last award: the first
         # rounds price the team's work with it (robots awarded now overwrite it)
-        context = dataclasses.replace(self.replica.context(), durations=dict(self._durations))
-        self.auction = Auction(self.epoch, self.team, context, self.settings.queue)
+        self.auction = Auction(self.epoch, self.team, self.replica.context(dict(self._durations)),
+                               self.settings.queue)
         self._bid()
 
     def committed(self) -> tuple[int, float]:

@@ -43,9 +43,11 @@ class Replica:
         shared knowledge makes true."""
         return frozenset().union(*self.labels.values()) | derived(self.team, self.knowledge)
 
-    def context(self) -> Context:
-        """Where an auction starts from."""
-        return Context(self.monitor.state, dict(self.labels), dict(self.knowledge))
+    def context(self, durations: Mapping[str, Mapping[int, float]] | None = None) -> Context:
+        """Where an auction starts from; ``durations``: what each robot's next moves take
+        (`Context`)."""
+        return Context(self.monitor.state, dict(self.labels), dict(self.knowledge),
+                       durations=durations or {})
 
     def apply(self, robot: str, body: dict, team_size: int) -> bool:
         """Apply one robot's report; True when a new auction is due."""
