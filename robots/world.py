@@ -253,12 +253,16 @@ class World:
     def step(self, dt: float) -> None:
         """Advance every process and every registered component by dt seconds."""
         self.time += dt
+        # only the processes with something due (most steps, none has): no call for the others
         for station in self.stations.values():
-            station.step()
+            if self.time >= station.next_at:
+                station.step()
         for need in self.needs.values():
-            need.step()
+            if self.time >= need.next_at:
+                need.step()
         for worker in self.workers.values():
-            worker.step()
+            if worker.pending:
+                worker.step()
         if self.blockages:
             self.blockages = [b for b in self.blockages if b.until > self.time]
         for body in self._bodies:
