@@ -379,8 +379,8 @@ class Agent:
         self._queue = []
         # what each robot said its next moves take after its last award: the first
         # rounds price the team's work with it (robots awarded now overwrite it)
-        context = dataclasses.replace(self.replica.context(), durations=dict(self._durations))
-        self.auction = Auction(self.epoch, self.team, context, self.settings.queue)
+        self.auction = Auction(self.epoch, self.team, self.replica.context(dict(self._durations)),
+                               self.settings.queue)
         self._bid()
 
     def committed(self) -> tuple[int, float]:
@@ -393,17 +393,18 @@ class Agent:
         state, name = ex.state, ex.action
         if name is None:
             return state, 0.0
-        action = self.mdp.actions[self.mdp.action_index(name)]
+        index = self.mdp.action_index(name)
+        action = self.mdp.actions[index]
         effects = [e for e in action.effects if e.assign]
         if action.preemptible or not effects:
             return state, 0.0
         try:
-            duration = self.mdp.duration(state, self.mdp.action_index(name))
+            duration = self.mdp.duration(state, index)
         except KeyError:          # the team's news disabled it meanwhile: it still ends
             duration = 0.0
         likely = max(effects, key=lambda e: e.probability)
         remaining = max(0.0, duration - (self.clock.now() - self._last_outcome))
-        return self.mdp.successor(state, self.mdp.action_index(name), likely.outcome), remaining
+        return self.mdp.successor(state, index, likely.outcome), remaining
 
     def _bid(self) -> None:
         a = self.auction

@@ -1,8 +1,9 @@
 """Messages between robots: a raw datagram bus and, on top of it, each robot's endpoint.
 
-The *bus* only carries JSON text from one robot to another (or to all) and may lose,
-delay, duplicate or reorder it: `LocalBus` is the perfect in-process bus, `LossyBus`
-makes any bus unreliable (tests, fault injection), and a network bus
+The *bus* only carries JSON text from one robot to another (or to all; an in-process
+bus may take the message itself, `LocalBus.carry`) and may lose, delay, duplicate or
+reorder it: `LocalBus` is the perfect in-process bus, `LossyBus` makes any bus
+unreliable (tests, fault injection), and a network bus
 (`zenoh_bus.ZenohBus`) needs only ``join``, ``send``, ``receive`` and, for membership,
 ``alive``. The *endpoint* makes the bus usable by the task layer:
 
@@ -76,9 +77,10 @@ class Message:
     def from_json(text: str) -> "Message":
         return Message(**json.loads(text))
 
-    @property
+    @cached_property
     def stream(self) -> str:
-        """The sender's incarnation: what its ids start with (a restarted robot has a new one)."""
+        """The sender's incarnation: what its ids start with (a restarted robot has a new one);
+        made once, as every peer that receives the message asks."""
         return self.id.rpartition(":")[0]
 
 
@@ -103,18 +105,22 @@ class Bus(Protocol):
 class LocalBus:
     """A perfect in-process bus: every datagram arrives, in order, at the next ``receive``.
 
-    Its members share one process, so a text is decoded once for all of them (`decode`):
-    they get the same message, which nobody changes (`Endpoint.publish`)."""
+    Its members share one process, so an endpoint hands it its ordered messages and
+    heartbeats themselves (`carry`), never encoded nor decoded, and any other text is
+    decoded once for all of them (`decode`): they get the same message, which nobody
+    changes (`Endpoint.publish`)."""
 
     MEMO = 4096   # decoded texts kept; every member polls each tick, so a few ticks' worth
 
     def __init__(self):
-        self._inbox: dict[str, list[str]] = {}
+        self._inbox: dict[str, list] = {}      # texts, and messages carried as they are
         self._decoded: dict[str, Message] = {}
         self._alive: frozenset[str] = frozenset()
         self.sent = 0
 
-    def decode(self, text: str) -> "Message":
+    def decode(self, text: "str | Message") -> "Message":
+        if isinstance(text, Message):       # carried: nothing to decode
+            return text
         m = self._decoded.get(text)
         if m is None:
             if len(self._decoded) >= self.MEMO:
@@ -147,7 +153,11 @@ class LocalBus:
                 self.sent += 1
                 self._inbox[name].append(text)
 
-    def receive(self, name: str) -> list[str]:
+    def carry(self, sender: str, to: str, message: "Message") -> None:
+        """Send the message itself, as `send` would send its text (`decode` passes it on)."""
+        self.send(sender, to, message)
+
+    def receive(self, name: str) -> list:
         inbox = self._inbox[name]
         if not inbox:
             return inbox
@@ -236,6 +246,9 @@ class _Pending:
 
 
 CONTROL = "~team"   # the ordered topic of membership changes (not handed to subscribers)
+# what an endpoint hands an in-process bus as it is (`LocalBus.carry`): the ordered stream and
+# heartbeats, whose bodies nobody changes; requests, replies and membership go as text
+_CARRIED = frozenset({"data", "beat"})
 
 
 class Endpoint:
@@ -272,6 +285,7 @@ class Endpoint:
         self._servers: dict[str, Callable[[Any, str], Any]] = {}
         self._alive = getattr(bus, "alive", None)
         self._decode = getattr(bus, "decode", Message.from_json)
+        self._carry = getattr(bus, "carry", None)      # an in-process bus takes messages as they are
         self._reset(joining)
         bus.join(name)
 
@@ -395,7 +409,9 @@ class Endpoint:
                 self._send(self._make("hello"))
             return
         if self._alive is not None:
-            self._watch(self._alive())
+            alive = self._alive()
+            if alive is not self._watched:
+                self._watch(alive)
         if self._got_undelivered():
             if self._stuck_since is None:
                 self._stuck_since = now
@@ -407,7 +423,7 @@ class Endpoint:
             acks = {p: self._contig[p] for p in self.peers}
             self._send(self._make("beat", body=self._seq, acks=acks, sync=self._sync_due))
             self._beat_due = self._sync_due = False
-        for seq, (m, waiting, sent_at) in list(self._unacked.items()):
+        for seq, (m, waiting, sent_at) in list(self._unacked.items()) if self._unacked else ():
             if now - sent_at >= self.retry:
                 for peer in sorted(waiting):
                     self.bus.send(self.name, peer, m.text)
@@ -415,7 +431,7 @@ class Endpoint:
         if self._relay and now - self._relay_at >= self.retry:
             self._relay_at = now
             self._relay_cut()
-        for pid, p in list(self._pending.items()):
+        for pid, p in list(self._pending.items()) if self._pending else ():
             if now >= p.deadline:
                 if p.tries >= self.retries:
                     del self._pending[pid]
@@ -438,9 +454,8 @@ class Endpoint:
 
     def _watch(self, alive: frozenset) -> None:
         """Peers the bus once had and has no more are lost; the leader cuts them out.
-        (Only when the bus's members or ours changed: a bus returns the same set till then.)"""
-        if alive is self._watched:
-            return
+        (`flush` calls it only when the bus's members or ours changed: a bus returns the
+        same set till then.)"""
         self._watched = alive
         for p in self.peers:
             if p in alive:
@@ -553,7 +568,10 @@ class Endpoint:
         return Message(kind, self.name, f"{self.stream}:{self._n}", self.time, **fields)
 
     def _send(self, m: Message) -> None:
-        self.bus.send(self.name, m.to, m.text)
+        if self._carry is not None and m.kind in _CARRIED:
+            self._carry(self.name, m.to, m)
+        else:
+            self.bus.send(self.name, m.to, m.text)
 
     def _receive(self, m: Message) -> None:
         if m.sender == self.name:
@@ -624,8 +642,12 @@ class Endpoint:
     def _claim(self, peer: str, seq: int, time: int) -> None:
         """``peer`` had sent ``seq`` ordered messages when its clock read ``time``."""
         claims = self._claims[peer]
-        claims.append((seq, time))
         contig = self._contig[peer]
+        if seq <= contig and not claims:               # the usual case: nothing to keep
+            if time > self._horizon[peer]:
+                self._horizon[peer] = time
+            return
+        claims.append((seq, time))
         keep = []
         for s, t in claims:
             if s <= contig:
