@@ -398,11 +398,12 @@ class CompiledMDP:
         return g
 
     @cached_property
-    def _edges(self) -> tuple[np.ndarray, np.ndarray]:
-        """`graph`'s edges as (source, target) arrays, for searches in plain numpy (on
-        small models a scipy product costs its call, not its arithmetic)."""
+    def _adjacency(self) -> sp.csr_matrix:
+        """`graph` with float entries: one product with a 0/1 vector of states marks
+        their predecessors (scipy's loop in C: far fewer passes over the edges than
+        gathering them in numpy, and counts of predecessors cannot overflow)."""
         g = self.graph
-        return np.repeat(np.arange(self.n_states), np.diff(g.indptr)), g.indices
+        return sp.csr_matrix((np.ones(g.nnz), g.indices, g.indptr), shape=g.shape)
 
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the
@@ -417,11 +418,8 @@ class CompiledMDP:
         left = through & ~target
         found = np.zeros(self.n_states, dtype=bool)
         step = target
-        source, target_of = self._edges
         while True:
-            reached = np.zeros(self.n_states, dtype=bool)
-            reached[source[step[target_of]]] = True
-            step = reached & left
+            step = (self._adjacency @ step.astype(float) > 0.0) & left
             if not step.any():
                 return found
             left &= ~step
