@@ -50,6 +50,7 @@ TIME_SWEEPS = 24  # value iteration on durations; beyond, policy iteration takes
 DURATION_TOLERANCE = 1e-10  # relative
 STAY_FLOOR = 1e-12  # a row that leaves its state with less probability only stays
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
+GRID_ROWS = 4096  # value iterations over more rows sweep on a grid (`_Grid`)
 DENSE_CHAIN = 64  # chains up to this many states are solved densely (larger dense solves
 # go multithreaded in BLAS, which a shared machine punishes; sparse LU does not)
 
@@ -327,17 +328,17 @@ class _Stack:
         sub = _Rows(self.row, self.col, self.value, self.state.size)
         loopless, scale = self._loopless()
         x = self.goal.astype(float)
-        settled = _reach(loopless, self.state, x, first, REACH_SWEEPS)
+        grid = _Grid(loopless, self.state, x.size)
+        settled = _reach(grid, x, first, REACH_SWEEPS)
         live = self.trans & (x > 0.0)  # the rest end the option: goal, violation or dead end
         if not settled.all():
-            self._exact_reach(sub, loopless, x, live, settled)
+            self._exact_reach(sub, grid, x, live, settled)
         optimal = np.flatnonzero(live[self.state] & (sub @ x >= x[self.state] - TOLERANCE))
 
         # 2. minimal expected duration among those rows: value iteration, then the exact
         # figures of its greedy policy (proper, as every action takes time); policy
         # iteration on an option's optimal rows alone where that does not settle
-        pick, settled = _fastest(loopless.rows(optimal), self.duration[optimal] * scale[optimal],
-                                 self.state[optimal], first, x.size)
+        pick, settled = _fastest(grid, optimal, self.duration[optimal] * scale[optimal], first, x.size)
         figures = self._figures(optimal[pick], live)
         pick = self._improve(sub, optimal, pick, live, figures, settled)
         chosen = optimal[pick]
@@ -362,7 +363,7 @@ class _Stack:
             out.append((policy, success, duration))
         return out
 
-    def _exact_reach(self, sub: "_Rows", loopless: "_Rows", x: np.ndarray, live: np.ndarray,
+    def _exact_reach(self, sub: "_Rows", grid: "_Grid", x: np.ndarray, live: np.ndarray,
                      settled: np.ndarray) -> None:
         """The reach probabilities of the options whose iteration did not settle, in
         ``x``: policy iteration from the rows greedy in ``x`` (it settles slowly where a
@@ -379,7 +380,7 @@ class _Stack:
         pick, lost = self._toward_goal(rows, mine @ x, starts, live_classes, owner)
         todo &= ~lost
         if lost.any():
-            _reach(loopless, self.state, x, self.offset[:-1], active=lost & ~settled)
+            _reach(grid, x, self.offset[:-1], active=lost & ~settled)
         for _ in range(MAX_IMPROVEMENTS):
             if not todo.any():
                 break
@@ -392,7 +393,7 @@ class _Stack:
                 else:
                     x[live_classes[bounds[j]:bounds[j + 1]]] = y
             if lost.any():
-                _reach(loopless, self.state, x, self.offset[:-1], active=lost)
+                _reach(grid, x, self.offset[:-1], active=lost)
             if not todo.any():
                 break
             value = mine @ x
@@ -519,21 +520,22 @@ def _entries_of(stack: _Stack, rows: np.ndarray):
     return (np.cumsum(mark) - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
 
 
-def _reach(sub: "_Rows", state: np.ndarray, x: np.ndarray, first: np.ndarray,
+def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
            sweeps: int = MAX_SWEEPS, active: np.ndarray | None = None) -> np.ndarray:
     """Value iteration from below for the maximal reach probability of the stacked
-    options (classes from ``first[j]`` on are option j's; ``x`` holds the goal's 1s),
-    in place, for the ``active`` options (default all). Each stops once its change is
-    below tolerance and its positive set has stopped growing, or after ``sweeps`` once
-    that set has stopped growing (it never grows again then: the states with a path to
-    the goal are found exactly). Per option, whether its values settled."""
-    acting, starts = _segments(state)
+    options over the rows of ``grid`` (classes from ``first[j]`` on are option j's;
+    ``x`` holds the goal's 1s), in place, for the ``active`` options (default all).
+    Each stops once its change is below tolerance and its positive set has stopped
+    growing, or after ``sweeps`` once that set has stopped growing (it never grows
+    again then: the states with a path to the goal are found exactly). Per option,
+    whether its values settled."""
+    acting = grid.states
     owner = np.searchsorted(first, acting, side="right") - 1
     bounds = np.searchsorted(acting, first)  # every option acts somewhere
     active = np.ones(first.size, dtype=bool) if active is None else active.copy()
     settled = ~active
     for sweep in range(MAX_SWEEPS):
-        best = np.maximum.reduceat(sub @ x, starts)
+        best = grid.most(x)
         was = x[acting]
         grown = np.logical_or.reduceat((best > 0.0) & (was <= 0.0), bounds)
         change = np.maximum.reduceat(np.abs(best - was), bounds)
@@ -550,11 +552,12 @@ def _reach(sub: "_Rows", state: np.ndarray, x: np.ndarray, first: np.ndarray,
     return settled
 
 
-def _fastest(sub: "_Rows", dur: np.ndarray, state: np.ndarray, first: np.ndarray, size: int):
-    """Per state of the stacked rows (sorted by state), the row of least expected
-    duration among them, by value iteration (positions in the rows), and per option
-    whether that settled."""
-    live, starts = _segments(state)
+def _fastest(grid: "_Grid", rows: np.ndarray, dur: np.ndarray, first: np.ndarray, size: int):
+    """Per state of some of the rows of ``grid`` (sorted; ``dur`` each), the row of
+    least expected duration among them, by value iteration (positions in ``rows``),
+    and per option whether that settled. The other rows sweep too, at infinite cost:
+    one grid serves both iterations."""
+    live, starts = _segments(grid.state[rows])
     bounds = np.searchsorted(live, first)
     active = np.diff(bounds, append=live.size) > 0  # the options with a live state
     if not active.any():
@@ -562,8 +565,10 @@ def _fastest(sub: "_Rows", dur: np.ndarray, state: np.ndarray, first: np.ndarray
     owner = np.searchsorted(first, live, side="right") - 1
     acts = np.flatnonzero(active)
     t = np.zeros(size)
+    cost = grid.spread(rows, dur, np.inf)
+    at = np.searchsorted(grid.states, live)
     for _ in range(TIME_SWEEPS):
-        best = np.minimum.reduceat(dur + sub @ t, starts)
+        best = grid.least(cost, t)[at]
         change = np.maximum.reduceat(np.abs(best - t[live]), bounds[acts])
         if active.all():
             t[live] = best
@@ -574,7 +579,7 @@ def _fastest(sub: "_Rows", dur: np.ndarray, state: np.ndarray, first: np.ndarray
         active[acts[change <= DURATION_TOLERANCE * np.maximum(1.0, top)]] = False
         if not active.any():
             break
-    return _argmin_rows(dur + sub @ t, starts), ~active
+    return _argmin_rows(grid.costs(cost, t, rows), starts), ~active
 
 
 def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndarray):
@@ -639,6 +644,68 @@ class _Rows:
         mark[some] = True
         keep = mark[self.row]
         return _Rows((np.cumsum(mark) - 1)[self.row[keep]], self.col[keep], self.value[keep], some.size)
+
+
+class _Grid:
+    """Rows sorted by state (`_Rows` over ``size`` classes and the ``state`` of each)
+    and, per state, the best of its rows' products with a vector (a sweep).
+
+    Beyond ``GRID_ROWS`` rows they are laid out as a (depth, states) grid, the k-th row
+    of every state in layer k and the rows a state lacks left empty: a state's best
+    row is then an elementwise max or min over the layers (``np.minimum.reduceat`` over
+    thousands of segments of a few rows costs several times as much), and the product
+    is scipy's CSR loop, which sums each row's entries from 0, left to right, as
+    `_Rows` does: the same floats. Below, setting the grid up costs more than it saves."""
+
+    def __init__(self, rows: _Rows, state: np.ndarray, size: int):
+        self.rows, self.state = rows, state
+        self.states, self.starts = _segments(state)
+        self.matrix = None
+        if state.size <= GRID_ROWS:
+            return
+        n = self.starts.size
+        width = np.diff(self.starts, append=state.size)
+        self.depth = int(width.max())
+        self.slot = (np.arange(state.size) - np.repeat(self.starts, width)) * n + np.repeat(np.arange(n), width)
+        count = np.bincount(rows.row, minlength=rows.size)
+        ptr = np.zeros(self.depth * n + 1, dtype=np.int64)
+        ptr[self.slot + 1] = count
+        np.cumsum(ptr, out=ptr)
+        # each entry moves by as much as its row: from where the row began to its slot
+        move = ptr[self.slot] - (np.cumsum(count) - count)
+        where = np.arange(rows.row.size) + move[rows.row]
+        # scipy's own index type where it fits, or it converts them (several times the rest)
+        index = np.int32 if max(rows.row.size, size) < 2 ** 31 else np.int64
+        col, value = np.empty(rows.col.size, dtype=index), np.empty_like(rows.value)
+        col[where], value[where] = rows.col, rows.value
+        ptr = ptr.astype(index)
+        self.matrix = sp.csr_matrix((value, col, ptr), shape=(self.depth * n, size))
+
+    def spread(self, rows: np.ndarray, values: np.ndarray, fill: float) -> np.ndarray:
+        """``values`` of some ``rows`` as `least` takes them, ``fill`` for the others
+        (and on the grid where a state lacks the row)."""
+        out = np.full(self.state.size if self.matrix is None else self.matrix.shape[0], fill)
+        out[rows if self.matrix is None else self.slot[rows]] = values
+        return out
+
+    def most(self, x: np.ndarray) -> np.ndarray:
+        """Per state, the greatest product of its rows with ``x`` (>= 0: the grid's
+        empty rows give 0, which is no greater)."""
+        if self.matrix is None:
+            return np.maximum.reduceat(self.rows @ x, self.starts)
+        return (self.matrix @ x).reshape(self.depth, -1).max(axis=0)
+
+    def least(self, cost: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Per state, the least ``cost`` (`spread` with inf) plus product with ``x``."""
+        if self.matrix is None:
+            return np.minimum.reduceat(cost + self.rows @ x, self.starts)
+        return (cost + self.matrix @ x).reshape(self.depth, -1).min(axis=0)
+
+    def costs(self, cost: np.ndarray, x: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """``cost`` (`spread`) plus product with ``x`` of some ``rows``."""
+        if self.matrix is None:
+            return (cost + self.rows @ x)[rows]
+        return (cost + self.matrix @ x)[self.slot[rows]]
 
 
 def _entries(M: sp.csr_matrix, rows: np.ndarray):
