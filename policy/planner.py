@@ -31,7 +31,7 @@ one bid asks for are solved together (`solve_many`), as one stacked system.
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -82,7 +82,8 @@ class Solution:
     """
 
     def __init__(self, mdp: CompiledMDP, goal, constraint, variables: tuple[str, ...],
-                 policy: np.ndarray, success: np.ndarray, duration: np.ndarray):
+                 policy: np.ndarray, success: np.ndarray, duration: np.ndarray,
+                 planned: dict | None = None):
         self.mdp, self.goal, self.constraint, self.variables = mdp, goal, constraint, tuple(variables)
         self.digest = mdp.digest
         self.projection = mdp.projection(self.variables)
@@ -91,6 +92,9 @@ class Solution:
             raise ValueError(f"a solution over {size} classes needs arrays of that length")
         self.class_policy, self.class_success, self.class_duration = policy, success, duration
         self._options: dict[int, Option | None] = {}  # per start; at most one per state
+        # per start, the option as first asked of this solution or of one it was `posed`
+        # from or as (the same figures: the conditions only differ)
+        self._planned: dict[int, Option | None] = {} if planned is None else planned
 
     @cached_property
     def policy(self) -> np.ndarray:
@@ -111,7 +115,7 @@ class Solution:
         if (goal, constraint) == (self.goal, self.constraint):
             return self
         return Solution(self.mdp, goal, constraint, self.variables, self.class_policy,
-                        self.class_success, self.class_duration)
+                        self.class_success, self.class_duration, self._planned)
 
     def can_start(self, state: int) -> bool:
         """The option reaches its goal from ``state`` with positive probability."""
@@ -121,7 +125,12 @@ class Solution:
         """The option from ``start``, with its outcomes; ``None`` if it cannot start there."""
         start = int(start)
         if start not in self._options:
-            self._options[start] = self._option(start)
+            if start not in self._planned:
+                self._planned[start] = self._option(start)
+            found = self._planned[start]
+            if found is not None and not (found.goal is self.goal and found.constraint is self.constraint):
+                found = replace(found, outcomes=list(found.outcomes), goal=self.goal, constraint=self.constraint)
+            self._options[start] = found
         return self._options[start]
 
     def _option(self, start: int) -> Option | None:
