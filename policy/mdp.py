@@ -38,6 +38,7 @@ MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step co
 # the team gets there and each option is planned on the states it reaches
 # (`regions.OpenMDP`): one station more must not multiply what every option costs
 EXPLICIT_LIMIT = 50_000
+NUMPY_EDGES = 8192  # `CompiledMDP.reaching` searches graphs up to this many edges in numpy
 
 
 @dataclass(frozen=True)
@@ -398,12 +399,32 @@ class CompiledMDP:
         return g
 
     @cached_property
+    def _edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """`graph`'s edges as (source, target) arrays, for searches in plain numpy (on
+        small models a scipy product costs its call, not its arithmetic)."""
+        g = self.graph
+        return np.repeat(np.arange(self.n_states), np.diff(g.indptr)), g.indices
+
+    @cached_property
     def _adjacency(self) -> sp.csr_matrix:
-        """`graph` with float entries: one product with a 0/1 vector of states marks
-        their predecessors (scipy's loop in C: far fewer passes over the edges than
-        gathering them in numpy, and counts of predecessors cannot overflow)."""
+        """`graph` with float entries (counts of successors cannot overflow)."""
         g = self.graph
         return sp.csr_matrix((np.ones(g.nnz), g.indices, g.indptr), shape=g.shape)
+
+    @cached_property
+    def _small(self) -> bool:
+        return self.graph.nnz <= NUMPY_EDGES
+
+    def _before(self, states: np.ndarray) -> np.ndarray:
+        """The states with an edge into some of ``states`` (a mask): on larger models one
+        scipy product, whose loop in C passes over the edges once, where numpy's
+        gathers pass over them several times."""
+        if not self._small:
+            return self._adjacency @ states.astype(float) > 0.0
+        source, target = self._edges
+        out = np.zeros(self.n_states, dtype=bool)
+        out[source[states[target]]] = True
+        return out
 
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the
@@ -419,7 +440,7 @@ class CompiledMDP:
         found = np.zeros(self.n_states, dtype=bool)
         step = target
         while True:
-            step = (self._adjacency @ step.astype(float) > 0.0) & left
+            step = self._before(step) & left
             if not step.any():
                 return found
             left &= ~step

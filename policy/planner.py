@@ -30,6 +30,7 @@ one bid asks for are solved together (`solve_many`), as one stacked system.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 from dataclasses import dataclass, replace
 from functools import cached_property
@@ -347,7 +348,8 @@ class _Stack:
         # 2. minimal expected duration among those rows: value iteration, then the exact
         # figures of its greedy policy (proper, as every action takes time); policy
         # iteration on an option's optimal rows alone where that does not settle
-        pick, settled = _fastest(grid, optimal, self.duration[optimal] * scale[optimal], first, x.size)
+        pick, settled = _fastest(grid.restricted(optimal), self.duration[optimal] * scale[optimal],
+                                 first, x.size)
         figures = self._figures(optimal[pick], live)
         pick = self._improve(sub, optimal, pick, live, figures, settled)
         chosen = optimal[pick]
@@ -561,12 +563,11 @@ def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
     return settled
 
 
-def _fastest(grid: "_Grid", rows: np.ndarray, dur: np.ndarray, first: np.ndarray, size: int):
-    """Per state of some of the rows of ``grid`` (sorted; ``dur`` each), the row of
-    least expected duration among them, by value iteration (positions in ``rows``),
-    and per option whether that settled. The other rows sweep too, at infinite cost:
-    one grid serves both iterations."""
-    live, starts = _segments(grid.state[rows])
+def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
+    """Per state of the rows of ``grid`` (``dur`` each), the row of least expected
+    duration among them, by value iteration (positions in its rows), and per option
+    whether that settled."""
+    live, starts = grid.states, grid.starts
     bounds = np.searchsorted(live, first)
     active = np.diff(bounds, append=live.size) > 0  # the options with a live state
     if not active.any():
@@ -574,10 +575,9 @@ def _fastest(grid: "_Grid", rows: np.ndarray, dur: np.ndarray, first: np.ndarray
     owner = np.searchsorted(first, live, side="right") - 1
     acts = np.flatnonzero(active)
     t = np.zeros(size)
-    cost = grid.spread(rows, dur, np.inf)
-    at = np.searchsorted(grid.states, live)
+    cost = grid.spread(dur, np.inf)
     for _ in range(TIME_SWEEPS):
-        best = grid.least(cost, t)[at]
+        best = grid.least(cost, t)
         change = np.maximum.reduceat(np.abs(best - t[live]), bounds[acts])
         if active.all():
             t[live] = best
@@ -588,7 +588,7 @@ def _fastest(grid: "_Grid", rows: np.ndarray, dur: np.ndarray, first: np.ndarray
         active[acts[change <= DURATION_TOLERANCE * np.maximum(1.0, top)]] = False
         if not active.any():
             break
-    return _argmin_rows(grid.costs(cost, t, rows), starts), ~active
+    return _argmin_rows(grid.costs(cost, t), starts), ~active
 
 
 def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndarray):
@@ -667,9 +667,9 @@ class _Grid:
     `_Rows` does: the same floats. Below, setting the grid up costs more than it saves."""
 
     def __init__(self, rows: _Rows, state: np.ndarray, size: int):
-        self.rows, self.state = rows, state
+        self.rows, self.state, self.size = rows, state, size
         self.states, self.starts = _segments(state)
-        self.matrix = None
+        self.matrix = self.kept = self.at = None
         if state.size <= GRID_ROWS:
             return
         n = self.starts.size
@@ -690,16 +690,32 @@ class _Grid:
         ptr = ptr.astype(index)
         self.matrix = sp.csr_matrix((value, col, ptr), shape=(self.depth * n, size))
 
-    def spread(self, rows: np.ndarray, values: np.ndarray, fill: float) -> np.ndarray:
-        """``values`` of some ``rows`` as `least` takes them, ``fill`` for the others
-        (and on the grid where a state lacks the row)."""
-        out = np.full(self.state.size if self.matrix is None else self.matrix.shape[0], fill)
-        out[rows if self.matrix is None else self.slot[rows]] = values
+    def restricted(self, some: np.ndarray) -> "_Grid":
+        """The grid of ``some`` of these rows (sorted), for `least`: one laid out keeps
+        the others, at the infinite cost `spread` gives them, rather than lay out again."""
+        if self.matrix is None:
+            return _Grid(self.rows.rows(some), self.state[some], self.size)
+        out = copy.copy(self)
+        out.kept = some
+        out.states, out.starts = _segments(self.state[some])
+        out.at = np.searchsorted(self.states, out.states)
+        return out
+
+    def _slots(self) -> np.ndarray:
+        return self.slot if self.kept is None else self.slot[self.kept]
+
+    def spread(self, values: np.ndarray, fill: float) -> np.ndarray:
+        """Per-row ``values`` as `least` takes them: on the grid, ``fill`` where a state
+        lacks the row (or it is not kept)."""
+        if self.matrix is None:
+            return values
+        out = np.full(self.matrix.shape[0], fill)
+        out[self._slots()] = values
         return out
 
     def most(self, x: np.ndarray) -> np.ndarray:
         """Per state, the greatest product of its rows with ``x`` (>= 0: the grid's
-        empty rows give 0, which is no greater)."""
+        empty rows give 0, which is no greater); not `restricted`."""
         if self.matrix is None:
             return np.maximum.reduceat(self.rows @ x, self.starts)
         return (self.matrix @ x).reshape(self.depth, -1).max(axis=0)
@@ -708,13 +724,14 @@ class _Grid:
         """Per state, the least ``cost`` (`spread` with inf) plus product with ``x``."""
         if self.matrix is None:
             return np.minimum.reduceat(cost + self.rows @ x, self.starts)
-        return (cost + self.matrix @ x).reshape(self.depth, -1).min(axis=0)
+        best = (cost + self.matrix @ x).reshape(self.depth, -1).min(axis=0)
+        return best if self.at is None else best[self.at]
 
-    def costs(self, cost: np.ndarray, x: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """``cost`` (`spread`) plus product with ``x`` of some ``rows``."""
+    def costs(self, cost: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Per row, ``cost`` (`spread`) plus product with ``x``."""
         if self.matrix is None:
-            return (cost + self.rows @ x)[rows]
-        return (cost + self.matrix @ x)[self.slot[rows]]
+            return cost + self.rows @ x
+        return (cost + self.matrix @ x)[self._slots()]
 
 
 def _entries(M: sp.csr_matrix, rows: np.ndarray):
