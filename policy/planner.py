@@ -620,7 +620,9 @@ def _csc(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> sp.c
     new[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])
     if not new.all():  # a self-loop on the diagonal (at most two entries: the sum is exact)
         values, rows, cols = np.add.reduceat(values, np.flatnonzero(new)), rows[new], cols[new]
-    return sp.csc_matrix((values, rows, np.searchsorted(cols, np.arange(n + 1))), shape=(n, n))
+    index = np.int32 if rows.size < 2 ** 31 else np.int64  # scipy's own, which it would convert to
+    return sp.csc_matrix((values, rows.astype(index), np.searchsorted(cols, np.arange(n + 1)).astype(index)),
+                         shape=(n, n))
 
 
 def _improved(p: _Problem, optimal: np.ndarray, live: np.ndarray):
