@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from skillweave.policy.mdp import Action, Duration, Effect, SkillMDP, Variable
-from skillweave.policy import planner
+from skillweave.policy import mdp as mdp_module, planner
 from skillweave.policy.planner import plan
 
 
@@ -116,6 +116,26 @@ def test_policy_iteration_on_reach_probabilities_against_brute_force(case):
         check_against_brute_force(case)
     with mock.patch.multiple(planner, REACH_SWEEPS=0, TIME_SWEEPS=0):
         check_against_brute_force(case)
+
+
+@settings(max_examples=60, deadline=None)
+@given(small_mdps(), st.booleans())
+def test_sweeps_on_a_grid_and_searches_by_products_give_the_same_floats(case, slow):
+    """The paths for large models (`planner._Grid` laid out, `reaching` by scipy
+    products), forced on small ones, give bitwise the solutions of the numpy paths,
+    with value iteration settling or handing over to policy iteration at once."""
+    n, transitions, goal, bad = case
+    sweeps = {"REACH_SWEEPS": 0, "TIME_SWEEPS": 0} if slow else {}
+    solved = []
+    for forced in (False, True):
+        mdp = explicit_mdp(n, transitions, {"g": goal, "bad": bad})
+        large = {"GRID_ROWS": -1 if forced else planner.GRID_ROWS}
+        with mock.patch.multiple(planner, **sweeps, **large), \
+                mock.patch.object(mdp_module, "NUMPY_EDGES", -1 if forced else mdp_module.NUMPY_EDGES):
+            s = planner.solve(mdp, GOAL, SAFE)
+            solved.append([(a.dtype, a.tobytes()) for a in (s.class_policy, s.class_success, s.class_duration,
+                                                            mdp.acting(GOAL, SAFE))])
+    assert solved[0] == solved[1]
 
 
 @pytest.mark.parametrize("sweeps", [0, 1, 2, 1000])
