@@ -38,6 +38,7 @@ MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step co
 # the team gets there and each option is planned on the states it reaches
 # (`regions.OpenMDP`): one station more must not multiply what every option costs
 EXPLICIT_LIMIT = 50_000
+NUMPY_EDGES = 8192  # `CompiledMDP.reaching` searches graphs up to this many edges in numpy
 
 
 @dataclass(frozen=True)
@@ -408,6 +409,27 @@ class CompiledMDP:
         g = self.graph
         return np.repeat(np.arange(self.n_states), np.diff(g.indptr)), g.indices
 
+    @cached_property
+    def _adjacency(self) -> sp.csr_matrix:
+        """`graph` with float entries (counts of successors cannot overflow)."""
+        g = self.graph
+        return sp.csr_matrix((np.ones(g.nnz), g.indices, g.indptr), shape=g.shape)
+
+    @cached_property
+    def _small(self) -> bool:
+        return self.graph.nnz <= NUMPY_EDGES
+
+    def _before(self, states: np.ndarray) -> np.ndarray:
+        """The states with an edge into some of ``states`` (a mask): on larger models one
+        scipy product, whose loop in C passes over the edges once, where numpy's
+        gathers pass over them several times."""
+        if not self._small:
+            return self._adjacency @ states.astype(float) > 0.0
+        source, target = self._edges
+        out = np.zeros(self.n_states, dtype=bool)
+        out[source[states[target]]] = True
+        return out
+
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the
         constraint's, remembered per pair of conditions (a cache lookup needs it)."""
@@ -421,11 +443,8 @@ class CompiledMDP:
         left = through & ~target
         found = np.zeros(self.n_states, dtype=bool)
         step = target
-        source, target_of = self._edges
         while True:
-            reached = np.zeros(self.n_states, dtype=bool)
-            reached[source[step[target_of]]] = True
-            step = reached & left
+            step = self._before(step) & left
             if not step.any():
                 return found
             left &= ~step
