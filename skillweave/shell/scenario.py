@@ -66,8 +66,8 @@ class Scenario:
     stations: tuple[str, ...] = ()  # the task's stations, in order (the report's columns)
     compare: str | None = None  # the reference run the report sets this run next to
     # what validation read, so that a run does not read it again: the task (a
-    # coordinator.taskspec.Task) and the robot models by robot file, read for
-    # ``behavior_dirs`` and ``names``
+    # coordinator.taskspec.Task; `load_scenario` always sets it) and the robot models by
+    # robot file, read for ``behavior_dirs`` and ``names``
     task: Any = None
     models: dict = field(default_factory=dict)
     # `SkillMDP.compile`'s memo as the feasibility check left it (stand-in durations):
@@ -127,7 +127,7 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
     dirs = _behavior_dirs(problems, doc, data.get("behaviors", [])) + tuple(extra_dirs)
     regions = _validate_world(problems, doc, data["world"])
 
-    task = None
+    task = task_doc = None
     tfile = resolve(doc.file, data["task"])
     if not os.path.exists(tfile):
         problems.error(("task",), f"no task spec '{data['task']}'")
@@ -191,7 +191,7 @@ def _read(doc: Document, extra_dirs=()) -> tuple[Scenario | None, list[Problem]]
     scenario = Scenario(data["scenario"], data.get("description", ""), doc.file, map_path,
                         dict(data["world"]), team, tfile, {**RUN_DEFAULTS, **run}, dirs, names,
                         tuple(task.stations()), data.get("compare"), task, models)
-    problems.extend(_check_team(scenario, doc, task))
+    problems.extend(_check_team(scenario, doc, task, task_doc))
     return (None if problems else scenario), problems.items
 
 
@@ -249,8 +249,9 @@ class _OneSecond:
         return lambda **args: 1.0
 
 
-def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
-    """The task must be feasible for the team: reported at the task item it concerns.
+def _check_team(scenario: Scenario, doc: Document, task, task_doc: Document) -> list[Problem]:
+    """The task (read from ``task_doc``) must be feasible for the team: reported at the
+    task item it concerns.
 
     Compiling the robots' models needs numpy and scipy (0.6 s of start-up), imported here:
     a scenario with problems of its own never comes this far, and is answered without them."""
@@ -263,7 +264,6 @@ def _check_team(scenario: Scenario, doc: Document, task) -> list[Problem]:
         # members that start apart share one compiled MDP where they can
         compiled = model.mdp.compile(_AnyDuration(), initial, scenario.compiled, open_mdp=OpenMDP.of)
         producible |= compiled.producible()
-    task_doc = load(scenario.task_file)
     problems = Problems(task_doc)
     for item, message in feasibility.problems(task.automaton(), frozenset(producible)):
         problems.error(("task", "patterns", item), f"infeasible for the team of {doc.file}: {message}")

@@ -18,7 +18,6 @@ from skillweave.behaviors.library import BehaviorLibrary
 from skillweave.clock import SimClock
 from skillweave.coordinator.agent import Agent, Team, TeamContext
 from skillweave.coordinator.automata import Monitor
-from skillweave.coordinator.taskspec import load_task
 from skillweave.coordinator.transport import LocalBus
 from skillweave.errors import RunError
 from skillweave.events import (LOG, Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED,
@@ -162,7 +161,7 @@ class Run:
         self.clock = SimClock()
         self.events = EventBus()
         self.world = World(scenario.map_file, seed=seed, config=scenario.world, events=self.events)
-        self.task = scenario.task if scenario.task is not None else load_task(scenario.task_file)
+        self.task = scenario.task
         self.transport = LocalBus()
         dirs = (*scenario.behavior_dirs, *behavior_dirs)  # the scenario's, then the caller's
         self.library = library = BehaviorLibrary(search_dirs=dirs)

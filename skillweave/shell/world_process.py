@@ -16,7 +16,6 @@ import time
 
 from skillweave.clock import SimClock
 from skillweave.coordinator import feasibility
-from skillweave.coordinator.taskspec import load_task
 from skillweave.events import Event, EventBus, ITERATION_COMPLETED, JsonlSink, RUN_INTERRUPTED
 from skillweave.robots.world import World
 from skillweave.shell.bodies import Bodies
@@ -49,7 +48,7 @@ def _world(path, connection, duration, seed, out, progress, behavior_dirs, waiti
     began = time.perf_counter()
     scenario, duration, seed = checked(path, duration, seed, out, behavior_dirs, stop)
     tick = float(scenario.run["tick"])
-    task = scenario.task if scenario.task is not None else load_task(scenario.task_file)
+    task = scenario.task
     team = [m.name for m in scenario.team]
     settings = {"executor_retries": scenario.run["retries"],
                 "failure_penalty": scenario.run["failure_penalty"]}
