@@ -253,16 +253,12 @@ class World:
     def step(self, dt: float) -> None:
         """Advance every process and every registered component by dt seconds."""
         self.time += dt
-        # only the processes with something due (most steps, none has): no call for the others
         for station in self.stations.values():
-            if self.time >= station.next_at:
-                station.step()
+            station.step()
         for need in self.needs.values():
-            if self.time >= need.next_at:
-                need.step()
+            need.step()
         for worker in self.workers.values():
-            if worker.pending:
-                worker.step()
+            worker.step()
         if self.blockages:
             self.blockages = [b for b in self.blockages if b.until > self.time]
         for body in self._bodies:
