@@ -56,17 +56,24 @@ class Motion:
 
     def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at time ``t`` (clamped to the motion)."""
-        if self._trajectory is None or t >= self.duration:
+        sample = self._sample(t)
+        if sample is None:
             zero = np.zeros_like(self.goal)
             return self.goal.copy(), zero, zero.copy()
-        pos, vel, acc = self._trajectory.at_time(max(0.0, float(t)))
+        pos, vel, acc = sample
         return np.array(pos), np.array(vel), np.array(acc)
 
     def position(self, t: float) -> np.ndarray:
         """The position of `at` alone (the arm sets it every tick: no velocity arrays)."""
+        sample = self._sample(t)
+        return self.goal.copy() if sample is None else np.array(sample[0])
+
+    def _sample(self, t: float):
+        """ruckig's (position, velocity, acceleration) at ``t`` from the start, or None
+        once the motion is over (or there is none: start and goal alike)."""
         if self._trajectory is None or t >= self.duration:
-            return self.goal.copy()
-        return np.array(self._trajectory.at_time(max(0.0, float(t)))[0])
+            return None
+        return self._trajectory.at_time(max(0.0, float(t)))
 
 
 def plan(start, goal, limits: JointLimits) -> Motion:
