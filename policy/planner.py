@@ -620,9 +620,15 @@ def _csc(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> sp.c
     new[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])
     if not new.all():  # a self-loop on the diagonal (at most two entries: the sum is exact)
         values, rows, cols = np.add.reduceat(values, np.flatnonzero(new)), rows[new], cols[new]
-    index = np.int32 if rows.size < 2 ** 31 else np.int64  # scipy's own, which it would convert to
+    index = _scipy_index(rows.size)
     return sp.csc_matrix((values, rows.astype(index), np.searchsorted(cols, np.arange(n + 1)).astype(index)),
                          shape=(n, n))
+
+
+def _scipy_index(*sizes: int):
+    """scipy's own index type for arrays and shapes of these sizes: it scans and converts
+    any other on every matrix made (several times what building the arrays cost)."""
+    return np.int32 if max(sizes) < 2 ** 31 else np.int64
 
 
 def _improved(p: _Problem, optimal: np.ndarray, live: np.ndarray):
@@ -685,8 +691,7 @@ class _Grid:
         # each entry moves by as much as its row: from where the row began to its slot
         move = ptr[self.slot] - (np.cumsum(count) - count)
         where = np.arange(rows.row.size) + move[rows.row]
-        # scipy's own index type where it fits, or it converts them (several times the rest)
-        index = np.int32 if max(rows.row.size, size) < 2 ** 31 else np.int64
+        index = _scipy_index(rows.row.size, size)
         col, value = np.empty(rows.col.size, dtype=index), np.empty_like(rows.value)
         col[where], value[where] = rows.col, rows.value
         ptr = ptr.astype(index)
