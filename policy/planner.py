@@ -327,6 +327,7 @@ class _Stack:
         self.state = np.concatenate([p.projection.row_state[p.rows] + o
                                      for p, o in zip(problems, self.offset)])
         self.duration = np.concatenate([p.projection.row_duration[p.rows] for p in problems])
+        self.action = np.concatenate([p.projection.row_action[p.rows] for p in problems])
         self.goal = np.concatenate([p.goal_l for p in problems])
         self.trans = np.concatenate([p.trans_l for p in problems])
 
@@ -353,25 +354,27 @@ class _Stack:
         figures = self._figures(optimal[pick], live)
         pick = self._improve(sub, optimal, pick, live, figures, settled)
         chosen = optimal[pick]
-        owner = self._owner(chosen)
 
-        # 3. every state's figures from the final policy's chain
+        # 3. every state's figures from the final policy's chain, for all options at once
+        # (each solution holds its slice of the stacked arrays)
+        policy = np.full(live.size, -1, dtype=_policy_dtype(len(self.mdp.actions)))
+        policy[live] = self.action[chosen]
+        success, duration = self.goal.astype(float), np.where(self.goal, 0.0, np.inf)
+        bounds = self.offset.tolist()
+        solved = [f is not None for f in figures]
+        if any(solved):
+            mask = live & np.repeat(solved, np.diff(self.offset))
+            success[mask] = np.concatenate([f[0] for f in figures if f is not None])
+            duration[mask] = np.concatenate([f[1] for f in figures if f is not None])
         out = []
         for j, p in enumerate(self.problems):
-            lo, hi = self.offset[j], self.offset[j + 1]
-            live_j = live[lo:hi]
-            policy = np.full(p.projection.size, -1, dtype=_policy_dtype(len(self.mdp.actions)))
-            success, duration = p.goal_l.astype(float), np.where(p.goal_l, 0.0, np.inf)
-            if live_j.any():
-                found = figures[j]
-                if found is None:
-                    mine = optimal[(optimal >= self.row_offset[j]) & (optimal < self.row_offset[j + 1])]
-                    policy_rows, found = _improved(p, p.rows[mine - self.row_offset[j]], live_j)
-                else:
-                    policy_rows = p.rows[chosen[owner == j] - self.row_offset[j]]
-                policy[live_j] = p.projection.row_action[policy_rows]
-                success[live_j], duration[live_j] = found
-            out.append((policy, success, duration))
+            part = slice(bounds[j], bounds[j + 1])
+            if not solved[j] and live[part].any():  # its greedy chain loops: policy iteration
+                mine = optimal[(optimal >= self.row_offset[j]) & (optimal < self.row_offset[j + 1])]
+                policy_rows, found = _improved(p, p.rows[mine - self.row_offset[j]], live[part])
+                policy[part][live[part]] = p.projection.row_action[policy_rows]
+                success[part][live[part]], duration[part][live[part]] = found
+            out.append((policy[part], success[part], duration[part]))
         return out
 
     def _exact_reach(self, sub: "_Rows", grid: "_Grid", x: np.ndarray, live: np.ndarray,
@@ -488,10 +491,6 @@ class _Stack:
         row = self.row[keep]
         return _Rows(row, self.col[keep], self.value[keep] * scale[row], self.state.size), scale
 
-    def _owner(self, rows: np.ndarray) -> np.ndarray:
-        """The option of each of some stacked rows."""
-        return np.searchsorted(self.row_offset, rows, side="right") - 1
-
     def _figures(self, chosen: np.ndarray, live: np.ndarray) -> list:
         """Per option, the success probability and expected duration of its ``live``
         classes under the rows ``chosen`` (one per live class, in order), from one
@@ -548,19 +547,32 @@ def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
     for sweep in range(MAX_SWEEPS):
         best = grid.most(x)
         was = x[acting]
-        grown = np.logical_or.reduceat((best > 0.0) & (was <= 0.0), bounds)
-        change = np.maximum.reduceat(np.abs(best - was), bounds)
+        step = np.abs(best - was)
+        last = sweep + 1 >= sweeps
         if active.all():
             x[acting] = best
+            if not last and not _small_steps(step, TOLERANCE * 1e-2):
+                if step.any():
+                    continue
+                return np.ones(first.size, dtype=bool)
         else:
             moving = active[owner]
             x[acting[moving]] = best[moving]
-        done = active & (change < TOLERANCE * 1e-2) & ~grown
+        grown = np.logical_or.reduceat((best > 0.0) & (was <= 0.0), bounds)
+        done = active & (np.maximum.reduceat(step, bounds) < TOLERANCE * 1e-2) & ~grown
         settled |= done
-        active &= ~done & ~((sweep + 1 >= sweeps) & ~grown)
+        active &= ~done & ~(last & ~grown)
         if not active.any():
             break
     return settled
+
+
+def _small_steps(step: np.ndarray, limit: float) -> bool:
+    """Some value moved, by at most ``limit``. While no option has stopped and none
+    did, a sweep needs no test per option: one whose values did not move at all is at
+    its fixed point, where more sweeps leave it (its rows read its classes only), so
+    it may stop later with the same figures; every other one moved by more."""
+    return bool(((step > 0.0) & (step <= limit)).any())
 
 
 def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
@@ -576,14 +588,21 @@ def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
     acts = np.flatnonzero(active)
     t = np.zeros(size)
     cost = grid.spread(dur, np.inf)
-    for _ in range(TIME_SWEEPS):
+    for sweep in range(TIME_SWEEPS):
         best = grid.least(cost, t)
-        change = np.maximum.reduceat(np.abs(best - t[live]), bounds[acts])
+        step = np.abs(best - t[live])
         if active.all():
             t[live] = best
+            # the tolerance of the option with the longest durations bounds every one's
+            if sweep + 1 < TIME_SWEEPS and not _small_steps(
+                    step, DURATION_TOLERANCE * max(1.0, float(t.max()))):
+                if step.any():
+                    continue
+                return _argmin_rows(grid.costs(cost, t), starts), np.ones(first.size, dtype=bool)
         else:
             moving = active[owner]
             t[live[moving]] = best[moving]
+        change = np.maximum.reduceat(step, bounds[acts])
         top = np.maximum.reduceat(t, first)[acts]
         active[acts[change <= DURATION_TOLERANCE * np.maximum(1.0, top)]] = False
         if not active.any():
