@@ -7,9 +7,12 @@ own task model, as on separate machines; the auction runs in one process.
 
 Reported per team size: the first selection (cold: every option planned; ``plans``
 counts the options solved, each once for every start state, in a policy cache the
-team shares; best of ``COLD_REPEAT`` fresh teams) and a re-selection after the progress moved (warm, best of 7: the
-realistic case during a run, options come from the robots' memo and are re-valued).
-Goal (issue 10): the first selection of 10 robots at most 5x the warm one. An auction of N robots
+team shares; best of ``COLD_REPEAT`` fresh teams), the first selection of fresh teams whose cache is
+a folder an earlier team filled (cached: the persistent cache of a second run; every
+option is read, none solved, so cold - cached is what planning costs and cached is the
+floor that faster planning cannot go below) and a re-selection after the progress moved
+(warm, best of 7: the realistic case during a run, options come from the robots' memo and
+are re-valued). Goal (issue 10): the first selection of 10 robots at most 5x the warm one. An auction of N robots
 has N rounds with one bid per unassigned robot, N(N+1)/2 bids in all, so each
 robot's share of the work is N bids: the baseline is the time per bid of the
 2-robot team in the same run, and ratio 1.0 means each robot's work grows
@@ -20,6 +23,7 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
@@ -35,12 +39,12 @@ REPEAT = 7
 COLD_REPEAT = 3
 
 
-def build(n: int):
+def build(n: int, folder: str | None = None):
     stations = [f"A{i + 1}" for i in range(n)]
     task = check_and_deliver(*stations)
     shared = task.automaton()
     models = {}
-    cache = PolicyCache()
+    cache = PolicyCache(folder)
     for i in range(n):
         mine = tuple(dict.fromkeys((stations[i], stations[(i + 1) % n])))
         mdp = mobile(mine, travel=4.0 + (i % 7)).compile()
@@ -57,8 +61,8 @@ def select(models, ctx):
 
 
 def main() -> None:
-    print(f"{'robots':>6} {'bids':>5} {'plans':>5} {'cold ms':>8} {'warm ms':>8} {'us/bid':>7} "
-          f"{'ratio':>6} {'per robot ms':>12} {'cold/warm':>10}")
+    print(f"{'robots':>6} {'bids':>5} {'plans':>5} {'cold ms':>8} {'cached ms':>9} {'warm ms':>8} {'us/bid':>7} "
+          f"{'ratio':>6} {'per robot ms':>12} {'cold/warm':>10} {'cached/warm':>11}")
     base = None
     for n in SIZES:
         colds = []
@@ -69,6 +73,14 @@ def main() -> None:
             colds.append(time.perf_counter() - t0)
         cold = min(colds)
         plans = sum(m.cache.misses for m in models.values())
+        with tempfile.TemporaryDirectory() as folder:
+            select(*build(n, folder))  # an earlier run fills the folder
+            cached = []
+            for _ in range(COLD_REPEAT):
+                team, start = build(n, folder)
+                t0 = time.perf_counter()
+                select(team, start)
+                cached.append(time.perf_counter() - t0)
         # the progress moves by the first award's expected outcome: a re-auction
         moved = ctx.after(min(first.awards.values(), key=lambda b: b.round))
         select(models, moved)
@@ -81,8 +93,9 @@ def main() -> None:
         bids = sum(n - k for k in range(len(a.awards) + (0 if len(a.awards) == n else 1)))
         per_bid = w / bids
         base = base or per_bid
-        print(f"{n:>6} {bids:>5} {plans:>5} {cold * 1e3:>8.1f} {w * 1e3:>8.2f} {per_bid * 1e6:>7.1f} "
-              f"{per_bid / base:>6.2f} {w / n * 1e3:>12.3f} {cold / w:>10.1f}")
+        print(f"{n:>6} {bids:>5} {plans:>5} {cold * 1e3:>8.1f} {min(cached) * 1e3:>9.1f} {w * 1e3:>8.2f} "
+              f"{per_bid * 1e6:>7.1f} {per_bid / base:>6.2f} {w / n * 1e3:>12.3f} {cold / w:>10.1f} "
+              f"{min(cached) / w:>11.1f}")
 
 
 if __name__ == "__main__":
