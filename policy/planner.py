@@ -52,6 +52,7 @@ DURATION_TOLERANCE = 1e-10  # relative
 STAY_FLOOR = 1e-12  # a row that leaves its state with less probability only stays
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
 GRID_ROWS = 4096  # value iterations over more rows sweep on a grid (`_Grid`)
+SERIES_TERMS = 64  # terms of `_series` before a chain counts as cyclic
 DENSE_CHAIN = 64  # chains up to this many states are solved densely (larger dense solves
 # go multithreaded in BLAS, which a shared machine punishes; sparse LU does not)
 
@@ -593,18 +594,51 @@ def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
 
 def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndarray):
     """Probability of ending in the goal and expected time to the end from each live
-    class (rows of ``chain``, one per live class in order), by one sparse LU of
-    ``I - Q``; None if that is singular."""
+    class (rows of ``chain``, one per live class in order): by `_series` where the chain
+    is acyclic, else by one sparse LU of ``I - Q``; None if that is singular."""
     n = chain.size
     r, c, p = chain.row, chain.col, chain.value
     where = np.full(live.size, -1, dtype=np.int64)
     where[live] = np.arange(n)
     into_goal = np.bincount(r, weights=p * goal[c], minlength=n)
     inner = where[c] >= 0
+    rows, cols, values = r[inner], where[c[inner]], p[inner]
+    b = np.column_stack([into_goal, dur])
+    x = _series(n, rows, cols, values, b)
+    if x is not None:
+        return x
     try:
-        return splu(_csc(n, r[inner], where[c[inner]], -p[inner])).solve(np.column_stack([into_goal, dur]))
+        return splu(_csc(n, rows, cols, -values)).solve(b)
     except RuntimeError:
         return None
+
+
+def _series(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray, b: np.ndarray):
+    """``(I - Q)^-1 b`` for ``Q`` given by its entries, as the series ``sum_k W^k b'``
+    with each row's self-loop divided out (``W = D^-1 Q'``, ``b' = D^-1 b``, ``D`` the
+    probabilities of leaving): on an acyclic chain its terms vanish exactly after the
+    longest path's steps, with no factorization (most chains here are nearly
+    deterministic and acyclic). None where they do not within ``SERIES_TERMS`` (a
+    cycle), a row only stays or the sum is not finite. ``b`` has positive entries in
+    every row (durations), so a vanishing term means no path that long."""
+    stay = rows == cols
+    left = 1.0 - np.bincount(rows[stay], weights=values[stay], minlength=n)
+    if left.min() <= 0.0:
+        return None
+    keep = ~stay
+    r, c, k = rows[keep], cols[keep], b.shape[1]
+    # the columns side by side in one flat vector: one product serves them all
+    out = (r[:, None] * k + np.arange(k)).ravel()
+    into = (c[:, None] * k + np.arange(k)).ravel()
+    w = np.repeat(values[keep] / left[r], k)
+    term = (b / left[:, None]).ravel()
+    x = term.copy()
+    for _ in range(min(n, SERIES_TERMS)):
+        term = np.bincount(out, weights=w * term[into], minlength=n * k)
+        if not term.any():
+            return x.reshape(n, k) if np.isfinite(x).all() else None
+        x += term
+    return None
 
 
 def _csc(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> sp.csc_matrix:
