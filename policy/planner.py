@@ -142,17 +142,12 @@ class Solution:
             return Option(idle, 0.0, 1.0, [(1.0, start)], self.goal, self.constraint, start, self.digest)
         if not self.can_start(start):
             return None
-        states, chain, durations = _reached(mdp, self.policy, start)
-        absorbing = self.policy[states] < 0
-        visits = _visits(chain, absorbing)
-        absorption = np.zeros(states.size)
-        absorption[absorbing] = chain[~absorbing][:, absorbing].T @ visits[~absorbing]
-        success = float(absorption[mdp.mask(self.goal)[states]].sum())
-        outcomes = [(float(absorption[i]), int(states[i]))
-                    for i in np.flatnonzero(absorption > OUTCOME_FLOOR)]
-        outcomes.sort(key=lambda x: x[1])
-        return Option(self.policy, float(visits[~absorbing] @ durations[~absorbing]), success,
-                      outcomes, self.goal, self.constraint, start, self.digest)
+        found = _flow(mdp, self.policy, start)
+        absorbed, duration = _by_visits(mdp, self.policy, start) if found is None else found
+        in_goal = mdp.mask(self.goal)
+        success = float(sum(p for s, p in absorbed.items() if in_goal[s]))
+        outcomes = [(p, s) for s, p in sorted(absorbed.items()) if p > OUTCOME_FLOOR]
+        return Option(self.policy, duration, success, outcomes, self.goal, self.constraint, start, self.digest)
 
     @property
     def nbytes(self) -> int:
@@ -802,6 +797,56 @@ def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
     found = pos < proj.size
     found[found] &= proj.codes[pos[found]] == reset[moved][found]
     return bool(found.all() and acting[pos[found]].all())
+
+
+def _flow(mdp: CompiledMDP, policy: np.ndarray, start: int):
+    """Where ``policy`` from ``start`` ends the option (absorbing state -> probability)
+    and its expected duration: the start's mass moved along the policy's rows step by
+    step, each row's self-loop divided out (a state's expected visits are its inflow
+    over its probability of leaving), until none moves, which on an acyclic chain is
+    after its longest path's steps. In plain Python over the states met: the chain one
+    start reaches is a few states, fewer than a vector op's overhead. None where mass
+    still moves after ``SERIES_TERMS`` steps (a cycle) or a row only stays."""
+    M = mdp.choice_matrix
+    rows: dict = {}  # per acting state met: its moves (state, probability), leaving, duration
+    absorbed: dict[int, float] = {}
+    duration = 0.0
+    inflow = {start: 1.0}
+    for _ in range(SERIES_TERMS):
+        if not inflow:
+            return absorbed, duration
+        moved: dict[int, float] = {}
+        for s, m in inflow.items():
+            a = int(policy[s])
+            if a < 0:
+                absorbed[s] = absorbed.get(s, 0.0) + m
+                continue
+            if s not in rows:
+                r = mdp.choice(s, a)
+                lo, hi = M.indptr[r], M.indptr[r + 1]
+                moves = list(zip(M.indices[lo:hi].tolist(), M.data[lo:hi].tolist()))
+                left = 1.0 - sum(p for t, p in moves if t == s)
+                if left <= 0.0:
+                    return None
+                rows[s] = [(t, p) for t, p in moves if t != s], left, float(mdp.choice_duration[r])
+            moves, left, d = rows[s]
+            visits = m / left
+            duration += visits * d
+            for t, p in moves:
+                moved[t] = moved.get(t, 0.0) + visits * p
+        inflow = moved
+    return None
+
+
+def _by_visits(mdp: CompiledMDP, policy: np.ndarray, start: int):
+    """`_flow` from the expected visits (paper section 4) solved on the chain ``start``
+    reaches: for a chain with a cycle."""
+    states, chain, durations = _reached(mdp, policy, start)
+    absorbing = policy[states] < 0
+    visits = _visits(chain, absorbing)
+    absorption = chain[~absorbing][:, absorbing].T @ visits[~absorbing]
+    return (dict(zip(states[absorbing].tolist(), absorption.tolist())),
+            float(visits[~absorbing] @ durations[~absorbing]))
 
 
 def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
