@@ -18,10 +18,12 @@ every station's status in the robot's model. On those groups:
    stochastic shortest path; every action takes time) and its greedy policy, then
    policy iteration from it where that has not settled after ``TIME_SWEEPS`` (or from
    a proper policy when the greedy one is not);
-3. the success probability and expected duration of every state from one
-   factorization of the final policy's chain; the outcomes from one start
-   (`Solution.at`) from the expected visits (paper section 4) on the chain that start
-   reaches in the full MDP.
+3. the success probability and expected duration of every state under the final
+   policy: summed along its chain, each self-loop divided out, where that is acyclic
+   (the chains of nearly deterministic models mostly are), else from one
+   factorization; the outcomes from one start (`Solution.at`) from the expected visits
+   (paper section 4) on the chain that start reaches in the full MDP, found likewise
+   by moving the start's mass along it.
 
 Both iterations run with each row's self-loop divided out (a failed action that leaves
 the state as it was: same fixed points, no sweeps spent on retries), and the options
@@ -491,8 +493,8 @@ class _Stack:
     def _figures(self, chosen: np.ndarray, live: np.ndarray) -> list:
         """Per option, the success probability and expected duration of its ``live``
         classes under the rows ``chosen`` (one per live class, in order), from one
-        factorization of ``I - Q`` for all; None for an option not in ``live`` or whose
-        chain is singular (a loop that never ends it)."""
+        `_absorption` for all; None for an option not in ``live`` or whose chain is
+        singular (a loop that never ends it)."""
         bounds = np.searchsorted(np.flatnonzero(live), self.offset)  # live classes per option
         if not chosen.size:
             return [None] * len(self.problems)
