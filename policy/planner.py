@@ -511,13 +511,12 @@ class _Stack:
                     found = _absorption(part, mask, self.goal, self.duration[chosen[lo:hi]])
                     if found is not None:
                         x[lo:hi] = found
+        success, times = np.clip(x[:, 0], 0.0, 1.0), x[:, 1]
+        # per option at once: whether some duration is not finite or negative
+        bad = np.concatenate(([0], np.cumsum(~(np.isfinite(times) & (times >= 0.0)))))
         out = []
-        for j in range(len(self.problems)):
-            success, times = x[bounds[j]:bounds[j + 1], 0], x[bounds[j]:bounds[j + 1], 1]
-            if bounds[j + 1] == bounds[j] or not (np.isfinite(times).all() and times.min() >= 0.0):
-                out.append(None)
-            else:
-                out.append((np.clip(success, 0.0, 1.0), times))
+        for lo, hi in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+            out.append(None if hi == lo or bad[hi] > bad[lo] else (success[lo:hi], times[lo:hi]))
         return out
 
 
@@ -600,40 +599,42 @@ def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndar
     into_goal = np.bincount(r, weights=p * goal[c], minlength=n)
     inner = where[c] >= 0
     rows, cols, values = r[inner], where[c[inner]], p[inner]
-    b = np.column_stack([into_goal, dur])
+    b = np.empty((2, n))  # by column: cheaper to build than with column_stack
+    b[0], b[1] = into_goal, dur
     x = _series(n, rows, cols, values, b)
     if x is not None:
         return x
     try:
-        return splu(_csc(n, rows, cols, -values)).solve(b)
+        return splu(_csc(n, rows, cols, -values)).solve(b.T)
     except RuntimeError:
         return None
 
 
 def _series(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray, b: np.ndarray):
-    """``(I - Q)^-1 b`` for ``Q`` given by its entries, as the series ``sum_k W^k b'``
-    with each row's self-loop divided out (``W = D^-1 Q'``, ``b' = D^-1 b``, ``D`` the
-    probabilities of leaving): on an acyclic chain its terms vanish exactly after the
-    longest path's steps, with no factorization (most chains here are nearly
-    deterministic and acyclic). None where they do not within ``SERIES_TERMS`` (a
-    cycle), a row only stays or the sum is not finite. ``b`` has positive entries in
-    every row (durations), so a vanishing term means no path that long."""
+    """``(I - Q)^-1 b`` (``b`` given by column, the result by row) for ``Q`` given by
+    its entries, as the series ``sum_k W^k b'`` with each row's self-loop divided out
+    (``W = D^-1 Q'``, ``b' = D^-1 b``, ``D`` the probabilities of leaving): on an
+    acyclic chain its terms vanish exactly after the longest path's steps, with no
+    factorization (most chains here are nearly deterministic and acyclic). None where
+    they do not within ``SERIES_TERMS`` (a cycle), a row only stays or the sum is not
+    finite. ``b`` has positive entries in every row (durations), so a vanishing term
+    means no path that long."""
     stay = rows == cols
     left = 1.0 - np.bincount(rows[stay], weights=values[stay], minlength=n)
     if left.min() <= 0.0:
         return None
     keep = ~stay
-    r, c, k = rows[keep], cols[keep], b.shape[1]
-    # the columns side by side in one flat vector: one product serves them all
-    out = (r[:, None] * k + np.arange(k)).ravel()
-    into = (c[:, None] * k + np.arange(k)).ravel()
-    w = np.repeat(values[keep] / left[r], k)
-    term = (b / left[:, None]).ravel()
+    r, c, k = rows[keep], cols[keep], b.shape[0]
+    # the columns one after another in one flat vector: one product serves them all
+    shift = np.arange(0, k * n, n)[:, None]
+    out, into = (r + shift).ravel(), (c + shift).ravel()
+    w = np.concatenate([values[keep] / left[r]] * k)
+    term = (b / left).ravel()
     x = term.copy()
     for _ in range(min(n, SERIES_TERMS)):
-        term = np.bincount(out, weights=w * term[into], minlength=n * k)
+        term = np.bincount(out, weights=w * term[into], minlength=k * n)
         if not term.any():
-            return x.reshape(n, k) if np.isfinite(x).all() else None
+            return x.reshape(k, n).T if np.isfinite(x).all() else None
         x += term
     return None
 
