@@ -621,7 +621,7 @@ def _series(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray, b: n
     means no path that long."""
     stay = rows == cols
     left = 1.0 - np.bincount(rows[stay], weights=values[stay], minlength=n)
-    if left.min() <= 0.0:
+    if np.count_nonzero(left <= 0.0):  # (count_nonzero: a C call, .any() and .min() are not)
         return None
     keep = ~stay
     r, c, k = rows[keep], cols[keep], b.shape[0]
@@ -633,7 +633,7 @@ def _series(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray, b: n
     x = term.copy()
     for _ in range(min(n, SERIES_TERMS)):
         term = np.bincount(out, weights=w * term[into], minlength=k * n)
-        if not term.any():
+        if not np.count_nonzero(term):
             return x.reshape(k, n).T if np.isfinite(x).all() else None
         x += term
     return None
