@@ -616,9 +616,12 @@ def _series(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray, b: n
     (``W = D^-1 Q'``, ``b' = D^-1 b``, ``D`` the probabilities of leaving): on an
     acyclic chain its terms vanish exactly after the longest path's steps, with no
     factorization (most chains here are nearly deterministic and acyclic). None where
-    they do not within ``SERIES_TERMS`` (a cycle), a row only stays or the sum is not
-    finite. ``b`` has positive entries in every row (durations), so a vanishing term
-    means no path that long."""
+    they do not within ``SERIES_TERMS``, or a row only stays or the sum is not finite.
+
+    ``b``'s last column is positive in every row (durations), so that column of term
+    k is positive exactly in the rows with a path of k steps: a set that shrinks from
+    term to term until it is empty (acyclic) or stays as it is, which it then does for
+    ever (the rows with a path into a cycle)."""
     stay = rows == cols
     left = 1.0 - np.bincount(rows[stay], weights=values[stay], minlength=n)
     if np.count_nonzero(left <= 0.0):  # (count_nonzero: a C call, .any() and .min() are not)
@@ -630,12 +633,16 @@ def _series(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray, b: n
     out, into = (r + shift).ravel(), (c + shift).ravel()
     w = np.concatenate([values[keep] / left[r]] * k)
     term = (b / left).ravel()
-    x = term.copy()
+    x, paths = term.copy(), n
     for _ in range(min(n, SERIES_TERMS)):
         term = np.bincount(out, weights=w * term[into], minlength=k * n)
-        if not np.count_nonzero(term):
+        longer = np.count_nonzero(term[(k - 1) * n:])  # rows with a path one step longer
+        if not longer:
             return x.reshape(k, n).T if np.isfinite(x).all() else None
+        if longer == paths:  # a cycle
+            return None
         x += term
+        paths = longer
     return None
 
 
@@ -809,15 +816,17 @@ def _flow(mdp: CompiledMDP, policy: np.ndarray, start: int):
     over its probability of leaving), until none moves, which on an acyclic chain is
     after its longest path's steps. In plain Python over the states met: the chain one
     start reaches is a few states, fewer than a vector op's overhead. None where mass
-    still moves after ``SERIES_TERMS`` steps (a cycle) or a row only stays."""
+    still moves after ``SERIES_TERMS`` steps, on a cycle, or a row only stays."""
     M = mdp.choice_matrix
     rows: dict = {}  # per acting state met: its moves (state, probability), leaving, duration
     absorbed: dict[int, float] = {}
     duration = 0.0
     inflow = {start: 1.0}
-    for _ in range(SERIES_TERMS):
+    for step in range(SERIES_TERMS):
         if not inflow:
             return absorbed, duration
+        if step > len(rows):  # a path of more steps than acting states met: a cycle
+            return None
         moved: dict[int, float] = {}
         for s, m in inflow.items():
             a = int(policy[s])
