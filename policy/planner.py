@@ -594,11 +594,9 @@ def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndar
     is acyclic, else by one sparse LU of ``I - Q``; None if that is singular."""
     n = chain.size
     r, c, p = chain.row, chain.col, chain.value
-    where = np.full(live.size, -1, dtype=np.int64)
-    where[live] = np.arange(n)
     into_goal = np.bincount(r, weights=p * goal[c], minlength=n)
-    inner = where[c] >= 0
-    rows, cols, values = r[inner], where[c[inner]], p[inner]
+    inner = live[c]
+    rows, cols, values = r[inner], (np.cumsum(live) - 1)[c[inner]], p[inner]
     b = np.empty((2, n))  # by column: cheaper to build than with column_stack
     b[0], b[1] = into_goal, dur
     x = _series(n, rows, cols, values, b)
