@@ -139,14 +139,14 @@ class Solution:
 
     def _option(self, start: int) -> Option | None:
         mdp = self.mdp
-        if mdp.mask(self.goal)[start]:
+        in_goal = mdp.mask(self.goal)
+        if in_goal[start]:
             idle = np.full(mdp.n_states, -1, dtype=_policy_dtype(len(mdp.actions)))
             return Option(idle, 0.0, 1.0, [(1.0, start)], self.goal, self.constraint, start, self.digest)
         if not self.can_start(start):
             return None
         found = _flow(mdp, self.policy, start)
         absorbed, duration = _by_visits(mdp, self.policy, start) if found is None else found
-        in_goal = mdp.mask(self.goal)
         success = float(sum(p for s, p in absorbed.items() if in_goal[s]))
         outcomes = [(p, s) for s, p in sorted(absorbed.items()) if p > OUTCOME_FLOOR]
         return Option(self.policy, duration, success, outcomes, self.goal, self.constraint, start, self.digest)
