@@ -18,10 +18,12 @@ every station's status in the robot's model. On those groups:
    stochastic shortest path; every action takes time) and its greedy policy, then
    policy iteration from it where that has not settled after ``TIME_SWEEPS`` (or from
    a proper policy when the greedy one is not);
-3. the success probability and expected duration of every state from one
-   factorization of the final policy's chain; the outcomes from one start
-   (`Solution.at`) from the expected visits (paper section 4) on the chain that start
-   reaches in the full MDP.
+3. the success probability and expected duration of every state under the final
+   policy: summed along its chain, each self-loop divided out, where that is acyclic
+   (the chains of nearly deterministic models mostly are), else from one
+   factorization; the outcomes from one start (`Solution.at`) from the expected visits
+   (paper section 4) on the chain that start reaches in the full MDP, found likewise
+   by moving the start's mass along it.
 
 Both iterations run with each row's self-loop divided out (a failed action that leaves
 the state as it was: same fixed points, no sweeps spent on retries), and the options
@@ -52,6 +54,7 @@ DURATION_TOLERANCE = 1e-10  # relative
 STAY_FLOOR = 1e-12  # a row that leaves its state with less probability only stays
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
 GRID_ROWS = 4096  # value iterations over more rows sweep on a grid (`_Grid`)
+SERIES_TERMS = 64  # terms of `_series` before a chain counts as cyclic
 DENSE_CHAIN = 64  # chains up to this many states are solved densely (larger dense solves
 # go multithreaded in BLAS, which a shared machine punishes; sparse LU does not)
 
@@ -136,22 +139,17 @@ class Solution:
 
     def _option(self, start: int) -> Option | None:
         mdp = self.mdp
-        if mdp.mask(self.goal)[start]:
+        in_goal = mdp.mask(self.goal)
+        if in_goal[start]:
             idle = np.full(mdp.n_states, -1, dtype=_policy_dtype(len(mdp.actions)))
             return Option(idle, 0.0, 1.0, [(1.0, start)], self.goal, self.constraint, start, self.digest)
         if not self.can_start(start):
             return None
-        states, chain, durations = _reached(mdp, self.policy, start)
-        absorbing = self.policy[states] < 0
-        visits = _visits(chain, absorbing)
-        absorption = np.zeros(states.size)
-        absorption[absorbing] = chain[~absorbing][:, absorbing].T @ visits[~absorbing]
-        success = float(absorption[mdp.mask(self.goal)[states]].sum())
-        outcomes = [(float(absorption[i]), int(states[i]))
-                    for i in np.flatnonzero(absorption > OUTCOME_FLOOR)]
-        outcomes.sort(key=lambda x: x[1])
-        return Option(self.policy, float(visits[~absorbing] @ durations[~absorbing]), success,
-                      outcomes, self.goal, self.constraint, start, self.digest)
+        found = _flow(mdp, self.policy, start)
+        absorbed, duration = _by_visits(mdp, self.policy, start) if found is None else found
+        success = float(sum(p for s, p in absorbed.items() if in_goal[s]))
+        outcomes = [(p, s) for s, p in sorted(absorbed.items()) if p > OUTCOME_FLOOR]
+        return Option(self.policy, duration, success, outcomes, self.goal, self.constraint, start, self.digest)
 
     @property
     def nbytes(self) -> int:
@@ -494,8 +492,8 @@ class _Stack:
     def _figures(self, chosen: np.ndarray, live: np.ndarray) -> list:
         """Per option, the success probability and expected duration of its ``live``
         classes under the rows ``chosen`` (one per live class, in order), from one
-        factorization of ``I - Q`` for all; None for an option not in ``live`` or whose
-        chain is singular (a loop that never ends it)."""
+        `_absorption` for all; None for an option not in ``live`` or whose chain is
+        singular (a loop that never ends it)."""
         bounds = np.searchsorted(np.flatnonzero(live), self.offset)  # live classes per option
         if not chosen.size:
             return [None] * len(self.problems)
@@ -512,13 +510,12 @@ class _Stack:
                     found = _absorption(part, mask, self.goal, self.duration[chosen[lo:hi]])
                     if found is not None:
                         x[lo:hi] = found
+        success, times = np.clip(x[:, 0], 0.0, 1.0), x[:, 1]
+        # per option at once: whether some duration is not finite or negative
+        bad = np.concatenate(([0], np.cumsum(~(np.isfinite(times) & (times >= 0.0)))))
         out = []
-        for j in range(len(self.problems)):
-            success, times = x[bounds[j]:bounds[j + 1], 0], x[bounds[j]:bounds[j + 1], 1]
-            if bounds[j + 1] == bounds[j] or not (np.isfinite(times).all() and times.min() >= 0.0):
-                out.append(None)
-            else:
-                out.append((np.clip(success, 0.0, 1.0), times))
+        for lo, hi in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
+            out.append(None if hi == lo or bad[hi] > bad[lo] else (success[lo:hi], times[lo:hi]))
         return out
 
 
@@ -612,18 +609,58 @@ def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
 
 def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndarray):
     """Probability of ending in the goal and expected time to the end from each live
-    class (rows of ``chain``, one per live class in order), by one sparse LU of
-    ``I - Q``; None if that is singular."""
+    class (rows of ``chain``, one per live class in order): by `_series` where the chain
+    is acyclic, else by one sparse LU of ``I - Q``; None if that is singular."""
     n = chain.size
     r, c, p = chain.row, chain.col, chain.value
-    where = np.full(live.size, -1, dtype=np.int64)
-    where[live] = np.arange(n)
     into_goal = np.bincount(r, weights=p * goal[c], minlength=n)
-    inner = where[c] >= 0
+    inner = live[c]
+    rows, cols, values = r[inner], (np.cumsum(live) - 1)[c[inner]], p[inner]
+    b = np.empty((2, n))  # by column: cheaper to build than with column_stack
+    b[0], b[1] = into_goal, dur
+    x = _series(n, rows, cols, values, b)
+    if x is not None:
+        return x
     try:
-        return splu(_csc(n, r[inner], where[c[inner]], -p[inner])).solve(np.column_stack([into_goal, dur]))
+        return splu(_csc(n, rows, cols, -values)).solve(b.T)
     except RuntimeError:
         return None
+
+
+def _series(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray, b: np.ndarray):
+    """``(I - Q)^-1 b`` (``b`` given by column, the result by row) for ``Q`` given by
+    its entries, as the series ``sum_k W^k b'`` with each row's self-loop divided out
+    (``W = D^-1 Q'``, ``b' = D^-1 b``, ``D`` the probabilities of leaving): on an
+    acyclic chain its terms vanish exactly after the longest path's steps, with no
+    factorization (most chains here are nearly deterministic and acyclic). None where
+    they do not within ``SERIES_TERMS``, or a row only stays or the sum is not finite.
+
+    ``b``'s last column is positive in every row (durations), so that column of term
+    k is positive exactly in the rows with a path of k steps: a set that shrinks from
+    term to term until it is empty (acyclic) or stays as it is, which it then does for
+    ever (the rows with a path into a cycle)."""
+    stay = rows == cols
+    left = 1.0 - np.bincount(rows[stay], weights=values[stay], minlength=n)
+    if np.count_nonzero(left <= 0.0):  # (count_nonzero: a C call, .any() and .min() are not)
+        return None
+    keep = ~stay
+    r, c, k = rows[keep], cols[keep], b.shape[0]
+    # the columns one after another in one flat vector: one product serves them all
+    shift = np.arange(0, k * n, n)[:, None]
+    out, into = (r + shift).ravel(), (c + shift).ravel()
+    w = np.concatenate([values[keep] / left[r]] * k)
+    term = (b / left).ravel()
+    x, paths = term.copy(), n
+    for _ in range(min(n, SERIES_TERMS)):
+        term = np.bincount(out, weights=w * term[into], minlength=k * n)
+        longer = np.count_nonzero(term[(k - 1) * n:])  # rows with a path one step longer
+        if not longer:
+            return x.reshape(k, n).T if np.isfinite(x).all() else None
+        if longer == paths:  # a cycle
+            return None
+        x += term
+        paths = longer
+    return None
 
 
 def _csc(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> sp.csc_matrix:
@@ -787,6 +824,58 @@ def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
     found = pos < proj.size
     found[found] &= proj.codes[pos[found]] == reset[moved][found]
     return bool(found.all() and acting[pos[found]].all())
+
+
+def _flow(mdp: CompiledMDP, policy: np.ndarray, start: int):
+    """Where ``policy`` from ``start`` ends the option (absorbing state -> probability)
+    and its expected duration: the start's mass moved along the policy's rows step by
+    step, each row's self-loop divided out (a state's expected visits are its inflow
+    over its probability of leaving), until none moves, which on an acyclic chain is
+    after its longest path's steps. In plain Python over the states met: the chain one
+    start reaches is a few states, fewer than a vector op's overhead. None where mass
+    still moves after ``SERIES_TERMS`` steps, on a cycle, or a row only stays."""
+    M = mdp.choice_matrix
+    rows: dict = {}  # per acting state met: its moves (state, probability), leaving, duration
+    absorbed: dict[int, float] = {}
+    duration = 0.0
+    inflow = {start: 1.0}
+    for step in range(SERIES_TERMS):
+        if not inflow:
+            return absorbed, duration
+        if step > len(rows):  # a path of more steps than acting states met: a cycle
+            return None
+        moved: dict[int, float] = {}
+        for s, m in inflow.items():
+            a = int(policy[s])
+            if a < 0:
+                absorbed[s] = absorbed.get(s, 0.0) + m
+                continue
+            if s not in rows:
+                r = mdp.choice(s, a)
+                lo, hi = M.indptr[r], M.indptr[r + 1]
+                moves = list(zip(M.indices[lo:hi].tolist(), M.data[lo:hi].tolist()))
+                left = 1.0 - sum(p for t, p in moves if t == s)
+                if left <= 0.0:
+                    return None
+                rows[s] = [(t, p) for t, p in moves if t != s], left, float(mdp.choice_duration[r])
+            moves, left, d = rows[s]
+            visits = m / left
+            duration += visits * d
+            for t, p in moves:
+                moved[t] = moved.get(t, 0.0) + visits * p
+        inflow = moved
+    return None
+
+
+def _by_visits(mdp: CompiledMDP, policy: np.ndarray, start: int):
+    """`_flow` from the expected visits (paper section 4) solved on the chain ``start``
+    reaches: for a chain with a cycle."""
+    states, chain, durations = _reached(mdp, policy, start)
+    absorbing = policy[states] < 0
+    visits = _visits(chain, absorbing)
+    absorption = chain[~absorbing][:, absorbing].T @ visits[~absorbing]
+    return (dict(zip(states[absorbing].tolist(), absorption.tolist())),
+            float(visits[~absorbing] @ durations[~absorbing]))
 
 
 def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
