@@ -190,8 +190,8 @@ def solve(mdp: CompiledMDP, goal, constraint, cache=None, blocked: frozenset = f
 def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
     """`solve` for several options of one MDP, ``(goal, constraint)`` each: those not
     in ``cache`` are solved together, as one stacked system (one value iteration over
-    all their rows, one factorization of all their chains), since on small models a
-    solve costs its library calls rather than its arithmetic. Each solution is the one
+    all their rows, one pass over all their chains), since on small models a solve
+    costs its library calls rather than its arithmetic. Each solution is the one
     `solve` gives alone: the options' rows do not mix, each stops iterating at its own
     tolerance. Lookups and stores are those of solving one after another."""
     conditions = list(conditions)
