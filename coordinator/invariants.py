@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
 from scipy.sparse.csgraph import breadth_first_order
 
 from skillweave.coordinator import guards
@@ -35,7 +34,7 @@ class Reach:
     station's status changes, not the product of every station's."""
 
     mdp: object
-    states: object  # bool per state (explicit), or per variable its values (open)
+    states: object  # the states' bits (explicit: `CompiledMDP.cube_states`), or per variable its values (open)
     fixed: dict
     _dnfs: dict = field(default_factory=dict)  # DNF -> as it is here (None: true)
 
@@ -44,12 +43,12 @@ class Reach:
         if not isinstance(mdp, CompiledMDP):
             box = mdp.box(state)
             return Reach(mdp, box, mdp.fixed(box))
-        order = breadth_first_order(mdp.graph, int(state), directed=True, return_predecessors=False)
-        states = np.zeros(mdp.n_states, dtype=bool)
-        states[order] = True
-        labels = np.asarray(mdp.label_matrix[order], dtype=bool)
-        true, false = labels.all(axis=0), ~labels.any(axis=0)
-        fixed = {p: bool(true[j]) for j, p in enumerate(mdp.propositions) if true[j] or false[j]}
+        states = mdp.state_bits(breadth_first_order(mdp.graph, int(state), directed=True,
+                                                    return_predecessors=False))
+        fixed = {}
+        for p, held in zip(mdp.propositions, mdp.cube_states(((p, True),) for p in mdp.propositions)):
+            if (held & states) in (0, states):
+                fixed[p] = held & states == states
         return Reach(mdp, states, fixed)
 
     def simplified(self, condition: tuple) -> tuple:
@@ -72,10 +71,12 @@ class Reach:
         if not dnf:
             return dnf
         if isinstance(self.mdp, CompiledMDP):
-            hits = self.mdp.cube_hits(dnf, self.states)  # the cubes on these states
-            kept = hits.any(axis=1)
-            dnf = tuple(c for c, k in zip(dnf, kept.tolist()) if k)
-            return None if hits[kept].any(axis=0).all() else dnf
+            hits = [held & self.states for held in self.mdp.cube_states(dnf)]  # on these states
+            union = 0
+            for held in hits:
+                union |= held
+            dnf = tuple(c for c, held in zip(dnf, hits) if held)
+            return None if union == self.states else dnf
         dnf = tuple(c for c in dnf if self._somewhere((c,)))
         return None if self._everywhere(dnf) else dnf
 

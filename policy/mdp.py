@@ -29,7 +29,6 @@ from skillweave.memo import Memo
 from skillweave.policy.model import Action, Duration, Effect, Variable
 from skillweave.states.expressions import compile_expression
 
-_WORD = (1 << 64) - 1  # the bits of one word of `CompiledMDP._label_bits`
 MIN_DURATION = 1e-3  # s; durations below this are raised to it so every step costs time
 # product of the domains up to which `SkillMDP.compile` enumerates every state: an
 # explicit MDP solves an option once for all its states, and the policy cache keeps the
@@ -89,10 +88,11 @@ class SkillMDP:
         return None
 
 
-def spans(lo: np.ndarray, counts: np.ndarray) -> np.ndarray:
+def spans(lo: np.ndarray, counts: np.ndarray, ends: np.ndarray | None = None) -> np.ndarray:
     """``lo[k], lo[k] + 1, ..., lo[k] + counts[k] - 1`` for every k, one after another:
-    the positions of some rows' entries in a CSR array, gathered without a loop."""
-    ends = np.cumsum(counts)
+    the positions of some rows' entries in a CSR array, gathered without a loop.
+    ``ends``: ``counts``' cumulative sum, where the caller has it."""
+    ends = np.cumsum(counts) if ends is None else ends
     return np.arange(int(ends[-1]) if ends.size else 0) + np.repeat(lo - (ends - counts), counts)
 
 
@@ -284,60 +284,46 @@ class CompiledMDP:
         return self._masks.get(condition, lambda: self._condition_mask(condition))
 
     def _condition_mask(self, condition) -> np.ndarray:
-        if not all(condition):  # a false DNF
-            return _frozen(np.zeros(self.n_states, dtype=bool))
-        if not condition:
-            return _frozen(np.ones(self.n_states, dtype=bool))
-        hits = self.cube_hits([c for dnf in condition for c in dnf])
-        out, lo = None, 0
-        for dnf in condition:
-            held = hits[lo] if len(dnf) == 1 else hits[lo:lo + len(dnf)].any(axis=0)
-            out, lo = (held if out is None else out & held), lo + len(dnf)
-        return _frozen(out)
+        out = self._holding[1]
+        for dnf in condition:  # an empty DNF is false, an empty condition true
+            held = 0
+            for states in self.cube_states(dnf):
+                held |= states
+            out &= held
+        return _frozen(self.as_mask(out))
 
-    def cube_hits(self, cubes, states: np.ndarray | None = None) -> np.ndarray:
-        """Per cube and state (of ``states``, default all), whether the cube holds there:
-        each state's labels as bits compared with every cube's at once (a few numpy
-        calls per condition, however many literals it has)."""
-        index, care, want = self._prop_index, [], []
+    def cube_states(self, cubes) -> list[int]:
+        """Per cube, the states where it holds as the bits of an integer (state i: bit
+        i): a few integer operations per literal, where numpy would cost calls."""
+        holding, every = self._holding
+        out = []
         for cube in cubes:
-            c = w = 0
-            for prop, polarity in cube:
-                j = index.get(prop)
-                if j is None:   # a proposition this MDP never makes true
-                    if polarity:  # the cube holds nowhere: (bits & 0) == 1 is never true
-                        c, w = 0, 1
-                        break
-                    continue
-                bit = 1 << j
-                if c & bit and bool(w & bit) != polarity:  # p and not p: the cube holds nowhere
-                    c, w = 0, 1
-                    break
-                c |= bit
-                w |= polarity << j
-            care.append(c)
-            want.append(w)
-        hits = None
-        for k, bits in enumerate(self._label_bits):  # 64 propositions per word
-            if states is not None:
-                bits = bits[states]
-            low = 64 * k
-            word = (np.array([(c >> low) & _WORD for c in care], dtype=np.uint64)[:, None] & bits) \
-                == np.array([(w >> low) & _WORD for w in want], dtype=np.uint64)[:, None]
-            hits = word if hits is None else hits & word
-        return hits
+            states = every
+            for prop, polarity in cube:  # a proposition this MDP never makes true: 0
+                held = holding.get(prop, 0)
+                states &= held if polarity else every ^ held
+            out.append(states)
+        return out
 
     @cached_property
-    def _label_bits(self) -> tuple[np.ndarray, ...]:
-        """Each state's labels as bits, 64 to a word (proposition j: bit j % 64 of word
-        j // 64); at least one word."""
-        out = []
-        for low in range(0, max(1, len(self.propositions)), 64):
-            part = self.label_matrix[:, low:low + 64]
-            weights = np.left_shift(np.uint64(1), np.arange(part.shape[1], dtype=np.uint64))
-            out.append(np.bitwise_or.reduce(np.where(part, weights, np.uint64(0)), axis=1)
-                       if part.shape[1] else np.zeros(self.n_states, dtype=np.uint64))
-        return tuple(out)
+    def _holding(self) -> tuple[dict[str, int], int]:
+        """Per proposition the states where it holds, and all states, as `cube_states`'
+        integers."""
+        rows = np.packbits(self.label_matrix.T, axis=1, bitorder="little")
+        return ({p: int.from_bytes(row.tobytes(), "little") for p, row in zip(self.propositions, rows)},
+                (1 << self.n_states) - 1)
+
+    def state_bits(self, states: np.ndarray) -> int:
+        """The states of an index array as `cube_states`' integer."""
+        mask = np.zeros(self.n_states, dtype=bool)
+        mask[states] = True
+        return int.from_bytes(np.packbits(mask, bitorder="little").tobytes(), "little")
+
+    def as_mask(self, bits: int) -> np.ndarray:
+        """`cube_states`' integer as a mask (bool per state)."""
+        n = self.n_states
+        return np.unpackbits(np.frombuffer(bits.to_bytes((n + 7) // 8, "little"), dtype=np.uint8),
+                             count=n, bitorder="little").view(bool)
 
     # -- actions ----------------------------------------------------------------
 
@@ -419,17 +405,6 @@ class CompiledMDP:
     def _small(self) -> bool:
         return self.graph.nnz <= NUMPY_EDGES
 
-    def _before(self, states: np.ndarray) -> np.ndarray:
-        """The states with an edge into some of ``states`` (a mask): on larger models one
-        scipy product, whose loop in C passes over the edges once, where numpy's
-        gathers pass over them several times."""
-        if not self._small:
-            return self._adjacency @ states.astype(float) > 0.0
-        source, target = self._edges
-        out = np.zeros(self.n_states, dtype=bool)
-        out[source[states[target]]] = True
-        return out
-
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the
         constraint's, remembered per pair of conditions (a cache lookup needs it)."""
@@ -439,16 +414,34 @@ class CompiledMDP:
     def reaching(self, target: np.ndarray, through: np.ndarray) -> np.ndarray:
         """The states of ``through`` with a path inside ``through`` to a ``target`` state
         (where an option's reach probability is positive), by backward search: each
-        step one product of the adjacency with the last step's states."""
+        step one product of the adjacency with the last step's states (on small models
+        `_levels`)."""
         left = through & ~target
+        if self._small:
+            return self._levels(target, left)
         found = np.zeros(self.n_states, dtype=bool)
         step = target
         while True:
-            step = self._before(step) & left
+            step = (self._adjacency @ step.astype(float) > 0.0) & left
             if not step.any():
                 return found
             left &= ~step
             found |= step
+
+    def _levels(self, target: np.ndarray, left: np.ndarray) -> np.ndarray:
+        """`reaching` over `_edges` in plain numpy: each step gathers the sources of
+        the edges into the last step's states (its level) by indexing alone, no call."""
+        source, sink = self._edges
+        level = np.where(target, 0, -1)
+        step = 0
+        while True:
+            new = source[level[sink] == step]
+            new = new[left[new]]
+            if not new.size:
+                return level > 0
+            step += 1
+            left[new] = False
+            level[new] = step
 
     @cached_property
     def digest(self) -> str:
@@ -498,45 +491,69 @@ class CompiledMDP:
         names = frozenset().union(*(self._label_reads.get(p, frozenset()) for p in propositions))
         return self._closures.get(names, lambda: self._closure(names))
 
+    @cached_property
+    def _bits(self) -> tuple[dict[str, int], tuple[int, ...], tuple[int, ...], int]:
+        """Variables as bits (name -> bit, in state-code order), each action's reads and
+        writes and the transient variables as masks: `_closure` grows a set of
+        variables by integer operations, not one set and array per round."""
+        bit = {n: 1 << j for j, n in enumerate(self._order)}
+        masks = lambda sets: tuple(sum(bit[n] for n in names) for names in sets)
+        return (bit, masks(self._reads), masks(self._writes),
+                sum(bit[n] for n in self._order if self.variables[n].transient))
+
     def _closure(self, names: frozenset) -> tuple[tuple[str, ...], np.ndarray]:
+        bit, reads, writes, transient = self._bits
+        have = sum(bit[n] for n in names)
         while True:
-            usable = np.array([bool(w & names) for w in self._writes], dtype=bool)
-            grown = names.union(*(self._reads[a] for a in np.flatnonzero(usable)))
-            if grown == names:
+            usable = [a for a, w in enumerate(writes) if w & have]
+            grown = have
+            for a in usable:
+                grown |= reads[a]
+            if grown == have:
                 break
-            names = grown
-        transient = {n for n in names if self.variables[n].transient}
-        if any(self._reads[a] & transient for a in np.flatnonzero(usable)):
-            names, usable = frozenset(self._order), np.ones(len(self.actions), dtype=bool)
-        usable.flags.writeable = False
-        return tuple(n for n in self._order if n in names), usable
+            have = grown
+        if any(reads[a] & have & transient for a in usable):
+            have, usable = (1 << len(self._order)) - 1, range(len(self.actions))
+        mask = np.zeros(len(self.actions), dtype=bool)
+        mask[list(usable)] = True
+        mask.flags.writeable = False
+        return tuple(n for n in self._order if bit[n] & have), mask
 
     def projection(self, names) -> "Projection":
         """The MDP's states grouped by their values of the variables ``names``."""
         return self._projections.get(tuple(names), lambda: self._project(tuple(names)))
 
+    @cached_property
+    def _digits(self) -> dict[str, np.ndarray]:
+        """`digits` of every variable, for projections to combine."""
+        return {name: self.digits(name) for name in self._order}
+
+    @cached_property
+    def _row_sizes(self) -> np.ndarray:
+        """Entries per row of ``choice_matrix``."""
+        return np.diff(self.choice_matrix.indptr)
+
     def _project(self, names: tuple[str, ...]) -> "Projection":
-        codes = np.zeros(self.n_states, dtype=np.int64)
         sizes = tuple(len(self.variables[name].domain) for name in names)
+        codes = np.zeros(self.n_states, dtype=np.int64)
         for name, size in zip(names, sizes):  # the first name varies slowest
-            j = self._order.index(name)
-            codes = codes * size + (self._codes // int(self._strides[j])) % size
+            codes = codes * size + self._digits[name]
         strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
-        classes, first, index = np.unique(codes, return_index=True, return_inverse=True)
-        index, first = index.astype(np.int64).ravel(), first.astype(np.int64)
+        classes, first, index = _classes(codes, math.prod(sizes))
         # the choices of each class are those of its representative, to classes
-        lo, hi = self.choice_ptr[first], self.choice_ptr[first + 1]
-        counts = hi - lo
+        lo = self.choice_ptr[first]
+        counts = self.choice_ptr[first + 1] - lo
         rows = spans(lo, counts)
         if rows.size == self.n_choices and first.size == self.n_states:  # every variable
             matrix = self.choice_matrix
         else:
             # the rows' entries gathered in numpy (scipy's row indexing costs more here)
             M = self.choice_matrix
-            size = np.diff(M.indptr)[rows]
-            at = spans(M.indptr[rows], size)
-            matrix = sp.csr_matrix((M.data[at], index[M.indices[at]], np.concatenate(([0], np.cumsum(size)))),
-                                   shape=(rows.size, first.size))
+            size = self._row_sizes[rows]
+            ptr = np.zeros(rows.size + 1, dtype=np.int64)
+            np.cumsum(size, out=ptr[1:])
+            at = spans(M.indptr[rows], size, ptr[1:])
+            matrix = sp.csr_matrix((M.data[at], index[M.indices[at]], ptr), shape=(rows.size, first.size))
             matrix.sum_duplicates()
         return Projection(names, index, first, classes, strides, sizes, matrix,
                           np.repeat(np.arange(first.size), counts),
@@ -586,6 +603,25 @@ def _apply(variables, assignment: dict, effect: Effect) -> dict:
             out[v.name] = v.initial
     out.update(effect.assign)
     return out
+
+
+# `_classes` numbers the codes by a table of every possible code up to this many (a
+# sort beyond): small models' projections cost their calls, not their arithmetic
+TABLE_CODES = 1 << 16
+
+
+def _classes(codes: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`np.unique`'s distinct ``codes`` (all below ``bound``), first position of each
+    and each code's rank among them, as int64."""
+    if bound > TABLE_CODES or bound > 8 * codes.size + 1024:
+        classes, first, index = np.unique(codes, return_index=True, return_inverse=True)
+        return classes, first.astype(np.int64), index.astype(np.int64).ravel()
+    first = np.full(bound, codes.size, dtype=np.int64)
+    np.minimum.at(first, codes, np.arange(codes.size))
+    classes = np.flatnonzero(first < codes.size)
+    rank = np.empty(bound, dtype=np.int64)
+    rank[classes] = np.arange(classes.size)
+    return classes, first[classes], rank[codes]
 
 
 def _frozen(array: np.ndarray) -> np.ndarray:
