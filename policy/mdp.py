@@ -378,28 +378,24 @@ class CompiledMDP:
 
     @cached_property
     def graph(self) -> sp.csr_matrix:
-        """State adjacency (s -> s' if some enabled action may lead there), as 0/1 int8:
-        a state's row holds the entries of its choices' rows (they are consecutive), a
-        successor met by several choices once."""
+        """State adjacency (s -> s' if some enabled action may lead there), as 0/1 floats
+        (csgraph searches and products take floats: none converts it): a state's row
+        holds the entries of its choices' rows (they are consecutive), a successor met
+        by several choices once."""
         M = self.choice_matrix
-        g = sp.csr_matrix((np.ones(M.nnz, dtype=np.int8), M.indices.copy(), M.indptr[self.choice_ptr]),
+        g = sp.csr_matrix((np.ones(M.nnz), M.indices.copy(), M.indptr[self.choice_ptr]),
                           shape=(self.n_states, self.n_states))
         g.sum_duplicates()
-        g.data[:] = 1
+        g.data[:] = 1.0
         return g
 
     @cached_property
     def _edges(self) -> tuple[np.ndarray, np.ndarray]:
-        """`graph`'s edges as (source, target) arrays, for searches in plain numpy (on
-        small models a scipy product costs its call, not its arithmetic)."""
+        """`graph`'s edges as (source, target) arrays of intp (numpy gathers by other
+        integers convert them first), for searches in plain numpy (on small models a
+        scipy product costs its call, not its arithmetic)."""
         g = self.graph
-        return np.repeat(np.arange(self.n_states), np.diff(g.indptr)), g.indices
-
-    @cached_property
-    def _adjacency(self) -> sp.csr_matrix:
-        """`graph` with float entries (counts of successors cannot overflow)."""
-        g = self.graph
-        return sp.csr_matrix((np.ones(g.nnz), g.indices, g.indptr), shape=g.shape)
+        return np.repeat(np.arange(self.n_states), np.diff(g.indptr)), g.indices.astype(np.intp)
 
     @cached_property
     def _small(self) -> bool:
@@ -422,7 +418,7 @@ class CompiledMDP:
         found = np.zeros(self.n_states, dtype=bool)
         step = target
         while True:
-            step = (self._adjacency @ step.astype(float) > 0.0) & left
+            step = (self.graph @ step.astype(float) > 0.0) & left
             if not step.any():
                 return found
             left &= ~step
@@ -446,19 +442,17 @@ class CompiledMDP:
     @cached_property
     def digest(self) -> str:
         """Content hash of everything planning depends on."""
-        h = hashlib.sha256()
-        for v in self.variables.values():
-            h.update(repr((v.name, v.domain, v.initial, v.shared, v.transient)).encode())
-        for a in self.actions:
-            h.update(repr((a.name, a.skill, a.behavior, a.params)).encode())
-        h.update(repr(self.propositions).encode())
+        parts = [repr((v.name, v.domain, v.initial, v.shared, v.transient)).encode()
+                 for v in self.variables.values()]
+        parts += [repr((a.name, a.skill, a.behavior, a.params)).encode() for a in self.actions]
+        parts.append(repr(self.propositions).encode())
         # not the initial state: options are planned for every state, so two robots of
         # one model that start apart share them
-        for arr in (self._codes, self.choice_ptr, self.choice_action, self.choice_duration,
-                    self.choice_matrix.indptr, self.choice_matrix.indices, self.choice_matrix.data,
-                    np.packbits(self.label_matrix)):
-            h.update(np.ascontiguousarray(arr).tobytes())
-        return h.hexdigest()
+        parts += [arr.tobytes() for arr in (
+            self._codes, self.choice_ptr, self.choice_action, self.choice_duration,
+            self.choice_matrix.indptr, self.choice_matrix.indices, self.choice_matrix.data,
+            np.packbits(self.label_matrix))]
+        return hashlib.sha256(b"".join(parts)).hexdigest()  # as updating by each part
 
     # -- projections ------------------------------------------------------------
 

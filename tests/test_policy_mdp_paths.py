@@ -1,6 +1,8 @@
 """The MDP's integer and table paths (closures, projections, masks, searches, reaches)
 against the numpy code they replaced, kept here as the reference: equal to the bit."""
 
+import hashlib
+
 import numpy as np
 import scipy.sparse as sp
 from hypothesis import given, settings, strategies as st
@@ -243,3 +245,23 @@ def test_reaches_and_simplified_conditions_are_the_reference(mdp, data):
     same(mdp.as_mask(reach.states), states)
     condition = data.draw(conditions(mdp))
     assert reach.simplified(condition) == simplified_reference(mdp, states, fixed, condition)
+
+
+def digest_reference(mdp):
+    h = hashlib.sha256()
+    for v in mdp.variables.values():
+        h.update(repr((v.name, v.domain, v.initial, v.shared, v.transient)).encode())
+    for a in mdp.actions:
+        h.update(repr((a.name, a.skill, a.behavior, a.params)).encode())
+    h.update(repr(mdp.propositions).encode())
+    for arr in (mdp._codes, mdp.choice_ptr, mdp.choice_action, mdp.choice_duration,
+                mdp.choice_matrix.indptr, mdp.choice_matrix.indices, mdp.choice_matrix.data,
+                np.packbits(mdp.label_matrix)):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    return h.hexdigest()
+
+
+@settings(max_examples=50, deadline=None)
+@given(mdps)
+def test_digests_are_the_reference(mdp):
+    assert mdp.digest == digest_reference(mdp)
