@@ -96,6 +96,12 @@ def spans(lo: np.ndarray, counts: np.ndarray, ends: np.ndarray | None = None) ->
     return np.arange(int(ends[-1]) if ends.size else 0) + np.repeat(lo - (ends - counts), counts)
 
 
+def scipy_index(*sizes: int):
+    """scipy's own index type for arrays and shapes of these sizes: it scans and converts
+    any other on every matrix made."""
+    return np.int32 if max(sizes) < 2 ** 31 else np.int64
+
+
 def assignment(code: int, variables, strides) -> dict[str, str]:
     """The values of a mixed-radix state ``code`` (digit weights ``strides``)."""
     return {v.name: v.domain[(code // int(stride)) % len(v.domain)]
@@ -529,10 +535,15 @@ class CompiledMDP:
 
     def _project(self, names: tuple[str, ...]) -> "Projection":
         sizes = tuple(len(self.variables[name].domain) for name in names)
+        strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
+        if names == self._order:  # the codes are the states': each its own class
+            n = self.n_states
+            return Projection(names, np.arange(n), np.arange(n), self._codes.copy(), strides, sizes,
+                              self.choice_matrix, np.repeat(np.arange(n), np.diff(self.choice_ptr)),
+                              self.choice_action.astype(np.int64), self.choice_duration.copy())
         codes = np.zeros(self.n_states, dtype=np.int64)
         for name, size in zip(names, sizes):  # the first name varies slowest
             codes = codes * size + self._digits[name]
-        strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
         classes, first, index = _classes(codes, math.prod(sizes))
         # the choices of each class are those of its representative, to classes
         lo = self.choice_ptr[first]
@@ -544,10 +555,13 @@ class CompiledMDP:
             # the rows' entries gathered in numpy (scipy's row indexing costs more here)
             M = self.choice_matrix
             size = self._row_sizes[rows]
-            ptr = np.zeros(rows.size + 1, dtype=np.int64)
-            np.cumsum(size, out=ptr[1:])
-            at = spans(M.indptr[rows], size, ptr[1:])
-            matrix = sp.csr_matrix((M.data[at], index[M.indices[at]], ptr), shape=(rows.size, first.size))
+            ends = np.cumsum(size)
+            at = spans(M.indptr[rows], size, ends)
+            kind = scipy_index(rows.size, first.size, at.size)
+            ptr = np.zeros(rows.size + 1, dtype=kind)
+            ptr[1:] = ends
+            matrix = sp.csr_matrix((M.data[at], index[M.indices[at]].astype(kind), ptr),
+                                   shape=(rows.size, first.size))
             matrix.sum_duplicates()
         return Projection(names, index, first, classes, strides, sizes, matrix,
                           np.repeat(np.arange(first.size), counts),

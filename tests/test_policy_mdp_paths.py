@@ -190,7 +190,8 @@ def test_closures_are_the_reference(mdp, data):
 @settings(max_examples=100, deadline=None)
 @given(mdps, st.data())
 def test_projections_are_the_reference(mdp, data):
-    names = tuple(data.draw(st.lists(st.sampled_from(mdp.variable_names), unique=True)))
+    names = data.draw(st.one_of(st.just(mdp.variable_names), st.lists(
+        st.sampled_from(mdp.variable_names), unique=True).map(tuple)))  # every one: a shortcut
     got = mdp._project(names)
     index, first, classes, matrix, row_state, row_action, row_duration = project_reference(mdp, names)
     for a, b in ((got.index, index), (got.representative, first), (got.codes, classes),
