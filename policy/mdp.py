@@ -431,19 +431,22 @@ class CompiledMDP:
             found |= step
 
     def _levels(self, target: np.ndarray, left: np.ndarray) -> np.ndarray:
-        """`reaching` over `_edges` in plain numpy: each step gathers the sources of
-        the edges into the last step's states (its level) by indexing alone, no call."""
+        """`reaching` over `_edges` in plain numpy, those out of ``left`` only: each step
+        gathers the sources of the edges into the last step's states by indexing alone,
+        no call."""
         source, sink = self._edges
-        level = np.where(target, 0, -1)
-        step = 0
+        keep = left[source]
+        source, sink = source[keep], sink[keep]
+        step, found = target.copy(), np.zeros_like(target)
         while True:
-            new = source[level[sink] == step]
+            new = source[step[sink]]
             new = new[left[new]]
             if not new.size:
-                return level > 0
-            step += 1
+                return found
             left[new] = False
-            level[new] = step
+            found[new] = True
+            step[:] = False
+            step[new] = True
 
     @cached_property
     def digest(self) -> str:
@@ -467,7 +470,7 @@ class CompiledMDP:
         """Per action, the variables its precondition and duration read."""
         return tuple((self._expression_reads[a.precondition] if a.precondition
                       else frozenset())
-                     | {v for t in a.duration.terms() for _, v in t.args if v in self.variables}
+                     | {v for _, v in _arguments(a.duration) if v in self.variables}
                      for a in self.actions)
 
     @cached_property
@@ -602,6 +605,14 @@ class Projection:
         """Per class, the domain index of variable ``name``."""
         j = self.names.index(name)
         return (self.codes // self.strides[j]) % self.sizes[j]
+
+
+def _arguments(duration: Duration) -> tuple:
+    """The arguments of a duration's terms (`Duration.terms`, without making them)."""
+    out = duration.args
+    for term in duration.plus:
+        out += _arguments(term)
+    return out
 
 
 def _apply(variables, assignment: dict, effect: Effect) -> dict:

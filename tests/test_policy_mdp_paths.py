@@ -13,6 +13,7 @@ from skillweave.coordinator import guards
 from skillweave.coordinator.invariants import Reach, assigned
 from skillweave.policy import mdp as mdp_module
 from skillweave.policy.mdp import SkillMDP, spans
+from skillweave.policy.model import Duration
 from test_policy_mdp import factored_models
 
 MOBILE = mobile(("A1", "A2"), travel=4.0, fail=0.1).compile()
@@ -266,3 +267,13 @@ def digest_reference(mdp):
 @given(mdps)
 def test_digests_are_the_reference(mdp):
     assert mdp.digest == digest_reference(mdp)
+
+
+def test_a_durations_arguments_are_its_terms():
+    inner = Duration(function="base.travel", args=(("to", "loc"),))
+    d = Duration(function="arm.reach", args=(("at", "carry"),),
+                 plus=(inner, Duration(value=2.0, plus=(Duration(function="f.g", args=(("x", "y"),)),))))
+    assert mdp_module._arguments(d) == tuple(x for t in d.terms() for x in t.args)
+    assert MOBILE._reads == tuple(
+        (MOBILE._expression_reads[a.precondition] if a.precondition else frozenset())
+        | {v for t in a.duration.terms() for _, v in t.args if v in MOBILE.variables} for a in MOBILE.actions)
