@@ -413,6 +413,21 @@ class CompiledMDP:
         return self._acting.get((goal, constraint), lambda: _frozen(
             self.reaching(self.mask(goal), self.mask(constraint))))
 
+    def acting_many(self, pairs) -> list[np.ndarray]:
+        """`acting` for several ``(goal, constraint)`` pairs. On a small model those not
+        known yet are searched at once, on as many copies of the graph side by side: a
+        search there costs the calls of its steps, which each pair would pay again."""
+        pairs = list(pairs)
+        todo = [p for p in dict.fromkeys(pairs) if p not in self._acting]
+        if len(todo) > 1 and self._small:
+            n = self.n_states
+            target = np.concatenate([self.mask(g) for g, _ in todo])
+            through = np.concatenate([self.mask(c) for _, c in todo])
+            found = self._levels(target, through & ~target, len(todo))
+            for k, pair in enumerate(todo):
+                self._acting.get(pair, lambda k=k: _frozen(found[k * n:(k + 1) * n]))
+        return [self.acting(g, c) for g, c in pairs]
+
     def reaching(self, target: np.ndarray, through: np.ndarray) -> np.ndarray:
         """The states of ``through`` with a path inside ``through`` to a ``target`` state
         (where an option's reach probability is positive), by backward search: each
@@ -430,11 +445,15 @@ class CompiledMDP:
             left &= ~step
             found |= step
 
-    def _levels(self, target: np.ndarray, left: np.ndarray) -> np.ndarray:
+    def _levels(self, target: np.ndarray, left: np.ndarray, copies: int = 1) -> np.ndarray:
         """`reaching` over `_edges` in plain numpy, those out of ``left`` only: each step
         gathers the sources of the edges into the last step's states by indexing alone,
-        no call."""
+        no call. ``copies``: the masks hold that many searches one after another, each
+        on its own copy of the graph."""
         source, sink = self._edges
+        if copies > 1:
+            shift = (np.arange(copies, dtype=source.dtype) * self.n_states)[:, None]
+            source, sink = (source + shift).ravel(), (sink + shift).ravel()
         keep = left[source]
         source, sink = source[keep], sink[keep]
         step, found = target.copy(), np.zeros_like(target)

@@ -199,6 +199,7 @@ def solve_many(mdp: CompiledMDP, conditions, cache=None) -> list[Solution]:
         return [mdp.solve(g, c, frozenset()) for g, c in conditions]
     if cache is None:
         return solve_stacked(mdp, [(g, c, frozenset(), True, None) for g, c in conditions])
+    mdp.acting_many(conditions)  # what each key holds, found in one search
     keys = [option_key(mdp, g, c) for g, c in conditions]
     out: list = [None] * len(conditions)
     first: dict[str, int] = {}  # key -> the condition solved for it

@@ -236,6 +236,23 @@ def test_searches_are_the_reference(mdp, data, small):
     same(mdp.reaching(target, through), want)
 
 
+@settings(max_examples=60, deadline=None)
+@given(mdps, st.data(), st.booleans())
+def test_acting_sets_searched_together_are_those_searched_alone(mdp, data, small):
+    """`acting_many` searches the pairs it does not know yet on copies of the graph side
+    by side (small models; forced either way): each set is the one `reaching` finds,
+    pairs met twice or known already included."""
+    mdp = mdp.starting_at(int(mdp._codes[mdp.initial]))  # a copy: fresh memos
+    mdp.__dict__["_small"] = small
+    pairs = data.draw(st.lists(st.tuples(conditions(mdp), conditions(mdp)), min_size=1, max_size=5))
+    known = data.draw(st.sampled_from(pairs))
+    mdp.acting(*known)
+    got = mdp.acting_many(pairs + [known])
+    for (goal, constraint), found in zip(pairs + [known], got):
+        want = reaching_reference(mdp, mdp.mask(goal).copy(), mdp.mask(constraint).copy())
+        same(found, want)
+
+
 @settings(max_examples=100, deadline=None)
 @given(mdps, st.data())
 def test_reaches_and_simplified_conditions_are_the_reference(mdp, data):
