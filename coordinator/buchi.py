@@ -82,6 +82,10 @@ class BuchiAutomaton(ABC):
     def successors(self, q, true_props) -> list[State]:
         return [t for g, t in self.edges(q) if guards.holds(g, true_props)]
 
+    def alive(self, q) -> tuple:
+        """The DNF under which ``q`` has some successor: its guards' disjunction."""
+        return guards.dnf_or(*(g for g, _ in self.edges(q)))
+
     def accepting_marks(self, q) -> frozenset[int]:
         return frozenset(i for i, s in enumerate(self.acceptance) if q in s)
 
@@ -174,6 +178,7 @@ class Automaton(BuchiAutomaton):
         if not callable(edges):
             self._load()
         self._dnf_edges: dict[int, list] = {}
+        self._alive: dict[int, tuple] = {}
         self.acceptance = [frozenset(s) for s in acceptance] or [frozenset(self.states)]
         self.names = list(names) if names else [str(q) for q in self.states]
         self._props: frozenset | None = None
@@ -211,6 +216,13 @@ class Automaton(BuchiAutomaton):
         got = self._dnf_edges.get(q)
         if got is None:
             got = self._dnf_edges[q] = [(self.space.dnf(u), t) for u, t in self.guard_edges(q)]
+        return got
+
+    def alive(self, q) -> tuple:
+        """Remembered per state: every robot's task model asks it of the same automata."""
+        got = self._alive.get(q)
+        if got is None:
+            got = self._alive[q] = super().alive(q)
         return got
 
     @property

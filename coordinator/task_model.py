@@ -111,7 +111,6 @@ class TaskModel:
             *(automaton.components[i].props for i in self.relevant))
         self.team = team or self.profile
         self._loops: dict = {}
-        self._alive: dict = {}
         self._partials = Memo(MEMO_LIMIT)
         self._solutions = Memo(SOLUTIONS_KEPT)
         self._reach = Memo(REACHES_KEPT)          # start -> what the robot can get to
@@ -401,10 +400,7 @@ class TaskModel:
 
     def _partial_alive(self, j: int, s, others) -> tuple:
         """Component j has some successor: the disjunction of all its guards at s."""
-        alive = self._alive.get((j, s))
-        if alive is None:
-            alive = self._alive[(j, s)] = guards.dnf_or(*(g for g, _ in self.automaton.components[j].edges(s)))
-        return self._partial(alive, others)
+        return self._partial(self.automaton.components[j].alive(s), others)
 
     def _partial_loop(self, j: int, s, others) -> tuple:
         loop = self._loops.get((j, s))
