@@ -541,17 +541,21 @@ def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
     bounds = np.searchsorted(acting, first)  # every option acts somewhere
     active = np.ones(first.size, dtype=bool) if active is None else active.copy()
     settled = ~active
+    everyone = bool(np.logical_and.reduce(active))
+    was = x[acting]
     for sweep in range(MAX_SWEEPS):
         best = grid.most(x)
-        was = x[acting]
         step = np.abs(best - was)
         last = sweep + 1 >= sweeps
-        if active.all():
+        if everyone:
             x[acting] = best
-            if not last and not _small_steps(step, TOLERANCE * 1e-2):
-                if step.any():
-                    continue
-                return np.ones(first.size, dtype=bool)
+            if not last:
+                moved = np.count_nonzero(step)
+                if not _small_steps(step, TOLERANCE * 1e-2, moved):
+                    if moved:
+                        was = best
+                        continue
+                    return np.ones(first.size, dtype=bool)
         else:
             moving = active[owner]
             x[acting[moving]] = best[moving]
@@ -559,52 +563,62 @@ def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
         done = active & (np.maximum.reduceat(step, bounds) < TOLERANCE * 1e-2) & ~grown
         settled |= done
         active &= ~done & ~(last & ~grown)
-        if not active.any():
+        if not np.count_nonzero(active):
             break
+        everyone = bool(np.logical_and.reduce(active))
+        was = x[acting]
     return settled
 
 
-def _small_steps(step: np.ndarray, limit: float) -> bool:
-    """Some value moved, by at most ``limit``. While no option has stopped and none
-    did, a sweep needs no test per option: one whose values did not move at all is at
-    its fixed point, where more sweeps leave it (its rows read its classes only), so
-    it may stop later with the same figures; every other one moved by more."""
-    return bool(((step > 0.0) & (step <= limit)).any())
+def _small_steps(step: np.ndarray, limit: float, moved: int) -> bool:
+    """Some value moved, by at most ``limit`` (``moved`` of the ``step`` are not 0).
+    While no option has stopped and none did, a sweep needs no test per option: one
+    whose values did not move at all is at its fixed point, where more sweeps leave it
+    (its rows read its classes only), so it may stop later with the same figures;
+    every other one moved by more. (Counts are C calls; ``.any()`` is not.)"""
+    return np.count_nonzero(step <= limit) > step.size - moved
 
 
 def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
     """Per state of the rows of ``grid`` (``dur`` each), the row of least expected
     duration among them, by value iteration (positions in its rows), and per option
     whether that settled."""
-    live, starts = grid.states, grid.starts
+    live = grid.states
     bounds = np.searchsorted(live, first)
     active = np.diff(bounds, append=live.size) > 0  # the options with a live state
-    if not active.any():
+    if not np.count_nonzero(active):
         return np.zeros(0, dtype=np.int64), np.ones(first.size, dtype=bool)
     owner = np.searchsorted(first, live, side="right") - 1
     acts = np.flatnonzero(active)
+    everyone = acts.size == first.size
     t = np.zeros(size)
+    was = np.zeros(live.size)  # t[live]
     cost = grid.spread(dur, np.inf)
     for sweep in range(TIME_SWEEPS):
         best = grid.least(cost, t)
-        step = np.abs(best - t[live])
-        if active.all():
+        step = np.abs(best - was)
+        if everyone:
             t[live] = best
             # the tolerance of the option with the longest durations bounds every one's
-            if sweep + 1 < TIME_SWEEPS and not _small_steps(
-                    step, DURATION_TOLERANCE * max(1.0, float(t.max()))):
-                if step.any():
-                    continue
-                return _argmin_rows(grid.costs(cost, t), starts), np.ones(first.size, dtype=bool)
+            # (t is 0 but where it is best)
+            if sweep + 1 < TIME_SWEEPS:
+                moved = np.count_nonzero(step)
+                if not _small_steps(step, DURATION_TOLERANCE * max(1.0, float(np.maximum.reduce(best))), moved):
+                    if moved:
+                        was = best
+                        continue
+                    return grid.argleast(cost, t), np.ones(first.size, dtype=bool)
         else:
             moving = active[owner]
             t[live[moving]] = best[moving]
         change = np.maximum.reduceat(step, bounds[acts])
         top = np.maximum.reduceat(t, first)[acts]
         active[acts[change <= DURATION_TOLERANCE * np.maximum(1.0, top)]] = False
-        if not active.any():
+        if not np.count_nonzero(active):
             break
-    return _argmin_rows(grid.costs(cost, t), starts), ~active
+        everyone = bool(np.logical_and.reduce(active))
+        was = t[live]
+    return grid.argleast(cost, t), ~active
 
 
 def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndarray):
@@ -723,25 +737,28 @@ class _Grid:
     """Rows sorted by state (`_Rows` over ``size`` classes and the ``state`` of each)
     and, per state, the best of its rows' products with a vector (a sweep).
 
-    Beyond ``GRID_ROWS`` rows they are laid out as a (depth, states) grid, the k-th row
-    of every state in layer k and the rows a state lacks left empty: a state's best
-    row is then an elementwise max or min over the layers (``np.minimum.reduceat`` over
-    thousands of segments of a few rows costs several times as much), and the product
-    is scipy's CSR loop, which sums each row's entries from 0, left to right, as
-    `_Rows` does: the same floats. Below, setting the grid up costs more than it saves."""
+    The rows are laid out as a (depth, states) grid, the k-th row of every state in
+    layer k and the rows a state lacks left empty: a state's best row is then an
+    elementwise max or min over the layers (``np.minimum.reduceat`` over hundreds of
+    segments of a few rows costs several times as much). The products go straight
+    to the grid's slots by ``np.bincount``; beyond ``GRID_ROWS`` rows by scipy's CSR
+    loop, which costs less on many entries. Both sum each row's entries from 0, left
+    to right, as `_Rows` does: the same floats."""
 
     def __init__(self, rows: _Rows, state: np.ndarray, size: int):
         self.rows, self.state, self.size = rows, state, size
         self.states, self.starts = _segments(state)
         self.matrix = self.kept = self.at = None
-        if state.size <= GRID_ROWS:
-            return
         n = self.starts.size
         width = np.diff(self.starts, append=state.size)
-        self.depth = int(width.max())
+        self.depth = int(np.maximum.reduce(width, initial=0))
+        self.cells = self.depth * n
         self.slot = (np.arange(state.size) - np.repeat(self.starts, width)) * n + np.repeat(np.arange(n), width)
+        if state.size <= GRID_ROWS:
+            self.entry_slot = self.slot[rows.row]
+            return
         count = np.bincount(rows.row, minlength=rows.size)
-        ptr = np.zeros(self.depth * n + 1, dtype=np.int64)
+        ptr = np.zeros(self.cells + 1, dtype=np.int64)
         ptr[self.slot + 1] = count
         np.cumsum(ptr, out=ptr)
         # each entry moves by as much as its row: from where the row began to its slot
@@ -751,11 +768,12 @@ class _Grid:
         col, value = np.empty(rows.col.size, dtype=index), np.empty_like(rows.value)
         col[where], value[where] = rows.col, rows.value
         ptr = ptr.astype(index)
-        self.matrix = sp.csr_matrix((value, col, ptr), shape=(self.depth * n, size))
+        self.matrix = sp.csr_matrix((value, col, ptr), shape=(self.cells, size))
 
     def restricted(self, some: np.ndarray) -> "_Grid":
-        """The grid of ``some`` of these rows (sorted), for `least`: one laid out keeps
-        the others, at the infinite cost `spread` gives them, rather than lay out again."""
+        """The grid of ``some`` of these rows (sorted), for `least`: one on scipy's
+        matrix keeps the others, at the infinite cost `spread` gives them, rather than
+        lay out again."""
         if self.matrix is None:
             return _Grid(self.rows.rows(some), self.state[some], self.size)
         out = copy.copy(self)
@@ -767,34 +785,37 @@ class _Grid:
     def _slots(self) -> np.ndarray:
         return self.slot if self.kept is None else self.slot[self.kept]
 
+    def _products(self, x: np.ndarray) -> np.ndarray:
+        """Per slot of the grid (by layer), its row's product with ``x`` (0 if empty)."""
+        if self.matrix is None:
+            return np.bincount(self.entry_slot, weights=self.rows.value * x[self.rows.col],
+                               minlength=self.cells)
+        return self.matrix @ x
+
     def spread(self, values: np.ndarray, fill: float) -> np.ndarray:
         """Per-row ``values`` as `least` takes them: on the grid, ``fill`` where a state
         lacks the row (or it is not kept)."""
-        if self.matrix is None:
-            return values
-        out = np.full(self.matrix.shape[0], fill)
+        out = np.full(self.cells, fill)
         out[self._slots()] = values
         return out
 
     def most(self, x: np.ndarray) -> np.ndarray:
         """Per state, the greatest product of its rows with ``x`` (>= 0: the grid's
-        empty rows give 0, which is no greater); not `restricted`."""
-        if self.matrix is None:
-            return np.maximum.reduceat(self.rows @ x, self.starts)
-        return (self.matrix @ x).reshape(self.depth, -1).max(axis=0)
+        empty slots give 0, which is no greater); not `restricted`."""
+        return np.maximum.reduce(self._products(x).reshape(self.depth, -1), axis=0)
 
     def least(self, cost: np.ndarray, x: np.ndarray) -> np.ndarray:
         """Per state, the least ``cost`` (`spread` with inf) plus product with ``x``."""
-        if self.matrix is None:
-            return np.minimum.reduceat(cost + self.rows @ x, self.starts)
-        best = (cost + self.matrix @ x).reshape(self.depth, -1).min(axis=0)
+        best = np.minimum.reduce((cost + self._products(x)).reshape(self.depth, -1), axis=0)
         return best if self.at is None else best[self.at]
 
-    def costs(self, cost: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """Per row, ``cost`` (`spread`) plus product with ``x``."""
-        if self.matrix is None:
-            return cost + self.rows @ x
-        return (cost + self.matrix @ x)[self._slots()]
+    def argleast(self, cost: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """Per state, its first row (a position among the grid's rows) of least ``cost``
+        (`spread` with inf) plus product with ``x``."""
+        total = cost + self._products(x)
+        if self.kept is None:  # the first least layer: a state's rows come before its empty slots
+            return self.starts + total.reshape(self.depth, -1).argmin(axis=0)
+        return _argmin_rows(total[self._slots()], self.starts)
 
 
 def _entries(M: sp.csr_matrix, rows: np.ndarray):
