@@ -729,8 +729,8 @@ class _Rows:
         """Some of these rows (sorted), renumbered from 0."""
         mark = np.zeros(self.size, dtype=bool)
         mark[some] = True
-        keep = mark[self.row]
-        return _Rows((np.cumsum(mark) - 1)[self.row[keep]], self.col[keep], self.value[keep], some.size)
+        keep = mark[self.row].nonzero()[0]  # (gathers by position cost less than by mask)
+        return _Rows((mark.cumsum() - 1)[self.row[keep]], self.col[keep], self.value[keep], some.size)
 
 
 class _Grid:
@@ -747,13 +747,15 @@ class _Grid:
 
     def __init__(self, rows: _Rows, state: np.ndarray, size: int):
         self.rows, self.state, self.size = rows, state, size
-        self.states, self.starts = _segments(state)
         self.matrix = self.kept = self.at = None
-        n = self.starts.size
-        width = np.diff(self.starts, append=state.size)
-        self.depth = int(np.maximum.reduce(width, initial=0))
+        new = _new_states(state)
+        self.starts = new.nonzero()[0]
+        self.states = state[self.starts]
+        n, column = self.starts.size, new.cumsum() - 1  # per row, its state's place
+        layer = np.arange(state.size) - self.starts[column]  # its place among the state's rows
+        self.depth = int(np.maximum.reduce(layer, initial=-1)) + 1
         self.cells = self.depth * n
-        self.slot = (np.arange(state.size) - np.repeat(self.starts, width)) * n + np.repeat(np.arange(n), width)
+        self.slot = layer * n + column
         if state.size <= GRID_ROWS:
             self.entry_slot = self.slot[rows.row]
             return
@@ -951,13 +953,16 @@ def _policy_dtype(n_actions: int):
 
 def _segments(row_state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The states of some rows sorted by state, and where each state's rows begin."""
-    if not row_state.size:
-        return row_state, np.zeros(0, dtype=np.int64)
-    new = np.empty(row_state.size, dtype=bool)
-    new[0] = True
-    np.not_equal(row_state[1:], row_state[:-1], out=new[1:])
-    starts = np.flatnonzero(new)
+    starts = _new_states(row_state).nonzero()[0]
     return row_state[starts], starts
+
+
+def _new_states(row_state: np.ndarray) -> np.ndarray:
+    """Per row (sorted by state), whether it is its state's first."""
+    new = np.empty(row_state.size, dtype=bool)
+    new[:1] = True
+    np.not_equal(row_state[1:], row_state[:-1], out=new[1:])
+    return new
 
 
 def _argmax_rows(value: np.ndarray, starts: np.ndarray) -> np.ndarray:
