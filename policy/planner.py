@@ -316,16 +316,27 @@ class _Stack:
 
     def __init__(self, mdp: CompiledMDP, problems: list[_Problem]):
         self.mdp, self.problems = mdp, problems
+        counts = [p.rows.size for p in problems]
         self.offset = np.cumsum([0] + [p.projection.size for p in problems])
-        self.row_offset = np.cumsum([0] + [p.rows.size for p in problems])
-        parts = [_entries(p.projection.matrix, p.rows) for p in problems]
-        self.row = np.concatenate([r + o for (r, _, _), o in zip(parts, self.row_offset)])
-        self.col = np.concatenate([c + o for (_, c, _), o in zip(parts, self.offset)])
-        self.value = np.concatenate([v for _, _, v in parts])
-        self.state = np.concatenate([p.projection.row_state[p.rows] + o
-                                     for p, o in zip(problems, self.offset)])
-        self.duration = np.concatenate([p.projection.row_duration[p.rows] for p in problems])
-        self.action = np.concatenate([p.projection.row_action[p.rows] for p in problems])
+        self.row_offset = np.cumsum([0] + counts)
+        # the options' projections (often shared) one after another, as one: each
+        # option's rows are then gathered from it by the same few calls
+        projections = list({id(p.projection): p.projection for p in problems}.values())
+        matrices = [q.matrix for q in projections]
+        first_row = dict(zip(map(id, projections), np.cumsum([0] + [m.shape[0] for m in matrices]).tolist()))
+        first_entry = np.cumsum([0] + [int(m.indptr[-1]) for m in matrices])
+        indptr = np.concatenate([m.indptr[:-1] + e for m, e in zip(matrices, first_entry)] + [first_entry[-1:]])
+        rows = np.concatenate([p.rows + first_row[id(p.projection)] for p in problems])
+        lo = indptr[rows]
+        width = indptr[rows + 1] - lo
+        at = spans(lo, width)
+        shift = self.offset[:-1].repeat(counts)  # per stacked row, its option's first class
+        self.row = np.arange(rows.size).repeat(width)
+        self.col = np.concatenate([m.indices for m in matrices])[at] + shift[self.row]
+        self.value = np.concatenate([m.data for m in matrices])[at]
+        self.state = np.concatenate([q.row_state for q in projections])[rows] + shift
+        self.duration = np.concatenate([q.row_duration for q in projections])[rows]
+        self.action = np.concatenate([q.row_action for q in projections])[rows]
         self.goal = np.concatenate([p.goal_l for p in problems])
         self.trans = np.concatenate([p.trans_l for p in problems])
 

@@ -1,0 +1,62 @@
+"""`planner._Stack`'s arrays, gathered at once from its options' projections laid
+end to end (often shared), against the same gathered option by option."""
+
+import types
+
+import numpy as np
+import scipy.sparse as sp
+from hypothesis import given, settings, strategies as st
+
+from skillweave.policy import planner
+
+
+@st.composite
+def projections(draw):
+    """A stand-in for `mdp.Projection`: classes, rows sorted by class, a CSR matrix."""
+    size = draw(st.integers(1, 5))
+    row_state = np.sort(np.array(draw(st.lists(st.integers(0, size - 1), min_size=1, max_size=8)), dtype=np.int64))
+    entries = [draw(st.lists(st.integers(0, size - 1), max_size=3, unique=True)) for _ in row_state]
+    indptr = np.cumsum([0] + [len(e) for e in entries]).astype(np.int32)
+    indices = np.array([c for e in entries for c in sorted(e)], dtype=np.int32)
+    data = np.array(draw(st.lists(st.floats(0.01, 1.0), min_size=indices.size, max_size=indices.size)))
+    matrix = sp.csr_matrix((data, indices, indptr), shape=(row_state.size, size))
+    return types.SimpleNamespace(size=size, matrix=matrix, row_state=row_state,
+                                 row_action=np.arange(row_state.size, dtype=np.int64) % 3,
+                                 row_duration=np.arange(1.0, row_state.size + 1.0))
+
+
+@st.composite
+def problems(draw):
+    """Options over one to three projections, several sharing one, each with some rows."""
+    shared = draw(st.lists(projections(), min_size=1, max_size=3))
+    out = []
+    for _ in range(draw(st.integers(1, 5))):
+        q = draw(st.sampled_from(shared))
+        rows = np.flatnonzero(draw(st.lists(st.booleans(), min_size=q.row_state.size, max_size=q.row_state.size)))
+        goal = np.array(draw(st.lists(st.booleans(), min_size=q.size, max_size=q.size)))
+        out.append(planner._Problem((), (), (), q, goal, ~goal, rows if rows.size else np.array([0])))
+    return out
+
+
+def per_option(problems):
+    """The stacked arrays gathered option by option."""
+    offset = np.cumsum([0] + [p.projection.size for p in problems])
+    row_offset = np.cumsum([0] + [p.rows.size for p in problems])
+    parts = [planner._entries(p.projection.matrix, p.rows) for p in problems]
+    return dict(
+        row=np.concatenate([r + o for (r, _, _), o in zip(parts, row_offset)]),
+        col=np.concatenate([c + o for (_, c, _), o in zip(parts, offset)]),
+        value=np.concatenate([v for _, _, v in parts]),
+        state=np.concatenate([p.projection.row_state[p.rows] + o for p, o in zip(problems, offset)]),
+        duration=np.concatenate([p.projection.row_duration[p.rows] for p in problems]),
+        action=np.concatenate([p.projection.row_action[p.rows] for p in problems]),
+        offset=offset, row_offset=row_offset)
+
+
+@settings(max_examples=200, deadline=None)
+@given(problems())
+def test_stacked_arrays_equal_those_gathered_option_by_option(problems):
+    stack = planner._Stack(types.SimpleNamespace(actions=(0, 1, 2)), problems)
+    for name, want in per_option(problems).items():
+        got = getattr(stack, name)
+        assert (got.dtype, got.tobytes()) == (want.dtype, want.tobytes()), name
