@@ -853,11 +853,9 @@ def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
     for n in transient:
         initial = mdp.variables[n].domain.index(mdp.variables[n].initial)
         reset += (initial - proj.digit(n)) * proj.strides[names.index(n)]
-    moved = acting & (reset != proj.codes)
-    pos = np.searchsorted(proj.codes, reset[moved])
-    found = pos < proj.size
-    found[found] &= proj.codes[pos[found]] == reset[moved][found]
-    return bool(found.all() and acting[pos[found]].all())
+    target = reset[acting & (reset != proj.codes)]
+    pos = np.minimum(proj.codes.searchsorted(target), proj.codes.size - 1)  # past the end: no match
+    return not np.count_nonzero((proj.codes[pos] != target) | ~acting[pos])
 
 
 def _flow(mdp: CompiledMDP, policy: np.ndarray, start: int):

@@ -1,5 +1,6 @@
 """`planner._Stack`'s arrays, gathered at once from its options' projections laid
-end to end (often shared), against the same gathered option by option."""
+end to end (often shared), against the same gathered option by option; and
+`planner._resets_harmless` against its first form."""
 
 import types
 
@@ -7,6 +8,7 @@ import numpy as np
 import scipy.sparse as sp
 from hypothesis import given, settings, strategies as st
 
+from test_policy_mdp import factored_models
 from skillweave.policy import planner
 
 
@@ -60,3 +62,33 @@ def test_stacked_arrays_equal_those_gathered_option_by_option(problems):
     for name, want in per_option(problems).items():
         got = getattr(stack, name)
         assert (got.dtype, got.tobytes()) == (want.dtype, want.tobytes()), name
+
+
+def resets_harmless_by_masks(mdp, names, in_goal, inside):
+    """`planner._resets_harmless` as first written (the reset states found by masks)."""
+    transient = [n for n in names if mdp.variables[n].transient]
+    if not transient:
+        return True
+    proj = mdp.projection(names)
+    acting = (inside & ~in_goal)[proj.representative]
+    reset = proj.codes.copy()
+    for n in transient:
+        initial = mdp.variables[n].domain.index(mdp.variables[n].initial)
+        reset += (initial - proj.digit(n)) * proj.strides[names.index(n)]
+    moved = acting & (reset != proj.codes)
+    pos = np.searchsorted(proj.codes, reset[moved])
+    found = pos < proj.size
+    found[found] &= proj.codes[pos[found]] == reset[moved][found]
+    return bool(found.all() and acting[pos[found]].all())
+
+
+@settings(max_examples=150, deadline=None)
+@given(factored_models(), st.data())
+def test_resets_harmless_as_first_written(model, data):
+    mdp = model.compile()
+    names = tuple(data.draw(st.lists(st.sampled_from(mdp.variable_names), min_size=1, unique=True)))
+    names = tuple(n for n in mdp.variable_names if n in names)
+    masks = st.lists(st.booleans(), min_size=mdp.n_states, max_size=mdp.n_states).map(np.array)
+    in_goal, inside = data.draw(masks), data.draw(masks)
+    assert planner._resets_harmless(mdp, names, in_goal, inside) == \
+        resets_harmless_by_masks(mdp, names, in_goal, inside)
