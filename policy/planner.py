@@ -280,7 +280,7 @@ def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool, acting=Non
     reps = proj.representative
     goal_l = in_goal[reps]
     trans_l = inside[reps] & ~goal_l
-    if trans_l.any() and goal_l.any():
+    if np.count_nonzero(trans_l) and np.count_nonzero(goal_l):  # (C calls; .any() is not)
         # the choices of the transient classes (their representatives' rows), but for
         # the actions the option cannot use and the blocked ones; all values are >= 0,
         # so a row left out counts as 0 for the maximum and +inf for the minimum
@@ -291,7 +291,7 @@ def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool, acting=Non
             width = len(mdp.actions)
             codes = np.array([s * width + a for s, a in blocked], dtype=np.int64)
             allowed &= ~np.isin(reps[proj.row_state] * width + proj.row_action, codes)
-        rows = np.flatnonzero(allowed)
+        rows = allowed.nonzero()[0]
         if rows.size:
             return _Problem(goal, constraint, names, proj, goal_l, trans_l, rows)
     policy = np.full(proj.size, -1, dtype=_policy_dtype(len(mdp.actions)))
