@@ -53,7 +53,7 @@ TIME_SWEEPS = 24  # value iteration on durations; beyond, policy iteration takes
 DURATION_TOLERANCE = 1e-10  # relative
 STAY_FLOOR = 1e-12  # a row that leaves its state with less probability only stays
 OUTCOME_FLOOR = 1e-12  # absorbing states reached with less probability are left out
-GRID_ROWS = 4096  # value iterations over more rows sweep on a grid (`_Grid`)
+GRID_ROWS = 4096  # `_Grid`s of more rows take their products from scipy's CSR loop
 SERIES_TERMS = 64  # terms of `_series` before a chain counts as cyclic
 DENSE_CHAIN = 64  # chains up to this many states are solved densely (larger dense solves
 # go multithreaded in BLAS, which a shared machine punishes; sparse LU does not)

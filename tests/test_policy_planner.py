@@ -121,7 +121,7 @@ def test_policy_iteration_on_reach_probabilities_against_brute_force(case):
 @settings(max_examples=60, deadline=None)
 @given(small_mdps(), st.booleans())
 def test_sweeps_on_a_grid_and_searches_by_products_give_the_same_floats(case, slow):
-    """The paths for large models (`planner._Grid` laid out, `reaching` by scipy
+    """The paths for large models (`planner._Grid` by scipy's matrix, `reaching` by scipy
     products), forced on small ones, give bitwise the solutions of the numpy paths,
     with value iteration settling or handing over to policy iteration at once."""
     n, transitions, goal, bad = case
