@@ -115,9 +115,12 @@ def simplify(cubes) -> tuple:
     while changed:
         changed = False
         for c in list(work):
-            lits = set(c)
             for i, (p, v) in enumerate(c):
-                partner = tuple(sorted((lits - {(p, v)}) | {(p, not v)}))
+                # c with p's polarity flipped, still sorted: no other literal of c has p,
+                # unless it is (p, not v) itself, and then the flip merges into it
+                flipped = (p, not v)
+                rest = c[:i] + c[i + 1:]
+                partner = rest if flipped in rest else c[:i] + (flipped,) + c[i + 1:]
                 if partner in work:
                     work.discard(c)
                     work.discard(partner)

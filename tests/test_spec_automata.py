@@ -249,6 +249,45 @@ def test_simplified_dnfs_keep_their_function(x, y):
     assert all(guards.holds(guards.simplify(x), v) == guards.holds(x, v) for v in assignments)
 
 
+def _simplify_reference(cubes) -> tuple:
+    """`guards.simplify` as it was, building each partner cube by set operations."""
+    work = set(tuple(sorted(c)) for c in cubes)
+    if len(work) <= 1:
+        return tuple(work)
+    changed = True
+    while changed:
+        changed = False
+        for c in list(work):
+            lits = set(c)
+            for i, (p, v) in enumerate(c):
+                partner = tuple(sorted((lits - {(p, v)}) | {(p, not v)}))
+                if partner in work:
+                    work.discard(c)
+                    work.discard(partner)
+                    work.add(c[:i] + c[i + 1:])
+                    changed = True
+                    break
+            if changed:
+                break
+    kept: list[tuple] = []
+    for c in sorted(work, key=lambda c: (len(c), c)):
+        if not any(set(k) <= set(c) for k in kept):
+            kept.append(c)
+    return tuple(sorted(kept))
+
+
+_any_cubes = st.lists(st.lists(st.tuples(st.sampled_from("abcd"), st.booleans()), max_size=4)
+                      .map(lambda c: tuple(sorted(set(c)))), max_size=6)  # p and not p too
+
+
+@settings(max_examples=300, deadline=None)
+@given(_any_cubes)
+def test_simplify_gives_what_it_gave_by_set_operations(cubes):
+    """The partner of a cube (one literal flipped) is built in place: the same DNF as
+    before, also for cubes that hold a literal and its negation."""
+    assert guards.simplify(cubes) == _simplify_reference(cubes)
+
+
 def test_bisimulation_reduction_keeps_the_language_and_shrinks():
     patrol = instantiate("patrolling", locations=["a", "b", "c"]).automaton()
     assert len(patrol.states) == 4  # the degeneralization counter, nothing more
