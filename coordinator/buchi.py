@@ -179,6 +179,7 @@ class Automaton(BuchiAutomaton):
             self._load()
         self._dnf_edges: dict[int, list] = {}
         self._alive: dict[int, tuple] = {}
+        self._successors: dict[tuple, list] = {}
         self.acceptance = [frozenset(s) for s in acceptance] or [frozenset(self.states)]
         self.names = list(names) if names else [str(q) for q in self.states]
         self._props: frozenset | None = None
@@ -217,6 +218,15 @@ class Automaton(BuchiAutomaton):
         if got is None:
             got = self._dnf_edges[q] = [(self.space.dnf(u), t) for u, t in self.guard_edges(q)]
         return got
+
+    def successors(self, q, true_props) -> list[int]:
+        """Remembered per state and the part of the letter this automaton reads (a copy:
+        callers may keep it)."""
+        key = (q, self.props.intersection(true_props))
+        got = self._successors.get(key)
+        if got is None:
+            got = self._successors[key] = super().successors(q, key[1])
+        return list(got)
 
     def alive(self, q) -> tuple:
         """Remembered per state: every robot's task model asks it of the same automata."""
