@@ -342,11 +342,11 @@ class CompiledMDP:
 
     def choice(self, i: int, action: int) -> int:
         """The row of (state, action); ``KeyError`` if the action is not enabled."""
-        lo, hi = int(self.choice_ptr[i]), int(self.choice_ptr[i + 1])
-        pos = lo + int(np.searchsorted(self.choice_action[lo:hi], action))
-        if pos >= hi or self.choice_action[pos] != action:
-            raise KeyError(f"action {self.actions[action].name!r} is not enabled in state {i}")
-        return pos
+        lo, hi = self.choice_ptr[i:i + 2].tolist()
+        try:  # a list's index: a few actions per state, where searchsorted's call costs more
+            return lo + self.choice_action[lo:hi].tolist().index(action)
+        except ValueError:
+            raise KeyError(f"action {self.actions[action].name!r} is not enabled in state {i}") from None
 
     def duration(self, i: int, action: int) -> float:
         return float(self.choice_duration[self.choice(i, action)])
@@ -561,7 +561,7 @@ class CompiledMDP:
         if names == self._order:  # the codes are the states': each its own class
             n = self.n_states
             return Projection(names, np.arange(n), np.arange(n), self._codes.copy(), strides, sizes,
-                              self.choice_matrix, np.repeat(np.arange(n), np.diff(self.choice_ptr)),
+                              self.choice_matrix, np.arange(n).repeat(self.choice_ptr[1:] - self.choice_ptr[:-1]),
                               self.choice_action.astype(np.int64), self.choice_duration.copy())
         codes = np.zeros(self.n_states, dtype=np.int64)
         for name, size in zip(names, sizes):  # the first name varies slowest
@@ -586,7 +586,7 @@ class CompiledMDP:
                                    shape=(rows.size, first.size))
             matrix.sum_duplicates()
         return Projection(names, index, first, classes, strides, sizes, matrix,
-                          np.repeat(np.arange(first.size), counts),
+                          np.arange(first.size).repeat(counts),
                           self.choice_action[rows].astype(np.int64), self.choice_duration[rows])
 
     def __repr__(self) -> str:
