@@ -87,7 +87,7 @@ class Solution:
 
     def __init__(self, mdp: CompiledMDP, goal, constraint, variables: tuple[str, ...],
                  policy: np.ndarray, success: np.ndarray, duration: np.ndarray,
-                 planned: dict | None = None):
+                 planned: tuple | None = None):
         self.mdp, self.goal, self.constraint, self.variables = mdp, goal, constraint, tuple(variables)
         self.digest = mdp.digest
         self.projection = mdp.projection(self.variables)
@@ -97,8 +97,11 @@ class Solution:
         self.class_policy, self.class_success, self.class_duration = policy, success, duration
         self._options: dict[int, Option | None] = {}  # per start; at most one per state
         # per start, the option as first asked of this solution or of one it was `posed`
-        # from or as (the same figures: the conditions only differ)
-        self._planned: dict[int, Option | None] = {} if planned is None else planned
+        # from or as (the same figures: the conditions only differ); and the goal it was
+        # planned for, whose states its outcomes are counted in (that goal's mask is
+        # memoized when it is keyed, where a posed goal is often written otherwise)
+        self._planned: dict[int, Option | None]
+        self._planned, self._planned_goal = ({}, goal) if planned is None else planned
 
     @cached_property
     def policy(self) -> np.ndarray:
@@ -119,7 +122,7 @@ class Solution:
         if (goal, constraint) == (self.goal, self.constraint):
             return self
         return Solution(self.mdp, goal, constraint, self.variables, self.class_policy,
-                        self.class_success, self.class_duration, self._planned)
+                        self.class_success, self.class_duration, (self._planned, self._planned_goal))
 
     def can_start(self, state: int) -> bool:
         """The option reaches its goal from ``state`` with positive probability."""
@@ -139,7 +142,7 @@ class Solution:
 
     def _option(self, start: int) -> Option | None:
         mdp = self.mdp
-        in_goal = mdp.mask(self.goal)
+        in_goal = mdp.mask(self._planned_goal)
         if in_goal[start]:
             idle = np.full(mdp.n_states, -1, dtype=_policy_dtype(len(mdp.actions)))
             return Option(idle, 0.0, 1.0, [(1.0, start)], self.goal, self.constraint, start, self.digest)
