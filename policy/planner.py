@@ -509,7 +509,7 @@ class _Stack:
         classes under the rows ``chosen`` (one per live class, in order), from one
         `_absorption` for all; None for an option not in ``live`` or whose chain is
         singular (a loop that never ends it)."""
-        bounds = np.searchsorted(np.flatnonzero(live), self.offset)  # live classes per option
+        bounds = live.nonzero()[0].searchsorted(self.offset)  # live classes per option
         if not chosen.size:
             return [None] * len(self.problems)
         chain = _Rows(*_entries_of(self, chosen), chosen.size)
@@ -525,9 +525,9 @@ class _Stack:
                     found = _absorption(part, mask, self.goal, self.duration[chosen[lo:hi]])
                     if found is not None:
                         x[lo:hi] = found
-        success, times = np.clip(x[:, 0], 0.0, 1.0), x[:, 1]
+        success, times = x[:, 0].clip(0.0, 1.0), x[:, 1]
         # per option at once: whether some duration is not finite or negative
-        bad = np.concatenate(([0], np.cumsum(~(np.isfinite(times) & (times >= 0.0)))))
+        bad = np.concatenate(([0], (~(np.isfinite(times) & (times >= 0.0))).cumsum()))
         out = []
         for lo, hi in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
             out.append(None if hi == lo or bad[hi] > bad[lo] else (success[lo:hi], times[lo:hi]))
@@ -644,7 +644,7 @@ def _absorption(chain: "_Rows", live: np.ndarray, goal: np.ndarray, dur: np.ndar
     r, c, p = chain.row, chain.col, chain.value
     into_goal = np.bincount(r, weights=p * goal[c], minlength=n)
     inner = live[c]
-    rows, cols, values = r[inner], (np.cumsum(live) - 1)[c[inner]], p[inner]
+    rows, cols, values = r[inner], (live.cumsum() - 1)[c[inner]], p[inner]
     b = np.empty((2, n))  # by column: cheaper to build than with column_stack
     b[0], b[1] = into_goal, dur
     x = _series(n, rows, cols, values, b)
@@ -684,7 +684,7 @@ def _series(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray, b: n
         term = np.bincount(out, weights=w * term[into], minlength=k * n)
         longer = np.count_nonzero(term[(k - 1) * n:])  # rows with a path one step longer
         if not longer:
-            return x.reshape(k, n).T if np.isfinite(x).all() else None
+            return x.reshape(k, n).T if np.count_nonzero(np.isfinite(x)) == x.size else None
         if longer == paths:  # a cycle
             return None
         x += term
