@@ -92,8 +92,8 @@ def spans(lo: np.ndarray, counts: np.ndarray, ends: np.ndarray | None = None) ->
     """``lo[k], lo[k] + 1, ..., lo[k] + counts[k] - 1`` for every k, one after another:
     the positions of some rows' entries in a CSR array, gathered without a loop.
     ``ends``: ``counts``' cumulative sum, where the caller has it."""
-    ends = np.cumsum(counts) if ends is None else ends
-    return np.arange(int(ends[-1]) if ends.size else 0) + np.repeat(lo - (ends - counts), counts)
+    ends = counts.cumsum() if ends is None else ends  # (the methods: numpy's functions wrap them in Python)
+    return np.arange(int(ends[-1]) if ends.size else 0) + (lo - (ends - counts)).repeat(counts)
 
 
 def scipy_index(*sizes: int):
@@ -577,7 +577,7 @@ class CompiledMDP:
             # the rows' entries gathered in numpy (scipy's row indexing costs more here)
             M = self.choice_matrix
             size = self._row_sizes[rows]
-            ends = np.cumsum(size)
+            ends = size.cumsum()
             at = spans(M.indptr[rows], size, ends)
             kind = scipy_index(rows.size, first.size, at.size)
             ptr = np.zeros(rows.size + 1, dtype=kind)
