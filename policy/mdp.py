@@ -92,8 +92,8 @@ def spans(lo: np.ndarray, counts: np.ndarray, ends: np.ndarray | None = None) ->
     """``lo[k], lo[k] + 1, ..., lo[k] + counts[k] - 1`` for every k, one after another:
     the positions of some rows' entries in a CSR array, gathered without a loop.
     ``ends``: ``counts``' cumulative sum, where the caller has it."""
-    ends = np.cumsum(counts) if ends is None else ends
-    return np.arange(int(ends[-1]) if ends.size else 0) + np.repeat(lo - (ends - counts), counts)
+    ends = counts.cumsum() if ends is None else ends  # (the methods: numpy's functions wrap them in Python)
+    return np.arange(int(ends[-1]) if ends.size else 0) + (lo - (ends - counts)).repeat(counts)
 
 
 def scipy_index(*sizes: int):
@@ -342,11 +342,11 @@ class CompiledMDP:
 
     def choice(self, i: int, action: int) -> int:
         """The row of (state, action); ``KeyError`` if the action is not enabled."""
-        lo, hi = int(self.choice_ptr[i]), int(self.choice_ptr[i + 1])
-        pos = lo + int(np.searchsorted(self.choice_action[lo:hi], action))
-        if pos >= hi or self.choice_action[pos] != action:
-            raise KeyError(f"action {self.actions[action].name!r} is not enabled in state {i}")
-        return pos
+        lo, hi = self.choice_ptr[i:i + 2].tolist()
+        try:  # a list's index: a few actions per state, where searchsorted's call costs more
+            return lo + self.choice_action[lo:hi].tolist().index(action)
+        except ValueError:
+            raise KeyError(f"action {self.actions[action].name!r} is not enabled in state {i}") from None
 
     def duration(self, i: int, action: int) -> float:
         return float(self.choice_duration[self.choice(i, action)])
@@ -561,7 +561,7 @@ class CompiledMDP:
         if names == self._order:  # the codes are the states': each its own class
             n = self.n_states
             return Projection(names, np.arange(n), np.arange(n), self._codes.copy(), strides, sizes,
-                              self.choice_matrix, np.repeat(np.arange(n), np.diff(self.choice_ptr)),
+                              self.choice_matrix, np.arange(n).repeat(self.choice_ptr[1:] - self.choice_ptr[:-1]),
                               self.choice_action.astype(np.int64), self.choice_duration.copy())
         codes = np.zeros(self.n_states, dtype=np.int64)
         for name, size in zip(names, sizes):  # the first name varies slowest
@@ -577,7 +577,7 @@ class CompiledMDP:
             # the rows' entries gathered in numpy (scipy's row indexing costs more here)
             M = self.choice_matrix
             size = self._row_sizes[rows]
-            ends = np.cumsum(size)
+            ends = size.cumsum()
             at = spans(M.indptr[rows], size, ends)
             kind = scipy_index(rows.size, first.size, at.size)
             ptr = np.zeros(rows.size + 1, dtype=kind)
@@ -586,7 +586,7 @@ class CompiledMDP:
                                    shape=(rows.size, first.size))
             matrix.sum_duplicates()
         return Projection(names, index, first, classes, strides, sizes, matrix,
-                          np.repeat(np.arange(first.size), counts),
+                          np.arange(first.size).repeat(counts),
                           self.choice_action[rows].astype(np.int64), self.choice_duration[rows])
 
     def __repr__(self) -> str:
