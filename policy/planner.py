@@ -36,6 +36,7 @@ import copy
 import hashlib
 from dataclasses import dataclass, replace
 from functools import cached_property
+from itertools import accumulate
 
 import numpy as np
 import scipy.sparse as sp
@@ -318,14 +319,16 @@ class _Stack:
     def __init__(self, mdp: CompiledMDP, problems: list[_Problem]):
         self.mdp, self.problems = mdp, problems
         counts = [p.rows.size for p in problems]
-        self.offset = np.cumsum([0] + [p.projection.size for p in problems])
-        self.row_offset = np.cumsum([0] + counts)
+        # (running sums of lists in Python: np.cumsum converts a list by a slow path)
+        self.sizes = np.array([p.projection.size for p in problems], dtype=np.int64)
+        self.offset = np.array([0, *accumulate(self.sizes.tolist())], dtype=np.int64)
+        self.row_offset = np.array([0, *accumulate(counts)], dtype=np.int64)
         # the options' projections (often shared) one after another, as one: each
         # option's rows are then gathered from it by the same few calls
         projections = list({id(p.projection): p.projection for p in problems}.values())
         matrices = [q.matrix for q in projections]
-        first_row = dict(zip(map(id, projections), np.cumsum([0] + [m.shape[0] for m in matrices]).tolist()))
-        first_entry = np.cumsum([0] + [int(m.indptr[-1]) for m in matrices])
+        first_row = dict(zip(map(id, projections), accumulate([0] + [m.shape[0] for m in matrices])))
+        first_entry = np.array([0, *accumulate(int(m.indptr[-1]) for m in matrices)], dtype=np.int64)
         indptr = np.concatenate([m.indptr[:-1] + e for m, e in zip(matrices, first_entry)] + [first_entry[-1:]])
         rows = np.concatenate([p.rows + first_row[id(p.projection)] for p in problems])
         lo = indptr[rows]
@@ -373,7 +376,7 @@ class _Stack:
         bounds = self.offset.tolist()
         solved = [f is not None for f in figures]
         if any(solved):
-            mask = live & np.repeat(solved, np.diff(self.offset))
+            mask = live if all(solved) else live & np.array(solved).repeat(self.sizes)
             success[mask] = np.concatenate([f[0] for f in figures if f is not None])
             duration[mask] = np.concatenate([f[1] for f in figures if f is not None])
         out = []
@@ -409,7 +412,7 @@ class _Stack:
             if not todo.any():
                 break
             lost = np.zeros(todo.size, dtype=bool)
-            found = self._figures(rows[pick[todo[owner]]], live & np.repeat(todo, np.diff(self.offset)))
+            found = self._figures(rows[pick[todo[owner]]], live & todo.repeat(self.sizes))
             for j in np.flatnonzero(todo):
                 y = None if found[j] is None else found[j][0]
                 if y is None or not (y > 0.0).all():  # a loop that never ends the option
@@ -479,7 +482,7 @@ class _Stack:
                 break
             pick = np.where(better, best, pick)
             mine = todo[owner]
-            found = self._figures(optimal[pick[mine]], live & np.repeat(todo, np.diff(self.offset)))
+            found = self._figures(optimal[pick[mine]], live & todo.repeat(self.sizes))
             for j in np.flatnonzero(todo):
                 figures[j] = found[j]
                 todo[j] = found[j] is not None
@@ -536,7 +539,7 @@ def _entries_of(stack: _Stack, rows: np.ndarray):
     mark = np.zeros(stack.state.size, dtype=bool)
     mark[rows] = True
     keep = mark[stack.row]
-    return (np.cumsum(mark) - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
+    return (mark.cumsum() - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
 
 
 def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
@@ -597,10 +600,10 @@ def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
     whether that settled."""
     live = grid.states
     bounds = np.searchsorted(live, first)
-    active = np.diff(bounds, append=live.size) > 0  # the options with a live state
+    owner = np.searchsorted(first, live, side="right") - 1
+    active = np.bincount(owner, minlength=first.size) > 0  # the options with a live state
     if not np.count_nonzero(active):
         return np.zeros(0, dtype=np.int64), np.ones(first.size, dtype=bool)
-    owner = np.searchsorted(first, live, side="right") - 1
     acts = np.flatnonzero(active)
     everyone = acts.size == first.size
     t = np.zeros(size)
