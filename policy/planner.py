@@ -357,7 +357,7 @@ class _Stack:
         live = self.trans & (x > 0.0)  # the rest end the option: goal, violation or dead end
         if not settled.all():
             self._exact_reach(sub, grid, x, live, settled)
-        optimal = np.flatnonzero(live[self.state] & (sub @ x >= x[self.state] - TOLERANCE))
+        optimal = (live[self.state] & (sub @ x >= x[self.state] - TOLERANCE)).nonzero()[0]
 
         # 2. minimal expected duration among those rows: value iteration, then the exact
         # figures of its greedy policy (proper, as every action takes time); policy
@@ -400,7 +400,7 @@ class _Stack:
         class a step keeps one, so it ends at the least fixed point, the optimum. An
         option whose greedy rows loop without end iterates on values instead."""
         live_classes, owner, bounds = self._groups(live)
-        rows = np.flatnonzero(live[self.state])
+        rows = live[self.state].nonzero()[0]
         acting, starts = _segments(self.state[rows])  # acting == live_classes
         mine = sub.rows(rows)
         todo = ~settled
@@ -434,9 +434,9 @@ class _Stack:
     def _groups(self, live: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The ``live`` classes, the option each is of, and where each option's begin
         among them."""
-        live_classes = np.flatnonzero(live)
-        return (live_classes, np.searchsorted(self.offset, live_classes, side="right") - 1,
-                np.searchsorted(live_classes, self.offset))
+        live_classes = live.nonzero()[0]
+        return (live_classes, self.offset.searchsorted(live_classes, side="right") - 1,
+                live_classes.searchsorted(self.offset))
 
     def _toward_goal(self, rows: np.ndarray, value: np.ndarray, starts: np.ndarray,
                      live_classes: np.ndarray, owner: np.ndarray):
@@ -446,7 +446,7 @@ class _Stack:
         sure from two states, each may point to the other); and per option whether
         some class has no such row."""
         best = np.repeat(np.maximum.reduceat(value, starts), np.diff(starts, append=value.size))
-        near = np.flatnonzero((value > 0.0) & (value >= best * (1.0 - NEAR_GREEDY)))
+        near = ((value > 0.0) & (value >= best * (1.0 - NEAR_GREEDY))).nonzero()[0]
         r, c, p = _entries_of(self, rows[near])
         M = sp.csr_matrix((p, (r, c)), shape=(near.size, self.goal.size))
         choice = _proper_policy(M, self.state[rows[near]], self.goal, self.goal.size)[live_classes]
@@ -552,8 +552,8 @@ def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
     again then: the states with a path to the goal are found exactly). Per option,
     whether its values settled."""
     acting = grid.states
-    owner = np.searchsorted(first, acting, side="right") - 1
-    bounds = np.searchsorted(acting, first)  # every option acts somewhere
+    owner = first.searchsorted(acting, side="right") - 1
+    bounds = acting.searchsorted(first)  # every option acts somewhere
     active = np.ones(first.size, dtype=bool) if active is None else active.copy()
     settled = ~active
     everyone = bool(np.logical_and.reduce(active))
@@ -599,12 +599,12 @@ def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
     duration among them, by value iteration (positions in its rows), and per option
     whether that settled."""
     live = grid.states
-    bounds = np.searchsorted(live, first)
-    owner = np.searchsorted(first, live, side="right") - 1
+    bounds = live.searchsorted(first)
+    owner = first.searchsorted(live, side="right") - 1
     active = np.bincount(owner, minlength=first.size) > 0  # the options with a live state
     if not np.count_nonzero(active):
         return np.zeros(0, dtype=np.int64), np.ones(first.size, dtype=bool)
-    acts = np.flatnonzero(active)
+    acts = active.nonzero()[0]
     everyone = acts.size == first.size
     t = np.zeros(size)
     was = np.zeros(live.size)  # t[live]
@@ -796,7 +796,7 @@ class _Grid:
         out = copy.copy(self)
         out.kept = some
         out.states, out.starts = _segments(self.state[some])
-        out.at = np.searchsorted(self.states, out.states)
+        out.at = self.states.searchsorted(out.states)
         return out
 
     def _slots(self) -> np.ndarray:
