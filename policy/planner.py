@@ -538,7 +538,7 @@ def _entries_of(stack: _Stack, rows: np.ndarray):
     """The nonzeros of some stacked rows (sorted) as (position in ``rows``, column, value)."""
     mark = np.zeros(stack.state.size, dtype=bool)
     mark[rows] = True
-    keep = mark[stack.row]
+    keep = mark[stack.row].nonzero()[0]  # (gathers by position cost less than by mask)
     return (mark.cumsum() - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
 
 
