@@ -1,6 +1,6 @@
 """`planner._Stack`'s arrays, gathered at once from its options' projections laid
 end to end (often shared), against the same gathered option by option; and
-`planner._resets_harmless` against its first form."""
+`planner._resets_harmless` and `planner._entries_of` against their first forms."""
 
 import types
 
@@ -62,6 +62,25 @@ def test_stacked_arrays_equal_those_gathered_option_by_option(problems):
     for name, want in per_option(problems).items():
         got = getattr(stack, name)
         assert (got.dtype, got.tobytes()) == (want.dtype, want.tobytes()), name
+
+
+def entries_of_by_masks(stack, rows):
+    """`planner._entries_of` as first written (the kept entries found by masks)."""
+    mark = np.zeros(stack.state.size, dtype=bool)
+    mark[rows] = True
+    keep = mark[stack.row]
+    return (np.cumsum(mark) - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
+
+
+@settings(max_examples=200, deadline=None)
+@given(problems(), st.data())
+def test_entries_of_as_first_written(problems, data):
+    stack = planner._Stack(types.SimpleNamespace(actions=(0, 1, 2)), problems)
+    n = stack.state.size
+    rows = np.flatnonzero(data.draw(st.lists(st.booleans(), min_size=n, max_size=n)))
+    for got, want in zip(planner._entries_of(stack, rows), entries_of_by_masks(stack, rows)):
+        assert (got.dtype, got.tobytes()) == (want.dtype, want.tobytes())
+    assert stack.sizes.tolist() == np.diff(stack.offset).tolist()
 
 
 def resets_harmless_by_masks(mdp, names, in_goal, inside):
