@@ -36,6 +36,7 @@ import copy
 import hashlib
 from dataclasses import dataclass, replace
 from functools import cached_property
+from itertools import accumulate
 
 import numpy as np
 import scipy.sparse as sp
@@ -321,14 +322,16 @@ class _Stack:
     def __init__(self, mdp: CompiledMDP, problems: list[_Problem]):
         self.mdp, self.problems = mdp, problems
         counts = [p.rows.size for p in problems]
-        self.offset = np.cumsum([0] + [p.projection.size for p in problems])
-        self.row_offset = np.cumsum([0] + counts)
+        # (running sums of lists in Python: np.cumsum converts a list by a slow path)
+        self.sizes = np.array([p.projection.size for p in problems], dtype=np.int64)
+        self.offset = np.array([0, *accumulate(self.sizes.tolist())], dtype=np.int64)
+        self.row_offset = np.array([0, *accumulate(counts)], dtype=np.int64)
         # the options' projections (often shared) one after another, as one: each
         # option's rows are then gathered from it by the same few calls
         projections = list({id(p.projection): p.projection for p in problems}.values())
         matrices = [q.matrix for q in projections]
-        first_row = dict(zip(map(id, projections), np.cumsum([0] + [m.shape[0] for m in matrices]).tolist()))
-        first_entry = np.cumsum([0] + [int(m.indptr[-1]) for m in matrices])
+        first_row = dict(zip(map(id, projections), accumulate([0] + [m.shape[0] for m in matrices])))
+        first_entry = np.array([0, *accumulate(int(m.indptr[-1]) for m in matrices)], dtype=np.int64)
         indptr = np.concatenate([m.indptr[:-1] + e for m, e in zip(matrices, first_entry)] + [first_entry[-1:]])
         rows = np.concatenate([p.rows + first_row[id(p.projection)] for p in problems])
         lo = indptr[rows]
@@ -357,7 +360,7 @@ class _Stack:
         live = self.trans & (x > 0.0)  # the rest end the option: goal, violation or dead end
         if not settled.all():
             self._exact_reach(sub, grid, x, live, settled)
-        optimal = np.flatnonzero(live[self.state] & (sub @ x >= x[self.state] - TOLERANCE))
+        optimal = (live[self.state] & (sub @ x >= x[self.state] - TOLERANCE)).nonzero()[0]
 
         # 2. minimal expected duration among those rows: value iteration, then the exact
         # figures of its greedy policy (proper, as every action takes time); policy
@@ -376,7 +379,7 @@ class _Stack:
         bounds = self.offset.tolist()
         solved = [f is not None for f in figures]
         if any(solved):
-            mask = live & np.repeat(solved, np.diff(self.offset))
+            mask = live if all(solved) else live & np.array(solved).repeat(self.sizes)
             success[mask] = np.concatenate([f[0] for f in figures if f is not None])
             duration[mask] = np.concatenate([f[1] for f in figures if f is not None])
         out = []
@@ -400,7 +403,7 @@ class _Stack:
         class a step keeps one, so it ends at the least fixed point, the optimum. An
         option whose greedy rows loop without end iterates on values instead."""
         live_classes, owner, bounds = self._groups(live)
-        rows = np.flatnonzero(live[self.state])
+        rows = live[self.state].nonzero()[0]
         acting, starts = _segments(self.state[rows])  # acting == live_classes
         mine = sub.rows(rows)
         todo = ~settled
@@ -412,7 +415,7 @@ class _Stack:
             if not todo.any():
                 break
             lost = np.zeros(todo.size, dtype=bool)
-            found = self._figures(rows[pick[todo[owner]]], live & np.repeat(todo, np.diff(self.offset)))
+            found = self._figures(rows[pick[todo[owner]]], live & todo.repeat(self.sizes))
             for j in np.flatnonzero(todo):
                 y = None if found[j] is None else found[j][0]
                 if y is None or not (y > 0.0).all():  # a loop that never ends the option
@@ -434,9 +437,9 @@ class _Stack:
     def _groups(self, live: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The ``live`` classes, the option each is of, and where each option's begin
         among them."""
-        live_classes = np.flatnonzero(live)
-        return (live_classes, np.searchsorted(self.offset, live_classes, side="right") - 1,
-                np.searchsorted(live_classes, self.offset))
+        live_classes = live.nonzero()[0]
+        return (live_classes, self.offset.searchsorted(live_classes, side="right") - 1,
+                live_classes.searchsorted(self.offset))
 
     def _toward_goal(self, rows: np.ndarray, value: np.ndarray, starts: np.ndarray,
                      live_classes: np.ndarray, owner: np.ndarray):
@@ -446,7 +449,7 @@ class _Stack:
         sure from two states, each may point to the other); and per option whether
         some class has no such row."""
         best = np.repeat(np.maximum.reduceat(value, starts), np.diff(starts, append=value.size))
-        near = np.flatnonzero((value > 0.0) & (value >= best * (1.0 - NEAR_GREEDY)))
+        near = ((value > 0.0) & (value >= best * (1.0 - NEAR_GREEDY))).nonzero()[0]
         r, c, p = _entries_of(self, rows[near])
         M = sp.csr_matrix((p, (r, c)), shape=(near.size, self.goal.size))
         choice = _proper_policy(M, self.state[rows[near]], self.goal, self.goal.size)[live_classes]
@@ -482,7 +485,7 @@ class _Stack:
                 break
             pick = np.where(better, best, pick)
             mine = todo[owner]
-            found = self._figures(optimal[pick[mine]], live & np.repeat(todo, np.diff(self.offset)))
+            found = self._figures(optimal[pick[mine]], live & todo.repeat(self.sizes))
             for j in np.flatnonzero(todo):
                 figures[j] = found[j]
                 todo[j] = found[j] is not None
@@ -538,8 +541,8 @@ def _entries_of(stack: _Stack, rows: np.ndarray):
     """The nonzeros of some stacked rows (sorted) as (position in ``rows``, column, value)."""
     mark = np.zeros(stack.state.size, dtype=bool)
     mark[rows] = True
-    keep = mark[stack.row]
-    return (np.cumsum(mark) - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
+    keep = mark[stack.row].nonzero()[0]  # (gathers by position cost less than by mask)
+    return (mark.cumsum() - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
 
 
 def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
@@ -552,8 +555,8 @@ def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,
     again then: the states with a path to the goal are found exactly). Per option,
     whether its values settled."""
     acting = grid.states
-    owner = np.searchsorted(first, acting, side="right") - 1
-    bounds = np.searchsorted(acting, first)  # every option acts somewhere
+    owner = first.searchsorted(acting, side="right") - 1
+    bounds = acting.searchsorted(first)  # every option acts somewhere
     active = np.ones(first.size, dtype=bool) if active is None else active.copy()
     settled = ~active
     everyone = bool(np.logical_and.reduce(active))
@@ -599,12 +602,12 @@ def _fastest(grid: "_Grid", dur: np.ndarray, first: np.ndarray, size: int):
     duration among them, by value iteration (positions in its rows), and per option
     whether that settled."""
     live = grid.states
-    bounds = np.searchsorted(live, first)
-    active = np.diff(bounds, append=live.size) > 0  # the options with a live state
+    bounds = live.searchsorted(first)
+    owner = first.searchsorted(live, side="right") - 1
+    active = np.bincount(owner, minlength=first.size) > 0  # the options with a live state
     if not np.count_nonzero(active):
         return np.zeros(0, dtype=np.int64), np.ones(first.size, dtype=bool)
-    owner = np.searchsorted(first, live, side="right") - 1
-    acts = np.flatnonzero(active)
+    acts = active.nonzero()[0]
     everyone = acts.size == first.size
     t = np.zeros(size)
     was = np.zeros(live.size)  # t[live]
@@ -796,7 +799,7 @@ class _Grid:
         out = copy.copy(self)
         out.kept = some
         out.states, out.starts = _segments(self.state[some])
-        out.at = np.searchsorted(self.states, out.states)
+        out.at = self.states.searchsorted(out.states)
         return out
 
     def _slots(self) -> np.ndarray:
