@@ -43,7 +43,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import shortest_path
 from scipy.sparse.linalg import splu
 
-from skillweave.policy.mdp import CompiledMDP, spans
+from skillweave.policy.mdp import CompiledMDP, scipy_index, spans
 
 TOLERANCE = 1e-10  # on reach probabilities; actions within it of the best count as optimal
 MAX_SWEEPS = 100_000
@@ -708,15 +708,9 @@ def _csc(n: int, rows: np.ndarray, cols: np.ndarray, values: np.ndarray) -> sp.c
     new[1:] = (rows[1:] != rows[:-1]) | (cols[1:] != cols[:-1])
     if not new.all():  # a self-loop on the diagonal (at most two entries: the sum is exact)
         values, rows, cols = np.add.reduceat(values, np.flatnonzero(new)), rows[new], cols[new]
-    index = _scipy_index(rows.size)
+    index = scipy_index(rows.size)
     return sp.csc_matrix((values, rows.astype(index), np.searchsorted(cols, np.arange(n + 1)).astype(index)),
                          shape=(n, n))
-
-
-def _scipy_index(*sizes: int):
-    """scipy's own index type for arrays and shapes of these sizes: it scans and converts
-    any other on every matrix made (several times what building the arrays cost)."""
-    return np.int32 if max(sizes) < 2 ** 31 else np.int64
 
 
 def _improved(p: _Problem, optimal: np.ndarray, live: np.ndarray):
@@ -784,7 +778,7 @@ class _Grid:
         # each entry moves by as much as its row: from where the row began to its slot
         move = ptr[self.slot] - (np.cumsum(count) - count)
         where = np.arange(rows.row.size) + move[rows.row]
-        index = _scipy_index(rows.row.size, size)
+        index = scipy_index(rows.row.size, size)
         col, value = np.empty(rows.col.size, dtype=index), np.empty_like(rows.value)
         col[where], value[where] = rows.col, rows.value
         ptr = ptr.astype(index)
