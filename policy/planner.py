@@ -867,7 +867,6 @@ def _flow(mdp: CompiledMDP, policy: np.ndarray, start: int):
     after its longest path's steps. In plain Python over the states met: the chain one
     start reaches is a few states, fewer than a vector op's overhead. None where mass
     still moves after ``SERIES_TERMS`` steps, on a cycle, or a row only stays."""
-    M = mdp.choice_matrix
     rows: dict = {}  # per acting state met: its moves (state, probability), leaving, duration
     absorbed: dict[int, float] = {}
     duration = 0.0
@@ -884,13 +883,11 @@ def _flow(mdp: CompiledMDP, policy: np.ndarray, start: int):
                 absorbed[s] = absorbed.get(s, 0.0) + m
                 continue
             if s not in rows:
-                r = mdp.choice(s, a)
-                lo, hi = M.indptr[r], M.indptr[r + 1]
-                moves = list(zip(M.indices[lo:hi].tolist(), M.data[lo:hi].tolist()))
+                moves, d = _moves(mdp, s, a)
                 left = 1.0 - sum(p for t, p in moves if t == s)
                 if left <= 0.0:
                     return None
-                rows[s] = [(t, p) for t, p in moves if t != s], left, float(mdp.choice_duration[r])
+                rows[s] = [(t, p) for t, p in moves if t != s], left, d
             moves, left, d = rows[s]
             visits = m / left
             duration += visits * d
@@ -898,6 +895,15 @@ def _flow(mdp: CompiledMDP, policy: np.ndarray, start: int):
                 moved[t] = moved.get(t, 0.0) + visits * p
         inflow = moved
     return None
+
+
+def _moves(mdp: CompiledMDP, state: int, action: int) -> tuple[list[tuple[int, float]], float]:
+    """The successors ``(state, probability)`` of ``action`` in ``state``, and its
+    duration: one row of the chain a policy follows from a start."""
+    r = mdp.choice(state, action)
+    M = mdp.choice_matrix
+    lo, hi = M.indptr[r], M.indptr[r + 1]
+    return list(zip(M.indices[lo:hi].tolist(), M.data[lo:hi].tolist())), float(mdp.choice_duration[r])
 
 
 def _by_visits(mdp: CompiledMDP, policy: np.ndarray, start: int):
@@ -915,16 +921,14 @@ def _reached(mdp: CompiledMDP, policy: np.ndarray, start: int):
     """The states ``policy`` reaches from ``start`` (start first), its chain on them
     (absorbing ones stay put; dense up to ``DENSE_CHAIN`` states) and their durations."""
     order, where, entries, durations = [start], {start: 0}, [], []
-    M = mdp.choice_matrix
     i = 0
     while i < len(order):
         s = order[i]
         a = int(policy[s])
         if a >= 0:
-            r = mdp.choice(s, a)
-            durations.append(mdp.choice_duration[r])
-            lo, hi = M.indptr[r], M.indptr[r + 1]
-            for t, p in zip(M.indices[lo:hi].tolist(), M.data[lo:hi].tolist()):
+            moves, d = _moves(mdp, s, a)
+            durations.append(d)
+            for t, p in moves:
                 if t not in where:
                     where[t] = len(order)
                     order.append(t)
