@@ -75,6 +75,10 @@ class BuchiAutomaton(ABC):
     def moves_to_accept(self, q) -> float:
         """A lower bound on the moves from ``q`` until every acceptance set was visited."""
 
+    def moves(self) -> tuple[float, ...]:
+        """`moves_to_accept` of every state (states numbered from 0), as value tables read it."""
+        return tuple(float(self.moves_to_accept(q)) for q in self.states)
+
     def edges(self, q) -> list[tuple[tuple, State]]:
         """The edges of ``q`` with DNF guards (the planning interface)."""
         return [(self.space.dnf(g), t) for g, t in self.guard_edges(q)]
@@ -186,6 +190,7 @@ class Automaton(BuchiAutomaton):
         self._det: bool | None = None
         self._live: frozenset | None = None
         self._dist: dict | None = None
+        self._moves: tuple | None = None
 
     def _load(self) -> None:
         edges = self._pending
@@ -269,6 +274,12 @@ class Automaton(BuchiAutomaton):
         of whichever is nearest; 0 when ``q`` is in all of them (a planning heuristic)."""
         dist = self._distances()
         return max((dist[i].get(q, float("inf")) for i in dist), default=0)
+
+    def moves(self) -> tuple[float, ...]:
+        """Remembered: every robot's value table reads it of the team's automata."""
+        if self._moves is None:
+            self._moves = super().moves()
+        return self._moves
 
     def _distances(self) -> dict:
         """Per acceptance set, each state's fewest moves to it (found once)."""

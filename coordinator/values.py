@@ -82,9 +82,8 @@ class ValueTable:
     def _table(self) -> list:
         """Per component and state, its moves to acceptance (0 unless pending)."""
         if self._rows is None:
-            self._rows = [[float(c.moves_to_accept(s)) if self.pending is None or i in self.pending
-                           else 0.0 for s in c.states]
-                          for i, c in enumerate(self.automaton.components)]
+            self._rows = [c.moves() if self.pending is None or i in self.pending
+                          else (0.0,) * len(c.states) for i, c in enumerate(self.automaton.components)]
         return self._rows
 
     def work(self, i: int, s) -> float:
@@ -109,7 +108,7 @@ class ValueTable:
     def prior(self, q) -> float:
         """The summed work of q: each pending component's moves times the typical duration."""
         if q is not self._last[0]:
-            self._last = (q, self.typical * sum(map(list.__getitem__, self._table(), q)))
+            self._last = (q, self.typical * sum(map(tuple.__getitem__, self._table(), q)))
         return self._last[1]
 
     def moved(self, q, changes, nq) -> float:

@@ -184,6 +184,25 @@ def test_values_learn_from_observed_durations():
     assert v(q0) == 0.0
 
 
+
+@given(st.sets(st.integers(0, 2)), st.data())
+def test_value_tables_read_each_components_moves_for_the_pending_ones_only(pending, data):
+    """Two tables of one automaton (two robots of an embedded team) read the moves its
+    components remember; each sets its own pending components and learns on its own."""
+    aut = check_and_deliver("A1", "A2", "A3").automaton()
+    a, b = ValueTable(aut, typical=30.0), ValueTable(aut, typical=30.0)
+    a.set_pending(pending)
+    q = tuple(data.draw(st.sampled_from(c.states)) for c in aut.components)
+    want = sum(30.0 * float(c.moves_to_accept(s)) for i, (c, s) in enumerate(zip(aut.components, q))
+               if i in pending)
+    assert a.prior(q) == want
+    assert b.prior(q) == sum(30.0 * float(c.moves_to_accept(s)) for c, s in zip(aut.components, q))
+    for c in aut.components:
+        assert c.moves() == tuple(float(c.moves_to_accept(s)) for s in c.states)
+    b.update(q, None, 5.0, q, completed=True)
+    assert (q, a.pending) not in a.learned and a.prior(q) == want
+
+
 # ---------------------------------------------------------------- feasibility
 
 def test_infeasible_task_names_pattern_and_proposition():
