@@ -108,9 +108,11 @@ def props(dnf: tuple) -> frozenset[str]:
 
 def simplify(cubes) -> tuple:
     """Drop subsumed cubes and merge pairs that differ in one literal's polarity."""
-    work = set(tuple(sorted(c)) for c in cubes)
+    work = set(map(tuple, map(sorted, cubes)))
     if len(work) <= 1:
         return tuple(work)
+    if _unmergeable(work):
+        return _irredundant(sorted(work))
     changed = True
     while changed:
         changed = False
@@ -136,6 +138,25 @@ def simplify(cubes) -> tuple:
         if not any(set(k) <= s for k in kept):
             kept.append(c)
     return tuple(sorted(kept))
+
+
+def _unmergeable(work: set) -> bool:
+    """No two cubes of ``work`` are on the same propositions and none holds one twice:
+    then no cube has a partner to merge with (one literal flipped: the same
+    propositions), as is the case for most guards (a robot's options simplify a
+    hundred of them per selection and merge few)."""
+    props = set(map(frozenset, map(dict, work)))   # the cubes' sets of propositions
+    # fewer propositions than literals: a cube holds one twice, or two cubes the same ones
+    return sum(map(len, props)) == sum(map(len, work))
+
+
+def _irredundant(cubes: list) -> tuple:
+    """`simplify` of sorted cubes that cannot merge (`_unmergeable`): those no other
+    cube subsumes (a subsumed cube's subsumer leaves its own subsumers too)."""
+    if len(set(map(len, cubes))) == 1:        # of one length: none subsumes another
+        return tuple(cubes)
+    sets = list(map(frozenset, cubes))
+    return tuple([c for c, s in zip(cubes, sets) if not any([t < s for t in sets])])
 
 
 def of_formula(f: ltl.Formula) -> tuple:

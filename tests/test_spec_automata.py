@@ -405,3 +405,61 @@ def test_edges_may_be_given_as_any_iterable():
     for q in (0, 1):
         expected = sorted((e for e in rows[q] if e[0]), key=lambda e: e[1])  # one per target
         assert by_iter.edges(q) == by_list.edges(q) == expected
+
+
+
+def _simplify_before(cubes) -> tuple:
+    """`guards.simplify` as it was before its short way (partners built in place, which
+    differs from `_simplify_reference` on cubes holding a literal twice)."""
+    work = set(tuple(sorted(c)) for c in cubes)
+    if len(work) <= 1:
+        return tuple(work)
+    changed = True
+    while changed:
+        changed = False
+        for c in list(work):
+            for i, (p, v) in enumerate(c):
+                flipped = (p, not v)
+                rest = c[:i] + c[i + 1:]
+                partner = rest if flipped in rest else c[:i] + (flipped,) + c[i + 1:]
+                if partner in work:
+                    work.discard(c)
+                    work.discard(partner)
+                    work.add(c[:i] + c[i + 1:])
+                    changed = True
+                    break
+            if changed:
+                break
+    cubes = sorted(work, key=lambda c: (len(c), c))
+    kept: list[tuple] = []
+    for c in cubes:
+        s = set(c)
+        if not any(set(k) <= s for k in kept):
+            kept.append(c)
+    return tuple(sorted(kept))
+
+
+_lits = st.tuples(st.sampled_from("abcd"), st.booleans())
+
+
+@st.composite
+def _unmergeable_cubes(draw):
+    """Cubes on pairwise different sets of propositions, each at most once: what
+    `simplify` takes its short way for (subsumption and several lengths included)."""
+    props = draw(st.lists(st.frozensets(st.sampled_from("abcd")), unique=True, max_size=6))
+    cubes = [[(p, draw(st.booleans())) for p in sorted(ps)] for ps in props]
+    return [draw(st.permutations(c)) for c in cubes]   # in any order
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.one_of(_unmergeable_cubes(), _any_cubes,
+                 st.lists(st.lists(_lits, max_size=4), max_size=5)))   # unsorted, literals twice
+def test_simplify_takes_a_short_way_exactly_when_no_cube_can_merge(cubes):
+    """Cubes that cannot merge are only sorted and cleared of the subsumed ones: the same
+    DNF as the whole procedure gives (as `simplify` was), whichever way it takes."""
+    work = set(tuple(sorted(c)) for c in cubes)
+    assert guards._unmergeable(work) == (
+        all(len({p for p, _ in c}) == len(c) for c in work)
+        and len({frozenset(p for p, _ in c) for c in work}) == len(work))
+    assert guards.simplify(cubes) == _simplify_before(cubes)
+    assert guards.simplify(iter(cubes)) == _simplify_before(cubes)   # any iterable
