@@ -21,6 +21,8 @@ from scipy.sparse.csgraph import breadth_first_order
 from skillweave.coordinator import guards
 from skillweave.policy.mdp import CompiledMDP
 
+_MISSING = object()
+
 
 @dataclass(frozen=True, eq=False)
 class Reach:
@@ -57,10 +59,12 @@ class Reach:
         hold in all of them left out, the rest once each in a canonical order (a DNF
         that holds in none is false)."""
         out = set()
-        for dnf in condition:
-            if dnf not in self._dnfs:
-                self._dnfs[dnf] = self._simplified(dnf)
-            out.add(self._dnfs[dnf])
+        dnfs = self._dnfs
+        for dnf in condition:   # a DNF's hash is not kept: each is looked up once
+            got = dnfs.get(dnf, _MISSING)
+            if got is _MISSING:
+                got = dnfs[dnf] = self._simplified(dnf)
+            out.add(got)
         out.discard(None)
         return tuple(sorted(out))
 
@@ -93,6 +97,8 @@ class Reach:
 
 def assigned(dnf: tuple, values: dict[str, bool]) -> tuple:
     """``dnf`` with the propositions of ``values`` set to them."""
+    if not values:   # nothing fixed (the states from which the robot can change it all)
+        return guards.simplify(dnf)
     out = []
     for cube in dnf:
         kept = []

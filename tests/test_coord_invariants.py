@@ -6,7 +6,8 @@ from hypothesis import given, settings, strategies as st
 
 from coord_models import check_and_deliver, mobile
 from skillweave.coordinator.auction import Context
-from skillweave.coordinator.invariants import Reach
+from skillweave.coordinator import guards
+from skillweave.coordinator.invariants import Reach, assigned
 from skillweave.coordinator.task_model import TaskModel
 from skillweave.coordinator.values import ValueTable
 from skillweave.policy.cache import PolicyCache
@@ -113,3 +114,53 @@ def test_an_open_mdp_bounds_what_the_robot_can_reach_by_the_values_of_each_varia
 @given(st.integers(0, MDP.n_states - 1), conditions, conditions)
 def test_the_simplified_option_on_an_open_mdp_has_the_figures_of_the_posed_one(start, goal, constraint):
     _same_figures(OPEN, OPEN.index(MDP.state(start)), goal, constraint)
+
+
+def _assigned_before(dnf, values):
+    """`invariants.assigned` as it was, setting the values cube by cube in every case."""
+    out = []
+    for cube in dnf:
+        kept = []
+        for p, v in cube:
+            if p not in values:
+                kept.append((p, v))
+            elif values[p] != v:
+                break
+        else:
+            if not kept:
+                return guards.TRUE_DNF
+            out.append(tuple(kept))
+    return guards.simplify(out)
+
+
+def _simplified_before(reach, condition):
+    """`Reach.simplified` as it was (each DNF looked up three times)."""
+    out = set()
+    for dnf in condition:
+        if dnf not in reach._dnfs:
+            reach._dnfs[dnf] = reach._simplified(dnf)
+        out.add(reach._dnfs[dnf])
+    out.discard(None)
+    return tuple(sorted(out))
+
+
+any_dnfs = st.lists(st.lists(literals, max_size=3).map(tuple), max_size=4).map(tuple)  # () too
+
+
+@settings(max_examples=200, deadline=None)
+@given(any_dnfs, st.dictionaries(st.sampled_from(PROPS), st.booleans(), max_size=3))
+def test_assigning_nothing_simplifies_as_assigning_did(dnf, values):
+    assert assigned(dnf, values) == _assigned_before(dnf, values)
+    assert assigned(dnf, {}) == _assigned_before(dnf, {})
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.sampled_from([MDP.initial, BUSY]),
+       st.lists(st.lists(any_dnfs, max_size=3).map(tuple), min_size=1, max_size=4))
+def test_simplified_conditions_are_as_they_were(start, conditions):
+    """On one Reach in turn (its DNFs remembered), as on another the old way; false and
+    true DNFs too."""
+    new, old = Reach.of(MDP, start), Reach.of(MDP, start)
+    for condition in conditions:
+        assert new.simplified(condition) == _simplified_before(old, condition)
+
