@@ -263,6 +263,8 @@ class TaskModel:
                     continue
                 moves.append((i, s, t, goal_i, (goal, constraint, planned_goal, planned_constraint)))
         self._prepare([posed for *_, posed in moves])
+        ends: dict = {}   # outcome state -> (as `_imagined`, its changes): the options share most
+        kept: dict = {}   # end state -> its changes, staying where the letter breaks
         out = []
         for i, s, t, goal_i, posed in moves:
             solution = self._solution(*posed)
@@ -271,17 +273,21 @@ class TaskModel:
                 continue
             outcomes: dict = {}
             for p, state in option.outcomes:
-                change = self._changes(q, others, self._imagined(state, start, expected))
-                outcomes[change] = outcomes.get(change, 0.0) + p
+                seen = ends.get(state)
+                if seen is None:
+                    imagined = self._imagined(state, start, expected)
+                    seen = ends[state] = (imagined, self._changes(q, others, imagined))
+                outcomes[seen[1]] = outcomes.get(seen[1], 0.0) + p
             total = sum(outcomes.values()) or 1.0
             outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
                               key=lambda x: (-x[0], repr(x[1])))
-            end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
-                                 start, expected)
+            end = ends[max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]][0]
+            most_likely = kept.get(end)
+            if most_likely is None:
+                most_likely = kept[end] = self._changes(q, others, end, keep=True)
             transition = self._transition(i, s, t)
             out.append(Planned(option, i, s, t, "reach " + guards.show(goal_i), transition,
-                               tuple(outcomes), end, self._changes(q, others, end, keep=True),
-                               solution))
+                               tuple(outcomes), end, most_likely, solution))
         return out
 
     def _changes(self, q, others, state: int, keep: bool = False) -> tuple:

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from coord_models import check_and_deliver, mobile
-from skillweave.coordinator.auction import Context
+from skillweave.coordinator.auction import Context, run_auction
 from skillweave.coordinator import guards
 from skillweave.coordinator.invariants import Reach, assigned
 from skillweave.coordinator.task_model import TaskModel
@@ -164,3 +164,71 @@ def test_simplified_conditions_are_as_they_were(start, conditions):
     for condition in conditions:
         assert new.simplified(condition) == _simplified_before(old, condition)
 
+
+def _outcomes_before(model, q, others, start, expected, option):
+    """An option's changes, end and most likely changes as `TaskModel._options` computed
+    them before it kept what its options share (every outcome state anew)."""
+    outcomes: dict = {}
+    for p, state in option.outcomes:
+        change = model._changes(q, others, model._imagined(state, start, expected))
+        outcomes[change] = outcomes.get(change, 0.0) + p
+    total = sum(outcomes.values()) or 1.0
+    outcomes = sorted(((p / total, c) for c, p in outcomes.items()), key=lambda x: (-x[0], repr(x[1])))
+    end = model._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1], start, expected)
+    return tuple(outcomes), end, model._changes(q, others, end, keep=True)
+
+
+class _Checked(TaskModel):
+    """A task model whose every option is checked against `_outcomes_before`; ``met``
+    counts what the checks met: options, imagined ends, outcome states already seen."""
+
+    def __init__(self, *args, met, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.met = met
+
+    def _options(self, q, others, start, taken, expected=()):
+        out = super()._options(q, others, start, taken, expected)
+        seen = set()
+        for planned in out:
+            assert (planned.changes, planned.end, planned.most_likely) == _outcomes_before(
+                self, q, others, start, expected, planned.option)
+            states = {s for _, s in planned.option.outcomes}
+            self.met["options"] += 1
+            self.met["shared"] += bool(states & seen)
+            self.met["imagined"] += planned.end not in states
+            seen |= states
+        return out
+
+
+class _Breaking(_Checked):
+    """A checked task model for which the letter of every odd MDP state breaks the task
+    (staying, where it keeps): outcomes that move and outcomes that break in one option."""
+
+    def _changes(self, q, others, state, keep=False):
+        if state % 2:
+            self.met["broken"] += 1
+            return () if keep else tuple((j, None) for j in self.relevant)
+        return super()._changes(q, others, state, keep)
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.integers(3, 9), st.integers(3, 9), st.sampled_from([0.0, 0.1]),
+       st.sampled_from([0.25, 0.5]), st.sampled_from([_Checked, _Breaking]))
+def test_options_share_their_outcome_states_as_if_each_had_its_own(t1, t2, fail, p_ready, kind):
+    """Two bases for two stations, over two selections (the second after the first
+    award's most likely outcome): later rounds read outcomes as the earlier ones expect."""
+    task = check_and_deliver("A1", "A2")
+    met = {"options": 0, "shared": 0, "imagined": 0, "broken": 0}
+    models = {}
+    for name, travel in (("M1", t1), ("M2", t2)):
+        aut = task.automaton()
+        mdp = mobile(("A1", "A2"), travel=float(travel), fail=fail, p_ready=p_ready).compile()
+        models[name] = kind(name, aut, mdp, ValueTable(aut, 30.0), met=met)
+    knowledge = {"status_A1": "u", "status_A2": "u"}
+    ctx = Context(task.automaton().initial,
+                  {r: m.private(m.mdp.initial) for r, m in models.items()}, knowledge)
+    bidders = {r: (lambda c, k, m=m: m.bid(c, k, m.mdp.initial)[0]) for r, m in models.items()}
+    first = run_auction(bidders, ctx)
+    run_auction(bidders, ctx.after(min(first.awards.values(), key=lambda b: b.round)))
+    assert met["options"] and met["shared"] and met["imagined"]
+    assert bool(met["broken"]) == (kind is _Breaking)
