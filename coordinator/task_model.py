@@ -401,7 +401,8 @@ class TaskModel:
         return self._assignments.get(state, lambda: self.mdp.state(state))
 
     def _partial(self, dnf, others) -> tuple:
-        return self._partials.get((dnf, others & guards.props(dnf)),
+        # others is often empty (no teammate holds anything yet): then so is its part in dnf
+        return self._partials.get((dnf, others & guards.props(dnf) if others else others),
                                   lambda: partial(dnf, others, self.vocabulary))
 
     def _partial_alive(self, j: int, s, others) -> tuple:

@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from coord_models import check_and_deliver, check_supplies, mobile, station
+from skillweave.coordinator import guards
 from skillweave.coordinator.auction import Auction, Bid, Context, decode, encode, no_bid, run_auction
 from skillweave.coordinator.feasibility import TaskInfeasible, check
 from skillweave.coordinator.task_model import FLOW_WEIGHT, TaskModel, partial
@@ -91,6 +92,26 @@ def test_partial_evaluation_agrees_with_evaluating_the_whole_team(dnf, others, m
     own = own & mine
     reduced = partial(dnf, others, mine)
     assert brute(reduced, own) == brute(dnf, (others | own))
+
+
+_BASE = mobile(("A1",), travel=3).compile()
+_base_props = st.sampled_from(sorted(_BASE.propositions) + ["a", "b"])
+_base_cubes = st.lists(st.tuples(_base_props, st.booleans()), max_size=3).map(
+    lambda c: tuple(sorted(dict(c).items())))
+
+
+@given(st.lists(st.tuples(st.lists(_base_cubes, max_size=3).map(tuple),
+                          st.one_of(st.just(frozenset()), st.frozensets(_base_props))),
+                min_size=1, max_size=6))
+def test_a_robot_remembers_each_partial_guard_by_the_others_it_reads(calls):
+    """Keyed by the guard and the part of the others' propositions it reads (none when
+    the others hold none), the remembered guard is the one partial gives."""
+    task = check_and_deliver("A1")
+    m = team(task, {"M": _BASE})["M"]
+    for dnf, others in calls:
+        assert m._partial(dnf, others) == partial(dnf, others, m.vocabulary)
+        assert (dnf, others & guards.props(dnf)) in m._partials
+    assert len(m._partials) == len({(d, o & guards.props(d)) for d, o in calls})
 
 
 # ---------------------------------------------------------------- corner cases of 6.2
