@@ -17,6 +17,7 @@ the expected `ValueTable` value of those states.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,6 +36,7 @@ REACHES_KEPT = 1_024   # start states whose reachable states are kept per robot
 VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many extra moves
 PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V by more
 FLOW_WEIGHT = 0.25     # of the robots' mean finish time in a bid's value, after the team's finish
+_PROBABILITY = operator.itemgetter(0)   # of a (probability, changes) outcome
 
 
 @dataclass(frozen=True)
@@ -279,8 +281,11 @@ class TaskModel:
                     seen = ends[state] = (imagined, self._changes(q, others, imagined))
                 outcomes[seen[1]] = outcomes.get(seen[1], 0.0) + p
             total = sum(outcomes.values()) or 1.0
-            outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
-                              key=lambda x: (-x[0], repr(x[1])))
+            outcomes = [(p / total, c) for c, p in outcomes.items()]
+            if len({p for p, _ in outcomes}) == len(outcomes):   # no ties: by probability
+                outcomes.sort(key=_PROBABILITY, reverse=True)
+            else:
+                outcomes.sort(key=lambda x: (-x[0], repr(x[1])))
             end = ends[max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]][0]
             most_likely = kept.get(end)
             if most_likely is None:

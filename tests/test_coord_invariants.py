@@ -180,7 +180,8 @@ def _outcomes_before(model, q, others, start, expected, option):
 
 class _Checked(TaskModel):
     """A task model whose every option is checked against `_outcomes_before`; ``met``
-    counts what the checks met: options, imagined ends, outcome states already seen."""
+    counts what the checks met: options, outcome states already seen, imagined ends,
+    equally likely outcomes."""
 
     def __init__(self, *args, met, **kwargs):
         super().__init__(*args, **kwargs)
@@ -196,6 +197,7 @@ class _Checked(TaskModel):
             self.met["options"] += 1
             self.met["shared"] += bool(states & seen)
             self.met["imagined"] += planned.end not in states
+            self.met["ties"] += len({p for p, _ in planned.changes}) < len(planned.changes)
             seen |= states
         return out
 
@@ -218,7 +220,7 @@ def test_options_share_their_outcome_states_as_if_each_had_its_own(t1, t2, fail,
     """Two bases for two stations, over two selections (the second after the first
     award's most likely outcome): later rounds read outcomes as the earlier ones expect."""
     task = check_and_deliver("A1", "A2")
-    met = {"options": 0, "shared": 0, "imagined": 0, "broken": 0}
+    met = {"options": 0, "shared": 0, "imagined": 0, "broken": 0, "ties": 0}
     models = {}
     for name, travel in (("M1", t1), ("M2", t2)):
         aut = task.automaton()
@@ -232,3 +234,5 @@ def test_options_share_their_outcome_states_as_if_each_had_its_own(t1, t2, fail,
     run_auction(bidders, ctx.after(min(first.awards.values(), key=lambda b: b.round)))
     assert met["options"] and met["shared"] and met["imagined"]
     assert bool(met["broken"]) == (kind is _Breaking)
+    # equally likely outcomes (checking half ready), or ordered by probability alone
+    assert met["ties"] if p_ready == 0.5 else met["ties"] < met["options"]
