@@ -144,10 +144,14 @@ def _unmergeable(work: set) -> bool:
     """No two cubes of ``work`` are on the same propositions and none holds one twice:
     then no cube has a partner to merge with (one literal flipped: the same
     propositions), as is the case for most guards (a robot's options simplify a
-    hundred of them per selection and merge few)."""
-    props = set(map(frozenset, map(dict, work)))   # the cubes' sets of propositions
-    # fewer propositions than literals: a cube holds one twice, or two cubes the same ones
-    return sum(map(len, props)) == sum(map(len, work))
+    hundred of them per selection and merge few). Plain loops: faster on a few cubes."""
+    seen = set()
+    for c in work:
+        props = frozenset(dict(c))
+        if len(props) < len(c) or props in seen:
+            return False
+        seen.add(props)
+    return True
 
 
 def _irredundant(cubes: list) -> tuple:
@@ -156,7 +160,14 @@ def _irredundant(cubes: list) -> tuple:
     if len(set(map(len, cubes))) == 1:        # of one length: none subsumes another
         return tuple(cubes)
     sets = list(map(frozenset, cubes))
-    return tuple([c for c, s in zip(cubes, sets) if not any([t < s for t in sets])])
+    kept = []
+    for c, s in zip(cubes, sets):
+        for t in sets:
+            if t < s:
+                break
+        else:
+            kept.append(c)
+    return tuple(kept)
 
 
 def of_formula(f: ltl.Formula) -> tuple:
