@@ -229,11 +229,12 @@ class TaskModel:
         now = self.mdp.labels(start)
         reach = self._reach.get(start, lambda: Reach.of(self.mdp, start))
         comps = self.automaton.components
+        marks = {j: comps[j].accepting_marks(q[j]) for j in self.relevant}
         loops = {}
         for j in self.relevant:
             # a component in an accepting state has been visited this round: it may move
             # along (a robot leaves the station it checked), it only must not break
-            loop = (self._partial_alive(j, q[j], others) if comps[j].accepting_marks(q[j])
+            loop = (self._partial_alive(j, q[j], others) if marks[j]
                     else self._partial_loop(j, q[j], others))
             # a component whose self-loop the present letter breaks moves with the next
             # event anyway: it constrains nothing (as one taken by an earlier round)
@@ -249,12 +250,11 @@ class TaskModel:
             return []
         moves = []
         for i in self.relevant:
-            s = q[i]
-            kept = comps[i].accepting_marks(s)
+            s, kept = q[i], marks[i]
             for g, t in comps[i].edges(s):
                 # never a move of its own out of acceptance (leaving a checked station):
                 # staying is as good for the task, and the drive is wasted
-                if t == s or kept - comps[i].accepting_marks(t):
+                if t == s or (kept and kept - comps[i].accepting_marks(t)):
                     continue
                 goal_i = self._partial(g, others)
                 if goal_i == guards.FALSE_DNF or goal_i == guards.TRUE_DNF:

@@ -178,17 +178,57 @@ def _outcomes_before(model, q, others, start, expected, option):
     return tuple(outcomes), end, model._changes(q, others, end, keep=True)
 
 
+def _posed_before(model, q, others, start, taken):
+    """The options `TaskModel._options` poses (the arguments of `_solution`), as it found
+    them before it read each component's acceptance marks once (and every target's)."""
+    now, reach, comps = model.mdp.labels(start), Reach.of(model.mdp, start), model.automaton.components
+    loops = {}
+    for j in model.relevant:
+        loop = (model._partial_alive(j, q[j], others) if comps[j].accepting_marks(q[j])
+                else model._partial_loop(j, q[j], others))
+        if j not in taken and guards.holds(loop, now):
+            loops[j] = loop
+    constraint = tuple(d for d in loops.values() if d != guards.TRUE_DNF)
+    planned_constraint = reach.simplified(constraint)
+    alive = {j: model._partial_alive(j, q[j], others) for j in model.relevant if j not in taken}
+    if any(d == guards.FALSE_DNF for d in alive.values()):
+        return []
+    posed = []
+    for i in model.relevant:
+        s = q[i]
+        kept = comps[i].accepting_marks(s)
+        for g, t in comps[i].edges(s):
+            if t == s or kept - comps[i].accepting_marks(t):
+                continue
+            goal_i = model._partial(g, others)
+            if goal_i == guards.FALSE_DNF or goal_i == guards.TRUE_DNF:
+                continue
+            goal = (goal_i,) + tuple(d for j, d in alive.items() if j != i and d != guards.TRUE_DNF)
+            planned_goal = reach.simplified(goal)
+            if planned_goal and guards.FALSE_DNF not in planned_goal:
+                posed.append((goal, constraint, planned_goal, planned_constraint))
+    return posed
+
+
 class _Checked(TaskModel):
-    """A task model whose every option is checked against `_outcomes_before`; ``met``
-    counts what the checks met: options, outcome states already seen, imagined ends,
-    equally likely outcomes."""
+    """A task model whose options are checked against `_posed_before` and each against
+    `_outcomes_before`; ``met`` counts what the checks met: progress with a component in
+    acceptance, options, outcome states already seen, imagined ends, equally likely outcomes."""
 
     def __init__(self, *args, met, **kwargs):
         super().__init__(*args, **kwargs)
         self.met = met
 
+    def _prepare(self, posed) -> None:
+        self.posed = list(posed)
+        super()._prepare(posed)
+
     def _options(self, q, others, start, taken, expected=()):
+        self.posed = []
         out = super()._options(q, others, start, taken, expected)
+        assert self.posed == _posed_before(self, q, others, start, taken)
+        comps = self.automaton.components
+        self.met["accepting"] += any(comps[j].accepting_marks(q[j]) for j in self.relevant)
         seen = set()
         for planned in out:
             assert (planned.changes, planned.end, planned.most_likely) == _outcomes_before(
@@ -217,10 +257,11 @@ class _Breaking(_Checked):
 @given(st.integers(3, 9), st.integers(3, 9), st.sampled_from([0.0, 0.1]),
        st.sampled_from([0.25, 0.5]), st.sampled_from([_Checked, _Breaking]))
 def test_options_share_their_outcome_states_as_if_each_had_its_own(t1, t2, fail, p_ready, kind):
-    """Two bases for two stations, over two selections (the second after the first
-    award's most likely outcome): later rounds read outcomes as the earlier ones expect."""
+    """Two bases for two stations, over three selections (each after the first award's
+    most likely outcome of the one before): later rounds read outcomes as the earlier
+    ones expect, and checked stations are in acceptance."""
     task = check_and_deliver("A1", "A2")
-    met = {"options": 0, "shared": 0, "imagined": 0, "broken": 0, "ties": 0}
+    met = {"accepting": 0, "options": 0, "shared": 0, "imagined": 0, "broken": 0, "ties": 0}
     models = {}
     for name, travel in (("M1", t1), ("M2", t2)):
         aut = task.automaton()
@@ -230,9 +271,12 @@ def test_options_share_their_outcome_states_as_if_each_had_its_own(t1, t2, fail,
     ctx = Context(task.automaton().initial,
                   {r: m.private(m.mdp.initial) for r, m in models.items()}, knowledge)
     bidders = {r: (lambda c, k, m=m: m.bid(c, k, m.mdp.initial)[0]) for r, m in models.items()}
-    first = run_auction(bidders, ctx)
-    run_auction(bidders, ctx.after(min(first.awards.values(), key=lambda b: b.round)))
-    assert met["options"] and met["shared"] and met["imagined"]
+    for _ in range(3):
+        awards = run_auction(bidders, ctx).awards.values()
+        if not awards:
+            break
+        ctx = ctx.after(min(awards, key=lambda b: b.round))
+    assert met["accepting"] and met["options"] and met["shared"] and met["imagined"]
     assert bool(met["broken"]) == (kind is _Breaking)
     # equally likely outcomes (checking half ready), or ordered by probability alone
     assert met["ties"] if p_ready == 0.5 else met["ties"] < met["options"]
