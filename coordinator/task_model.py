@@ -299,10 +299,9 @@ class TaskModel:
         """How this robot's components move when it ends in MDP ``state``: ``(j, q_j')``
         pairs; ``q_j'`` None when the letter breaks the task (``keep``: stay instead)."""
         letter = self.mdp.labels(state) | others
-        out = []
+        comps, out = self.automaton.components, []
         for j in self.relevant:
-            c = self.automaton.components[j]
-            nxt = c.successors(q[j], letter & c.props)
+            nxt = comps[j].successors(q[j], letter)   # it reads its own part (as in a product)
             t = nxt[0] if nxt else (q[j] if keep else None)
             if t != q[j]:
                 out.append((j, t))

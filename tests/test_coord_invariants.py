@@ -165,17 +165,32 @@ def test_simplified_conditions_are_as_they_were(start, conditions):
         assert new.simplified(condition) == _simplified_before(old, condition)
 
 
+def _changes_before(model, q, others, state, keep=False):
+    """`TaskModel._changes` as it was, each component given its part of the letter."""
+    letter = model.mdp.labels(state) | others
+    out = []
+    for j in model.relevant:
+        c = model.automaton.components[j]
+        nxt = c.successors(q[j], letter & c.props)
+        t = nxt[0] if nxt else (q[j] if keep else None)
+        if t != q[j]:
+            out.append((j, t))
+    return tuple(out)
+
+
 def _outcomes_before(model, q, others, start, expected, option):
     """An option's changes, end and most likely changes as `TaskModel._options` computed
     them before it kept what its options share (every outcome state anew)."""
+    changes = model._changes if isinstance(model, _Breaking) else \
+        lambda *args, **kwargs: _changes_before(model, *args, **kwargs)
     outcomes: dict = {}
     for p, state in option.outcomes:
-        change = model._changes(q, others, model._imagined(state, start, expected))
+        change = changes(q, others, model._imagined(state, start, expected))
         outcomes[change] = outcomes.get(change, 0.0) + p
     total = sum(outcomes.values()) or 1.0
     outcomes = sorted(((p / total, c) for c, p in outcomes.items()), key=lambda x: (-x[0], repr(x[1])))
     end = model._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1], start, expected)
-    return tuple(outcomes), end, model._changes(q, others, end, keep=True)
+    return tuple(outcomes), end, changes(q, others, end, keep=True)
 
 
 def _posed_before(model, q, others, start, taken):
