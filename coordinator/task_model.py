@@ -266,7 +266,7 @@ class TaskModel:
                 moves.append((i, s, t, goal_i, (goal, constraint, planned_goal, planned_constraint)))
         self._prepare([posed for *_, posed in moves])
         ends: dict = {}   # outcome state -> (as `_imagined`, its changes): the options share most
-        kept: dict = {}   # end state -> its changes, staying where the letter breaks
+        staying: dict = {}   # end state -> its changes, staying where the letter breaks
         out = []
         for i, s, t, goal_i, posed in moves:
             solution = self._solution(*posed)
@@ -287,9 +287,9 @@ class TaskModel:
             else:
                 outcomes.sort(key=lambda x: (-x[0], repr(x[1])))
             end = ends[max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]][0]
-            most_likely = kept.get(end)
+            most_likely = staying.get(end)
             if most_likely is None:
-                most_likely = kept[end] = self._changes(q, others, end, keep=True)
+                most_likely = staying[end] = self._changes(q, others, end, keep=True)
             transition = self._transition(i, s, t)
             out.append(Planned(option, i, s, t, "reach " + guards.show(goal_i), transition,
                                tuple(outcomes), end, most_likely, solution))
