@@ -156,7 +156,8 @@ def _unmergeable(work: set) -> bool:
 
 def _irredundant(cubes: list) -> tuple:
     """`simplify` of sorted cubes that cannot merge (`_unmergeable`): those no other
-    cube subsumes (a subsumed cube's subsumer leaves its own subsumers too)."""
+    cube subsumes (what its greedy pass keeps: subsumption is transitive, so a subsumed
+    cube also has a subsumer that is kept)."""
     if len(set(map(len, cubes))) == 1:        # of one length: none subsumes another
         return tuple(cubes)
     sets = list(map(frozenset, cubes))
