@@ -201,7 +201,8 @@ def show(dnf: tuple) -> str:
         return "true"
     if not dnf:
         return "false"
-    return " | ".join(" & ".join(("" if v else "!") + p for p, v in c) or "true" for c in dnf)
+    # lists, not generators: join makes one of them anyway (every option's name is one)
+    return " | ".join([" & ".join([p if v else "!" + p for p, v in c]) or "true" for c in dnf])
 
 
 class Space:

@@ -463,3 +463,17 @@ def test_simplify_takes_a_short_way_exactly_when_no_cube_can_merge(cubes):
         and len({frozenset(p for p, _ in c) for c in work}) == len(work))
     assert guards.simplify(cubes) == _simplify_before(cubes)
     assert guards.simplify(iter(cubes)) == _simplify_before(cubes)   # any iterable
+
+
+def _show_before(dnf: tuple) -> str:
+    """`guards.show` as it was (generators joined)."""
+    if dnf == guards.TRUE_DNF:
+        return "true"
+    if not dnf:
+        return "false"
+    return " | ".join(" & ".join(("" if v else "!") + p for p, v in c) or "true" for c in dnf)
+
+
+@given(st.lists(st.lists(_lits, max_size=3).map(tuple), max_size=4).map(tuple))
+def test_a_guard_is_shown_as_it_was(dnf):
+    assert guards.show(dnf) == _show_before(dnf)
