@@ -108,9 +108,11 @@ def props(dnf: tuple) -> frozenset[str]:
 
 def simplify(cubes) -> tuple:
     """Drop subsumed cubes and merge pairs that differ in one literal's polarity."""
-    work = set(tuple(sorted(c)) for c in cubes)
+    work = set(map(tuple, map(sorted, cubes)))
     if len(work) <= 1:
         return tuple(work)
+    if _unmergeable(work):
+        return _irredundant(sorted(work))
     changed = True
     while changed:
         changed = False
@@ -136,6 +138,37 @@ def simplify(cubes) -> tuple:
         if not any(set(k) <= s for k in kept):
             kept.append(c)
     return tuple(sorted(kept))
+
+
+def _unmergeable(work: set) -> bool:
+    """No two cubes of ``work`` are on the same propositions and none holds one twice:
+    then no cube has a partner to merge with (one literal flipped: the same
+    propositions), as is the case for most guards (a robot's options simplify a
+    hundred of them per selection and merge few). Plain loops: faster on a few cubes."""
+    seen = set()
+    for c in work:
+        props = frozenset(dict(c))
+        if len(props) < len(c) or props in seen:
+            return False
+        seen.add(props)
+    return True
+
+
+def _irredundant(cubes: list) -> tuple:
+    """`simplify` of sorted cubes that cannot merge (`_unmergeable`): those no other
+    cube subsumes (what its greedy pass keeps: subsumption is transitive, so a subsumed
+    cube also has a subsumer that is kept)."""
+    if len(set(map(len, cubes))) == 1:        # of one length: none subsumes another
+        return tuple(cubes)
+    sets = list(map(frozenset, cubes))
+    kept = []
+    for c, s in zip(cubes, sets):
+        for t in sets:
+            if t < s:
+                break
+        else:
+            kept.append(c)
+    return tuple(kept)
 
 
 def of_formula(f: ltl.Formula) -> tuple:
@@ -168,7 +201,8 @@ def show(dnf: tuple) -> str:
         return "true"
     if not dnf:
         return "false"
-    return " | ".join(" & ".join(("" if v else "!") + p for p, v in c) or "true" for c in dnf)
+    # lists, not generators: join makes one of them anyway (every option's name is one)
+    return " | ".join([" & ".join([p if v else "!" + p for p, v in c]) or "true" for c in dnf])
 
 
 class Space:

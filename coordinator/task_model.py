@@ -17,6 +17,7 @@ the expected `ValueTable` value of those states.
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,6 +36,7 @@ REACHES_KEPT = 1_024   # start states whose reachable states are kept per robot
 VIOLATION_MOVES = 100  # an outcome that violates the task counts as this many extra moves
 PROGRESS_EPS = 1e-6    # s: an option makes progress if it lowers the expected V by more
 FLOW_WEIGHT = 0.25     # of the robots' mean finish time in a bid's value, after the team's finish
+_PROBABILITY = operator.itemgetter(0)   # of a (probability, changes) outcome
 
 
 @dataclass(frozen=True)
@@ -227,11 +229,12 @@ class TaskModel:
         now = self.mdp.labels(start)
         reach = self._reach.get(start, lambda: Reach.of(self.mdp, start))
         comps = self.automaton.components
+        marks = {j: comps[j].accepting_marks(q[j]) for j in self.relevant}
         loops = {}
         for j in self.relevant:
             # a component in an accepting state has been visited this round: it may move
             # along (a robot leaves the station it checked), it only must not break
-            loop = (self._partial_alive(j, q[j], others) if comps[j].accepting_marks(q[j])
+            loop = (self._partial_alive(j, q[j], others) if marks[j]
                     else self._partial_loop(j, q[j], others))
             # a component whose self-loop the present letter breaks moves with the next
             # event anyway: it constrains nothing (as one taken by an earlier round)
@@ -247,12 +250,11 @@ class TaskModel:
             return []
         moves = []
         for i in self.relevant:
-            s = q[i]
-            kept = comps[i].accepting_marks(s)
+            s, kept = q[i], marks[i]
             for g, t in comps[i].edges(s):
                 # never a move of its own out of acceptance (leaving a checked station):
                 # staying is as good for the task, and the drive is wasted
-                if t == s or kept - comps[i].accepting_marks(t):
+                if t == s or (kept and kept - comps[i].accepting_marks(t)):
                     continue
                 goal_i = self._partial(g, others)
                 if goal_i == guards.FALSE_DNF or goal_i == guards.TRUE_DNF:
@@ -263,6 +265,8 @@ class TaskModel:
                     continue
                 moves.append((i, s, t, goal_i, (goal, constraint, planned_goal, planned_constraint)))
         self._prepare([posed for *_, posed in moves])
+        ends: dict = {}   # outcome state -> (as `_imagined`, its changes): the options share most
+        staying: dict = {}   # end state -> its changes, staying where the letter breaks
         out = []
         for i, s, t, goal_i, posed in moves:
             solution = self._solution(*posed)
@@ -271,27 +275,33 @@ class TaskModel:
                 continue
             outcomes: dict = {}
             for p, state in option.outcomes:
-                change = self._changes(q, others, self._imagined(state, start, expected))
-                outcomes[change] = outcomes.get(change, 0.0) + p
+                seen = ends.get(state)
+                if seen is None:
+                    imagined = self._imagined(state, start, expected)
+                    seen = ends[state] = (imagined, self._changes(q, others, imagined))
+                outcomes[seen[1]] = outcomes.get(seen[1], 0.0) + p
             total = sum(outcomes.values()) or 1.0
-            outcomes = sorted(((p / total, c) for c, p in outcomes.items()),
-                              key=lambda x: (-x[0], repr(x[1])))
-            end = self._imagined(max(option.outcomes, key=lambda x: (x[0], -x[1]))[1],
-                                 start, expected)
+            outcomes = [(p / total, c) for c, p in outcomes.items()]
+            if len({p for p, _ in outcomes}) == len(outcomes):   # no ties: by probability
+                outcomes.sort(key=_PROBABILITY, reverse=True)
+            else:
+                outcomes.sort(key=lambda x: (-x[0], repr(x[1])))
+            end = ends[max(option.outcomes, key=lambda x: (x[0], -x[1]))[1]][0]
+            most_likely = staying.get(end)
+            if most_likely is None:
+                most_likely = staying[end] = self._changes(q, others, end, keep=True)
             transition = self._transition(i, s, t)
             out.append(Planned(option, i, s, t, "reach " + guards.show(goal_i), transition,
-                               tuple(outcomes), end, self._changes(q, others, end, keep=True),
-                               solution))
+                               tuple(outcomes), end, most_likely, solution))
         return out
 
     def _changes(self, q, others, state: int, keep: bool = False) -> tuple:
         """How this robot's components move when it ends in MDP ``state``: ``(j, q_j')``
         pairs; ``q_j'`` None when the letter breaks the task (``keep``: stay instead)."""
         letter = self.mdp.labels(state) | others
-        out = []
+        comps, out = self.automaton.components, []
         for j in self.relevant:
-            c = self.automaton.components[j]
-            nxt = c.successors(q[j], letter & c.props)
+            nxt = comps[j].successors(q[j], letter)   # it reads its own part (as in a product)
             t = nxt[0] if nxt else (q[j] if keep else None)
             if t != q[j]:
                 out.append((j, t))
@@ -395,7 +405,8 @@ class TaskModel:
         return self._assignments.get(state, lambda: self.mdp.state(state))
 
     def _partial(self, dnf, others) -> tuple:
-        return self._partials.get((dnf, others & guards.props(dnf)),
+        # others is often empty (no teammate holds anything yet): then so is its part in dnf
+        return self._partials.get((dnf, others & guards.props(dnf) if others else others),
                                   lambda: partial(dnf, others, self.vocabulary))
 
     def _partial_alive(self, j: int, s, others) -> tuple:
