@@ -546,14 +546,29 @@ class CompiledMDP:
         return self._projections.get(tuple(names), lambda: self._project(tuple(names)))
 
     @cached_property
-    def _digits(self) -> dict[str, np.ndarray]:
-        """`digits` of every variable, for projections to combine."""
-        return {name: self.digits(name) for name in self._order}
-
-    @cached_property
     def _row_sizes(self) -> np.ndarray:
         """Entries per row of ``choice_matrix``."""
         return np.diff(self.choice_matrix.indptr)
+
+    def _subcodes(self, names: tuple[str, ...], sizes: tuple[int, ...]) -> np.ndarray:
+        """Per state, the mixed-radix code of its values of ``names`` (the first varies
+        slowest): names next to each other in the state codes are one digit of those,
+        got by one division and one remainder (none after the first variable)."""
+        out, weight, k = None, 1, len(names)
+        at = [self._order.index(name) for name in names]
+        while k:  # the runs from the last name back
+            lo = k - 1
+            while lo and at[lo - 1] == at[lo] - 1:
+                lo -= 1
+            run = math.prod(sizes[lo:k])
+            part = self._codes // int(self._strides[at[k - 1]])
+            if at[lo]:
+                part %= run
+            if weight > 1:
+                part *= weight
+            out = part if out is None else out + part
+            weight, k = weight * run, lo
+        return np.zeros(self.n_states, dtype=np.int64) if out is None else out
 
     def _project(self, names: tuple[str, ...]) -> "Projection":
         sizes = tuple(len(self.variables[name].domain) for name in names)
@@ -563,10 +578,7 @@ class CompiledMDP:
             return Projection(names, np.arange(n), np.arange(n), self._codes.copy(), strides, sizes,
                               self.choice_matrix, np.arange(n).repeat(self.choice_ptr[1:] - self.choice_ptr[:-1]),
                               self.choice_action.astype(np.int64), self.choice_duration.copy())
-        codes = np.zeros(self.n_states, dtype=np.int64)
-        for name, size in zip(names, sizes):  # the first name varies slowest
-            codes = codes * size + self._digits[name]
-        classes, first, index = _classes(codes, math.prod(sizes))
+        classes, first, index = _classes(self._subcodes(names, sizes), math.prod(sizes))
         # the choices of each class are those of its representative, to classes
         lo = self.choice_ptr[first]
         counts = self.choice_ptr[first + 1] - lo
