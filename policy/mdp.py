@@ -575,9 +575,11 @@ class CompiledMDP:
         strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
         if names == self._order:  # the codes are the states': each its own class
             n = self.n_states
-            return Projection(names, np.arange(n), np.arange(n), self._codes.copy(), strides, sizes,
+            codes = self._codes.copy()
+            return Projection(names, np.arange(n), np.arange(n), codes, strides, sizes,
                               self.choice_matrix, np.arange(n).repeat(self.choice_ptr[1:] - self.choice_ptr[:-1]),
-                              self.choice_action.astype(np.int64), self.choice_duration.copy())
+                              self.choice_action.astype(np.int64), self.choice_duration.copy(),
+                              self._resets(names, codes, strides))
         classes, first, index = _classes(self._subcodes(names, sizes), math.prod(sizes))
         # the choices of each class are those of its representative, to classes
         lo = self.choice_ptr[first]
@@ -599,7 +601,22 @@ class CompiledMDP:
             matrix.sum_duplicates()
         return Projection(names, index, first, classes, strides, sizes, matrix,
                           np.arange(first.size).repeat(counts),
-                          self.choice_action[rows].astype(np.int64), self.choice_duration[rows])
+                          self.choice_action[rows].astype(np.int64), self.choice_duration[rows],
+                          self._resets(names, classes, strides))
+
+    def _resets(self, names, codes: np.ndarray, strides) -> "tuple[np.ndarray, np.ndarray] | None":
+        """`Projection.reset` of the classes of ``codes`` (sorted): None without a
+        transient variable among ``names``."""
+        reset = None
+        for name, stride in zip(names, strides):
+            v = self.variables[name]
+            if v.transient:
+                shift = (v.domain.index(v.initial) - codes // stride % len(v.domain)) * stride
+                reset = codes + shift if reset is None else reset + shift
+        if reset is None:
+            return None
+        to = np.minimum(codes.searchsorted(reset), codes.size - 1)  # past the end: no such class
+        return to, codes[to] != reset
 
     def __repr__(self) -> str:
         return (f"CompiledMDP({self.n_states} states, {len(self.actions)} actions, "
@@ -615,6 +632,10 @@ class Projection:
     The choices of a class are its representative's (``matrix`` rows over classes,
     sorted by class, with ``row_state``, ``row_action``, ``row_duration``); where the
     variables are all that an option depends on, every state of a class acts alike.
+    ``reset``: where some of the variables are transient, per class the class of its
+    values with those at their initial ones (what an action that assigns none of the
+    variables leaves) and whether there is no such class (then the first array holds
+    any class): `planner` asks of every option whether that reset is harmless.
     """
 
     names: tuple[str, ...]
@@ -627,6 +648,7 @@ class Projection:
     row_state: np.ndarray
     row_action: np.ndarray
     row_duration: np.ndarray
+    reset: "tuple[np.ndarray, np.ndarray] | None" = None
 
     @property
     def size(self) -> int:

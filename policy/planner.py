@@ -845,18 +845,12 @@ def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
     (a just-unloaded item is forgotten by the next action). Harmless when no state the
     option acts in would end it by that reset alone: then the reset reaches a state
     that acts alike, and the left-out actions only cost time."""
-    transient = [n for n in names if mdp.variables[n].transient]
-    if not transient:
-        return True
     proj = mdp.projection(names)
+    if proj.reset is None:  # no transient variable among names
+        return True
+    to, lost = proj.reset
     acting = (inside & ~in_goal)[proj.representative]
-    reset = proj.codes.copy()
-    for n in transient:
-        initial = mdp.variables[n].domain.index(mdp.variables[n].initial)
-        reset += (initial - proj.digit(n)) * proj.strides[names.index(n)]
-    target = reset[acting & (reset != proj.codes)]
-    pos = np.minimum(proj.codes.searchsorted(target), proj.codes.size - 1)  # past the end: no match
-    return not np.count_nonzero((proj.codes[pos] != target) | ~acting[pos])
+    return not np.count_nonzero(acting & (lost | ~acting[to]))
 
 
 def _flow(mdp: CompiledMDP, policy: np.ndarray, start: int):

@@ -2,6 +2,7 @@
 against the numpy code they replaced, kept here as the reference: equal to the bit."""
 
 import hashlib
+import math
 
 import numpy as np
 import scipy.sparse as sp
@@ -201,6 +202,47 @@ def test_projections_are_the_reference(mdp, data):
                  (got.matrix.indices, matrix.indices), (got.matrix.data, matrix.data)):
         same(a, b)
     assert got.matrix.shape == matrix.shape
+
+
+def reset_reference(mdp, names, codes, strides):
+    """Per code (sorted), the position of the code of its values with the transient
+    variables among ``names`` at their initial values, None where there is none."""
+    transient = [j for j, n in enumerate(names) if mdp.variables[n].transient]
+    if not transient:
+        return None
+    sizes = [len(mdp.variables[n].domain) for n in names]
+    where = {int(c): k for k, c in enumerate(codes)}
+    out = []
+    for c in codes.tolist():
+        digits = [c // stride % size for stride, size in zip(strides, sizes)]
+        for j in transient:
+            digits[j] = mdp.variables[names[j]].domain.index(mdp.variables[names[j]].initial)
+        out.append(where.get(sum(d * stride for d, stride in zip(digits, strides))))
+    return out
+
+
+def same_resets(got, want):
+    if want is None:
+        assert got is None
+        return
+    to, lost = got
+    assert lost.tolist() == [c is None for c in want]
+    assert [int(c) for c, gone in zip(to, lost) if not gone] == [c for c in want if c is not None]
+    assert to.dtype == np.int64 and to.min() >= 0 and to.max() < to.size
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.one_of(st.just(MOBILE), labelled()), st.data())
+def test_resets_are_the_reference(mdp, data):
+    """A projection's (where a reset reaches a class but for dead ends), and those of
+    any sorted codes over its variables (where many reach none: lost)."""
+    names = data.draw(st.one_of(st.just(mdp.variable_names), st.lists(
+        st.sampled_from(mdp.variable_names), unique=True).map(tuple)))
+    got = mdp._project(names)
+    same_resets(got.reset, reset_reference(mdp, names, got.codes, got.strides))
+    codes = np.array(sorted(data.draw(st.sets(st.integers(0, max(math.prod(got.sizes) - 1, 0)), min_size=1))),
+                     dtype=np.int64)
+    same_resets(mdp._resets(names, codes, got.strides), reset_reference(mdp, names, codes, got.strides))
 
 
 @settings(max_examples=200, deadline=None)

@@ -2,6 +2,7 @@
 end to end (often shared), against the same gathered option by option; and
 `planner._resets_harmless` and `planner._entries_of` against their first forms."""
 
+import math
 import types
 
 import numpy as np
@@ -10,6 +11,7 @@ from hypothesis import given, settings, strategies as st
 
 from test_policy_mdp import factored_models
 from skillweave.policy import planner
+from skillweave.policy.mdp import Projection
 
 
 @st.composite
@@ -108,6 +110,28 @@ def test_resets_harmless_as_first_written(model, data):
     names = tuple(data.draw(st.lists(st.sampled_from(mdp.variable_names), min_size=1, unique=True)))
     names = tuple(n for n in mdp.variable_names if n in names)
     masks = st.lists(st.booleans(), min_size=mdp.n_states, max_size=mdp.n_states).map(np.array)
-    in_goal, inside = data.draw(masks), data.draw(masks)
+    everywhere = st.just(np.ones(mdp.n_states, dtype=bool))  # every class acts: each lost one counts
+    in_goal, inside = data.draw(st.one_of(masks, everywhere.map(np.logical_not))), data.draw(st.one_of(masks, everywhere))
     assert planner._resets_harmless(mdp, names, in_goal, inside) == \
         resets_harmless_by_masks(mdp, names, in_goal, inside)
+
+
+@settings(max_examples=150, deadline=None)
+@given(factored_models(), st.data())
+def test_resets_harmless_as_first_written_where_resets_are_lost(model, data):
+    """On classes of drawn values (not those reached), whose resets often reach none."""
+    mdp = model.compile()
+    names = tuple(data.draw(st.lists(st.sampled_from(mdp.variable_names), min_size=1, unique=True)))
+    names = tuple(n for n in mdp.variable_names if n in names)
+    sizes = tuple(len(mdp.variables[n].domain) for n in names)
+    strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
+    codes = np.array(sorted(data.draw(st.sets(st.integers(0, math.prod(sizes) - 1), min_size=1))), dtype=np.int64)
+    n = codes.size
+    proj = Projection(names, np.arange(n), np.arange(n), codes, strides, sizes, None, None, None, None,
+                      mdp._resets(names, codes, strides))
+    classes = types.SimpleNamespace(variables=mdp.variables, projection=lambda names: proj)
+    masks = st.lists(st.booleans(), min_size=n, max_size=n).map(np.array)
+    everywhere = st.just(np.ones(n, dtype=bool))
+    in_goal, inside = data.draw(st.one_of(masks, everywhere.map(np.logical_not))), data.draw(st.one_of(masks, everywhere))
+    assert planner._resets_harmless(classes, names, in_goal, inside) == \
+        resets_harmless_by_masks(classes, names, in_goal, inside)
