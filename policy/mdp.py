@@ -452,18 +452,17 @@ class CompiledMDP:
         on its own copy of the graph."""
         source, sink = self._edges
         if copies > 1:
-            shift = (np.arange(copies, dtype=source.dtype) * self.n_states)[:, None]
+            shift = np.arange(0, copies * self.n_states, self.n_states, dtype=source.dtype)[:, None]
             source, sink = (source + shift).ravel(), (sink + shift).ravel()
         keep = left[source]
         source, sink = source[keep], sink[keep]
-        step, found = target.copy(), np.zeros_like(target)
+        step, start = target.copy(), left.copy()
         while True:
             new = source[step[sink]]
             new = new[left[new]]
             if not new.size:
-                return found
+                return start ^ left  # those found (``left`` only loses states)
             left[new] = False
-            found[new] = True
             step[:] = False
             step[new] = True
 
