@@ -524,21 +524,21 @@ class CompiledMDP:
 
     def _closure(self, names: frozenset) -> tuple[tuple[str, ...], np.ndarray]:
         bit, reads, writes, transient = self._bits
-        have = sum(bit[n] for n in names)
+        have = sum(map(bit.__getitem__, names))
         while True:
-            usable = [a for a, w in enumerate(writes) if w & have]
             grown = have
-            for a in usable:
-                grown |= reads[a]
+            for r, w in zip(reads, writes):
+                if w & have:
+                    grown |= r
             if grown == have:
                 break
             have = grown
-        if any(reads[a] & have & transient for a in usable):
-            have, usable = (1 << len(self._order)) - 1, range(len(self.actions))
-        mask = np.zeros(len(self.actions), dtype=bool)
-        mask[list(usable)] = True
+        usable = [(w & have) != 0 for w in writes]
+        if any(r & have & transient for r, u in zip(reads, usable) if u):
+            have, usable = (1 << len(self._order)) - 1, [True] * len(writes)
+        mask = np.array(usable, dtype=bool)
         mask.flags.writeable = False
-        return tuple(n for n in self._order if bit[n] & have), mask
+        return tuple([n for n, b in bit.items() if b & have]), mask
 
     def projection(self, names) -> "Projection":
         """The MDP's states grouped by their values of the variables ``names``."""
