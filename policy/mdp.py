@@ -518,9 +518,9 @@ class CompiledMDP:
         writes and the transient variables as masks: `_closure` grows a set of
         variables by integer operations, not one set and array per round."""
         bit = {n: 1 << j for j, n in enumerate(self._order)}
-        masks = lambda sets: tuple(sum(bit[n] for n in names) for names in sets)
+        masks = lambda sets: tuple([sum(map(bit.__getitem__, names)) for names in sets])
         return (bit, masks(self._reads), masks(self._writes),
-                sum(bit[n] for n in self._order if self.variables[n].transient))
+                sum(b for n, b in bit.items() if self.variables[n].transient))
 
     def _closure(self, names: frozenset) -> tuple[tuple[str, ...], np.ndarray]:
         bit, reads, writes, transient = self._bits

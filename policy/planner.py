@@ -278,7 +278,7 @@ def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool, acting=Non
     in_goal, inside = mdp.mask(goal), mdp.mask(constraint)
     names, usable = mdp.variable_names, None
     if project:
-        wanted, needed = mdp.depends(propositions(goal) | propositions(constraint))
+        wanted, needed = mdp.depends(propositions((*goal, *constraint)))
         if _resets_harmless(mdp, wanted, in_goal, inside):
             names, usable = wanted, needed
     proj = mdp.projection(names)
