@@ -278,13 +278,12 @@ def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool, acting=Non
     in_goal, inside = mdp.mask(goal), mdp.mask(constraint)
     names, usable = mdp.variable_names, None
     if project:
-        wanted, needed = mdp.depends(propositions((*goal, *constraint)))
-        if _resets_harmless(mdp, wanted, in_goal, inside):
-            names, usable = wanted, needed
-    proj = mdp.projection(names)
+        names, usable = mdp.depends(propositions((*goal, *constraint)))
+    proj, goal_l, trans_l = _classes_of(mdp, names, in_goal, inside)
+    if usable is not None and not _resets_harmless(proj, trans_l):  # then on every variable
+        names, usable = mdp.variable_names, None
+        proj, goal_l, trans_l = _classes_of(mdp, names, in_goal, inside)
     reps = proj.representative
-    goal_l = in_goal[reps]
-    trans_l = inside[reps] & ~goal_l
     if np.count_nonzero(trans_l) and np.count_nonzero(goal_l):  # (C calls; .any() is not)
         # the choices of the transient classes (their representatives' rows), but for
         # the actions the option cannot use and the blocked ones; all values are >= 0,
@@ -302,6 +301,14 @@ def _pose(mdp: CompiledMDP, goal, constraint, blocked, project: bool, acting=Non
     policy = np.full(proj.size, -1, dtype=_policy_dtype(len(mdp.actions)))
     return Solution(mdp, goal, constraint, names, policy, goal_l.astype(float),
                     np.where(goal_l, 0.0, np.inf))
+
+
+def _classes_of(mdp: CompiledMDP, names, in_goal: np.ndarray, inside: np.ndarray):
+    """The projection onto ``names``, and per class whether it is a goal one and whether
+    a transient one (inside the constraint, not a goal)."""
+    proj = mdp.projection(names)
+    goal_l = in_goal[proj.representative]
+    return proj, goal_l, inside[proj.representative] & ~goal_l
 
 
 def _improving(todo: np.ndarray, owner: np.ndarray, better: np.ndarray) -> np.ndarray:
@@ -840,16 +847,14 @@ def _entries(M: sp.csr_matrix, rows: np.ndarray):
     return np.repeat(np.arange(rows.size), counts), M.indices[at], M.data[at]
 
 
-def _resets_harmless(mdp: CompiledMDP, names, in_goal, inside) -> bool:
-    """The actions left out of a projection reset transient variables among ``names``
-    (a just-unloaded item is forgotten by the next action). Harmless when no state the
-    option acts in would end it by that reset alone: then the reset reaches a state
-    that acts alike, and the left-out actions only cost time."""
-    proj = mdp.projection(names)
-    if proj.reset is None:  # no transient variable among names
+def _resets_harmless(proj, acting: np.ndarray) -> bool:
+    """The actions left out of a projection reset transient variables among its names
+    (a just-unloaded item is forgotten by the next action). Harmless when no class the
+    option acts in (``acting``: transient ones) would end it by that reset alone: then
+    the reset reaches a state that acts alike, and the left-out actions only cost time."""
+    if proj.reset is None:  # no transient variable among the names
         return True
     to, lost = proj.reset
-    acting = (inside & ~in_goal)[proj.representative]
     return not np.count_nonzero(acting & (lost | ~acting[to]))
 
 

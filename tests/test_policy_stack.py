@@ -112,7 +112,8 @@ def test_resets_harmless_as_first_written(model, data):
     masks = st.lists(st.booleans(), min_size=mdp.n_states, max_size=mdp.n_states).map(np.array)
     everywhere = st.just(np.ones(mdp.n_states, dtype=bool))  # every class acts: each lost one counts
     in_goal, inside = data.draw(st.one_of(masks, everywhere.map(np.logical_not))), data.draw(st.one_of(masks, everywhere))
-    assert planner._resets_harmless(mdp, names, in_goal, inside) == \
+    proj = mdp.projection(names)
+    assert planner._resets_harmless(proj, (inside & ~in_goal)[proj.representative]) == \
         resets_harmless_by_masks(mdp, names, in_goal, inside)
 
 
@@ -133,5 +134,5 @@ def test_resets_harmless_as_first_written_where_resets_are_lost(model, data):
     masks = st.lists(st.booleans(), min_size=n, max_size=n).map(np.array)
     everywhere = st.just(np.ones(n, dtype=bool))
     in_goal, inside = data.draw(st.one_of(masks, everywhere.map(np.logical_not))), data.draw(st.one_of(masks, everywhere))
-    assert planner._resets_harmless(classes, names, in_goal, inside) == \
+    assert planner._resets_harmless(proj, inside & ~in_goal) == \
         resets_harmless_by_masks(classes, names, in_goal, inside)
