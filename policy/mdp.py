@@ -452,18 +452,17 @@ class CompiledMDP:
         on its own copy of the graph."""
         source, sink = self._edges
         if copies > 1:
-            shift = (np.arange(copies, dtype=source.dtype) * self.n_states)[:, None]
+            shift = np.arange(0, copies * self.n_states, self.n_states, dtype=source.dtype)[:, None]
             source, sink = (source + shift).ravel(), (sink + shift).ravel()
         keep = left[source]
         source, sink = source[keep], sink[keep]
-        step, found = target.copy(), np.zeros_like(target)
+        step, start = target.copy(), left.copy()
         while True:
             new = source[step[sink]]
             new = new[left[new]]
             if not new.size:
-                return found
+                return start ^ left  # those found (``left`` only loses states)
             left[new] = False
-            found[new] = True
             step[:] = False
             step[new] = True
 
@@ -519,54 +518,68 @@ class CompiledMDP:
         writes and the transient variables as masks: `_closure` grows a set of
         variables by integer operations, not one set and array per round."""
         bit = {n: 1 << j for j, n in enumerate(self._order)}
-        masks = lambda sets: tuple(sum(bit[n] for n in names) for names in sets)
+        masks = lambda sets: tuple([sum(map(bit.__getitem__, names)) for names in sets])
         return (bit, masks(self._reads), masks(self._writes),
-                sum(bit[n] for n in self._order if self.variables[n].transient))
+                sum(b for n, b in bit.items() if self.variables[n].transient))
 
     def _closure(self, names: frozenset) -> tuple[tuple[str, ...], np.ndarray]:
         bit, reads, writes, transient = self._bits
-        have = sum(bit[n] for n in names)
+        have = sum(map(bit.__getitem__, names))
         while True:
-            usable = [a for a, w in enumerate(writes) if w & have]
             grown = have
-            for a in usable:
-                grown |= reads[a]
+            for r, w in zip(reads, writes):
+                if w & have:
+                    grown |= r
             if grown == have:
                 break
             have = grown
-        if any(reads[a] & have & transient for a in usable):
-            have, usable = (1 << len(self._order)) - 1, range(len(self.actions))
-        mask = np.zeros(len(self.actions), dtype=bool)
-        mask[list(usable)] = True
+        usable = [(w & have) != 0 for w in writes]
+        if any(r & have & transient for r, u in zip(reads, usable) if u):
+            have, usable = (1 << len(self._order)) - 1, [True] * len(writes)
+        mask = np.array(usable, dtype=bool)
         mask.flags.writeable = False
-        return tuple(n for n in self._order if bit[n] & have), mask
+        return tuple([n for n, b in bit.items() if b & have]), mask
 
     def projection(self, names) -> "Projection":
         """The MDP's states grouped by their values of the variables ``names``."""
         return self._projections.get(tuple(names), lambda: self._project(tuple(names)))
 
     @cached_property
-    def _digits(self) -> dict[str, np.ndarray]:
-        """`digits` of every variable, for projections to combine."""
-        return {name: self.digits(name) for name in self._order}
-
-    @cached_property
     def _row_sizes(self) -> np.ndarray:
         """Entries per row of ``choice_matrix``."""
         return np.diff(self.choice_matrix.indptr)
+
+    def _subcodes(self, names: tuple[str, ...], sizes: tuple[int, ...]) -> np.ndarray:
+        """Per state, the mixed-radix code of its values of ``names`` (the first varies
+        slowest): names next to each other in the state codes are one digit of those,
+        got by one division and one remainder (none after the first variable)."""
+        out, weight, k = None, 1, len(names)
+        at = [self._order.index(name) for name in names]
+        while k:  # the runs from the last name back
+            lo = k - 1
+            while lo and at[lo - 1] == at[lo] - 1:
+                lo -= 1
+            run = math.prod(sizes[lo:k])
+            part = self._codes // int(self._strides[at[k - 1]])
+            if at[lo]:
+                part %= run
+            if weight > 1:
+                part *= weight
+            out = part if out is None else out + part
+            weight, k = weight * run, lo
+        return np.zeros(self.n_states, dtype=np.int64) if out is None else out
 
     def _project(self, names: tuple[str, ...]) -> "Projection":
         sizes = tuple(len(self.variables[name].domain) for name in names)
         strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
         if names == self._order:  # the codes are the states': each its own class
             n = self.n_states
-            return Projection(names, np.arange(n), np.arange(n), self._codes.copy(), strides, sizes,
+            codes = self._codes.copy()
+            return Projection(names, np.arange(n), np.arange(n), codes, strides, sizes,
                               self.choice_matrix, np.arange(n).repeat(self.choice_ptr[1:] - self.choice_ptr[:-1]),
-                              self.choice_action.astype(np.int64), self.choice_duration.copy())
-        codes = np.zeros(self.n_states, dtype=np.int64)
-        for name, size in zip(names, sizes):  # the first name varies slowest
-            codes = codes * size + self._digits[name]
-        classes, first, index = _classes(codes, math.prod(sizes))
+                              self.choice_action.astype(np.int64), self.choice_duration.copy(),
+                              self._resets(names, codes, strides))
+        classes, first, index = _classes(self._subcodes(names, sizes), math.prod(sizes))
         # the choices of each class are those of its representative, to classes
         lo = self.choice_ptr[first]
         counts = self.choice_ptr[first + 1] - lo
@@ -587,7 +600,22 @@ class CompiledMDP:
             matrix.sum_duplicates()
         return Projection(names, index, first, classes, strides, sizes, matrix,
                           np.arange(first.size).repeat(counts),
-                          self.choice_action[rows].astype(np.int64), self.choice_duration[rows])
+                          self.choice_action[rows].astype(np.int64), self.choice_duration[rows],
+                          self._resets(names, classes, strides))
+
+    def _resets(self, names, codes: np.ndarray, strides) -> "tuple[np.ndarray, np.ndarray] | None":
+        """`Projection.reset` of the classes of ``codes`` (sorted): None without a
+        transient variable among ``names``."""
+        reset = None
+        for name, stride in zip(names, strides):
+            v = self.variables[name]
+            if v.transient:
+                shift = (v.domain.index(v.initial) - codes // stride % len(v.domain)) * stride
+                reset = codes + shift if reset is None else reset + shift
+        if reset is None:
+            return None
+        to = np.minimum(codes.searchsorted(reset), codes.size - 1)  # past the end: no such class
+        return to, codes[to] != reset
 
     def __repr__(self) -> str:
         return (f"CompiledMDP({self.n_states} states, {len(self.actions)} actions, "
@@ -603,6 +631,10 @@ class Projection:
     The choices of a class are its representative's (``matrix`` rows over classes,
     sorted by class, with ``row_state``, ``row_action``, ``row_duration``); where the
     variables are all that an option depends on, every state of a class acts alike.
+    ``reset``: where some of the variables are transient, per class the class of its
+    values with those at their initial ones (what an action that assigns none of the
+    variables leaves) and whether there is no such class (then the first array holds
+    any class): `planner` asks of every option whether that reset is harmless.
     """
 
     names: tuple[str, ...]
@@ -615,6 +647,7 @@ class Projection:
     row_state: np.ndarray
     row_action: np.ndarray
     row_duration: np.ndarray
+    reset: "tuple[np.ndarray, np.ndarray] | None" = None
 
     @property
     def size(self) -> int:
