@@ -16,8 +16,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from scipy.sparse.csgraph import breadth_first_order
-
 from skillweave.coordinator import guards
 from skillweave.policy.mdp import CompiledMDP
 
@@ -45,8 +43,7 @@ class Reach:
         if not isinstance(mdp, CompiledMDP):
             box = mdp.box(state)
             return Reach(mdp, box, mdp.fixed(box))
-        states = mdp.state_bits(breadth_first_order(mdp.graph, int(state), directed=True,
-                                                    return_predecessors=False))
+        states = mdp.state_bits(mdp.reachable(state))
         fixed = {}
         for p, held in zip(mdp.propositions, mdp.cube_states(((p, True),) for p in mdp.propositions)):
             if (held & states) in (0, states):

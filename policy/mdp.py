@@ -399,13 +399,36 @@ class CompiledMDP:
     def _edges(self) -> tuple[np.ndarray, np.ndarray]:
         """`graph`'s edges as (source, target) arrays of intp (numpy gathers by other
         integers convert them first), for searches in plain numpy (on small models a
-        scipy product costs its call, not its arithmetic)."""
-        g = self.graph
-        return np.repeat(np.arange(self.n_states), np.diff(g.indptr)), g.indices.astype(np.intp)
+        scipy product costs its call, not its arithmetic). Read off the choices' rows
+        (a state's are consecutive), so a successor met by several choices comes once
+        per choice: a search only asks whether an edge exists, and `graph` (scipy's
+        constructor and its merge of duplicates) is not built for it."""
+        M = self.choice_matrix
+        return (np.repeat(np.arange(self.n_states), np.diff(M.indptr[self.choice_ptr])),
+                M.indices.astype(np.intp))
 
     @cached_property
     def _small(self) -> bool:
-        return self.graph.nnz <= NUMPY_EDGES
+        """Searched in plain numpy: the choices' entries (`_edges`) are few."""
+        return int(self.choice_matrix.indptr[-1]) <= NUMPY_EDGES
+
+    def reachable(self, state: int) -> np.ndarray:
+        """The states reachable from ``state`` (by any action, any outcome), as indices:
+        on small models by levels over `_edges`, else breadth first on `graph`."""
+        if not self._small:
+            return breadth_first_order(self.graph, int(state), directed=True, return_predecessors=False)
+        source, sink = self._edges
+        seen = np.zeros(self.n_states, dtype=bool)
+        seen[state] = True
+        step = seen.copy()
+        while True:
+            new = sink[step[source]]
+            new = new[~seen[new]]
+            if not new.size:
+                return seen.nonzero()[0]
+            seen[new] = True
+            step[:] = False
+            step[new] = True
 
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the

@@ -278,6 +278,20 @@ def test_searches_are_the_reference(mdp, data, small):
     same(mdp.reaching(target, through), want)
 
 
+
+@settings(max_examples=100, deadline=None)
+@given(mdps, st.data(), st.booleans())
+def test_reachable_states_are_those_breadth_first_on_the_graph(mdp, data, small):
+    """By levels over the choices' edges on small models, breadth first on `graph` on
+    larger ones (forced either way): the same states."""
+    start = data.draw(st.integers(0, mdp.n_states - 1))
+    mdp = mdp.starting_at(int(mdp._codes[mdp.initial]))  # a copy, to force the path on
+    mdp.__dict__["_small"] = small
+    want = breadth_first_order(mdp.graph, start, directed=True, return_predecessors=False)
+    assert sorted(mdp.reachable(start).tolist()) == sorted(want.tolist())
+    source, sink = mdp._edges  # the graph's edges, each at least once
+    assert set(zip(source.tolist(), sink.tolist())) == set(zip(*(a.tolist() for a in mdp.graph.nonzero())))
+
 @settings(max_examples=60, deadline=None)
 @given(mdps, st.data(), st.booleans())
 def test_acting_sets_searched_together_are_those_searched_alone(mdp, data, small):
