@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Any, Callable, Mapping
+
+from skillweave.memo import lazy
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,7 @@ class Context:
     free: Mapping[str, float] = field(default_factory=dict)
     durations: Mapping[str, Mapping[int, float]] = field(default_factory=dict)
 
-    @cached_property
+    @lazy
     def holders(self) -> dict[str, int]:
         """How many robots hold each proposition (computed once, shared by every bidder)."""
         out: dict[str, int] = {}

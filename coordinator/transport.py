@@ -33,12 +33,12 @@ import json
 import math
 import secrets
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Any, Callable, Protocol, Sequence
 
 import numpy as np
 
 from skillweave.clock import Clock
+from skillweave.memo import lazy
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ class Message:
     sync: bool = False                # beat: please answer with a beat
     reply_to: str = ""                # reply: id of the request
 
-    @cached_property
+    @lazy
     def text(self) -> str:
         out = {"kind": self.kind, "sender": self.sender, "id": self.id, "time": self.time}
         for name, default in _DEFAULTS:
@@ -77,7 +77,7 @@ class Message:
     def from_json(text: str) -> "Message":
         return Message(**json.loads(text))
 
-    @cached_property
+    @lazy
     def stream(self) -> str:
         """The sender's incarnation: what its ids start with (a restarted robot has a new one);
         made once, as every peer that receives the message asks."""

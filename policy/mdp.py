@@ -18,14 +18,13 @@ import hashlib
 import itertools
 import math
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any, Mapping
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order
 
-from skillweave.memo import Memo
+from skillweave.memo import Memo, lazy
 from skillweave.policy.model import Action, Duration, Effect, Variable
 from skillweave.states.expressions import compile_expression
 
@@ -225,7 +224,7 @@ class CompiledMDP:
         j = self._order.index(name)
         return (self._codes // int(self._strides[j])) % len(self.variables[name].domain)
 
-    @cached_property
+    @lazy
     def states(self) -> list[dict[str, str]]:
         return [self.state(i) for i in range(self.n_states)]
 
@@ -311,7 +310,7 @@ class CompiledMDP:
             out.append(states)
         return out
 
-    @cached_property
+    @lazy
     def _holding(self) -> tuple[dict[str, int], int]:
         """Per proposition the states where it holds, and all states, as `cube_states`'
         integers."""
@@ -358,7 +357,7 @@ class CompiledMDP:
             return None
         return self.index(_apply(self.variables.values(), self.state(i), effect))
 
-    @cached_property
+    @lazy
     def P(self) -> tuple[sp.csr_matrix, ...]:
         """Per action, the n x n transition matrix (rows of states where it is disabled are 0)."""
         states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
@@ -370,7 +369,7 @@ class CompiledMDP:
                                      shape=(self.n_states, self.n_states)))
         return tuple(out)
 
-    @cached_property
+    @lazy
     def durations(self) -> tuple[np.ndarray, ...]:
         """Per action, the duration in each state (0 where it is disabled)."""
         states = np.repeat(np.arange(self.n_states), np.diff(self.choice_ptr))
@@ -382,7 +381,7 @@ class CompiledMDP:
             out.append(d)
         return tuple(out)
 
-    @cached_property
+    @lazy
     def graph(self) -> sp.csr_matrix:
         """State adjacency (s -> s' if some enabled action may lead there), as 0/1 floats
         (csgraph searches and products take floats: none converts it): a state's row
@@ -395,7 +394,7 @@ class CompiledMDP:
         g.data[:] = 1.0
         return g
 
-    @cached_property
+    @lazy
     def _edges(self) -> tuple[np.ndarray, np.ndarray]:
         """`graph`'s edges as (source, target) arrays of intp (numpy gathers by other
         integers convert them first), for searches in plain numpy (on small models a
@@ -407,7 +406,7 @@ class CompiledMDP:
         return (np.repeat(np.arange(self.n_states), np.diff(M.indptr[self.choice_ptr])),
                 M.indices.astype(np.intp))
 
-    @cached_property
+    @lazy
     def _small(self) -> bool:
         """Searched in plain numpy: the choices' entries (`_edges`) are few."""
         return int(self.choice_matrix.indptr[-1]) <= NUMPY_EDGES
@@ -489,7 +488,7 @@ class CompiledMDP:
             step[:] = False
             step[new] = True
 
-    @cached_property
+    @lazy
     def digest(self) -> str:
         """Content hash of everything planning depends on."""
         parts = [repr((v.name, v.domain, v.initial, v.shared, v.transient)).encode()
@@ -506,7 +505,7 @@ class CompiledMDP:
 
     # -- projections ------------------------------------------------------------
 
-    @cached_property
+    @lazy
     def _reads(self) -> tuple[frozenset[str], ...]:
         """Per action, the variables its precondition and duration read."""
         return tuple((self._expression_reads[a.precondition] if a.precondition
@@ -514,12 +513,12 @@ class CompiledMDP:
                      | {v for _, v in _arguments(a.duration) if v in self.variables}
                      for a in self.actions)
 
-    @cached_property
+    @lazy
     def _writes(self) -> tuple[frozenset[str], ...]:
         """Per action, the variables its effects assign (transient resets aside)."""
         return tuple(frozenset(v for e in a.effects for v, _ in e.assign) for a in self.actions)
 
-    @cached_property
+    @lazy
     def _label_reads(self) -> dict[str, frozenset[str]]:
         return {p: self._expression_reads[text] for p, text in self.model.labels}
 
@@ -535,7 +534,7 @@ class CompiledMDP:
         names = frozenset().union(*(self._label_reads.get(p, frozenset()) for p in propositions))
         return self._closures.get(names, lambda: self._closure(names))
 
-    @cached_property
+    @lazy
     def _bits(self) -> tuple[dict[str, int], tuple[int, ...], tuple[int, ...], int]:
         """Variables as bits (name -> bit, in state-code order), each action's reads and
         writes and the transient variables as masks: `_closure` grows a set of
@@ -567,7 +566,7 @@ class CompiledMDP:
         """The MDP's states grouped by their values of the variables ``names``."""
         return self._projections.get(tuple(names), lambda: self._project(tuple(names)))
 
-    @cached_property
+    @lazy
     def _row_sizes(self) -> np.ndarray:
         """Entries per row of ``choice_matrix``."""
         return np.diff(self.choice_matrix.indptr)

@@ -35,7 +35,6 @@ from __future__ import annotations
 import copy
 import hashlib
 from dataclasses import dataclass, replace
-from functools import cached_property
 from itertools import accumulate
 
 import numpy as np
@@ -43,6 +42,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import shortest_path
 from scipy.sparse.linalg import splu
 
+from skillweave.memo import lazy
 from skillweave.policy.mdp import CompiledMDP, scipy_index, spans
 
 TOLERANCE = 1e-10  # on reach probabilities; actions within it of the best count as optimal
@@ -104,15 +104,15 @@ class Solution:
         self._planned: dict[int, Option | None]
         self._planned, self._planned_goal = ({}, goal) if planned is None else planned
 
-    @cached_property
+    @lazy
     def policy(self) -> np.ndarray:
         return self.class_policy[self.projection.index]
 
-    @cached_property
+    @lazy
     def success(self) -> np.ndarray:
         return self.class_success[self.projection.index]
 
-    @cached_property
+    @lazy
     def duration(self) -> np.ndarray:
         return self.class_duration[self.projection.index]
 

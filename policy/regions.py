@@ -27,13 +27,12 @@ import copy
 import hashlib
 import math
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Mapping
 
 import numpy as np
 import scipy.sparse as sp
 
-from skillweave.memo import Memo
+from skillweave.memo import Memo, lazy
 from skillweave.policy.mdp import (Action, Choices, CompiledMDP, Labels, StateSpace, Variable, _apply,
                                    assignment, code_of)
 from skillweave.policy.planner import Option, Solution, solve_stacked, solve
@@ -78,7 +77,7 @@ class _States:
         self.constants = Memo(STATES_KEPT)  # (label, values) -> `_constant`
         self.extents = Memo(STATES_KEPT)  # (DNF, variables, values) -> `_extent`
 
-    @cached_property
+    @lazy
     def rules(self) -> tuple[list, dict[int, list[int]]]:
         """For `OpenMDP._grown`: per action the tables that enable it (precondition,
         durations) and the (variable, value) pairs its effects set; per variable the
@@ -356,7 +355,7 @@ class OpenMDP:
         mdp = CompiledMDP(self.model, space, choices, Labels(self.propositions, labels, met.reads))
         return mdp, where
 
-    @cached_property
+    @lazy
     def digest(self) -> str:
         """Content hash of the model and its duration tables (not the initial state)."""
         h = hashlib.sha256(b"open")

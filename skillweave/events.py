@@ -6,8 +6,9 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Any, Callable, Iterator
+
+from skillweave.memo import lazy
 
 
 # -- The catalogue of event kinds ------------------------------------------------------
@@ -132,7 +133,7 @@ class Event:
         the same text (the event is frozen, and ``data`` is not changed once emitted)."""
         return self._line
 
-    @cached_property
+    @lazy
     def _line(self) -> str:
         return _encode({"time": round(self.time, 6), "kind": self.kind, "source": self.source,
                         "path": self.path, "data": self.data})

@@ -2,7 +2,8 @@
 
 Planning and valuing memoize pure results per robot; a run of hours meets ever new
 keys, so every such memo is bounded, and dropping the least recently used keeps what
-the present situation needs (clearing everything at the limit would not).
+the present situation needs (clearing everything at the limit would not). A `lazy`
+attribute is the unbounded case of one object: a value derived from it once.
 """
 
 from __future__ import annotations
@@ -48,3 +49,23 @@ class Memo:
 
     def clear(self) -> None:
         self._data.clear()
+
+
+class lazy:
+    """A value computed on its first read and kept in the instance, as Python 3.12's
+    ``functools.cached_property`` does: 3.11's takes a lock shared by every instance
+    of the class on each first read, which costs more than many of the arrays
+    planning derives (a fresh MDP's first selection reads some two hundred). Two
+    threads reading one first may both compute it: the values are pure."""
+
+    def __init__(self, func: Callable):
+        self.func, self.name, self.__doc__ = func, func.__name__, func.__doc__
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, instance, owner=None):
+        if instance is None:
+            return self
+        value = instance.__dict__[self.name] = self.func(instance)
+        return value
