@@ -249,8 +249,9 @@ def test_simplified_dnfs_keep_their_function(x, y):
     assert all(guards.holds(guards.simplify(x), v) == guards.holds(x, v) for v in assignments)
 
 
-def _simplify_reference(cubes) -> tuple:
-    """`guards.simplify` as it was, building each partner cube by set operations."""
+def _simplify_reference(cubes, partner) -> tuple:
+    """`guards.simplify` as it was, the partner of cube ``c`` at literal ``i`` (``c`` with
+    that literal's polarity flipped) built by ``partner(c, i)``."""
     work = set(tuple(sorted(c)) for c in cubes)
     if len(work) <= 1:
         return tuple(work)
@@ -258,12 +259,10 @@ def _simplify_reference(cubes) -> tuple:
     while changed:
         changed = False
         for c in list(work):
-            lits = set(c)
-            for i, (p, v) in enumerate(c):
-                partner = tuple(sorted((lits - {(p, v)}) | {(p, not v)}))
-                if partner in work:
+            for i in range(len(c)):
+                if partner(c, i) in work:
                     work.discard(c)
-                    work.discard(partner)
+                    work.discard(partner(c, i))
                     work.add(c[:i] + c[i + 1:])
                     changed = True
                     break
@@ -276,6 +275,20 @@ def _simplify_reference(cubes) -> tuple:
     return tuple(sorted(kept))
 
 
+def _by_sets(c: tuple, i: int) -> tuple:
+    """The partner by set operations (the first form)."""
+    p, v = c[i]
+    return tuple(sorted((set(c) - {(p, v)}) | {(p, not v)}))
+
+
+def _in_place(c: tuple, i: int) -> tuple:
+    """The partner built in place (the form before the short way): it differs from
+    `_by_sets` on cubes holding a literal twice."""
+    p, v = c[i]
+    rest = c[:i] + c[i + 1:]
+    return rest if (p, not v) in rest else c[:i] + ((p, not v),) + c[i + 1:]
+
+
 _any_cubes = st.lists(st.lists(st.tuples(st.sampled_from("abcd"), st.booleans()), max_size=4)
                       .map(lambda c: tuple(sorted(set(c)))), max_size=6)  # p and not p too
 
@@ -285,7 +298,7 @@ _any_cubes = st.lists(st.lists(st.tuples(st.sampled_from("abcd"), st.booleans())
 def test_simplify_gives_what_it_gave_by_set_operations(cubes):
     """The partner of a cube (one literal flipped) is built in place: the same DNF as
     before, also for cubes that hold a literal and its negation."""
-    assert guards.simplify(cubes) == _simplify_reference(cubes)
+    assert guards.simplify(cubes) == _simplify_reference(cubes, _by_sets)
 
 
 def test_bisimulation_reduction_keeps_the_language_and_shrinks():
@@ -408,37 +421,6 @@ def test_edges_may_be_given_as_any_iterable():
 
 
 
-def _simplify_before(cubes) -> tuple:
-    """`guards.simplify` as it was before its short way (partners built in place, which
-    differs from `_simplify_reference` on cubes holding a literal twice)."""
-    work = set(tuple(sorted(c)) for c in cubes)
-    if len(work) <= 1:
-        return tuple(work)
-    changed = True
-    while changed:
-        changed = False
-        for c in list(work):
-            for i, (p, v) in enumerate(c):
-                flipped = (p, not v)
-                rest = c[:i] + c[i + 1:]
-                partner = rest if flipped in rest else c[:i] + (flipped,) + c[i + 1:]
-                if partner in work:
-                    work.discard(c)
-                    work.discard(partner)
-                    work.add(c[:i] + c[i + 1:])
-                    changed = True
-                    break
-            if changed:
-                break
-    cubes = sorted(work, key=lambda c: (len(c), c))
-    kept: list[tuple] = []
-    for c in cubes:
-        s = set(c)
-        if not any(set(k) <= s for k in kept):
-            kept.append(c)
-    return tuple(sorted(kept))
-
-
 _lits = st.tuples(st.sampled_from("abcd"), st.booleans())
 
 
@@ -461,8 +443,9 @@ def test_simplify_takes_a_short_way_exactly_when_no_cube_can_merge(cubes):
     assert guards._unmergeable(work) == (
         all(len({p for p, _ in c}) == len(c) for c in work)
         and len({frozenset(p for p, _ in c) for c in work}) == len(work))
-    assert guards.simplify(cubes) == _simplify_before(cubes)
-    assert guards.simplify(iter(cubes)) == _simplify_before(cubes)   # any iterable
+    want = _simplify_reference(cubes, _in_place)
+    assert guards.simplify(cubes) == want
+    assert guards.simplify(iter(cubes)) == want   # any iterable
 
 
 def _show_before(dnf: tuple) -> str:
