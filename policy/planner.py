@@ -348,6 +348,7 @@ class _Stack:
         self.row = np.arange(rows.size).repeat(width)
         self.col = np.concatenate([m.indices for m in matrices])[at] + shift[self.row]
         self.value = np.concatenate([m.data for m in matrices])[at]
+        self.entries = _Rows(self.row, self.col, self.value, rows.size)  # every stacked row
         self.state = np.concatenate([q.row_state for q in projections])[rows] + shift
         self.duration = np.concatenate([q.row_duration for q in projections])[rows]
         self.action = np.concatenate([q.row_action for q in projections])[rows]
@@ -359,15 +360,14 @@ class _Stack:
         first = self.offset[:-1]
         # 1. maximal reach probability by value iteration from below; it also finds the
         # states with no path to the goal: they stay at 0 once the positive set stops growing
-        sub = _Rows(self.row, self.col, self.value, self.state.size)
         loopless, scale = self._loopless()
         x = self.goal.astype(float)
         grid = _Grid(loopless, self.state, x.size)
         settled = _reach(grid, x, first, REACH_SWEEPS)
         live = self.trans & (x > 0.0)  # the rest end the option: goal, violation or dead end
         if not settled.all():
-            self._exact_reach(sub, grid, x, live, settled)
-        optimal = (live[self.state] & (sub @ x >= x[self.state] - TOLERANCE)).nonzero()[0]
+            self._exact_reach(grid, x, live, settled)
+        optimal = (live[self.state] & (self.entries @ x >= x[self.state] - TOLERANCE)).nonzero()[0]
 
         # 2. minimal expected duration among those rows: value iteration, then the exact
         # figures of its greedy policy (proper, as every action takes time); policy
@@ -375,7 +375,7 @@ class _Stack:
         pick, settled = _fastest(grid.restricted(optimal), self.duration[optimal] * scale[optimal],
                                  first, x.size)
         figures = self._figures(optimal[pick], live)
-        pick = self._improve(sub, optimal, pick, live, figures, settled)
+        pick = self._improve(optimal, pick, live, figures, settled)
         chosen = optimal[pick]
 
         # 3. every state's figures from the final policy's chain, for all options at once
@@ -400,7 +400,7 @@ class _Stack:
             out.append((policy[part], success[part], duration[part]))
         return out
 
-    def _exact_reach(self, sub: "_Rows", grid: "_Grid", x: np.ndarray, live: np.ndarray,
+    def _exact_reach(self, grid: "_Grid", x: np.ndarray, live: np.ndarray,
                      settled: np.ndarray) -> None:
         """The reach probabilities of the options whose iteration did not settle, in
         ``x``: policy iteration from the rows greedy in ``x`` (it settles slowly where a
@@ -412,7 +412,7 @@ class _Stack:
         live_classes, owner, bounds = self._groups(live)
         rows = live[self.state].nonzero()[0]
         acting, starts = _segments(self.state[rows])  # acting == live_classes
-        mine = sub.rows(rows)
+        mine = self.entries.rows(rows)
         todo = ~settled
         pick, lost = self._toward_goal(rows, mine @ x, starts, live_classes, owner)
         todo &= ~lost
@@ -457,16 +457,16 @@ class _Stack:
         some class has no such row."""
         best = np.repeat(np.maximum.reduceat(value, starts), np.diff(starts, append=value.size))
         near = ((value > 0.0) & (value >= best * (1.0 - NEAR_GREEDY))).nonzero()[0]
-        r, c, p = _entries_of(self, rows[near])
-        M = sp.csr_matrix((p, (r, c)), shape=(near.size, self.goal.size))
+        kept = self.entries.rows(rows[near])
+        M = sp.csr_matrix((kept.value, (kept.row, kept.col)), shape=(near.size, self.goal.size))
         choice = _proper_policy(M, self.state[rows[near]], self.goal, self.goal.size)[live_classes]
         lost = np.zeros(self.offset.size - 1, dtype=bool)
         lost[owner[choice < 0]] = True
         return near[np.maximum(choice, 0)], lost
 
-    def _improve(self, sub: "_Rows", optimal: np.ndarray, pick: np.ndarray, live: np.ndarray,
+    def _improve(self, optimal: np.ndarray, pick: np.ndarray, live: np.ndarray,
                  figures: list, settled: np.ndarray) -> np.ndarray:
-        """Policy iteration on the rows ``optimal`` of ``sub`` from the greedy ones
+        """Policy iteration on the rows ``optimal`` of the stack from the greedy ones
         ``pick`` (positions in ``optimal``, one per live class) for the options whose iteration on durations did not settle but
         whose greedy chain is proper: each step takes, per class, a row that is faster
         under the present figures, until none is; it stays proper (every action takes
@@ -474,7 +474,7 @@ class _Stack:
         todo = ~settled & np.array([f is not None for f in figures])
         if not todo.any():
             return pick
-        rows = sub.rows(optimal)
+        rows = self.entries.rows(optimal)
         live_classes, owner, bounds = self._groups(live)
         _, starts = _segments(self.state[optimal])
         dur = self.duration[optimal]
@@ -522,14 +522,14 @@ class _Stack:
         bounds = live.nonzero()[0].searchsorted(self.offset)  # live classes per option
         if not chosen.size:
             return [None] * len(self.problems)
-        chain = _Rows(*_entries_of(self, chosen), chosen.size)
+        chain = self.entries.rows(chosen)
         x = _absorption(chain, live, self.goal, self.duration[chosen])
         if x is None:  # some option's chain is singular: find which, one by one
             x = np.full((chosen.size, 2), np.nan)
             for j in range(len(self.problems)):
                 lo, hi = bounds[j], bounds[j + 1]
                 if hi > lo:
-                    part = _Rows(*_entries_of(self, chosen[lo:hi]), hi - lo)
+                    part = self.entries.rows(chosen[lo:hi])
                     mask = np.zeros(live.size, dtype=bool)
                     mask[self.offset[j]:self.offset[j + 1]] = live[self.offset[j]:self.offset[j + 1]]
                     found = _absorption(part, mask, self.goal, self.duration[chosen[lo:hi]])
@@ -542,14 +542,6 @@ class _Stack:
         for lo, hi in zip(bounds[:-1].tolist(), bounds[1:].tolist()):
             out.append(None if hi == lo or bad[hi] > bad[lo] else (success[lo:hi], times[lo:hi]))
         return out
-
-
-def _entries_of(stack: _Stack, rows: np.ndarray):
-    """The nonzeros of some stacked rows (sorted) as (position in ``rows``, column, value)."""
-    mark = np.zeros(stack.state.size, dtype=bool)
-    mark[rows] = True
-    keep = mark[stack.row].nonzero()[0]  # (gathers by position cost less than by mask)
-    return (mark.cumsum() - 1)[stack.row[keep]], stack.col[keep], stack.value[keep]
 
 
 def _reach(grid: "_Grid", x: np.ndarray, first: np.ndarray,

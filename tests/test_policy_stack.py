@@ -1,6 +1,6 @@
 """`planner._Stack`'s arrays, gathered at once from its options' projections laid
 end to end (often shared), against the same gathered option by option; and
-`planner._resets_harmless` and `planner._entries_of` against their first forms."""
+`planner._resets_harmless` and `planner._Rows.rows` (a stack's rows) against their first forms."""
 
 import math
 import types
@@ -67,7 +67,7 @@ def test_stacked_arrays_equal_those_gathered_option_by_option(problems):
 
 
 def entries_of_by_masks(stack, rows):
-    """`planner._entries_of` as first written (the kept entries found by masks)."""
+    """Some of a stack's rows as first written (the kept entries found by masks)."""
     mark = np.zeros(stack.state.size, dtype=bool)
     mark[rows] = True
     keep = mark[stack.row]
@@ -76,11 +76,13 @@ def entries_of_by_masks(stack, rows):
 
 @settings(max_examples=200, deadline=None)
 @given(problems(), st.data())
-def test_entries_of_as_first_written(problems, data):
+def test_some_of_a_stacks_rows_as_first_written(problems, data):
     stack = planner._Stack(types.SimpleNamespace(actions=(0, 1, 2)), problems)
     n = stack.state.size
     rows = np.flatnonzero(data.draw(st.lists(st.booleans(), min_size=n, max_size=n)))
-    for got, want in zip(planner._entries_of(stack, rows), entries_of_by_masks(stack, rows)):
+    kept = stack.entries.rows(rows)
+    assert kept.size == rows.size
+    for got, want in zip((kept.row, kept.col, kept.value), entries_of_by_masks(stack, rows)):
         assert (got.dtype, got.tobytes()) == (want.dtype, want.tobytes())
     assert stack.sizes.tolist() == np.diff(stack.offset).tolist()
 
@@ -103,12 +105,17 @@ def resets_harmless_by_masks(mdp, names, in_goal, inside):
     return bool(found.all() and acting[pos[found]].all())
 
 
+def drawn_names(mdp, data) -> tuple:
+    """Some of the MDP's variables, in state-code order (as options project onto them)."""
+    names = data.draw(st.lists(st.sampled_from(mdp.variable_names), min_size=1, unique=True))
+    return tuple(n for n in mdp.variable_names if n in names)
+
+
 @settings(max_examples=150, deadline=None)
 @given(factored_models(), st.data())
 def test_resets_harmless_as_first_written(model, data):
     mdp = model.compile()
-    names = tuple(data.draw(st.lists(st.sampled_from(mdp.variable_names), min_size=1, unique=True)))
-    names = tuple(n for n in mdp.variable_names if n in names)
+    names = drawn_names(mdp, data)
     masks = st.lists(st.booleans(), min_size=mdp.n_states, max_size=mdp.n_states).map(np.array)
     everywhere = st.just(np.ones(mdp.n_states, dtype=bool))  # every class acts: each lost one counts
     in_goal, inside = data.draw(st.one_of(masks, everywhere.map(np.logical_not))), data.draw(st.one_of(masks, everywhere))
@@ -122,8 +129,7 @@ def test_resets_harmless_as_first_written(model, data):
 def test_resets_harmless_as_first_written_where_resets_are_lost(model, data):
     """On classes of drawn values (not those reached), whose resets often reach none."""
     mdp = model.compile()
-    names = tuple(data.draw(st.lists(st.sampled_from(mdp.variable_names), min_size=1, unique=True)))
-    names = tuple(n for n in mdp.variable_names if n in names)
+    names = drawn_names(mdp, data)
     sizes = tuple(len(mdp.variables[n].domain) for n in names)
     strides = tuple(math.prod(sizes[j + 1:]) for j in range(len(sizes)))
     codes = np.array(sorted(data.draw(st.sets(st.integers(0, math.prod(sizes) - 1), min_size=1))), dtype=np.int64)
