@@ -416,18 +416,9 @@ class CompiledMDP:
         on small models by levels over `_edges`, else breadth first on `graph`."""
         if not self._small:
             return breadth_first_order(self.graph, int(state), directed=True, return_predecessors=False)
-        source, sink = self._edges
-        seen = np.zeros(self.n_states, dtype=bool)
-        seen[state] = True
-        step = seen.copy()
-        while True:
-            new = sink[step[source]]
-            new = new[~seen[new]]
-            if not new.size:
-                return seen.nonzero()[0]
-            seen[new] = True
-            step[:] = False
-            step[new] = True
+        start = np.zeros(self.n_states, dtype=bool)
+        start[state] = True
+        return (self._levels(start, ~start, forward=True) | start).nonzero()[0]
 
     def acting(self, goal, constraint) -> np.ndarray:
         """The states an option acts in: `reaching` the goal's states through the
@@ -467,20 +458,22 @@ class CompiledMDP:
             left &= ~step
             found |= step
 
-    def _levels(self, target: np.ndarray, left: np.ndarray, copies: int = 1) -> np.ndarray:
-        """`reaching` over `_edges` in plain numpy, those out of ``left`` only: each step
-        gathers the sources of the edges into the last step's states by indexing alone,
-        no call. ``copies``: the masks hold that many searches one after another, each
-        on its own copy of the graph."""
-        source, sink = self._edges
+    def _levels(self, target: np.ndarray, left: np.ndarray, copies: int = 1,
+                forward: bool = False) -> np.ndarray:
+        """`reaching` over `_edges` in plain numpy (``forward``: the states of ``left``
+        reached from ``target``'s instead), those out of ``left`` only: each step gathers
+        the far ends of the edges at the last step's states by indexing alone, no call.
+        ``copies``: the masks hold that many searches one after another, each on its
+        own copy of the graph."""
+        far, near = self._edges[::-1] if forward else self._edges
         if copies > 1:
-            shift = np.arange(0, copies * self.n_states, self.n_states, dtype=source.dtype)[:, None]
-            source, sink = (source + shift).ravel(), (sink + shift).ravel()
-        keep = left[source]
-        source, sink = source[keep], sink[keep]
+            shift = np.arange(0, copies * self.n_states, self.n_states, dtype=far.dtype)[:, None]
+            far, near = (far + shift).ravel(), (near + shift).ravel()
+        keep = left[far]
+        far, near = far[keep], near[keep]
         step, start = target.copy(), left.copy()
         while True:
-            new = source[step[sink]]
+            new = far[step[near]]
             new = new[left[new]]
             if not new.size:
                 return start ^ left  # those found (``left`` only loses states)
